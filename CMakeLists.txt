@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.25)
+project(loopmap VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(LOOPMAP_BUILD_BENCH "Build benchmarks in bench/" ON)
+option(LOOPMAP_SANITIZE "Sanitizers to enable, e.g. address;undefined or thread" "")
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(LOOPMAP_SANITIZE)
+  string(REPLACE ";" "," _san "${LOOPMAP_SANITIZE}")
+  add_compile_options(-fsanitize=${_san} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${_san})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(absl CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+find_package(Ceres REQUIRED)
+find_package(GTest REQUIRED)
+if(LOOPMAP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+enable_testing()
+include(GoogleTest)
+
+# loopmap_test(NAME SOURCES... LIBS ... [LABELS ...]) adds one GoogleTest binary.
+# Labels: "unit" (pure, fast), "integration" (real sockets/processes), "eval" (real data, slow).
+function(loopmap_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS "${ARG_LABELS}"
+               ENVIRONMENT "LOOPMAP_DATA=${LOOPMAP_DATA_DIR};LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    DISCOVERY_TIMEOUT 30)
+endfunction()
+
+set(LOOPMAP_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real evaluation datasets")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_subdirectory(proto)
+add_subdirectory(base)
+add_subdirectory(core)
+add_subdirectory(storage)
+add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(tools)
+add_subdirectory(tests)
+if(LOOPMAP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

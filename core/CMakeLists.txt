@@ -1,0 +1,4 @@
+add_subdirectory(appearance)
+add_subdirectory(verification)
+add_subdirectory(graph)
+add_subdirectory(detection)

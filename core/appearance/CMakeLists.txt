@@ -1,0 +1,1 @@
+# owned by the appearance work; targets: loopmap_appearance

@@ -1,0 +1,1 @@
+# owned by the detection work; targets: loopmap_detection

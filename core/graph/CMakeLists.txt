@@ -1,0 +1,1 @@
+# owned by the graph work; targets: loopmap_graph

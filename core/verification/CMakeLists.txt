@@ -1,0 +1,1 @@
+# owned by the verification work; targets: loopmap_verification
