@@ -1,0 +1,109 @@
+// The records of a map and the edit one processed input makes to them.
+//
+// The engine turns (state, input) into a KeyframeEdit without touching any
+// storage; the server persists the edit in one transaction, then applies it to
+// its in-memory state and acks (LevelDB's "log, then apply"). Every type here is
+// a plain value with no thread-safety of its own.
+#ifndef LOOPMAP_CORE_MAP_EDIT_H_
+#define LOOPMAP_CORE_MAP_EDIT_H_
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/strong_id.h"
+#include "core/graph/pose_graph.h"
+#include "core/types.h"
+
+namespace loopmap {
+
+// One keyframe turned into a node.
+struct NodeRecord {
+  NodeId id;
+  std::string robot_id;
+  int64_t seq = 0;       // The client's sequence number for this keyframe.
+  double stamp = 0.0;    // Client timestamp, seconds.
+  Pose2 T_odom_robot;    // Raw odometry pose as sent; the motion is derived from it.
+  Pose2 T_world_node;    // Estimate when created (later estimates are PoseUpdates).
+  double variance = 0.0; // Metres, see GraphNode::variance.
+  VersionId created_version;
+};
+
+// A descriptor persisted with its node so the index can be rebuilt at start.
+struct DescriptorRecord {
+  NodeId node;
+  std::string kind;  // "haar", "orb", "raw", "depth".
+  std::string data;  // Encoded by the descriptor's own codec.
+};
+
+enum class ClosureState { kCandidate = 1, kRejected = 2, kPending = 3, kAccepted = 4, kRevoked = 5 };
+const char* ClosureStateName(ClosureState state);
+
+// Scores and geometry behind one closure decision.
+struct ClosureEvidence {
+  double appearance_score = 0.0;  // Haar score, lower is better.
+  double distance_m = 0.0;        // Candidate to the robot's pre-closure estimate.
+  int matches = 0;                // Descriptor matches after the ratio test.
+  int inliers = 0;                // Geometrically consistent matches.
+  Pose2 T_matched_query;          // The constraint added to the graph.
+  std::array<double, 9> covariance{};  // Row-major 3x3 over (x, y, theta).
+  std::string method;             // How T_matched_query was recovered.
+};
+
+struct ClosureRecord {
+  ClosureId id;
+  NodeId query;    // The new node.
+  NodeId matched;  // The revisited node.
+  ClosureState state = ClosureState::kAccepted;
+  ClosureEvidence evidence;
+  VersionId created_version;
+  std::string detector;  // e.g. "rank_based/haar".
+  std::string reason;
+};
+
+// One candidate the detector considered, with the numbers and thresholds in force.
+struct CandidateAudit {
+  NodeId query;
+  NodeId candidate;
+  std::string stage;    // Where it ended: "retrieval", "gate", "verification", "selection".
+  std::string outcome;  // "rejected", "accepted", "pending", "not_selected".
+  std::string reason;   // e.g. "12 inliers < 20".
+  double appearance_score = 0.0;
+  double distance_m = 0.0;
+  double variance_m = 0.0;
+  int matches = 0;
+  int inliers = 0;
+  std::string thresholds;  // JSON object of the thresholds used.
+  std::optional<ClosureId> closure;
+};
+
+struct PoseUpdate {
+  NodeId node;
+  Pose2 T_world_node;
+  double variance = 0.0;
+};
+
+struct VersionRecord {
+  VersionId id;
+  VersionId parent;  // Invalid for the first version.
+  std::string cause;
+  int64_t created_micros = 0;
+};
+
+// Everything one processed keyframe changes. Applied atomically or not at all.
+struct KeyframeEdit {
+  VersionRecord version;
+  NodeRecord node;
+  std::optional<GraphEdge> odometry_edge;  // Absent for a robot's first node.
+  std::vector<DescriptorRecord> descriptors;
+  std::vector<CandidateAudit> audit;
+  std::optional<ClosureRecord> closure;
+  std::optional<GraphEdge> loop_edge;
+  std::vector<PoseUpdate> pose_updates;  // From relaxation; includes the new node if corrected.
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_MAP_EDIT_H_

@@ -1,0 +1,123 @@
+// MapStore: durable storage of maps behind a small interface.
+//
+// The interface speaks only loopmap's own records (core/map_edit.h), never SQL,
+// so a PostgreSQL backend can sit behind it. Guarantees:
+//  - Commit() applies every item of the batch in ONE transaction: after it
+//    returns OK every item survives a crash (kill -9, power loss with fsync);
+//    after it returns an error nothing of the batch is visible.
+//  - Reads see only committed data.
+// Thread-safety: implementations are safe to call from several threads; the
+// server still keeps a single writer per map.
+#ifndef LOOPMAP_STORAGE_MAP_STORE_H_
+#define LOOPMAP_STORAGE_MAP_STORE_H_
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "base/strong_id.h"
+#include "core/graph/pose_graph.h"
+#include "core/map_edit.h"
+
+namespace loopmap {
+
+struct MapRecord {
+  MapId id;
+  std::string name;
+  int64_t created_micros = 0;
+  std::string options;  // Engine options chosen for the map, as opaque text.
+};
+
+// One input as received, and the exact response that acknowledged it, so a
+// duplicate gets the same ack and a rollback can replay the input.
+struct JournalEntry {
+  std::string robot_id;
+  int64_t seq = 0;
+  double stamp = 0.0;
+  std::string input;     // Opaque bytes (the server's serialized request).
+  std::string response;  // Opaque bytes (the server's serialized ack).
+};
+
+struct JournaledEdit {
+  JournalEntry journal;
+  KeyframeEdit edit;
+};
+
+// A node as read back at some version.
+struct StoredNode {
+  NodeRecord record;  // T_world_node and variance are those at the version read.
+};
+
+struct StoredEdge {
+  int64_t edge_id = 0;
+  GraphEdge edge;
+  VersionId created_version;
+};
+
+// Everything needed to rebuild a map's in-memory state at its head.
+struct LoadedMap {
+  MapRecord map;
+  VersionId head;  // Invalid when the map has no versions yet.
+  std::vector<NodeRecord> nodes;  // By id; poses and variances at head.
+  std::vector<StoredEdge> edges;
+  std::vector<DescriptorRecord> descriptors;
+  std::vector<ClosureRecord> closures;
+  // Highest acked sequence number per robot.
+  std::vector<std::pair<std::string, int64_t>> last_seq;
+};
+
+struct GraphPageRequest {
+  VersionId version;         // Invalid means head.
+  int64_t after_node = -1;   // Nodes with id > after_node.
+  int64_t after_edge = -1;   // Edges with edge_id > after_edge.
+  int limit = 1000;          // Max nodes and max edges in the page.
+};
+
+struct GraphPage {
+  VersionId version;  // The version actually read.
+  std::vector<NodeRecord> nodes;
+  std::vector<StoredEdge> edges;
+  bool more_nodes = false;
+  bool more_edges = false;
+};
+
+struct ClosureDetail {
+  ClosureRecord closure;
+  std::vector<CandidateAudit> audit;  // Every candidate considered for its query node.
+};
+
+class MapStore {
+ public:
+  virtual ~MapStore() = default;
+
+  // ALREADY_EXISTS when the name is taken; INVALID_ARGUMENT for an empty name.
+  virtual absl::StatusOr<MapRecord> CreateMap(const std::string& name,
+                                              const std::string& options) = 0;
+  virtual absl::StatusOr<std::vector<MapRecord>> ListMaps() = 0;
+  // NOT_FOUND names the map.
+  virtual absl::StatusOr<MapRecord> GetMap(const std::string& name) = 0;
+
+  // Persists a batch of processed inputs atomically (group commit).
+  virtual absl::Status Commit(MapId map, std::span<const JournaledEdit> batch) = 0;
+
+  virtual absl::StatusOr<LoadedMap> LoadMap(MapId map) = 0;
+  // The stored journal entry for (robot, seq), or nullopt.
+  virtual absl::StatusOr<std::optional<JournalEntry>> FindJournal(MapId map,
+                                                                  const std::string& robot_id,
+                                                                  int64_t seq) = 0;
+
+  // NOT_FOUND for a version that does not exist in the map.
+  virtual absl::StatusOr<GraphPage> ReadGraph(MapId map, const GraphPageRequest& request) = 0;
+  virtual absl::StatusOr<std::vector<VersionRecord>> ListVersions(MapId map) = 0;
+  virtual absl::StatusOr<std::vector<ClosureRecord>> ListClosures(MapId map) = 0;
+  // NOT_FOUND names the closure.
+  virtual absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) = 0;
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_STORAGE_MAP_STORE_H_
