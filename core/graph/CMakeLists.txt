@@ -1,1 +1,11 @@
-# owned by the graph work; targets: loopmap_graph
+# Pose graph values and the pure algorithms over them (variance model,
+# Duckett relaxation). Depends only on base/ and core/types.h.
+add_library(loopmap_graph
+  pose_graph_validation.cc
+  relaxation.cc
+  variance_model.cc)
+add_library(loopmap::graph ALIAS loopmap_graph)
+target_link_libraries(loopmap_graph PUBLIC loopmap::base absl::status absl::strings)
+
+loopmap_test(variance_model_test SOURCES variance_model_test.cc LIBS loopmap::graph LABELS unit)
+loopmap_test(relaxation_test SOURCES relaxation_test.cc LIBS loopmap::graph LABELS unit)
