@@ -1,1 +1,22 @@
-# owned by the verification work; targets: loopmap_verification
+# Local features of keyframe images (extract, persist, match) and geometric
+# verification of panoramic loop-closure candidates. OpenCV core is public
+# (ImageFeatures holds a cv::Mat); feature detection and image processing are
+# private.
+add_library(loopmap_verification
+  descriptor_matcher.cc
+  feature_codec.cc
+  image_features.cc
+  panorama_verifier.cc)
+add_library(loopmap::verification ALIAS loopmap_verification)
+target_link_libraries(loopmap_verification
+  PUBLIC loopmap::base opencv_core absl::status absl::statusor absl::strings
+  PRIVATE opencv_features2d opencv_imgproc)
+
+loopmap_test(image_features_test SOURCES image_features_test.cc
+  LIBS loopmap::verification opencv_imgproc LABELS unit)
+loopmap_test(feature_codec_test SOURCES feature_codec_test.cc
+  LIBS loopmap::verification opencv_imgproc LABELS unit)
+loopmap_test(descriptor_matcher_test SOURCES descriptor_matcher_test.cc
+  LIBS loopmap::verification opencv_imgproc opencv_imgcodecs LABELS unit)
+loopmap_test(panorama_verifier_test SOURCES panorama_verifier_test.cc
+  LIBS loopmap::verification opencv_imgproc LABELS unit)
