@@ -1,0 +1,99 @@
+#include "storage/internal/batch_check.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+
+namespace loopmap::storage_internal {
+namespace {
+
+bool HasNaN(const Pose2& pose) {
+  return std::isnan(pose.x) || std::isnan(pose.y) || std::isnan(pose.theta);
+}
+
+bool HasNaN(const GraphEdge& edge) {
+  return HasNaN(edge.T_from_to) || std::isnan(edge.variance) || std::isnan(edge.theta_sigma);
+}
+
+// The name of the first NaN field of `edit`, or empty.
+std::string FirstNaN(const JournaledEdit& item) {
+  const KeyframeEdit& edit = item.edit;
+  if (std::isnan(item.journal.stamp)) return "journal.stamp";
+  if (edit.node.id.valid()) {
+    if (std::isnan(edit.node.stamp)) return "node.stamp";
+    if (HasNaN(edit.node.T_odom_robot)) return "node.T_odom_robot";
+    if (HasNaN(edit.node.T_world_node)) return "node.T_world_node";
+    if (std::isnan(edit.node.variance)) return "node.variance";
+  }
+  if (edit.odometry_edge && HasNaN(*edit.odometry_edge)) return "odometry_edge";
+  if (edit.loop_edge && HasNaN(*edit.loop_edge)) return "loop_edge";
+  for (const PoseUpdate& update : edit.pose_updates) {
+    if (HasNaN(update.T_world_node) || std::isnan(update.variance)) {
+      return absl::StrCat("pose update of node ", update.node.value());
+    }
+  }
+  if (edit.closure) {
+    const ClosureEvidence& evidence = edit.closure->evidence;
+    if (std::isnan(evidence.appearance_score) || std::isnan(evidence.distance_m) ||
+        HasNaN(evidence.T_matched_query)) {
+      return "closure.evidence";
+    }
+  }
+  for (const CandidateAudit& audit : edit.audit) {
+    if (std::isnan(audit.appearance_score) || std::isnan(audit.distance_m) ||
+        std::isnan(audit.variance_m)) {
+      return absl::StrCat("audit of candidate ", audit.candidate.value());
+    }
+  }
+  return {};
+}
+
+std::string FirstMisshapen(const KeyframeEdit& edit) {
+  if (!edit.version.id.valid()) {
+    if (edit.node.id.valid()) return "a node without a version";
+    if (edit.odometry_edge || edit.loop_edge) return "an edge without a version";
+    if (!edit.descriptors.empty()) return "descriptors without a version";
+    if (!edit.pose_updates.empty()) return "pose updates without a version";
+    if (edit.closure) return "a closure without a version";
+  }
+  if (edit.node.id.valid() && !edit.node.created_version.valid()) {
+    return absl::StrCat("node ", edit.node.id.value(), " without a created_version");
+  }
+  for (const DescriptorRecord& descriptor : edit.descriptors) {
+    if (!descriptor.node.valid()) return "a descriptor without a node";
+  }
+  for (const PoseUpdate& update : edit.pose_updates) {
+    if (!update.node.valid()) return "a pose update without a node";
+  }
+  if (edit.closure) {
+    if (!edit.closure->id.valid()) return "a closure without an id";
+    if (!edit.closure->created_version.valid()) {
+      return absl::StrCat("closure ", edit.closure->id.value(), " without a created_version");
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+std::string DescribeItem(MapId map, size_t index, const JournalEntry& journal) {
+  return absl::StrCat("input ", index, " (robot \"", journal.robot_id, "\" seq ", journal.seq,
+                      ") of a commit to map ", map.value());
+}
+
+absl::Status CheckBatch(MapId map, std::span<const JournaledEdit> batch) {
+  if (!map.valid()) return absl::InvalidArgumentError("commit to an invalid map id");
+  for (size_t i = 0; i < batch.size(); ++i) {
+    if (std::string problem = FirstMisshapen(batch[i].edit); !problem.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(DescribeItem(map, i, batch[i].journal), " has ", problem));
+    }
+    if (std::string field = FirstNaN(batch[i]); !field.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(DescribeItem(map, i, batch[i].journal), " has NaN in ", field));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace loopmap::storage_internal

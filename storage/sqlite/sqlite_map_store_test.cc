@@ -1,0 +1,355 @@
+// SQLite-specific behaviour of SqliteMapStore: schema migrations, durability
+// settings, persistence across reopen, and how corrupt or locked files surface.
+#include "storage/sqlite/sqlite_map_store.h"
+
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "storage/sqlite/embedded_migrations.h"
+#include "storage/sqlite/schema_migrator.h"
+#include "storage/sqlite/sqlite_connection.h"
+
+namespace loopmap {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::SizeIs;
+
+// A raw SQLite connection to poke at the file behind the store's back.
+class RawDb {
+ public:
+  explicit RawDb(const std::string& path) {
+    EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK);
+    sqlite3_busy_timeout(db_, 2000);
+  }
+  ~RawDb() { sqlite3_close(db_); }
+  void Exec(const std::string& sql) {
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &error), SQLITE_OK)
+        << sql << ": " << (error ? error : "");
+    sqlite3_free(error);
+  }
+  std::string Text(const std::string& sql) {
+    sqlite3_stmt* stmt = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr), SQLITE_OK) << sql;
+    std::string value = "<no row>";
+    if (sqlite3_step(stmt) == SQLITE_ROW) {
+      const unsigned char* text = sqlite3_column_text(stmt, 0);
+      value = text ? reinterpret_cast<const char*>(text) : "NULL";
+    }
+    sqlite3_finalize(stmt);
+    return value;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
+class SqliteMapStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::path(::testing::TempDir()) /
+           absl::StrCat("sqlite_store_", getpid(), "_",
+                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "map.db").string();
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::unique_ptr<SqliteMapStore> OpenOrDie(SqliteOptions options = {}) {
+    auto store = SqliteMapStore::Open(path_, options);
+    EXPECT_TRUE(store.ok()) << store.status();
+    return store.ok() ? std::move(*store) : nullptr;
+  }
+
+  std::filesystem::path dir_;
+  std::string path_;
+};
+
+GraphEdge OdometryEdge(int64_t from, int64_t to) {
+  GraphEdge edge;
+  edge.from = NodeId(from);
+  edge.to = NodeId(to);
+  return edge;
+}
+
+GraphPageRequest Page(VersionId version, int64_t after_edge = -1) {
+  GraphPageRequest request;
+  request.version = version;
+  request.after_edge = after_edge;
+  return request;
+}
+
+JournaledEdit Keyframe(int64_t n) {
+  JournaledEdit item;
+  item.journal = {"r1", n, 0.1 * n, "in", "ack"};
+  item.edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n};
+  item.edit.node.id = NodeId(n);
+  item.edit.node.robot_id = "r1";
+  item.edit.node.seq = n;
+  item.edit.node.T_world_node = {1.0 * n, 0.0, 0.0};
+  item.edit.node.created_version = VersionId(n);
+  if (n > 0) item.edit.odometry_edge = OdometryEdge(n - 1, n);
+  return item;
+}
+
+ClosureRecord Closure(int64_t id, int64_t query, ClosureState state) {
+  ClosureRecord closure;
+  closure.id = ClosureId(id);
+  closure.query = NodeId(query);
+  closure.matched = NodeId(0);
+  closure.state = state;
+  closure.created_version = VersionId(query);
+  closure.detector = "rank_based/haar";
+  closure.reason = ClosureStateName(state);
+  return closure;
+}
+
+TEST(SqliteMapStoreMemoryTest, MigrationsSetUserVersionOnInMemoryDatabase) {
+  auto store = SqliteMapStore::Open(":memory:", {});
+  ASSERT_TRUE(store.ok()) << store.status();
+  auto db = sqlite_internal::Connection::Open(":memory:", SQLITE_OPEN_READWRITE, 100);
+  ASSERT_TRUE(db.ok());
+  ASSERT_TRUE(sqlite_internal::MigrateSchema(**db, sqlite_internal::EmbeddedMigrations()).ok());
+  auto version = (*db)->QueryInt64("PRAGMA user_version");
+  ASSERT_TRUE(version.ok());
+  EXPECT_EQ(*version, static_cast<int64_t>(sqlite_internal::EmbeddedMigrations().size()));
+  EXPECT_GE(*version, 1);
+  auto tables = (*db)->QueryInt64(
+      "SELECT COUNT(*) FROM sqlite_schema WHERE type = 'table' AND name IN ('maps', 'journal', "
+      "'nodes', 'node_poses', 'edges', 'descriptors', 'closures', 'closure_transitions', "
+      "'candidate_audit', 'map_versions')");
+  ASSERT_TRUE(tables.ok());
+  EXPECT_EQ(*tables, 10);
+}
+
+TEST(SqliteMapStoreMemoryTest, EmbeddedMigrationsAreNumberedFromOne) {
+  auto migrations = sqlite_internal::EmbeddedMigrations();
+  ASSERT_FALSE(migrations.empty());
+  EXPECT_STREQ(migrations[0].name, "0001_initial.sql");
+  EXPECT_THAT(std::string(migrations[0].sql), HasSubstr("CREATE TABLE node_poses"));
+  for (size_t i = 0; i < migrations.size(); ++i) EXPECT_EQ(migrations[i].version, int(i) + 1);
+}
+
+TEST(SqliteMapStoreMemoryTest, FailedMigrationLeavesThePreviousVersion) {
+  auto db = sqlite_internal::Connection::Open(":memory:", SQLITE_OPEN_READWRITE, 100);
+  ASSERT_TRUE(db.ok());
+  const sqlite_internal::Migration migrations[] = {
+      {1, "0001_a.sql", "CREATE TABLE a (x INTEGER);"},
+      {2, "0002_b.sql", "CREATE TABLE b (y INTEGER); CREATE TABLE broken (;"},
+  };
+  absl::Status status = sqlite_internal::MigrateSchema(**db, migrations);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInternal) << status;
+  EXPECT_THAT(status.message(), HasSubstr("0002_b.sql"));
+  EXPECT_EQ(*(*db)->QueryInt64("PRAGMA user_version"), 1);
+  EXPECT_EQ(*(*db)->QueryInt64("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'a'"), 1);
+  EXPECT_EQ(*(*db)->QueryInt64("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'b'"), 0);
+}
+
+TEST(SqliteMapStoreMemoryTest, InvalidOptionsAreRejected) {
+  SqliteOptions options;
+  options.busy_timeout_ms = -1;
+  EXPECT_EQ(SqliteMapStore::Open(":memory:", options).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(SqliteMapStoreTest, NewerSchemaIsRefusedWithFailedPrecondition) {
+  { RawDb(path_).Exec("PRAGMA user_version = 7"); }
+  auto store = SqliteMapStore::Open(path_, {});
+  ASSERT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition) << store.status();
+  EXPECT_THAT(
+      store.status().message(),
+      HasSubstr(absl::StrCat("database schema version 7 is newer than this loopmapd "
+                             "(knows ",
+                             sqlite_internal::EmbeddedMigrations().size(), "); upgrade loopmapd")));
+  EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), "7");  // Untouched.
+}
+
+TEST_F(SqliteMapStoreTest, ReopenedFileKeepsCommittedData) {
+  MapId map;
+  {
+    auto store = OpenOrDie();
+    auto created = store->CreateMap("lab", "{}");
+    ASSERT_TRUE(created.ok());
+    map = created->id;
+    std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
+    ASSERT_TRUE(store->Commit(map, batch).ok());
+  }
+  auto store = OpenOrDie();
+  auto found = store->GetMap("lab");
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_EQ(found->id, map);
+  auto loaded = store->LoadMap(map);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(2));
+  EXPECT_THAT(loaded->nodes, SizeIs(3));
+  EXPECT_THAT(loaded->edges, SizeIs(2));
+  // Edge ids continue after reopen.
+  std::vector<JournaledEdit> next = {Keyframe(3)};
+  ASSERT_TRUE(store->Commit(map, next).ok());
+  auto page = store->ReadGraph(map, Page(VersionId(), 1));
+  ASSERT_TRUE(page.ok());
+  ASSERT_THAT(page->edges, SizeIs(1));
+  EXPECT_EQ(page->edges[0].edge_id, 2);
+}
+
+TEST_F(SqliteMapStoreTest, FileUsesWalAndPassesIntegrityCheck) {
+  auto store = OpenOrDie();
+  auto map = store->CreateMap("lab", "");
+  ASSERT_TRUE(map.ok());
+  std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1)};
+  batch[1].edit.closure = Closure(0, 1, ClosureState::kAccepted);
+  ASSERT_TRUE(store->Commit(map->id, batch).ok());
+  EXPECT_TRUE(store->CheckIntegrity().ok()) << store->CheckIntegrity();
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Text("PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(raw.Text("PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM pragma_foreign_key_check"), "0");
+}
+
+TEST_F(SqliteMapStoreTest, ClosureTransitionsAreRecordedAtCreationAndOnChange) {
+  auto store = OpenOrDie();
+  auto map = store->CreateMap("lab", "");
+  ASSERT_TRUE(map.ok());
+  std::vector<JournaledEdit> first = {Keyframe(0), Keyframe(1)};
+  first[1].edit.closure = Closure(5, 1, ClosureState::kPending);
+  ASSERT_TRUE(store->Commit(map->id, first).ok());
+  std::vector<JournaledEdit> second = {Keyframe(2)};
+  second[0].edit.closure = Closure(5, 1, ClosureState::kAccepted);
+  ASSERT_TRUE(store->Commit(map->id, second).ok());
+
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM closure_transitions WHERE closure_id = 5"), "2");
+  EXPECT_EQ(raw.Text("SELECT IFNULL(from_state, 'NULL') || '>' || to_state || '@' || version || "
+                     "'/' || actor || '/' || at_micros FROM closure_transitions "
+                     "ORDER BY transition_id LIMIT 1"),
+            "NULL>pending@1/rank_based/haar/1");
+  EXPECT_EQ(raw.Text("SELECT from_state || '>' || to_state || '@' || version FROM "
+                     "closure_transitions ORDER BY transition_id DESC LIMIT 1"),
+            "pending>accepted@2");
+}
+
+TEST_F(SqliteMapStoreTest, CorruptClosureRowIsDataLoss) {
+  MapId map;
+  {
+    auto store = OpenOrDie();
+    auto created = store->CreateMap("lab", "");
+    ASSERT_TRUE(created.ok());
+    map = created->id;
+    std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1)};
+    batch[1].edit.closure = Closure(3, 1, ClosureState::kAccepted);
+    ASSERT_TRUE(store->Commit(map, batch).ok());
+  }
+  {
+    RawDb raw(path_);
+    raw.Exec("PRAGMA ignore_check_constraints = ON");
+    raw.Exec("UPDATE closures SET state = 'maybe'");
+  }
+  auto store = OpenOrDie();
+  auto closures = store->ListClosures(map);
+  ASSERT_EQ(closures.status().code(), absl::StatusCode::kDataLoss) << closures.status();
+  EXPECT_THAT(closures.status().message(), HasSubstr("closure 3"));
+  EXPECT_THAT(closures.status().message(), HasSubstr("maybe"));
+  EXPECT_EQ(store->LoadMap(map).status().code(), absl::StatusCode::kDataLoss);
+}
+
+TEST_F(SqliteMapStoreTest, WrongColumnTypeIsDataLoss) {
+  MapId map;
+  {
+    auto store = OpenOrDie();
+    auto created = store->CreateMap("lab", "");
+    ASSERT_TRUE(created.ok());
+    map = created->id;
+    std::vector<JournaledEdit> batch = {Keyframe(0)};
+    ASSERT_TRUE(store->Commit(map, batch).ok());
+  }
+  { RawDb(path_).Exec("UPDATE nodes SET odom_x = 'garbage'"); }
+  auto store = OpenOrDie();
+  auto loaded = store->LoadMap(map);
+  ASSERT_EQ(loaded.status().code(), absl::StatusCode::kDataLoss) << loaded.status();
+  EXPECT_THAT(loaded.status().message(), HasSubstr("node 0"));
+  EXPECT_THAT(loaded.status().message(), HasSubstr("odom_x"));
+}
+
+TEST_F(SqliteMapStoreTest, HeadSkipsAbandonedVersions) {
+  MapId map;
+  {
+    auto store = OpenOrDie();
+    auto created = store->CreateMap("lab", "");
+    ASSERT_TRUE(created.ok());
+    map = created->id;
+    std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
+    ASSERT_TRUE(store->Commit(map, batch).ok());
+  }
+  {
+    RawDb(path_).Exec(
+        "UPDATE map_versions SET state = 'abandoned', abandoned_reason = 'false closure' "
+        "WHERE version = 2");
+  }
+  auto store = OpenOrDie();
+  // A replay re-creates node 2 on a new branch, at version 3.
+  JournaledEdit replayed = Keyframe(2);
+  replayed.journal.seq = 3;
+  replayed.edit.version = {VersionId(3), VersionId(1), "replay", 3};
+  replayed.edit.node.created_version = VersionId(3);
+  replayed.edit.node.T_world_node = {2.5, 0.0, 0.0};
+  ASSERT_TRUE(store->Commit(map, {&replayed, 1}).ok());
+
+  auto loaded = store->LoadMap(map);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(3));
+  ASSERT_THAT(loaded->nodes, SizeIs(3));
+  EXPECT_EQ(loaded->nodes[2].created_version, VersionId(3));
+  EXPECT_EQ(loaded->nodes[2].T_world_node, (Pose2{2.5, 0.0, 0.0}));
+  EXPECT_THAT(loaded->edges, SizeIs(2));  // Edge 0 (v1) and the replayed edge 2 (v3).
+
+  // The abandoned version still reads back as it was.
+  auto old = store->ReadGraph(map, Page(VersionId(2)));
+  ASSERT_TRUE(old.ok()) << old.status();
+  ASSERT_THAT(old->nodes, SizeIs(3));
+  EXPECT_EQ(old->nodes[2].T_world_node, (Pose2{2.0, 0.0, 0.0}));
+}
+
+TEST_F(SqliteMapStoreTest, LockedDatabaseIsUnavailableAndCommitsNothing) {
+  SqliteOptions options;
+  options.busy_timeout_ms = 50;
+  auto store = OpenOrDie(options);
+  auto map = store->CreateMap("lab", "");
+  ASSERT_TRUE(map.ok());
+  RawDb other(path_);
+  other.Exec("BEGIN IMMEDIATE");
+  std::vector<JournaledEdit> batch = {Keyframe(0)};
+  absl::Status status = store->Commit(map->id, batch);
+  EXPECT_EQ(status.code(), absl::StatusCode::kUnavailable) << status;
+  EXPECT_THAT(status.message(), HasSubstr("map 1"));
+  other.Exec("ROLLBACK");
+  auto versions = store->ListVersions(map->id);
+  ASSERT_TRUE(versions.ok());
+  EXPECT_TRUE(versions->empty());
+  EXPECT_TRUE(store->Commit(map->id, batch).ok());
+}
+
+TEST_F(SqliteMapStoreTest, ReadsSeeCommitsImmediately) {
+  auto store = OpenOrDie();
+  auto map = store->CreateMap("lab", "");
+  ASSERT_TRUE(map.ok());
+  for (int n = 0; n < 5; ++n) {
+    std::vector<JournaledEdit> batch = {Keyframe(n)};
+    ASSERT_TRUE(store->Commit(map->id, batch).ok());
+    auto page = store->ReadGraph(map->id, {});
+    ASSERT_TRUE(page.ok());
+    EXPECT_EQ(page->version, VersionId(n));
+    EXPECT_THAT(page->nodes, SizeIs(n + 1));
+  }
+}
+
+}  // namespace
+}  // namespace loopmap
