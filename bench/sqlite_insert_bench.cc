@@ -1,0 +1,181 @@
+// sqlite_insert_bench: how close SqliteMapStore::Commit gets to raw SQLite.
+//
+// Baselines (raw SQLite, WAL, synchronous=FULL, 1 KiB blob rows):
+//   - 100 rows per transaction (what group commit can reach; team measured
+//     ~110k rows/s on this machine),
+//   - 1 row per fsync-ed transaction (~5.7k rows/s here).
+// Then SqliteMapStore::Commit of KeyframeEdits (journal entry, version, node,
+// odometry edge, one 1 KiB descriptor each) at batch sizes 1, 10 and 100 on
+// the same kind of file. Prints one JSON object to stdout.
+//
+// Usage: sqlite_insert_bench [--scale=F] [--synchronous=full|normal]
+//   --scale multiplies the row counts (default 1; 0.1 for a smoke run).
+#include <sqlite3.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "storage/sqlite/sqlite_map_store.h"
+
+namespace loopmap {
+namespace {
+
+constexpr size_t kBlobBytes = 1024;
+
+struct Result {
+  std::string name;
+  int rows_per_txn = 0;
+  int rows = 0;
+  double seconds = 0.0;
+};
+
+std::string ToJson(const Result& r) {
+  return absl::StrFormat(
+      R"({"name": "%s", "rows_per_txn": %d, "rows": %d, "seconds": %.4f, "rows_per_s": %.0f, "txn_per_s": %.0f})",
+      r.name, r.rows_per_txn, r.rows, r.seconds, r.rows / r.seconds,
+      r.rows / r.seconds / r.rows_per_txn);
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Check(bool ok, const std::string& what) {
+  if (!ok) {
+    std::fprintf(stderr, "sqlite_insert_bench: %s\n", what.c_str());
+    std::exit(1);
+  }
+}
+
+void Exec(sqlite3* db, const char* sql) {
+  Check(sqlite3_exec(db, sql, nullptr, nullptr, nullptr) == SQLITE_OK,
+        absl::StrCat(sql, ": ", sqlite3_errmsg(db)));
+}
+
+Result RawInsert(const std::string& path, bool full_sync, int rows_per_txn, int rows) {
+  sqlite3* db = nullptr;
+  Check(sqlite3_open(path.c_str(), &db) == SQLITE_OK, "open " + path);
+  Exec(db, "PRAGMA journal_mode = WAL");
+  Exec(db, full_sync ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
+  Exec(db, "CREATE TABLE IF NOT EXISTS rows (id INTEGER PRIMARY KEY, data BLOB NOT NULL)");
+  sqlite3_stmt* insert = nullptr;
+  Check(sqlite3_prepare_v2(db, "INSERT INTO rows (data) VALUES (?1)", -1, &insert, nullptr) ==
+            SQLITE_OK,
+        "prepare");
+  const std::string blob(kBlobBytes, 'x');
+  const auto start = std::chrono::steady_clock::now();
+  for (int done = 0; done < rows;) {
+    Exec(db, "BEGIN IMMEDIATE");
+    for (int i = 0; i < rows_per_txn && done < rows; ++i, ++done) {
+      sqlite3_bind_blob(insert, 1, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+      Check(sqlite3_step(insert) == SQLITE_DONE, sqlite3_errmsg(db));
+      sqlite3_reset(insert);
+    }
+    Exec(db, "COMMIT");
+  }
+  Result result{"raw_sqlite_1KiB_blob", rows_per_txn, rows, SecondsSince(start)};
+  sqlite3_finalize(insert);
+  sqlite3_close(db);
+  return result;
+}
+
+JournaledEdit Keyframe(int64_t n, const std::string& descriptor) {
+  JournaledEdit item;
+  item.journal = {"r1", n, 0.1 * n, std::string(64, 'i'), std::string(32, 'a')};
+  KeyframeEdit& edit = item.edit;
+  edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n};
+  edit.node.id = NodeId(n);
+  edit.node.robot_id = "r1";
+  edit.node.seq = n;
+  edit.node.stamp = 0.1 * n;
+  edit.node.T_odom_robot = {0.5 * n, 0.0, 0.0};
+  edit.node.T_world_node = {0.5 * n, 0.0, 0.0};
+  edit.node.variance = 0.01 * n;
+  edit.node.created_version = VersionId(n);
+  if (n > 0) {
+    GraphEdge edge;
+    edge.from = NodeId(n - 1);
+    edge.to = NodeId(n);
+    edge.T_from_to = {0.5, 0.0, 0.0};
+    edge.variance = 0.01;
+    edit.odometry_edge = edge;
+  }
+  edit.descriptors.push_back({NodeId(n), "haar", descriptor});
+  return item;
+}
+
+Result StoreCommit(const std::string& path, bool full_sync, int batch_size, int rows) {
+  SqliteOptions options;
+  options.synchronous =
+      full_sync ? SqliteOptions::Synchronous::kFull : SqliteOptions::Synchronous::kNormal;
+  auto store = SqliteMapStore::Open(path, options);
+  Check(store.ok(), std::string(store.status().message()));
+  auto map = (*store)->CreateMap("bench", "");
+  Check(map.ok(), std::string(map.status().message()));
+  const std::string descriptor(kBlobBytes, 'd');
+  // Build every edit first: the timing covers Commit only.
+  std::vector<JournaledEdit> edits;
+  edits.reserve(rows);
+  for (int n = 0; n < rows; ++n) edits.push_back(Keyframe(n, descriptor));
+  const auto start = std::chrono::steady_clock::now();
+  for (int done = 0; done < rows; done += batch_size) {
+    const size_t count = static_cast<size_t>(std::min(batch_size, rows - done));
+    absl::Status status = (*store)->Commit(map->id, std::span(edits).subspan(done, count));
+    Check(status.ok(), std::string(status.message()));
+  }
+  return {"SqliteMapStore_Commit_KeyframeEdit_1KiB_descriptor", batch_size, rows,
+          SecondsSince(start)};
+}
+
+int Main(int argc, char** argv) {
+  double scale = 1.0;
+  bool full_sync = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.rfind("--scale=", 0) == 0) {
+      scale = std::atof(arg.c_str() + 8);
+    } else if (arg == "--synchronous=normal") {
+      full_sync = false;
+    } else if (arg != "--synchronous=full") {
+      std::fprintf(stderr, "usage: %s [--scale=F] [--synchronous=full|normal]\n", argv[0]);
+      return 2;
+    }
+  }
+  auto rows = [&](int n) { return std::max(1, static_cast<int>(n * scale)); };
+
+  char dir_template[] = "/tmp/sqlite_insert_bench.XXXXXX";
+  Check(mkdtemp(dir_template) != nullptr, "mkdtemp");
+  const std::filesystem::path dir(dir_template);
+  int file_number = 0;
+  auto fresh_file = [&] { return (dir / absl::StrCat("db", file_number++, ".sqlite")).string(); };
+
+  std::vector<Result> results;
+  results.push_back(RawInsert(fresh_file(), full_sync, 100, rows(20000)));
+  results.push_back(RawInsert(fresh_file(), full_sync, 1, rows(1000)));
+  results.push_back(StoreCommit(fresh_file(), full_sync, 1, rows(1000)));
+  results.push_back(StoreCommit(fresh_file(), full_sync, 10, rows(5000)));
+  results.push_back(StoreCommit(fresh_file(), full_sync, 100, rows(20000)));
+  std::filesystem::remove_all(dir);
+
+  std::vector<std::string> json;
+  for (const Result& r : results) json.push_back(ToJson(r));
+  std::printf(
+      "{\n  \"benchmark\": \"sqlite_insert\",\n  \"synchronous\": \"%s\",\n  \"blob_bytes\": "
+      "%zu,\n  \"reference_rows_per_s\": {\"raw_100_per_txn\": 110000, \"raw_1_per_txn\": "
+      "5700},\n  \"results\": [\n    %s\n  ]\n}\n",
+      full_sync ? "FULL" : "NORMAL", kBlobBytes, absl::StrJoin(json, ",\n    ").c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) { return loopmap::Main(argc, argv); }
