@@ -1,0 +1,70 @@
+// loopmap_sim_preview [out_dir] [world] [seed]: writes, for eyeballing,
+//   out_dir/world_map.png     walls + ground truth (green) + odometry (red),
+//   out_dir/panorama_NNN.png  panoramas every 10 keyframes (scaled up 3x),
+// and prints the run's summary and the mean render time per panorama as JSON.
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "client/sim/renderer.h"
+#include "client/sim/simulator.h"
+#include "client/sim/world.h"
+#include "client/sim/world_map.h"
+#include "opencv2/imgcodecs.hpp"
+#include "opencv2/imgproc.hpp"
+
+namespace loopmap::sim {
+namespace {
+
+int Run(const std::filesystem::path& out_dir, const SimOptions& options) {
+  absl::StatusOr<World> world = MakeWorld(options.world);
+  if (!world.ok()) return std::fprintf(stderr, "%s\n", world.status().ToString().c_str()), 1;
+  absl::StatusOr<std::vector<SimKeyframe>> keyframes = SimulateTrajectory(options, *world);
+  if (!keyframes.ok()) {
+    return std::fprintf(stderr, "%s\n", keyframes.status().ToString().c_str()), 1;
+  }
+  std::filesystem::create_directories(out_dir);
+  MapTrajectory truth{{}, cv::Scalar(0, 160, 0)}, odom{{}, cv::Scalar(0, 0, 220)};
+  double render_seconds = 0.0;
+  for (const SimKeyframe& k : *keyframes) {
+    truth.poses.push_back(k.T_world_robot);
+    odom.poses.push_back(k.T_odom_robot);
+    const auto start = std::chrono::steady_clock::now();
+    const Panorama panorama = RenderPanorama(*world, k.T_world_robot, options.render);
+    render_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (k.seq % 10 == 0) {
+      cv::Mat big;
+      cv::resize(panorama.image, big, cv::Size(), 3, 3, cv::INTER_NEAREST);
+      cv::imwrite((out_dir / absl::StrFormat("panorama_%03d.png", k.seq)).string(), big);
+    }
+  }
+  cv::imwrite((out_dir / "world_map.png").string(), RenderWorldMap(*world, {truth, odom}));
+  const SimSummary s = Summarize(*keyframes);
+  std::printf(
+      "{\"world\": \"%s\", \"seed\": %llu, \"keyframes\": %d, \"distance_m\": %.2f, "
+      "\"final_odom_error_m\": %.3f, \"final_drift_fraction\": %.4f, \"max_odom_error_m\": %.3f, "
+      "\"final_heading_error_rad\": %.4f, \"render_ms_per_panorama\": %.3f}\n",
+      options.world.c_str(), static_cast<unsigned long long>(options.seed), s.keyframes,
+      s.distance_m, s.final_odom_error_m, s.final_drift_fraction, s.max_odom_error_m,
+      s.final_heading_error_rad, 1e3 * render_seconds / std::max(1, s.keyframes));
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap::sim
+
+int main(int argc, char** argv) {
+  const std::filesystem::path out_dir = argc > 1 ? argv[1] : "/tmp/loopmap_sim_preview";
+  loopmap::sim::SimOptions options;
+  if (argc > 2) options.world = argv[2];
+  if (argc > 3 && !absl::SimpleAtoi(argv[3], &options.seed)) {
+    std::fprintf(stderr, "bad seed \"%s\"\n", argv[3]);
+    return 2;
+  }
+  return loopmap::sim::Run(out_dir, options);
+}
