@@ -24,7 +24,7 @@
 // to (-pi, pi]. Write rejects what Read would reject, so anything written reads
 // back identically (doubles are printed in shortest round-trip form). Errors
 // are INVALID_ARGUMENT naming the file, line and field; NOT_FOUND when a file
-// is missing; UNAVAILABLE/INTERNAL for I/O failures.
+// is missing; UNAVAILABLE for I/O failures.
 //
 // Thread-safety: the functions are reentrant; concurrent writes to the same
 // directory are not coordinated.

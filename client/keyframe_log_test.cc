@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <ostream>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -92,6 +93,7 @@ struct MalformedCase {
   std::string name;
   std::string text;
   std::string expected;  // Substring of the error message.
+  friend void PrintTo(const MalformedCase& c, std::ostream* os) { *os << c.name; }
 };
 
 class MalformedLogTest : public ::testing::TestWithParam<MalformedCase> {};

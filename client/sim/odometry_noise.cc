@@ -14,8 +14,10 @@ double SignedFactor(SimRandom& rng) {
 }  // namespace
 
 OdometryNoiseOptions OdometryNoiseOptions::ForDriftFraction(double drift_fraction) {
-  // Calibrated at drift_fraction = 0.055 on "loop", seed 1..20 (see
-  // simulator_test): these are the per-unit-drift magnitudes.
+  // The defaults are the magnitudes for drift_fraction = 0.055, calibrated on
+  // "loop" over seeds 1..20 (simulator_test prints it): final error median
+  // 5.6 %, range 3.4-7.4 %, seed 1 5.4 %. Drift is dominated by heading error
+  // (~0.6 rad by the end) because the route stays within a 16 x 12 m world.
   const double k = drift_fraction / 0.055;
   OdometryNoiseOptions o;
   o.translation_scale_error *= k;

@@ -1,7 +1,9 @@
 // loopmap_sim_preview [out_dir] [world] [seed]: writes, for eyeballing,
 //   out_dir/world_map.png     walls + ground truth (green) + odometry (red),
 //   out_dir/panorama_NNN.png  panoramas every 10 keyframes (scaled up 3x),
-// and prints the run's summary and the mean render time per panorama as JSON.
+//   out_dir/log/              the full keyframe log (SimulateToKeyframeLog),
+// and prints the run's summary, the mean render time per panorama and the
+// time to write the log as JSON.
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -44,14 +46,20 @@ int Run(const std::filesystem::path& out_dir, const SimOptions& options) {
     }
   }
   cv::imwrite((out_dir / "world_map.png").string(), RenderWorldMap(*world, {truth, odom}));
+  const auto log_start = std::chrono::steady_clock::now();
+  absl::StatusOr<SimSummary> logged = SimulateToKeyframeLog(options, out_dir / "log");
+  const double log_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - log_start).count();
+  if (!logged.ok()) return std::fprintf(stderr, "%s\n", logged.status().ToString().c_str()), 1;
   const SimSummary s = Summarize(*keyframes);
   std::printf(
       "{\"world\": \"%s\", \"seed\": %llu, \"keyframes\": %d, \"distance_m\": %.2f, "
       "\"final_odom_error_m\": %.3f, \"final_drift_fraction\": %.4f, \"max_odom_error_m\": %.3f, "
-      "\"final_heading_error_rad\": %.4f, \"render_ms_per_panorama\": %.3f}\n",
+      "\"final_heading_error_rad\": %.4f, \"render_ms_per_panorama\": %.3f, \"log_write_s\": "
+      "%.3f}\n",
       options.world.c_str(), static_cast<unsigned long long>(options.seed), s.keyframes,
       s.distance_m, s.final_odom_error_m, s.final_drift_fraction, s.max_odom_error_m,
-      s.final_heading_error_rad, 1e3 * render_seconds / std::max(1, s.keyframes));
+      s.final_heading_error_rad, 1e3 * render_seconds / std::max(1, s.keyframes), log_seconds);
   return 0;
 }
 
