@@ -6,7 +6,8 @@
 //   - 1 row per fsync-ed transaction (~5.7k rows/s here).
 // Then SqliteMapStore::Commit of KeyframeEdits (journal entry, version, node,
 // odometry edge, one 1 KiB descriptor each) at batch sizes 1, 10 and 100 on
-// the same kind of file. Prints one JSON object to stdout.
+// the same kind of file, and LoadMap of the 100-batch map (restart cost).
+// Prints one JSON object to stdout.
 //
 // Usage: sqlite_insert_bench [--scale=F] [--synchronous=full|normal]
 //   --scale multiplies the row counts (default 1; 0.1 for a smoke run).
@@ -112,7 +113,10 @@ JournaledEdit Keyframe(int64_t n, const std::string& descriptor) {
   return item;
 }
 
-Result StoreCommit(const std::string& path, bool full_sync, int batch_size, int rows) {
+// Commits `rows` keyframes in batches of `batch_size`; with `load`, also times
+// LoadMap of the result (what a server restart costs).
+std::vector<Result> StoreCommit(const std::string& path, bool full_sync, int batch_size, int rows,
+                                bool load = false) {
   SqliteOptions options;
   options.synchronous =
       full_sync ? SqliteOptions::Synchronous::kFull : SqliteOptions::Synchronous::kNormal;
@@ -131,8 +135,15 @@ Result StoreCommit(const std::string& path, bool full_sync, int batch_size, int 
     absl::Status status = (*store)->Commit(map->id, std::span(edits).subspan(done, count));
     Check(status.ok(), std::string(status.message()));
   }
-  return {"SqliteMapStore_Commit_KeyframeEdit_1KiB_descriptor", batch_size, rows,
-          SecondsSince(start)};
+  std::vector<Result> results = {{"SqliteMapStore_Commit_KeyframeEdit_1KiB_descriptor", batch_size,
+                                  rows, SecondsSince(start)}};
+  if (load) {
+    const auto load_start = std::chrono::steady_clock::now();
+    auto loaded = (*store)->LoadMap(map->id);
+    Check(loaded.ok() && loaded->nodes.size() == static_cast<size_t>(rows), "LoadMap");
+    results.push_back({"SqliteMapStore_LoadMap_nodes", rows, rows, SecondsSince(load_start)});
+  }
+  return results;
 }
 
 int Main(int argc, char** argv) {
@@ -160,9 +171,12 @@ int Main(int argc, char** argv) {
   std::vector<Result> results;
   results.push_back(RawInsert(fresh_file(), full_sync, 100, rows(20000)));
   results.push_back(RawInsert(fresh_file(), full_sync, 1, rows(1000)));
-  results.push_back(StoreCommit(fresh_file(), full_sync, 1, rows(1000)));
-  results.push_back(StoreCommit(fresh_file(), full_sync, 10, rows(5000)));
-  results.push_back(StoreCommit(fresh_file(), full_sync, 100, rows(20000)));
+  for (const auto& [batch, count] :
+       {std::pair(1, 1000), std::pair(10, 5000), std::pair(100, 20000)}) {
+    for (Result& r : StoreCommit(fresh_file(), full_sync, batch, rows(count), batch == 100)) {
+      results.push_back(std::move(r));
+    }
+  }
   std::filesystem::remove_all(dir);
 
   std::vector<std::string> json;

@@ -7,12 +7,13 @@
 namespace loopmap::sqlite_internal {
 namespace {
 
+// clang-format off
 // Visibility of a row stamped `alias.column` under parameters ?1 = map,
 // ?2 = version read, ?3 = include_abandoned.
-#define LM_VISIBLE(alias, column)                                        \
-  alias "." column                                                       \
-        " <= ?2 AND (?3 OR NOT EXISTS (SELECT 1 FROM map_versions AS a " \
-        "WHERE a.map_id = ?1 AND a.version = " alias "." column " AND a.state = 'abandoned'))"
+#define LM_VISIBLE(alias, column)                                            \
+  alias "." column " <= ?2 AND (?3 OR NOT EXISTS ("                          \
+  "SELECT 1 FROM map_versions AS a WHERE a.map_id = ?1 "                     \
+  "AND a.version = " alias "." column " AND a.state = 'abandoned'))"
 
 constexpr char kSelectMaps[] =
     "SELECT map_id, name, created_micros, options FROM maps ORDER BY map_id";
@@ -29,22 +30,28 @@ constexpr char kAnyAbandoned[] =
 // Each visible node with its latest visible pose (walks node_poses' primary
 // key backwards from ?2 and stops at the first visible row).
 constexpr char kSelectNodes[] =
-    "SELECT n.node_id, n.created_version, n.robot_id, n.seq, n.stamp, n.odom_x, n.odom_y, "
-    "n.odom_theta, p.x, p.y, p.theta, p.variance FROM nodes AS n "
-    "LEFT JOIN node_poses AS p ON p.map_id = n.map_id AND p.node_id = n.node_id AND p.version = ("
-    "SELECT q.version FROM node_poses AS q WHERE q.map_id = ?1 AND q.node_id = n.node_id AND " LM_VISIBLE(
-        "q", "version") " ORDER BY q.version DESC LIMIT 1) "
-                        "WHERE n.map_id = ?1 AND n.node_id > ?4 AND " LM_VISIBLE(
-                            "n", "created_version") " ORDER BY n.node_id, n.created_version "
-                                                    "LIMIT ?5";
+    "SELECT n.node_id, n.created_version, n.robot_id, n.seq, n.stamp, "
+    "       n.odom_x, n.odom_y, n.odom_theta, p.x, p.y, p.theta, p.variance "
+    "FROM nodes AS n "
+    "LEFT JOIN node_poses AS p "
+    "  ON p.map_id = n.map_id AND p.node_id = n.node_id AND p.version = ("
+    "    SELECT q.version FROM node_poses AS q "
+    "    WHERE q.map_id = ?1 AND q.node_id = n.node_id AND " LM_VISIBLE("q", "version")
+    "    ORDER BY q.version DESC LIMIT 1) "
+    "WHERE n.map_id = ?1 AND n.node_id > ?4 AND " LM_VISIBLE("n", "created_version")
+    " ORDER BY n.node_id, n.created_version LIMIT ?5";
 constexpr char kSelectEdges[] =
     "SELECT e.edge_id, e.from_node, e.to_node, e.kind, e.x, e.y, e.theta, e.variance, "
-    "e.theta_sigma, e.created_version FROM edges AS e WHERE e.map_id = ?1 AND e.edge_id > ?4 "
-    "AND " LM_VISIBLE("e", "created_version") " ORDER BY e.edge_id LIMIT ?5";
+    "       e.theta_sigma, e.created_version "
+    "FROM edges AS e "
+    "WHERE e.map_id = ?1 AND e.edge_id > ?4 AND " LM_VISIBLE("e", "created_version")
+    " ORDER BY e.edge_id LIMIT ?5";
 constexpr char kSelectDescriptors[] =
-    "SELECT d.node_id, d.kind, d.data FROM descriptors AS d WHERE d.map_id = ?1 AND " LM_VISIBLE(
-        "d", "version") " ORDER BY d.node_id, d.descriptor_id";
+    "SELECT d.node_id, d.kind, d.data FROM descriptors AS d "
+    "WHERE d.map_id = ?1 AND " LM_VISIBLE("d", "version")
+    " ORDER BY d.node_id, d.descriptor_id";
 #undef LM_VISIBLE
+// clang-format on
 
 #define LM_CLOSURE_COLUMNS                                                                      \
   "SELECT closure_id, query_node, matched_node, state, appearance_score, distance_m, matches, " \
