@@ -14,10 +14,10 @@
 //    do not depend on insertion order.
 //
 // Costs (m = 60, measured in bench/haar_query_bench.cc): Add is O(3m)
-// amortised; memory is about 1.1-1.4 kB per node (3m uint32 postings with
-// vector slack, the signature itself for BruteForceQuery, DC means, id) plus a
-// fixed ~2.4 MB of list headers. Nodes cannot be removed: maps only grow, and a
-// rebuilt index (from persisted signatures) replaces an old one.
+// amortised; memory is about 1.2 kB per node at 100k nodes (uint32 postings or
+// bitmap bits, the signature itself for BruteForceQuery, DC means, id, vector
+// growth slack) plus a fixed ~2.8 MB of list headers. Nodes cannot be removed: maps only grow, and
+// a rebuilt index (from persisted signatures) replaces an old one.
 //
 // Thread-safety: const methods (Query, BruteForceQuery, size) are safe to call
 // concurrently with each other. Add needs exclusive access: no other call may
@@ -80,11 +80,19 @@ class HaarIndex {
   // Heap bytes held by the index (capacities, not sizes), for sizing reports.
   size_t MemoryBytes() const;
 
+  // Lists currently stored as bitmaps (see below); for tests and benchmarks.
+  size_t DenseListCount() const { return dense_bits_.size(); }
+
  private:
   static constexpr int kNumLists =
       HaarSignature::kNumChannels * 2 * HaarSignature::kNumCoefficients;
 
   static size_t ListOf(int channel, int32_t signed_index);
+
+  void MakeDense(size_t list);
+  void MakeSparse(size_t dense);
+  // Re-decides every dense list's representation; run as the index doubles.
+  void Rebalance();
 
   template <typename Acc>
   std::vector<ScoredNode> QueryWith(const HaarSignature& query, size_t k,
@@ -104,10 +112,18 @@ class HaarIndex {
   std::vector<int16_t> coefficients_;
   std::vector<uint32_t> coefficient_end_;
 
-  // postings_[ListOf(c, k)]: slots, ascending, of the nodes having signed
-  // coefficient k in channel c. Ascending slots make the accumulation sweep
-  // the score array in address order.
+  // Each (channel, sign, coefficient) list is stored one of two ways. Sparse:
+  // postings_[list] holds the slots, ascending, so the accumulation sweeps the
+  // score array in address order. Dense: once a list holds more than 1/6 of
+  // all nodes (coarse coefficients of one building do), it becomes a bitmap,
+  // dense_bits_[dense_of_list_[list]], bit s of byte s/8 for slot s; a query
+  // then adds its weight to 8 nodes per SIMD step instead of one node per
+  // posting, and the bitmap (1 bit/node) is smaller than the postings (32
+  // bits/posting) it replaces. Every bitmap is 4 * ceil(size()/32) bytes long.
   std::vector<std::vector<uint32_t>> postings_;
+  std::vector<int32_t> dense_of_list_;  // kNumLists entries; -1 = sparse.
+  std::vector<std::vector<uint8_t>> dense_bits_;
+  std::vector<uint32_t> list_of_dense_;  // Inverse of dense_of_list_.
 
   // Only to reject duplicate ids in Add.
   absl::flat_hash_set<NodeId> id_set_;

@@ -84,7 +84,7 @@ HaarIndex BuildIndex(const Corpus& corpus, HaarWeightSet set) {
 }
 
 void ExpectQueriesMatchReference(const Corpus& corpus, const HaarIndex& index, std::mt19937_64& rng,
-                                 int m) {
+                                 int m, int trials = 12) {
   const std::vector<std::function<bool(NodeId)>> filters = {
       [](NodeId) { return true; },
       [](NodeId id) { return id.value() % 2 == 0; },
@@ -92,7 +92,7 @@ void ExpectQueriesMatchReference(const Corpus& corpus, const HaarIndex& index, s
       [](NodeId) { return false; },
   };
   const size_t n = corpus.ids.size();
-  for (int trial = 0; trial < 12; ++trial) {
+  for (int trial = 0; trial < trials; ++trial) {
     // Half the queries are stored signatures (self and duplicate ties), half new.
     const HaarSignature query =
         trial % 2 == 0 ? corpus.signatures[rng() % n] : RandomSignature(rng, m);
@@ -132,6 +132,36 @@ TEST(HaarIndexTest, QueryMatchesBruteForceWhenWeightsOverflowSixteenBits) {
   const HaarIndex index = BuildIndex(corpus, HaarWeightSet::kScanned);
   ASSERT_GT(-HaarBestPossibleScore(corpus.signatures[1], HaarWeightSet::kScanned), 655.35);
   ExpectQueriesMatchReference(corpus, index, rng, 1000);
+}
+
+TEST(HaarIndexTest, QueryMatchesBruteForceWhenPopularListsBecomeBitmaps) {
+  // Image-like skew makes the coarse lists dense once the index reaches 4096
+  // nodes. Then the distribution changes (a different environment: uniformly
+  // spread coefficients), so by 16384 nodes the old dense lists have thinned
+  // out and fall back to sparse.
+  std::mt19937_64 rng(16);
+  Corpus corpus = RandomCorpus(rng, 4096, 60);
+  HaarIndex index = BuildIndex(corpus, HaarWeightSet::kScanned);
+  const size_t dense_at_4096 = index.DenseListCount();
+  EXPECT_GT(dense_at_4096, 10u);
+  ExpectQueriesMatchReference(corpus, index, rng, 60, 3);
+  std::uniform_int_distribution<int32_t> any_index(1, 16383);
+  for (int i = 0; i < 16384 - 4096; ++i) {
+    HaarSignature s;
+    for (auto& coefs : s.coefficients) {
+      std::set<int32_t> used;
+      while (coefs.size() < 60) {
+        const int32_t k = any_index(rng);
+        if (used.insert(k).second) coefs.push_back(rng() % 2 ? k : -k);
+      }
+      std::sort(coefs.begin(), coefs.end());
+    }
+    corpus.ids.push_back(NodeId(1000000 + i));
+    corpus.signatures.push_back(s);
+    index.Add(corpus.ids.back(), s);
+  }
+  EXPECT_LT(index.DenseListCount(), dense_at_4096);
+  ExpectQueriesMatchReference(corpus, index, rng, 60, 3);
 }
 
 TEST(HaarIndexTest, ASelfQueryFindsTheNodeWithTheBestPossibleScore) {
