@@ -11,3 +11,10 @@ loopmap_test(keyframe_log_test
   LABELS unit)
 
 add_subdirectory(sim)
+
+# The C++ client of MapService and the dataset sources that feed it.
+add_library(loopmap_client map_client.cc keyframe_log_source.cc)
+add_library(loopmap::client ALIAS loopmap_client)
+target_link_libraries(loopmap_client
+  PUBLIC loopmap::proto loopmap::keyframe_log absl::status absl::statusor
+  PRIVATE absl::str_format)

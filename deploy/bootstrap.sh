@@ -9,6 +9,7 @@ packages=(
   libsqlite3-dev sqlite3
   libeigen3-dev libopencv-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  nlohmann-json3-dev
 )
 
 missing=()

@@ -1,1 +1,18 @@
+# The gRPC adapter, per-map sessions (single writer) and loopmapd.
+add_library(loopmap_server
+  map_registry.cc
+  map_service.cc
+  map_session.cc
+  ordered_acks.cc
+  proto_convert.cc)
+add_library(loopmap::server ALIAS loopmap_server)
+target_link_libraries(loopmap_server
+  PUBLIC loopmap::engine loopmap::storage loopmap::proto loopmap::base Threads::Threads)
 
+add_executable(loopmapd loopmapd_main.cc)
+target_link_libraries(loopmapd PRIVATE loopmap::server)
+
+loopmap_test(map_session_test
+  SOURCES map_session_test.cc
+  LIBS loopmap::server
+  LABELS unit)

@@ -1,1 +1,19 @@
+# The loopmap CLI.
+find_package(nlohmann_json 3 REQUIRED)
+add_library(loopmap_tools
+  cli_args.cc
+  json_convert.cc
+  map_render.cc
+  read_commands.cc
+  replay_command.cc
+  trajectory_error.cc
+  write_commands.cc)
+add_library(loopmap::tools ALIAS loopmap_tools)
+target_link_libraries(loopmap_tools
+  PUBLIC loopmap::client loopmap::keyframe_log nlohmann_json::nlohmann_json
+  PRIVATE loopmap::sim opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
 
+add_executable(loopmap loopmap_main.cc)
+target_link_libraries(loopmap PRIVATE loopmap::tools)
+
+loopmap_test(cli_args_test SOURCES cli_args_test.cc LIBS loopmap::tools LABELS unit)

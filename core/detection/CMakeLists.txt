@@ -1,1 +1,5 @@
-# owned by the detection work; targets: loopmap_detection
+# Retrieval + decision frameworks that turn a keyframe into closure candidates.
+add_library(loopmap_detection rank_based_detector.cc rank_based_options.cc)
+add_library(loopmap::detection ALIAS loopmap_detection)
+target_link_libraries(loopmap_detection
+  PUBLIC loopmap::appearance loopmap::verification loopmap::graph loopmap::records)

@@ -1,0 +1,120 @@
+#include "client/map_client.h"
+
+#include <thread>
+
+namespace loopmap {
+
+absl::Status FromGrpc(const grpc::Status& status) {
+  if (status.ok()) return absl::OkStatus();
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+MapClient::MapClient(std::shared_ptr<grpc::Channel> channel)
+    : stub_(v1::MapService::NewStub(std::move(channel))) {}
+
+std::unique_ptr<MapClient> MapClient::Connect(const std::string& address) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(64 << 20);
+  args.SetMaxSendMessageSize(64 << 20);
+  return std::make_unique<MapClient>(
+      grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
+}
+
+absl::StatusOr<v1::MapInfo> MapClient::CreateMap(const std::string& name) {
+  grpc::ClientContext context;
+  v1::CreateMapRequest request;
+  request.set_name(name);
+  v1::CreateMapResponse response;
+  grpc::Status status = stub_->CreateMap(&context, request, &response);
+  if (!status.ok()) return FromGrpc(status);
+  return response.map();
+}
+
+absl::StatusOr<std::vector<v1::MapInfo>> MapClient::ListMaps() {
+  grpc::ClientContext context;
+  v1::ListMapsResponse response;
+  grpc::Status status = stub_->ListMaps(&context, {}, &response);
+  if (!status.ok()) return FromGrpc(status);
+  return std::vector<v1::MapInfo>(response.maps().begin(), response.maps().end());
+}
+
+absl::StatusOr<FullGraph> MapClient::GetGraph(const std::string& map, int64_t version,
+                                              int page_size) {
+  grpc::ClientContext context;
+  v1::GetGraphRequest request;
+  request.set_map(map);
+  request.set_version(version);
+  request.set_page_size(page_size);
+  std::unique_ptr<grpc::ClientReader<v1::GraphChunk>> reader = stub_->GetGraph(&context, request);
+  FullGraph graph;
+  v1::GraphChunk chunk;
+  while (reader->Read(&chunk)) {
+    graph.version = chunk.version();
+    for (auto& node : *chunk.mutable_nodes()) graph.nodes.push_back(std::move(node));
+    for (auto& edge : *chunk.mutable_edges()) graph.edges.push_back(std::move(edge));
+  }
+  grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpc(status);
+  return graph;
+}
+
+absl::StatusOr<std::vector<v1::VersionInfo>> MapClient::ListVersions(const std::string& map) {
+  grpc::ClientContext context;
+  v1::ListVersionsRequest request;
+  request.set_map(map);
+  v1::ListVersionsResponse response;
+  grpc::Status status = stub_->ListVersions(&context, request, &response);
+  if (!status.ok()) return FromGrpc(status);
+  return std::vector<v1::VersionInfo>(response.versions().begin(), response.versions().end());
+}
+
+absl::StatusOr<std::vector<v1::Closure>> MapClient::ListClosures(const std::string& map) {
+  grpc::ClientContext context;
+  v1::ListClosuresRequest request;
+  request.set_map(map);
+  v1::ListClosuresResponse response;
+  grpc::Status status = stub_->ListClosures(&context, request, &response);
+  if (!status.ok()) return FromGrpc(status);
+  return std::vector<v1::Closure>(response.closures().begin(), response.closures().end());
+}
+
+absl::StatusOr<v1::GetClosureResponse> MapClient::GetClosure(const std::string& map, int64_t id) {
+  grpc::ClientContext context;
+  v1::GetClosureRequest request;
+  request.set_map(map);
+  request.set_closure_id(id);
+  v1::GetClosureResponse response;
+  grpc::Status status = stub_->GetClosure(&context, request, &response);
+  if (!status.ok()) return FromGrpc(status);
+  return response;
+}
+
+StreamSummary MapClient::StreamKeyframes(
+    const std::function<bool(v1::Keyframe*)>& next,
+    const std::function<void(const v1::KeyframeResult&)>& on_ack) {
+  StreamSummary summary;
+  grpc::ClientContext context;
+  std::shared_ptr<grpc::ClientReaderWriter<v1::Keyframe, v1::KeyframeResult>> stream =
+      stub_->StreamKeyframes(&context);
+  // Keyframes go out on their own thread so acks are read while sending.
+  std::thread sender([&] {
+    v1::Keyframe keyframe;
+    while (next(&keyframe)) {
+      if (!stream->Write(keyframe)) break;  // The stream ended; Finish() says why.
+      ++summary.sent;
+      keyframe.Clear();
+    }
+    stream->WritesDone();
+  });
+  v1::KeyframeResult result;
+  while (stream->Read(&result)) {
+    ++summary.acked;
+    summary.last_acked_seq = result.acked_seq();
+    on_ack(result);
+  }
+  sender.join();
+  summary.status = FromGrpc(stream->Finish());
+  return summary;
+}
+
+}  // namespace loopmap

@@ -1,0 +1,62 @@
+// MapClient: the C++ client of loopmapd's MapService, for robots and tools.
+//
+// Unary calls return StatusOr; StreamKeyframes() pipelines keyframes (the
+// server acks in order) and reports every ack to a callback, so a caller can
+// show progress and knows the last acked sequence number even when the
+// server dies mid-stream.
+// Thread-safety: a MapClient may be used from several threads.
+#ifndef LOOPMAP_CLIENT_MAP_CLIENT_H_
+#define LOOPMAP_CLIENT_MAP_CLIENT_H_
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "grpcpp/grpcpp.h"
+#include "loopmap/v1/map_service.grpc.pb.h"
+
+namespace loopmap {
+
+struct StreamSummary {
+  int64_t sent = 0;
+  int64_t acked = 0;
+  int64_t last_acked_seq = -1;  // -1 if nothing was acked.
+  absl::Status status;          // How the stream ended.
+};
+
+struct FullGraph {
+  int64_t version = 0;
+  std::vector<v1::GraphNode> nodes;
+  std::vector<v1::GraphEdge> edges;
+};
+
+class MapClient {
+ public:
+  explicit MapClient(std::shared_ptr<grpc::Channel> channel);
+  // Connects to "host:port" without TLS.
+  static std::unique_ptr<MapClient> Connect(const std::string& address);
+
+  absl::StatusOr<v1::MapInfo> CreateMap(const std::string& name);
+  absl::StatusOr<std::vector<v1::MapInfo>> ListMaps();
+  absl::StatusOr<FullGraph> GetGraph(const std::string& map, int64_t version = 0,
+                                     int page_size = 0);
+  absl::StatusOr<std::vector<v1::VersionInfo>> ListVersions(const std::string& map);
+  absl::StatusOr<std::vector<v1::Closure>> ListClosures(const std::string& map);
+  absl::StatusOr<v1::GetClosureResponse> GetClosure(const std::string& map, int64_t id);
+
+  // Streams keyframes produced by `next` (which returns false at the end) and
+  // calls `on_ack` for each ack, in order, from the calling thread.
+  StreamSummary StreamKeyframes(const std::function<bool(v1::Keyframe*)>& next,
+                                const std::function<void(const v1::KeyframeResult&)>& on_ack);
+
+ private:
+  std::unique_ptr<v1::MapService::Stub> stub_;
+};
+
+absl::Status FromGrpc(const grpc::Status& status);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CLIENT_MAP_CLIENT_H_

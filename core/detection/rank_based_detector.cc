@@ -1,0 +1,141 @@
+#include "core/detection/rank_based_detector.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+
+namespace loopmap {
+namespace {
+
+CandidateAudit MakeAudit(const DetectionQuery& query, NodeId candidate, double score,
+                         const std::string& thresholds) {
+  CandidateAudit audit;
+  audit.query = query.id;
+  audit.candidate = candidate;
+  audit.appearance_score = score;
+  audit.variance_m = query.variance;
+  audit.thresholds = thresholds;
+  return audit;
+}
+
+void Reject(CandidateAudit& audit, const char* stage, std::string reason) {
+  audit.stage = stage;
+  audit.outcome = "rejected";
+  audit.reason = std::move(reason);
+}
+
+// Position-only constraint: the robot is near the matched node, at the heading
+// the column shift says; the covariance states how little is known about x, y.
+ClosureEvidence PositionOnlyEvidence(const DetectionQuery& query, const CandidateAudit& audit,
+                                     double heading_change, double heading_sigma,
+                                     const RankBasedOptions& options) {
+  ClosureEvidence evidence;
+  evidence.appearance_score = audit.appearance_score;
+  evidence.distance_m = audit.distance_m;
+  evidence.matches = audit.matches;
+  evidence.inliers = audit.inliers;
+  evidence.T_matched_query = {0.0, 0.0, WrapAngle(heading_change)};
+  const double s2 = options.closure_position_sigma_m * options.closure_position_sigma_m;
+  evidence.covariance = {s2, 0, 0, 0, s2, 0, 0, 0, heading_sigma * heading_sigma};
+  evidence.method = query.panoramic ? "position_only+panorama_column_shift" : "position_only";
+  return evidence;
+}
+
+}  // namespace
+
+Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& map,
+                          const RankBasedOptions& options,
+                          const PanoramaVerifierOptions& verifier_options) {
+  Detection detection;
+  if (query.signature == nullptr || map.haar.size() == 0) return detection;
+  const std::string thresholds = options.ThresholdsJson();
+
+  const std::vector<HaarIndex::ScoredNode> ranked =
+      map.haar.Query(*query.signature, static_cast<size_t>(options.top_s), map.eligible);
+
+  struct Survivor {
+    size_t audit_index;
+    double heading_change;
+    double heading_sigma;
+  };
+  std::vector<Survivor> survivors;
+  const double gate_radius =
+      std::max(options.gate_min_radius_m, options.gate_variance_scale * query.variance);
+
+  for (const HaarIndex::ScoredNode& scored : ranked) {
+    CandidateAudit audit = MakeAudit(query, scored.id, scored.score, thresholds);
+    const GraphNode& node = map.graph.nodes[static_cast<size_t>(scored.id.value())];
+    audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
+    if (!(scored.score < options.max_appearance_score)) {
+      Reject(audit, "retrieval",
+             absl::StrFormat("appearance score %.2f >= T_S %.2f", scored.score,
+                             options.max_appearance_score));
+      detection.audit.push_back(std::move(audit));
+      continue;
+    }
+    ++detection.retrieved;
+    if (audit.distance_m > gate_radius) {
+      Reject(audit, "gate",
+             absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m,
+                             gate_radius));
+      detection.audit.push_back(std::move(audit));
+      continue;
+    }
+    const ImageFeatures* candidate_features = map.features(scored.id);
+    if (query.features == nullptr || candidate_features == nullptr) {
+      Reject(audit, "verification", "no image features to verify with");
+      detection.audit.push_back(std::move(audit));
+      continue;
+    }
+    const PanoramaVerification verification =
+        VerifyPanoramaPair(*query.features, *candidate_features, verifier_options);
+    audit.matches = verification.matches;
+    audit.inliers = verification.inliers;
+    if (verification.inliers < options.min_inliers) {
+      Reject(audit, "verification",
+             absl::StrFormat("%d inliers < %d", verification.inliers, options.min_inliers));
+      detection.audit.push_back(std::move(audit));
+      continue;
+    }
+    audit.stage = "selection";
+    audit.outcome = "not_selected";
+    survivors.push_back(
+        {detection.audit.size(),
+         query.panoramic ? verification.heading_change_rad : 0.0,
+         query.panoramic ? std::max(verification.heading_sigma_rad, 1e-3)
+                         : options.non_panoramic_heading_sigma_rad});
+    detection.audit.push_back(std::move(audit));
+  }
+  if (survivors.empty()) return detection;
+
+  const Survivor& best = *std::min_element(
+      survivors.begin(), survivors.end(), [&](const Survivor& a, const Survivor& b) {
+        return detection.audit[a.audit_index].distance_m <
+               detection.audit[b.audit_index].distance_m;
+      });
+  CandidateAudit& chosen = detection.audit[best.audit_index];
+  for (const Survivor& s : survivors) {
+    if (&s != &best) {
+      detection.audit[s.audit_index].reason = absl::StrFormat(
+          "a closer candidate was selected (node %d)", chosen.candidate.value());
+    }
+  }
+  if (!(chosen.distance_m < options.max_selection_distance_m)) {
+    Reject(chosen, "selection",
+           absl::StrFormat("closest candidate at %.2f m >= T_D %.2f m", chosen.distance_m,
+                           options.max_selection_distance_m));
+    return detection;
+  }
+  chosen.outcome = "accepted";
+  chosen.reason = absl::StrFormat("%d inliers, %.2f m from the estimate", chosen.inliers,
+                                  chosen.distance_m);
+  detection.accepted = AcceptedCandidate{
+      chosen.candidate,
+      PositionOnlyEvidence(query, chosen, best.heading_change, best.heading_sigma, options),
+      best.heading_sigma};
+  return detection;
+}
+
+}  // namespace loopmap

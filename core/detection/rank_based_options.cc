@@ -1,0 +1,40 @@
+#include "core/detection/rank_based_options.h"
+
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+
+namespace loopmap {
+
+absl::Status RankBasedOptions::Validate() const {
+  if (top_s < 1) return absl::InvalidArgumentError("rank_based.top_s must be >= 1");
+  if (!std::isfinite(max_appearance_score)) {
+    return absl::InvalidArgumentError("rank_based.max_appearance_score must be finite");
+  }
+  if (!(recent_exclusion_m >= 0)) {
+    return absl::InvalidArgumentError("rank_based.recent_exclusion_m must be >= 0");
+  }
+  if (!(gate_variance_scale > 0) || !(gate_min_radius_m >= 0)) {
+    return absl::InvalidArgumentError(
+        "rank_based.gate_variance_scale must be > 0 and gate_min_radius_m >= 0");
+  }
+  if (min_inliers < 1) return absl::InvalidArgumentError("rank_based.min_inliers must be >= 1");
+  if (!(max_selection_distance_m > 0)) {
+    return absl::InvalidArgumentError("rank_based.max_selection_distance_m must be > 0");
+  }
+  if (!(closure_position_sigma_m > 0) || !(non_panoramic_heading_sigma_rad > 0)) {
+    return absl::InvalidArgumentError("rank_based closure sigmas must be > 0");
+  }
+  return absl::OkStatus();
+}
+
+std::string RankBasedOptions::ThresholdsJson() const {
+  return absl::StrFormat(
+      R"({"top_s":%d,"max_appearance_score":%g,"recent_exclusion_m":%g,)"
+      R"("gate_variance_scale":%g,"gate_min_radius_m":%g,"min_inliers":%d,)"
+      R"("max_selection_distance_m":%g})",
+      top_s, max_appearance_score, recent_exclusion_m, gate_variance_scale, gate_min_radius_m,
+      min_inliers, max_selection_distance_m);
+}
+
+}  // namespace loopmap

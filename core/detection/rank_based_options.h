@@ -1,0 +1,49 @@
+// Options of the rank-based loop-closure framework (Lui & Jarvis §5.1).
+#ifndef LOOPMAP_CORE_DETECTION_RANK_BASED_OPTIONS_H_
+#define LOOPMAP_CORE_DETECTION_RANK_BASED_OPTIONS_H_
+
+#include <string>
+
+#include "absl/status/status.h"
+
+namespace loopmap {
+
+struct RankBasedOptions {
+  // S: how many of the best-ranked nodes are considered. The paper gives no
+  // value; 5 keeps verification (the expensive step) bounded per keyframe.
+  int top_s = 5;
+  // T_S: a candidate's Haar score must be below this (lower is better). The
+  // paper's -200 is unreachable with the published weights and m = 60 (best
+  // possible about -60.8, ALGORITHMS.md §1.6). The default is calibrated on
+  // the simulated panoramas and the RTAB-Map images (see the issue note).
+  double max_appearance_score = -20.0;
+  // Nodes of the same robot within this much travelled distance of the query
+  // are already linked by odometry and trivially similar: excluded.
+  double recent_exclusion_m = 8.0;
+  // The variance gate: a candidate farther from the robot's estimate than
+  // max(gate_min_radius_m, gate_variance_scale * variance) is dropped. The
+  // paper compares the distance against the variance directly (scale 1); the
+  // floor keeps a robot that has barely moved from rejecting everything.
+  double gate_variance_scale = 1.0;
+  double gate_min_radius_m = 1.0;
+  // Correspondence threshold: candidates with fewer geometric inliers are
+  // rejected. The paper's SURF threshold is 20 (20-35 is "uncertain").
+  int min_inliers = 20;
+  // T_D: the selected (closest) candidate is accepted only if its distance to
+  // the robot's estimate is below this. Paper: 1 m.
+  double max_selection_distance_m = 1.0;
+  // 1-sigma position uncertainty of a position-only closure: the robot is
+  // somewhere near the matched node, not on it. Until relative-pose recovery
+  // exists this is what the constraint honestly knows.
+  double closure_position_sigma_m = 0.5;
+  // Heading 1-sigma used when the image is not panoramic (no column shift).
+  double non_panoramic_heading_sigma_rad = 0.5;
+
+  absl::Status Validate() const;
+  // The thresholds as a JSON object, recorded with every audited candidate.
+  std::string ThresholdsJson() const;
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_DETECTION_RANK_BASED_OPTIONS_H_

@@ -1,0 +1,10 @@
+# The engine's write path: validate/prepare a keyframe, compute its edit, apply it.
+add_library(loopmap_engine
+  engine_options.cc
+  keyframe_processor.cc
+  map_state.cc
+  prepare_keyframe.cc)
+add_library(loopmap::engine ALIAS loopmap_engine)
+target_link_libraries(loopmap_engine
+  PUBLIC loopmap::detection loopmap::appearance loopmap::verification loopmap::graph
+         loopmap::records absl::flat_hash_map)

@@ -1,0 +1,18 @@
+#include "core/engine/engine_options.h"
+
+#include "base/status_macros.h"
+
+namespace loopmap {
+
+absl::Status EngineOptions::Validate() const {
+  LM_RETURN_IF_ERROR(haar.Validate());
+  LM_RETURN_IF_ERROR(features.Validate());
+  LM_RETURN_IF_ERROR(verifier.Validate());
+  LM_RETURN_IF_ERROR(detection.Validate());
+  LM_RETURN_IF_ERROR(variance.Validate());
+  LM_RETURN_IF_ERROR(relaxation.Validate());
+  if (!(max_step_m > 0)) return absl::InvalidArgumentError("engine.max_step_m must be > 0");
+  return absl::OkStatus();
+}
+
+}  // namespace loopmap

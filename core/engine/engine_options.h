@@ -1,0 +1,34 @@
+// EngineOptions: every threshold of the keyframe pipeline, typed, with the
+// paper's values as defaults where the paper gives them.
+#ifndef LOOPMAP_CORE_ENGINE_ENGINE_OPTIONS_H_
+#define LOOPMAP_CORE_ENGINE_ENGINE_OPTIONS_H_
+
+#include "absl/status/status.h"
+#include "core/appearance/haar_signature.h"
+#include "core/appearance/image_codec.h"
+#include "core/detection/rank_based_options.h"
+#include "core/graph/relaxation.h"
+#include "core/graph/variance_model.h"
+#include "core/verification/image_features.h"
+#include "core/verification/panorama_verifier.h"
+
+namespace loopmap {
+
+struct EngineOptions {
+  ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
+  HaarOptions haar;                   // m = 60 coefficients, scanned weights.
+  FeatureOptions features;            // ORB, extracted once at insert.
+  PanoramaVerifierOptions verifier;   // Ratio test + column-shift RANSAC.
+  RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
+  VarianceModelOptions variance;      // +6 % of distance travelled.
+  RelaxationOptions relaxation;       // 20 Duckett iterations after a closure.
+  // Odometry jumps longer than this between two keyframes are refused as bad
+  // input: they are a reset or a unit error, not motion.
+  double max_step_m = 100.0;
+
+  absl::Status Validate() const;
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_ENGINE_ENGINE_OPTIONS_H_

@@ -1,0 +1,46 @@
+// KeyframeInput: one keyframe as the engine sees it, independent of the wire
+// format; PreparedKeyframe: the same after validation and feature extraction.
+//
+// Preparation depends only on the input, never on the map, so the server runs
+// it on the receiving thread, in parallel across streams, before the map's
+// single writer sees the keyframe.
+#ifndef LOOPMAP_CORE_ENGINE_KEYFRAME_INPUT_H_
+#define LOOPMAP_CORE_ENGINE_KEYFRAME_INPUT_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/appearance/haar_signature.h"
+#include "core/types.h"
+#include "core/verification/image_features.h"
+
+namespace loopmap {
+
+struct KeyframeInput {
+  std::string map;
+  std::string robot_id;
+  int64_t seq = 0;
+  double stamp = 0.0;
+  Pose2 T_odom_robot;                      // Raw odometry pose.
+  std::vector<double> odometry_covariance;  // Empty or 9 values, row-major.
+  std::string image;                       // Encoded JPEG/PNG, may be empty.
+  bool panoramic = false;
+  std::vector<float> depth;                // Per image column, may be empty.
+  std::vector<float> scan_ranges;          // 2-D laser, may be empty.
+  double scan_angle_min = 0.0;
+  double scan_angle_increment = 0.0;
+  std::vector<double> frontier_headings;
+  std::string raw_descriptor;              // Stored as is.
+};
+
+struct PreparedKeyframe {
+  KeyframeInput input;
+  std::optional<HaarSignature> signature;  // Present iff an image was given.
+  std::optional<ImageFeatures> features;   // Present iff an image was given.
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_ENGINE_KEYFRAME_INPUT_H_

@@ -1,0 +1,189 @@
+#include "core/engine/keyframe_processor.h"
+
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_format.h"
+#include "core/appearance/haar_signature.h"
+#include "core/detection/rank_based_detector.h"
+#include "core/graph/relaxation.h"
+#include "core/graph/variance_model.h"
+#include "core/verification/feature_codec.h"
+
+namespace loopmap {
+namespace {
+
+// Poses that moved by less than this are not rewritten as a new pose row.
+constexpr double kPoseEpsilon = 1e-9;
+
+struct NodePlacement {
+  Pose2 T_world_node;
+  double variance = 0.0;
+  std::optional<GraphEdge> odometry_edge;
+};
+
+absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInput& input,
+                                        NodeId id, const EngineOptions& options) {
+  NodePlacement placement;
+  const RobotTrack* track = state.robot(input.robot_id);
+  if (track == nullptr) return placement;  // First node of this robot: origin, variance 0.
+  if (input.seq <= track->last_seq) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "keyframe %d of robot \"%s\": seq is out of order (last acked %d)", input.seq,
+        input.robot_id, track->last_seq));
+  }
+  const Pose2 T_prev_robot = Between(track->last_T_odom_robot, input.T_odom_robot);
+  const double step = std::hypot(T_prev_robot.x, T_prev_robot.y);
+  if (step > options.max_step_m) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "keyframe %d of robot \"%s\": odometry jumps %.1f m since the previous keyframe "
+        "(limit %.1f m)",
+        input.seq, input.robot_id, step, options.max_step_m));
+  }
+  const GraphNode& previous = state.graph().nodes[static_cast<size_t>(track->last_node.value())];
+  placement.T_world_node = Compose(previous.T_world_node, T_prev_robot);
+  placement.variance = NextNodeVariance(previous.variance, step, options.variance);
+  GraphEdge edge;
+  edge.from = track->last_node;
+  edge.to = id;
+  edge.kind = EdgeKind::kOdometry;
+  edge.T_from_to = T_prev_robot;
+  edge.variance = OdometryEdgeVariance(step, options.variance);
+  // Heading drifts with distance too; the same growth rate in radians per
+  // metre is the simplest statement of that, floored for pure rotations.
+  edge.theta_sigma = std::max(0.01, options.variance.growth_per_metre * step);
+  if (input.odometry_covariance.size() == 9) {
+    edge.variance = std::max(edge.variance, std::sqrt(input.odometry_covariance[0] +
+                                                      input.odometry_covariance[4]));
+    edge.theta_sigma = std::max(0.001, std::sqrt(input.odometry_covariance[8]));
+  }
+  placement.odometry_edge = edge;
+  return placement;
+}
+
+// Runs relaxation over the graph with the edit's node and edges added, and
+// returns every node whose estimate changed.
+std::pair<std::vector<PoseUpdate>, RelaxationSummary> RelaxWithEdit(
+    const MapState& state, const KeyframeEdit& edit, const RelaxationOptions& options) {
+  PoseGraph graph = state.graph();
+  graph.nodes.push_back({edit.node.id, edit.node.T_world_node, edit.node.variance});
+  if (edit.odometry_edge) graph.edges.push_back(*edit.odometry_edge);
+  if (edit.loop_edge) graph.edges.push_back(*edit.loop_edge);
+  const RelaxationSummary summary = Relax(graph, options);
+  std::vector<PoseUpdate> updates;
+  for (size_t i = 0; i < graph.nodes.size(); ++i) {
+    const GraphNode& after = graph.nodes[i];
+    const bool is_new = i + 1 == graph.nodes.size();
+    const Pose2 before = is_new ? edit.node.T_world_node : state.graph().nodes[i].T_world_node;
+    const double before_variance = is_new ? edit.node.variance : state.graph().nodes[i].variance;
+    if (Distance(before, after.T_world_node) > kPoseEpsilon ||
+        std::abs(WrapAngle(before.theta - after.T_world_node.theta)) > kPoseEpsilon ||
+        std::abs(before_variance - after.variance) > kPoseEpsilon) {
+      updates.push_back({after.id, after.T_world_node, after.variance});
+    }
+  }
+  return {std::move(updates), summary};
+}
+
+}  // namespace
+
+absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
+                                                 const PreparedKeyframe& keyframe,
+                                                 const EngineOptions& options,
+                                                 int64_t now_micros) {
+  const KeyframeInput& input = keyframe.input;
+  const NodeId id = state.next_node_id();
+  absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
+  if (!placement.ok()) return placement.status();
+
+  KeyframeEdit edit;
+  edit.version.id = state.next_version();
+  edit.version.parent = state.head();
+  edit.version.created_micros = now_micros;
+  edit.node.id = id;
+  edit.node.robot_id = input.robot_id;
+  edit.node.seq = input.seq;
+  edit.node.stamp = input.stamp;
+  edit.node.T_odom_robot = input.T_odom_robot;
+  edit.node.T_world_node = placement->T_world_node;
+  edit.node.variance = placement->variance;
+  edit.node.created_version = edit.version.id;
+  edit.odometry_edge = placement->odometry_edge;
+
+  if (keyframe.signature) {
+    edit.descriptors.push_back({id, "haar", EncodeHaarSignature(*keyframe.signature)});
+  }
+  if (keyframe.features) {
+    edit.descriptors.push_back({id, "orb", EncodeFeatures(*keyframe.features)});
+  }
+  if (!input.raw_descriptor.empty()) {
+    edit.descriptors.push_back({id, "raw", input.raw_descriptor});
+  }
+  edit.version.cause = absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
+  if (!keyframe.signature) return edit;
+
+  // Recent nodes of the same robot are linked by odometry: excluded by the
+  // distance travelled since them, not by a count.
+  const double travelled_now =
+      state.robot(input.robot_id) == nullptr
+          ? 0.0
+          : state.travelled(state.robot(input.robot_id)->last_node) +
+                std::hypot(placement->odometry_edge->T_from_to.x,
+                           placement->odometry_edge->T_from_to.y);
+  auto eligible = [&](NodeId candidate) {
+    const NodeRecord& record = state.node(candidate);
+    if (record.robot_id != input.robot_id) return true;
+    return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
+  };
+  auto features = [&](NodeId candidate) { return state.features(candidate); };
+  const DetectionQuery query{id,
+                             edit.node.T_world_node,
+                             edit.node.variance,
+                             &*keyframe.signature,
+                             keyframe.features ? &*keyframe.features : nullptr,
+                             input.panoramic};
+  Detection detection = DetectRankBased(query, {state.haar(), state.graph(), features, eligible},
+                                        options.detection, options.verifier);
+  edit.audit = std::move(detection.audit);
+  if (!detection.accepted) return edit;
+
+  const AcceptedCandidate& accepted = *detection.accepted;
+  ClosureRecord closure;
+  closure.id = state.next_closure_id();
+  closure.query = id;
+  closure.matched = accepted.matched;
+  closure.state = ClosureState::kAccepted;
+  closure.evidence = accepted.evidence;
+  closure.created_version = edit.version.id;
+  closure.detector = "rank_based/haar+orb";
+  closure.reason = absl::StrFormat("%d inliers >= %d, %.2f m < T_D %.2f m",
+                                   accepted.evidence.inliers, options.detection.min_inliers,
+                                   accepted.evidence.distance_m,
+                                   options.detection.max_selection_distance_m);
+  for (CandidateAudit& audit : edit.audit) {
+    if (audit.candidate == accepted.matched && audit.outcome == "accepted") audit.closure = closure.id;
+  }
+
+  GraphEdge loop;
+  loop.from = accepted.matched;
+  loop.to = id;
+  loop.kind = EdgeKind::kLoop;
+  loop.T_from_to = accepted.evidence.T_matched_query;
+  loop.variance = options.detection.closure_position_sigma_m;
+  loop.theta_sigma = accepted.heading_sigma_rad;
+  edit.loop_edge = loop;
+  edit.closure = closure;
+
+  // Correct the robot pose by the constraint, then relax the whole graph.
+  const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
+  edit.node.T_world_node = Compose(matched.T_world_node, loop.T_from_to);
+  auto [updates, summary] = RelaxWithEdit(state, edit, options.relaxation);
+  edit.pose_updates = std::move(updates);
+  edit.version.cause += absl::StrFormat(
+      ": closure %d accepted (node %d ~ node %d), relaxed %d iterations, max correction %.2f m",
+      closure.id.value(), id.value(), accepted.matched.value(), summary.iterations,
+      summary.max_correction_m);
+  return edit;
+}
+
+}  // namespace loopmap

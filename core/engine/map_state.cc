@@ -1,0 +1,59 @@
+#include "core/engine/map_state.h"
+
+#include <utility>
+
+namespace loopmap {
+
+MapState::MapState(MapId id, std::string name, HaarWeightSet weight_set)
+    : id_(id), name_(std::move(name)), haar_(weight_set) {}
+
+const ImageFeatures* MapState::features(NodeId id) const {
+  if (!id.valid() || static_cast<size_t>(id.value()) >= features_.size()) return nullptr;
+  return features_[static_cast<size_t>(id.value())].get();
+}
+
+const RobotTrack* MapState::robot(const std::string& robot_id) const {
+  auto it = robots_.find(robot_id);
+  return it == robots_.end() ? nullptr : &it->second;
+}
+
+void MapState::AddNode(const NodeRecord& record, std::optional<HaarSignature> signature,
+                       std::optional<ImageFeatures> features) {
+  RobotTrack& track = robots_[record.robot_id];
+  double travelled = 0.0;
+  if (track.last_node.valid()) {
+    travelled = travelled_[static_cast<size_t>(track.last_node.value())] +
+                Distance(track.last_T_odom_robot, record.T_odom_robot);
+  }
+  track.last_seq = record.seq;
+  track.last_node = record.id;
+  track.last_T_odom_robot = record.T_odom_robot;
+
+  nodes_.push_back(record);
+  travelled_.push_back(travelled);
+  graph_.nodes.push_back({record.id, record.T_world_node, record.variance});
+  features_.push_back(features ? std::make_shared<const ImageFeatures>(*std::move(features))
+                               : nullptr);
+  if (signature) haar_.Add(record.id, *signature);
+}
+
+void MapState::Apply(const KeyframeEdit& edit, std::optional<HaarSignature> signature,
+                     std::optional<ImageFeatures> features) {
+  AddNode(edit.node, std::move(signature), std::move(features));
+  if (edit.odometry_edge) graph_.edges.push_back(*edit.odometry_edge);
+  if (edit.loop_edge) graph_.edges.push_back(*edit.loop_edge);
+  if (edit.closure) closures_.push_back(*edit.closure);
+  for (const PoseUpdate& update : edit.pose_updates) {
+    GraphNode& node = graph_.nodes[static_cast<size_t>(update.node.value())];
+    node.T_world_node = update.T_world_node;
+    node.variance = update.variance;
+  }
+  head_ = edit.version.id;
+}
+
+void MapState::RestoreNode(const NodeRecord& record, std::optional<HaarSignature> signature,
+                           std::optional<ImageFeatures> features) {
+  AddNode(record, std::move(signature), std::move(features));
+}
+
+}  // namespace loopmap

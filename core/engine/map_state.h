@@ -1,0 +1,83 @@
+// MapState: the map's in-memory state as its single writer holds it: the pose
+// graph, node records, appearance index, features and per-robot odometry
+// tracks. It changes only by Apply()ing an edit that has been persisted (or,
+// at start, by Restore*() from storage), so it always equals what the store
+// holds plus the edits of the batch being committed.
+//
+// Thread-safety: none. The owning session serialises all access.
+#ifndef LOOPMAP_CORE_ENGINE_MAP_STATE_H_
+#define LOOPMAP_CORE_ENGINE_MAP_STATE_H_
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "base/strong_id.h"
+#include "core/appearance/haar_index.h"
+#include "core/graph/pose_graph.h"
+#include "core/map_edit.h"
+#include "core/verification/image_features.h"
+
+namespace loopmap {
+
+// Where a robot's odometry chain ends.
+struct RobotTrack {
+  int64_t last_seq = -1;
+  NodeId last_node;
+  Pose2 last_T_odom_robot;
+};
+
+class MapState {
+ public:
+  MapState(MapId id, std::string name, HaarWeightSet weight_set = HaarWeightSet::kScanned);
+
+  MapId id() const { return id_; }
+  const std::string& name() const { return name_; }
+  VersionId head() const { return head_; }
+  const PoseGraph& graph() const { return graph_; }
+  const NodeRecord& node(NodeId id) const { return nodes_[static_cast<size_t>(id.value())]; }
+  size_t node_count() const { return nodes_.size(); }
+  const HaarIndex& haar() const { return haar_; }
+  const ImageFeatures* features(NodeId id) const;
+  // Distance the node's robot had travelled (odometry) when it was created.
+  double travelled(NodeId id) const { return travelled_[static_cast<size_t>(id.value())]; }
+  const RobotTrack* robot(const std::string& robot_id) const;
+  const std::vector<ClosureRecord>& closures() const { return closures_; }
+  NodeId next_node_id() const { return NodeId(static_cast<int64_t>(nodes_.size())); }
+  ClosureId next_closure_id() const { return ClosureId(static_cast<int64_t>(closures_.size()) + 1); }
+  VersionId next_version() const { return VersionId(head_.valid() ? head_.value() + 1 : 1); }
+
+  // Applies a persisted edit. `signature` and `features` are the prepared
+  // keyframe's, moved in so the index need not decode what it just encoded.
+  void Apply(const KeyframeEdit& edit, std::optional<HaarSignature> signature,
+             std::optional<ImageFeatures> features);
+
+  // Rebuilding from storage at start; nodes must come in id order.
+  void RestoreNode(const NodeRecord& record, std::optional<HaarSignature> signature,
+                   std::optional<ImageFeatures> features);
+  void RestoreEdge(const GraphEdge& edge) { graph_.edges.push_back(edge); }
+  void RestoreClosure(const ClosureRecord& closure) { closures_.push_back(closure); }
+  void RestoreHead(VersionId head) { head_ = head; }
+
+ private:
+  void AddNode(const NodeRecord& record, std::optional<HaarSignature> signature,
+               std::optional<ImageFeatures> features);
+
+  MapId id_;
+  std::string name_;
+  VersionId head_;
+  PoseGraph graph_;
+  std::vector<NodeRecord> nodes_;
+  std::vector<double> travelled_;
+  // Shared so copies of features handed to verification stay cheap.
+  std::vector<std::shared_ptr<const ImageFeatures>> features_;
+  HaarIndex haar_;
+  absl::flat_hash_map<std::string, RobotTrack> robots_;
+  std::vector<ClosureRecord> closures_;
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_ENGINE_MAP_STATE_H_

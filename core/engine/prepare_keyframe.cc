@@ -1,0 +1,95 @@
+#include "core/engine/prepare_keyframe.h"
+
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_format.h"
+#include "base/status_macros.h"
+#include "core/appearance/image_codec.h"
+
+namespace loopmap {
+namespace {
+
+std::string Who(const KeyframeInput& input) {
+  return absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
+}
+
+absl::Status FieldError(const KeyframeInput& input, const std::string& what) {
+  return absl::InvalidArgumentError(absl::StrFormat("%s: %s", Who(input), what));
+}
+
+absl::Status CheckFinite(const KeyframeInput& input, const char* field, double value) {
+  if (std::isfinite(value)) return absl::OkStatus();
+  return FieldError(input, absl::StrFormat("%s is %s", field, std::isnan(value) ? "NaN" : "inf"));
+}
+
+}  // namespace
+
+absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptions& options) {
+  if (input.map.empty()) return FieldError(input, "map is empty");
+  if (input.robot_id.empty()) return FieldError(input, "robot_id is empty");
+  if (input.seq < 0) return FieldError(input, "seq is negative");
+  LM_RETURN_IF_ERROR(CheckFinite(input, "stamp", input.stamp));
+  LM_RETURN_IF_ERROR(CheckFinite(input, "odometry.x", input.T_odom_robot.x));
+  LM_RETURN_IF_ERROR(CheckFinite(input, "odometry.y", input.T_odom_robot.y));
+  LM_RETURN_IF_ERROR(CheckFinite(input, "odometry.theta", input.T_odom_robot.theta));
+  if (!input.odometry_covariance.empty()) {
+    if (input.odometry_covariance.size() != 9) {
+      return FieldError(input, absl::StrFormat("odometry_covariance has %d values, want 9",
+                                               input.odometry_covariance.size()));
+    }
+    for (size_t i = 0; i < 9; ++i) {
+      const double c = input.odometry_covariance[i];
+      if (!std::isfinite(c)) {
+        return FieldError(input, absl::StrFormat("odometry_covariance[%d] is not finite", i));
+      }
+      if (i % 4 == 0 && (c < 0 || c > 1e6)) {
+        return FieldError(input, absl::StrFormat(
+                                     "odometry_covariance[%d] = %g is negative or huge", i, c));
+      }
+    }
+  }
+  if (input.image.size() > options.decode.max_bytes) {
+    return FieldError(input, absl::StrFormat("image is %d bytes, over the limit of %d",
+                                             input.image.size(), options.decode.max_bytes));
+  }
+  for (size_t i = 0; i < input.depth.size(); ++i) {
+    if (std::isnan(input.depth[i])) return FieldError(input, absl::StrFormat("depth[%d] is NaN", i));
+  }
+  if (!input.scan_ranges.empty()) {
+    LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_min", input.scan_angle_min));
+    LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_increment", input.scan_angle_increment));
+  }
+  for (size_t i = 0; i < input.frontier_headings.size(); ++i) {
+    if (!std::isfinite(input.frontier_headings[i])) {
+      return FieldError(input, absl::StrFormat("frontier_headings[%d] is not finite", i));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<PreparedKeyframe> PrepareKeyframe(KeyframeInput input,
+                                                 const EngineOptions& options) {
+  LM_RETURN_IF_ERROR(ValidateKeyframeInput(input, options));
+  PreparedKeyframe prepared;
+  if (!input.image.empty() || input.panoramic) {
+    absl::StatusOr<cv::Mat> image = DecodeImage(input.image, options.decode);
+    if (!image.ok()) return FieldError(input, std::string(image.status().message()));
+    if (!input.depth.empty() && static_cast<int>(input.depth.size()) != image->cols) {
+      return FieldError(input, absl::StrFormat("depth has %d values but the image has %d columns",
+                                               input.depth.size(), image->cols));
+    }
+    absl::StatusOr<HaarSignature> signature = ComputeHaarSignature(*image, options.haar);
+    if (!signature.ok()) return FieldError(input, std::string(signature.status().message()));
+    FeatureOptions feature_options = options.features;
+    feature_options.wrap_columns = feature_options.wrap_columns || input.panoramic;
+    absl::StatusOr<ImageFeatures> features = ExtractFeatures(*image, feature_options);
+    if (!features.ok()) return FieldError(input, std::string(features.status().message()));
+    prepared.signature = *std::move(signature);
+    prepared.features = *std::move(features);
+  }
+  prepared.input = std::move(input);
+  return prepared;
+}
+
+}  // namespace loopmap

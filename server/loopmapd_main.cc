@@ -1,0 +1,133 @@
+// loopmapd: the loopmap map server.
+//
+//   loopmapd --db PATH --listen HOST:PORT [--max-batch N] [--sync full|normal]
+//
+// Opens (creating and migrating) the SQLite map database, serves MapService and
+// the standard gRPC health service, and on SIGTERM/SIGINT stops accepting
+// calls, lets in-flight commits finish, and closes the database.
+#include <signal.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "base/clock.h"
+#include "grpcpp/grpcpp.h"
+#include "grpcpp/health_check_service_interface.h"
+#include "server/map_registry.h"
+#include "server/map_service.h"
+#include "storage/sqlite/sqlite_map_store.h"
+
+namespace {
+
+struct Flags {
+  std::string db;
+  std::string listen = "127.0.0.1:50051";
+  int max_batch = 256;
+  std::string sync = "full";
+};
+
+[[noreturn]] void Usage(const std::string& error) {
+  std::fprintf(stderr,
+               "loopmapd: %s\nusage: loopmapd --db PATH --listen HOST:PORT [--max-batch N] "
+               "[--sync full|normal]\n",
+               error.c_str());
+  std::exit(2);
+}
+
+Flags ParseFlags(int argc, char** argv) {
+  Flags flags;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage(arg + " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--db") {
+      flags.db = value();
+    } else if (arg == "--listen") {
+      flags.listen = value();
+    } else if (arg == "--max-batch") {
+      if (!absl::SimpleAtoi(value(), &flags.max_batch) || flags.max_batch < 1) {
+        Usage("--max-batch must be a positive integer");
+      }
+    } else if (arg == "--sync") {
+      flags.sync = value();
+      if (flags.sync != "full" && flags.sync != "normal") Usage("--sync must be full or normal");
+    } else if (arg == "--help" || arg == "-h") {
+      Usage("help");
+    } else {
+      Usage("unknown flag " + arg);
+    }
+  }
+  if (flags.db.empty()) Usage("--db is required");
+  return flags;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Flags flags = ParseFlags(argc, argv);
+
+  // Block the stop signals in every thread gRPC will start; one thread waits
+  // for them synchronously, so shutdown runs in ordinary code, not a handler.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  loopmap::SystemClock clock;
+  loopmap::SqliteOptions store_options;
+  store_options.clock = &clock;
+  store_options.synchronous = flags.sync == "full" ? loopmap::SqliteOptions::Synchronous::kFull
+                                                   : loopmap::SqliteOptions::Synchronous::kNormal;
+  absl::StatusOr<std::unique_ptr<loopmap::SqliteMapStore>> store =
+      loopmap::SqliteMapStore::Open(flags.db, store_options);
+  if (!store.ok()) {
+    std::fprintf(stderr, "loopmapd: cannot open %s: %s\n", flags.db.c_str(),
+                 store.status().ToString().c_str());
+    return 1;
+  }
+
+  loopmap::MapSessionOptions session_options;
+  session_options.max_batch = flags.max_batch;
+  auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
+  loopmap::MapServiceImpl service(registry.get(), {});
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(flags.listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  builder.SetMaxReceiveMessageSize(64 << 20);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    std::fprintf(stderr, "loopmapd: cannot listen on %s\n", flags.listen.c_str());
+    return 1;
+  }
+  const std::string host = flags.listen.substr(0, flags.listen.rfind(':'));
+  std::printf("loopmapd listening on %s:%d db=%s\n", host.c_str(), port, flags.db.c_str());
+  std::fflush(stdout);
+
+  std::thread stopper([&] {
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    std::fprintf(stderr, "loopmapd: signal %d, shutting down\n", signal);
+    server->GetHealthCheckService()->Shutdown();
+    // Calls in flight get a few seconds to finish; their sessions then drain.
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  });
+  server->Wait();
+  stopper.join();
+  registry->CloseAll();  // Every queued keyframe is committed or refused.
+  registry.reset();
+  store->reset();  // Closes the database.
+  std::fprintf(stderr, "loopmapd: stopped cleanly\n");
+  return 0;
+}

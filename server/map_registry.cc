@@ -1,0 +1,36 @@
+#include "server/map_registry.h"
+
+#include <vector>
+
+#include "absl/strings/str_format.h"
+#include "base/status_macros.h"
+
+namespace loopmap {
+
+absl::StatusOr<std::shared_ptr<MapSession>> MapRegistry::Get(const std::string& name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (closed_) return absl::UnavailableError("loopmapd is shutting down");
+  auto it = sessions_.find(name);
+  if (it != sessions_.end()) return it->second;
+  // Opening loads the map; holding the lock meanwhile keeps two streams from
+  // opening the same map twice, at the cost of serialising first opens.
+  LM_ASSIGN_OR_RETURN(MapRecord map, store_->GetMap(name));
+  LM_ASSIGN_OR_RETURN(std::unique_ptr<MapSession> session,
+                      MapSession::Open(store_, map, options_, clock_));
+  std::shared_ptr<MapSession> shared = std::move(session);
+  sessions_.emplace(name, shared);
+  return shared;
+}
+
+void MapRegistry::CloseAll() {
+  std::vector<std::shared_ptr<MapSession>> sessions;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    closed_ = true;
+    for (auto& [name, session] : sessions_) sessions.push_back(session);
+    sessions_.clear();
+  }
+  for (auto& session : sessions) session->Close();
+}
+
+}  // namespace loopmap

@@ -1,0 +1,174 @@
+#include "server/map_service.h"
+
+#include <algorithm>
+#include <thread>
+
+#include "absl/strings/str_format.h"
+#include "core/engine/prepare_keyframe.h"
+#include "server/ordered_acks.h"
+#include "server/proto_convert.h"
+
+namespace loopmap {
+
+grpc::Status ToGrpc(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
+                      std::string(status.message()));
+}
+
+namespace {
+
+v1::MapInfo MakeMapInfo(const MapRecord& map, const MapSummary& summary) {
+  v1::MapInfo info;
+  info.set_name(map.name);
+  info.set_created_micros(map.created_micros);
+  info.set_node_count(summary.node_count);
+  info.set_head_version(summary.head_version);
+  info.set_closure_count(summary.closure_count);
+  return info;
+}
+
+}  // namespace
+
+grpc::Status MapServiceImpl::CreateMap(grpc::ServerContext*, const v1::CreateMapRequest* request,
+                                       v1::CreateMapResponse* response) {
+  if (request->name().empty()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name is empty");
+  }
+  absl::StatusOr<MapRecord> map = registry_->store()->CreateMap(request->name(), "");
+  if (!map.ok()) return ToGrpc(map.status());
+  *response->mutable_map() = MakeMapInfo(*map, {});
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext*, const v1::ListMapsRequest*,
+                                      v1::ListMapsResponse* response) {
+  absl::StatusOr<std::vector<MapRecord>> maps = registry_->store()->ListMaps();
+  if (!maps.ok()) return ToGrpc(maps.status());
+  for (const MapRecord& map : *maps) {
+    absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(map.name);
+    if (!session.ok()) return ToGrpc(session.status());
+    *response->add_maps() = MakeMapInfo(map, (*session)->summary());
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::StreamKeyframes(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::KeyframeResult, v1::Keyframe>* stream) {
+  OrderedAcks acks(options_.max_in_flight_per_stream);
+  grpc::Status final_status = grpc::Status::OK;
+  // Acks are written by their own thread so the reader keeps the writer's
+  // batches full instead of waiting one commit per keyframe.
+  std::thread writer([&] {
+    while (std::optional<OrderedAcks::Result> result = acks.Next()) {
+      if (!result->ok()) {
+        final_status = ToGrpc(result->status());
+        return;
+      }
+      stream->Write(**result);
+    }
+  });
+
+  const EngineOptions& engine_options = registry_->options().engine;
+  v1::Keyframe keyframe;
+  std::shared_ptr<MapSession> session;
+  while (!acks.failed() && stream->Read(&keyframe)) {
+    std::shared_ptr<OrderedAcks::Slot> slot = acks.Reserve();
+    if (slot == nullptr) break;
+    if (session == nullptr || session->map().name != keyframe.map()) {
+      absl::StatusOr<std::shared_ptr<MapSession>> found = registry_->Get(keyframe.map());
+      if (!found.ok()) {
+        acks.Fill(slot, absl::Status(found.status().code(),
+                                     absl::StrFormat("keyframe %d: map: %s", keyframe.seq(),
+                                                     found.status().message())));
+        break;
+      }
+      session = *std::move(found);
+    }
+    std::string input_bytes = keyframe.SerializeAsString();
+    absl::StatusOr<PreparedKeyframe> prepared =
+        PrepareKeyframe(FromProto(keyframe), engine_options);
+    if (!prepared.ok()) {
+      acks.Fill(slot, prepared.status());
+      break;
+    }
+    session->Submit(*std::move(prepared), std::move(input_bytes),
+                    [&acks, slot](OrderedAcks::Result result) { acks.Fill(slot, std::move(result)); });
+  }
+  acks.Finish();
+  writer.join();
+  if (final_status.ok() && context->IsCancelled()) {
+    return grpc::Status(grpc::StatusCode::CANCELLED, "stream cancelled by the client");
+  }
+  return final_status;
+}
+
+grpc::Status MapServiceImpl::GetGraph(grpc::ServerContext*, const v1::GetGraphRequest* request,
+                                      grpc::ServerWriter<v1::GraphChunk>* writer) {
+  if (request->version() < 0) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "version is negative");
+  }
+  if (request->page_size() < 0) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "page_size is negative");
+  }
+  absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
+  if (!map.ok()) return ToGrpc(map.status());
+  GraphPageRequest page_request;
+  page_request.version = request->version() == 0 ? VersionId() : VersionId(request->version());
+  page_request.limit = request->page_size() == 0
+                           ? options_.default_graph_page
+                           : std::min(request->page_size(), options_.max_graph_page);
+  for (;;) {
+    absl::StatusOr<GraphPage> page = registry_->store()->ReadGraph(map->id, page_request);
+    if (!page.ok()) return ToGrpc(page.status());
+    v1::GraphChunk chunk;
+    chunk.set_version(page->version.valid() ? page->version.value() : 0);
+    for (const NodeRecord& node : page->nodes) *chunk.add_nodes() = ToProto(node);
+    for (const StoredEdge& edge : page->edges) *chunk.add_edges() = ToProto(edge.edge);
+    if (!writer->Write(chunk)) {
+      return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
+    }
+    if (!page->more_nodes && !page->more_edges) return grpc::Status::OK;
+    // Pin the version read first so every page shows the same graph.
+    page_request.version = page->version;
+    if (!page->nodes.empty()) page_request.after_node = page->nodes.back().id.value();
+    if (!page->edges.empty()) page_request.after_edge = page->edges.back().edge_id;
+  }
+}
+
+grpc::Status MapServiceImpl::ListVersions(grpc::ServerContext*,
+                                          const v1::ListVersionsRequest* request,
+                                          v1::ListVersionsResponse* response) {
+  absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
+  if (!map.ok()) return ToGrpc(map.status());
+  absl::StatusOr<std::vector<VersionRecord>> versions = registry_->store()->ListVersions(map->id);
+  if (!versions.ok()) return ToGrpc(versions.status());
+  for (const VersionRecord& version : *versions) *response->add_versions() = ToProto(version);
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::ListClosures(grpc::ServerContext*,
+                                          const v1::ListClosuresRequest* request,
+                                          v1::ListClosuresResponse* response) {
+  absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
+  if (!map.ok()) return ToGrpc(map.status());
+  absl::StatusOr<std::vector<ClosureRecord>> closures = registry_->store()->ListClosures(map->id);
+  if (!closures.ok()) return ToGrpc(closures.status());
+  for (const ClosureRecord& closure : *closures) *response->add_closures() = ToProto(closure);
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext*, const v1::GetClosureRequest* request,
+                                        v1::GetClosureResponse* response) {
+  absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
+  if (!map.ok()) return ToGrpc(map.status());
+  absl::StatusOr<ClosureDetail> detail =
+      registry_->store()->GetClosure(map->id, ClosureId(request->closure_id()));
+  if (!detail.ok()) return ToGrpc(detail.status());
+  *response->mutable_closure() = ToProto(detail->closure);
+  for (const CandidateAudit& audit : detail->audit) *response->add_audit() = ToProto(audit);
+  return grpc::Status::OK;
+}
+
+}  // namespace loopmap

@@ -1,0 +1,53 @@
+// MapServiceImpl: the gRPC face of loopmapd. It only translates messages and
+// statuses; ordering, persistence and the engine live in MapSession.
+//
+// Thread-safety: gRPC calls every method from its own threads; all state is in
+// the (thread-safe) registry.
+#ifndef LOOPMAP_SERVER_MAP_SERVICE_H_
+#define LOOPMAP_SERVER_MAP_SERVICE_H_
+
+#include "loopmap/v1/map_service.grpc.pb.h"
+#include "server/map_registry.h"
+
+namespace loopmap {
+
+struct MapServiceOptions {
+  // Keyframes of one stream accepted but not yet acked. Bounds memory per
+  // stream while keeping the writer's batches full.
+  int max_in_flight_per_stream = 1024;
+  int default_graph_page = 1000;
+  int max_graph_page = 10000;
+};
+
+class MapServiceImpl final : public v1::MapService::Service {
+ public:
+  MapServiceImpl(MapRegistry* registry, MapServiceOptions options)
+      : registry_(registry), options_(options) {}
+
+  grpc::Status CreateMap(grpc::ServerContext*, const v1::CreateMapRequest*,
+                         v1::CreateMapResponse*) override;
+  grpc::Status ListMaps(grpc::ServerContext*, const v1::ListMapsRequest*,
+                        v1::ListMapsResponse*) override;
+  grpc::Status StreamKeyframes(
+      grpc::ServerContext*,
+      grpc::ServerReaderWriter<v1::KeyframeResult, v1::Keyframe>* stream) override;
+  grpc::Status GetGraph(grpc::ServerContext*, const v1::GetGraphRequest*,
+                        grpc::ServerWriter<v1::GraphChunk>* writer) override;
+  grpc::Status ListVersions(grpc::ServerContext*, const v1::ListVersionsRequest*,
+                            v1::ListVersionsResponse*) override;
+  grpc::Status ListClosures(grpc::ServerContext*, const v1::ListClosuresRequest*,
+                            v1::ListClosuresResponse*) override;
+  grpc::Status GetClosure(grpc::ServerContext*, const v1::GetClosureRequest*,
+                          v1::GetClosureResponse*) override;
+
+ private:
+  MapRegistry* const registry_;
+  const MapServiceOptions options_;
+};
+
+// absl::Status -> grpc::Status with the same code and message.
+grpc::Status ToGrpc(const absl::Status& status);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_SERVER_MAP_SERVICE_H_

@@ -1,0 +1,112 @@
+// MapSession: the single writer of one map.
+//
+// Keyframes submitted from any number of streams are queued and processed by
+// one writer thread, in submission order: the engine computes each edit from
+// the current state, a batch of edits is persisted in ONE store transaction
+// (group commit), and only then are the acks delivered. A failed commit
+// latches the session: every later keyframe is answered UNAVAILABLE until the
+// map is reopened, because the in-memory state may be ahead of the disk.
+//
+// Thread-safety: Submit() and summary() are safe from any thread; callbacks
+// run on the writer thread, in submission order, and must not block long.
+#ifndef LOOPMAP_SERVER_MAP_SESSION_H_
+#define LOOPMAP_SERVER_MAP_SESSION_H_
+
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/statusor.h"
+#include "base/clock.h"
+#include "core/engine/engine_options.h"
+#include "core/engine/keyframe_input.h"
+#include "core/engine/map_state.h"
+#include "loopmap/v1/map_service.pb.h"
+#include "storage/map_store.h"
+
+namespace loopmap {
+
+struct MapSessionOptions {
+  EngineOptions engine;
+  // Most keyframes persisted per transaction. Larger batches amortise the
+  // fsync (the dominant cost of a durable ack) at the price of ack latency
+  // under load; an idle session commits whatever is queued at once.
+  int max_batch = 256;
+
+  absl::Status Validate() const;
+};
+
+// What readers may know of a session without touching its state.
+struct MapSummary {
+  int64_t node_count = 0;
+  int64_t head_version = 0;
+  int64_t closure_count = 0;
+  bool latched = false;
+};
+
+class MapSession {
+ public:
+  using Done = std::function<void(absl::StatusOr<v1::KeyframeResult>)>;
+
+  // Loads the map's state from the store and starts the writer thread.
+  static absl::StatusOr<std::unique_ptr<MapSession>> Open(MapStore* store, const MapRecord& map,
+                                                          const MapSessionOptions& options,
+                                                          const Clock* clock);
+  ~MapSession();  // Close()s.
+
+  MapSession(const MapSession&) = delete;
+  MapSession& operator=(const MapSession&) = delete;
+
+  // Queues a prepared keyframe. `input_bytes` is journaled as received.
+  // `done` is called exactly once, after the keyframe is durable or refused.
+  void Submit(PreparedKeyframe keyframe, std::string input_bytes, Done done);
+
+  MapSummary summary() const;
+  const MapRecord& map() const { return map_; }
+
+  // Finishes every queued keyframe (commits included), then stops the writer.
+  // Later Submit()s are refused with UNAVAILABLE.
+  void Close();
+
+ private:
+  struct Item {
+    PreparedKeyframe keyframe;
+    std::string input_bytes;
+    Done done;
+  };
+
+  MapSession(MapStore* store, MapRecord map, MapSessionOptions options, const Clock* clock,
+             std::unique_ptr<MapState> state);
+  void Run();
+  void ProcessBatch(std::vector<Item>& items);
+  // The stored ack for a repeated (robot, seq), or the out-of-order error.
+  absl::StatusOr<v1::KeyframeResult> AnswerRepeat(const KeyframeInput& input,
+                                                  const std::vector<JournaledEdit>& batch);
+
+  MapStore* const store_;
+  const MapRecord map_;
+  const MapSessionOptions options_;
+  const Clock* const clock_;
+
+  // Owned by the writer thread alone.
+  std::unique_ptr<MapState> state_;
+  absl::Status latched_;
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Item> queue_ ABSL_GUARDED_BY(mu_);
+  bool closing_ ABSL_GUARDED_BY(mu_) = false;
+  MapSummary summary_ ABSL_GUARDED_BY(mu_);
+  std::thread writer_;
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_SERVER_MAP_SESSION_H_

@@ -1,0 +1,159 @@
+#include "server/map_session.h"
+
+#include <cmath>
+#include <future>
+#include <numbers>
+
+#include "core/engine/prepare_keyframe.h"
+#include "gtest/gtest.h"
+#include "server/testing/test_images.h"
+#include "storage/memory/memory_map_store.h"
+
+namespace loopmap {
+namespace {
+
+class MapSessionTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto map = store_.CreateMap("lab", "");
+    ASSERT_TRUE(map.ok()) << map.status();
+    map_ = *map;
+    Reopen();
+  }
+
+  void Reopen() {
+    session_.reset();
+    auto session = MapSession::Open(&store_, map_, options_, &clock_);
+    ASSERT_TRUE(session.ok()) << session.status();
+    session_ = *std::move(session);
+  }
+
+  KeyframeInput Input(int64_t seq, Pose2 odom, std::string image = "") {
+    KeyframeInput input;
+    input.map = "lab";
+    input.robot_id = "r1";
+    input.seq = seq;
+    input.stamp = static_cast<double>(seq);
+    input.T_odom_robot = odom;
+    input.image = std::move(image);
+    input.panoramic = !input.image.empty();
+    return input;
+  }
+
+  absl::StatusOr<v1::KeyframeResult> Send(KeyframeInput input) {
+    absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options_.engine);
+    if (!prepared.ok()) return prepared.status();
+    std::promise<absl::StatusOr<v1::KeyframeResult>> promise;
+    session_->Submit(*std::move(prepared), "input-bytes",
+                     [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(r); });
+    return promise.get_future().get();
+  }
+
+  MemoryMapStore store_;
+  MapRecord map_;
+  MapSessionOptions options_;
+  FakeClock clock_{1'000'000};
+  std::unique_ptr<MapSession> session_;
+};
+
+TEST_F(MapSessionTest, FirstNodeAtOriginThenOdometryAndVarianceGrow) {
+  auto first = Send(Input(1, {5, 5, 1}));
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(first->node_id(), 0);
+  EXPECT_EQ(first->pose().x(), 0);
+  EXPECT_EQ(first->pose().theta(), 0);
+  EXPECT_EQ(first->variance(), 0);
+  // The robot drives 2 m along its own x axis (odometry heading 1 rad).
+  auto second = Send(Input(2, {5 + 2 * std::cos(1.0), 5 + 2 * std::sin(1.0), 1}));
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_NEAR(second->pose().x(), 2.0, 1e-9);
+  EXPECT_NEAR(second->pose().y(), 0.0, 1e-9);
+  EXPECT_NEAR(second->variance(), 0.12, 1e-9);
+  EXPECT_EQ(second->acked_seq(), 2);
+  EXPECT_GT(second->map_version(), first->map_version());
+}
+
+TEST_F(MapSessionTest, AckedKeyframesAreInTheStoreAndSurviveReopen) {
+  for (int i = 1; i <= 5; ++i) ASSERT_TRUE(Send(Input(i, {double(i), 0, 0})).ok());
+  Reopen();
+  auto loaded = store_.LoadMap(map_.id);
+  ASSERT_TRUE(loaded.ok());
+  EXPECT_EQ(loaded->nodes.size(), 5u);
+  auto next = Send(Input(6, {6, 0, 0}));
+  ASSERT_TRUE(next.ok()) << next.status();
+  EXPECT_EQ(next->node_id(), 5);
+  EXPECT_NEAR(next->pose().x(), 5.0, 1e-9);  // Odometry chain resumed after reopen.
+}
+
+TEST_F(MapSessionTest, DuplicateSeqGetsTheSameAckAndStoresNothing) {
+  auto first = Send(Input(1, {0, 0, 0}));
+  auto second = Send(Input(2, {1, 0, 0}));
+  ASSERT_TRUE(second.ok());
+  auto again = Send(Input(2, {1, 0, 0}));
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_TRUE(again->duplicate());
+  EXPECT_EQ(again->node_id(), second->node_id());
+  EXPECT_EQ(again->map_version(), second->map_version());
+  EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 2u);
+}
+
+TEST_F(MapSessionTest, OutOfOrderSeqIsRefusedAndStoresNothing) {
+  ASSERT_TRUE(Send(Input(5, {0, 0, 0})).ok());
+  ASSERT_TRUE(Send(Input(9, {1, 0, 0})).ok());
+  auto late = Send(Input(7, {2, 0, 0}));
+  ASSERT_FALSE(late.ok());
+  EXPECT_EQ(late.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(late.status().message().find("seq"), std::string::npos) << late.status();
+  EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 2u);
+}
+
+TEST_F(MapSessionTest, FailedCommitLatchesTheMapAndAcksNothing) {
+  ASSERT_TRUE(Send(Input(1, {0, 0, 0})).ok());
+  store_.FailCommitAfter(0);
+  auto failed = Send(Input(2, {1, 0, 0}));
+  ASSERT_FALSE(failed.ok());
+  EXPECT_EQ(failed.status().code(), absl::StatusCode::kUnavailable);
+  store_.ClearCommitFailure();
+  // Still latched: the in-memory state may be ahead of the disk.
+  auto after = Send(Input(3, {2, 0, 0}));
+  EXPECT_EQ(after.status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_TRUE(session_->summary().latched);
+  EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 1u);
+}
+
+// A 4 x 4 m square driven with a slight heading bias; on returning to the
+// start the robot sees the first place again and the loop is closed.
+TEST_F(MapSessionTest, RevisitingAPlaceClosesTheLoopAndRelaxes) {
+  Pose2 truth;
+  Pose2 odom;
+  int64_t seq = 0;
+  std::vector<v1::KeyframeResult> results;
+  for (int step = 0; step <= 16; ++step) {
+    const uint32_t place = static_cast<uint32_t>(step % 16);
+    const int shift = static_cast<int>(std::lround(truth.theta * 320 / (2 * std::numbers::pi)));
+    auto result = Send(Input(++seq, odom, testing::EncodePng(testing::ShiftColumns(
+                                              testing::PlaceImage(place), shift))));
+    ASSERT_TRUE(result.ok()) << result.status();
+    results.push_back(*result);
+    const bool corner = (step + 1) % 4 == 0;
+    const Pose2 motion = {1.0, 0.0, corner ? std::numbers::pi / 2 : 0.0};
+    truth = Compose(truth, motion);
+    odom = Compose(odom, {1.0, 0.0, motion.theta + 0.01});  // 0.01 rad/m bias.
+  }
+  const v1::KeyframeResult& last = results.back();
+  ASSERT_EQ(last.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED)
+      << last.DebugString();
+  EXPECT_EQ(last.closure().matched_node(), 0);
+  // Without the closure, odometry puts the last node about 0.4 m off; after
+  // relaxation it sits near the start.
+  EXPECT_LT(std::hypot(last.pose().x(), last.pose().y()), 0.2);
+  auto closures = store_.ListClosures(map_.id);
+  ASSERT_TRUE(closures.ok());
+  ASSERT_EQ(closures->size(), 1u);
+  auto detail = store_.GetClosure(map_.id, (*closures)[0].id);
+  ASSERT_TRUE(detail.ok());
+  EXPECT_FALSE(detail->audit.empty());
+}
+
+}  // namespace
+}  // namespace loopmap

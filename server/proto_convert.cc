@@ -1,0 +1,140 @@
+#include "server/proto_convert.h"
+
+namespace loopmap {
+
+KeyframeInput FromProto(const v1::Keyframe& keyframe) {
+  KeyframeInput input;
+  input.map = keyframe.map();
+  input.robot_id = keyframe.robot_id();
+  input.seq = keyframe.seq();
+  input.stamp = keyframe.stamp();
+  input.T_odom_robot = {keyframe.odometry().x(), keyframe.odometry().y(),
+                        keyframe.odometry().theta()};
+  input.odometry_covariance.assign(keyframe.odometry_covariance().begin(),
+                                   keyframe.odometry_covariance().end());
+  input.image = keyframe.image();
+  input.panoramic = keyframe.panoramic();
+  input.depth.assign(keyframe.depth().begin(), keyframe.depth().end());
+  if (keyframe.has_scan()) {
+    input.scan_angle_min = keyframe.scan().angle_min();
+    input.scan_angle_increment = keyframe.scan().angle_increment();
+    input.scan_ranges.assign(keyframe.scan().ranges().begin(), keyframe.scan().ranges().end());
+  }
+  input.frontier_headings.assign(keyframe.frontier_headings().begin(),
+                                 keyframe.frontier_headings().end());
+  input.raw_descriptor = keyframe.raw_descriptor();
+  return input;
+}
+
+v1::Pose2D ToProto(const Pose2& pose) {
+  v1::Pose2D out;
+  out.set_x(pose.x);
+  out.set_y(pose.y);
+  out.set_theta(pose.theta);
+  return out;
+}
+
+v1::GraphNode ToProto(const NodeRecord& node) {
+  v1::GraphNode out;
+  out.set_id(node.id.value());
+  out.set_robot_id(node.robot_id);
+  out.set_seq(node.seq);
+  out.set_stamp(node.stamp);
+  *out.mutable_pose() = ToProto(node.T_world_node);
+  out.set_variance(node.variance);
+  out.set_created_version(node.created_version.value());
+  return out;
+}
+
+v1::GraphEdge ToProto(const GraphEdge& edge) {
+  v1::GraphEdge out;
+  out.set_from(edge.from.value());
+  out.set_to(edge.to.value());
+  out.set_kind(edge.kind == EdgeKind::kLoop ? v1::EDGE_KIND_LOOP : v1::EDGE_KIND_ODOMETRY);
+  *out.mutable_measurement() = ToProto(edge.T_from_to);
+  out.set_variance(edge.variance);
+  out.set_theta_sigma(edge.theta_sigma);
+  return out;
+}
+
+v1::Closure ToProto(const ClosureRecord& closure) {
+  v1::Closure out;
+  out.set_id(closure.id.value());
+  out.set_query_node(closure.query.value());
+  out.set_matched_node(closure.matched.value());
+  out.set_state(static_cast<v1::ClosureState>(static_cast<int>(closure.state)));
+  out.set_appearance_score(closure.evidence.appearance_score);
+  out.set_distance_m(closure.evidence.distance_m);
+  out.set_matches(closure.evidence.matches);
+  out.set_inliers(closure.evidence.inliers);
+  *out.mutable_relative_pose() = ToProto(closure.evidence.T_matched_query);
+  for (double c : closure.evidence.covariance) out.add_covariance(c);
+  out.set_method(closure.evidence.method);
+  out.set_detector(closure.detector);
+  out.set_reason(closure.reason);
+  out.set_created_version(closure.created_version.value());
+  return out;
+}
+
+v1::CandidateAuditRecord ToProto(const CandidateAudit& audit) {
+  v1::CandidateAuditRecord out;
+  out.set_query_node(audit.query.value());
+  out.set_candidate_node(audit.candidate.value());
+  out.set_stage(audit.stage);
+  out.set_outcome(audit.outcome);
+  out.set_reason(audit.reason);
+  out.set_appearance_score(audit.appearance_score);
+  out.set_distance_m(audit.distance_m);
+  out.set_variance_m(audit.variance_m);
+  out.set_matches(audit.matches);
+  out.set_inliers(audit.inliers);
+  out.set_thresholds(audit.thresholds);
+  return out;
+}
+
+v1::VersionInfo ToProto(const VersionRecord& version) {
+  v1::VersionInfo out;
+  out.set_version(version.id.value());
+  out.set_parent(version.parent.valid() ? version.parent.value() : 0);
+  out.set_cause(version.cause);
+  out.set_created_micros(version.created_micros);
+  return out;
+}
+
+v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& state) {
+  v1::KeyframeResult result;
+  result.set_acked_seq(edit.node.seq);
+  result.set_node_id(edit.node.id.value());
+  result.set_map_version(edit.version.id.value());
+  const GraphNode& node = state.graph().nodes[static_cast<size_t>(edit.node.id.value())];
+  *result.mutable_pose() = ToProto(node.T_world_node);
+  result.set_variance(node.variance);
+  if (edit.closure) {
+    result.set_loop_outcome(edit.closure->state == ClosureState::kPending
+                                ? v1::LOOP_OUTCOME_CLOSURE_PENDING
+                                : v1::LOOP_OUTCOME_CLOSURE_ACCEPTED);
+    v1::ClosureSummary* summary = result.mutable_closure();
+    summary->set_closure_id(edit.closure->id.value());
+    summary->set_matched_node(edit.closure->matched.value());
+    summary->set_appearance_score(edit.closure->evidence.appearance_score);
+    summary->set_distance_m(edit.closure->evidence.distance_m);
+    summary->set_matches(edit.closure->evidence.matches);
+    summary->set_inliers(edit.closure->evidence.inliers);
+    *summary->mutable_relative_pose() = ToProto(edit.closure->evidence.T_matched_query);
+  } else if (!edit.audit.empty()) {
+    result.set_loop_outcome(v1::LOOP_OUTCOME_CANDIDATES_REJECTED);
+  } else {
+    result.set_loop_outcome(v1::LOOP_OUTCOME_NONE);
+  }
+  for (const CandidateAudit& audit : edit.audit) {
+    if (audit.outcome != "rejected" && audit.outcome != "not_selected") continue;
+    v1::CandidateRejection* rejection = result.add_rejections();
+    rejection->set_candidate_node(audit.candidate.value());
+    rejection->set_stage(audit.stage);
+    rejection->set_reason(audit.reason);
+    rejection->set_appearance_score(audit.appearance_score);
+  }
+  return result;
+}
+
+}  // namespace loopmap

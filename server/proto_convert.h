@@ -1,0 +1,28 @@
+// Translation between the wire messages (loopmap.v1) and loopmap's own
+// records. The only place that knows both; no logic beyond field mapping.
+#ifndef LOOPMAP_SERVER_PROTO_CONVERT_H_
+#define LOOPMAP_SERVER_PROTO_CONVERT_H_
+
+#include "core/engine/keyframe_input.h"
+#include "core/engine/map_state.h"
+#include "core/map_edit.h"
+#include "loopmap/v1/map_service.pb.h"
+#include "storage/map_store.h"
+
+namespace loopmap {
+
+KeyframeInput FromProto(const v1::Keyframe& keyframe);
+
+v1::Pose2D ToProto(const Pose2& pose);
+v1::GraphNode ToProto(const NodeRecord& node);
+v1::GraphEdge ToProto(const GraphEdge& edge);
+v1::Closure ToProto(const ClosureRecord& closure);
+v1::CandidateAuditRecord ToProto(const CandidateAudit& audit);
+v1::VersionInfo ToProto(const VersionRecord& version);
+
+// The ack for a keyframe whose edit has just been applied to `state`.
+v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& state);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_SERVER_PROTO_CONVERT_H_

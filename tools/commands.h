@@ -1,0 +1,25 @@
+// The loopmap CLI's commands. Each returns OK or an error whose message the
+// CLI prints as one line on stderr (exit code 1).
+#ifndef LOOPMAP_TOOLS_COMMANDS_H_
+#define LOOPMAP_TOOLS_COMMANDS_H_
+
+#include "absl/status/status.h"
+#include "client/map_client.h"
+#include "tools/cli_args.h"
+
+namespace loopmap {
+
+absl::Status RunMapCreate(MapClient& client, const CliArgs& args);
+absl::Status RunMapList(MapClient& client, const CliArgs& args);
+absl::Status RunMapRender(MapClient& client, const CliArgs& args);
+absl::Status RunReplay(MapClient& client, const CliArgs& args);
+absl::Status RunGraph(MapClient& client, const CliArgs& args);
+absl::Status RunVersions(MapClient& client, const CliArgs& args);
+absl::Status RunClosures(MapClient& client, const CliArgs& args);
+absl::Status RunClosureShow(MapClient& client, const CliArgs& args);
+// Needs no server.
+absl::Status RunSimulate(const CliArgs& args);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_TOOLS_COMMANDS_H_

@@ -1,0 +1,94 @@
+// loopmap: one CLI for robots, tools and operators.
+//
+//   loopmap [--server ADDR] COMMAND ...
+//
+// Exit code 0 on success; 1 with a one-line message on stderr on failure; 2 on
+// a usage error.
+#include <cstdio>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "client/map_client.h"
+#include "tools/cli_args.h"
+#include "tools/commands.h"
+
+namespace {
+
+constexpr char kUsage[] =
+    "usage: loopmap [--server HOST:PORT] COMMAND\n"
+    "  map create NAME                     create an empty map\n"
+    "  map list [--json]                   maps with node, version and closure counts\n"
+    "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
+    "  replay --map NAME DIR [--robot ID] [--no-panoramic]\n"
+    "                                      stream a keyframe-log directory\n"
+    "  graph --map NAME [--version V] [--json|--g2o]\n"
+    "  versions --map NAME [--json]\n"
+    "  closures --map NAME [--json]\n"
+    "  closure show --map NAME ID [--json]\n"
+    "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n";
+
+int Fail(const absl::Status& status) {
+  std::fprintf(stderr, "loopmap: %s\n", std::string(status.message()).c_str());
+  return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> argv_list(argv + 1, argv + argc);
+  absl::StatusOr<loopmap::CliArgs> parsed =
+      loopmap::CliArgs::Parse(argv_list, {"json", "g2o", "no-panoramic", "help"});
+  if (!parsed.ok()) return Fail(parsed.status());
+  loopmap::CliArgs args = *std::move(parsed);
+  std::vector<std::string> words = args.positional();
+  if (words.empty() || args.has("help")) {
+    std::fputs(kUsage, words.empty() && !args.has("help") ? stderr : stdout);
+    return words.empty() && !args.has("help") ? 2 : 0;
+  }
+  absl::Status known = args.OnlyKnown({"server", "json", "g2o", "map", "version", "out", "gt",
+                                       "robot", "no-panoramic", "world", "seed", "help"});
+  if (!known.ok()) return Fail(known);
+
+  // Commands are one or two words; the rest are their positional arguments.
+  auto rest = [&](size_t n) { return args.Shift(n); };
+  const std::string command = words[0];
+  const std::string sub = words.size() > 1 ? words[1] : "";
+  if (command == "simulate") {
+    const absl::Status status = loopmap::RunSimulate(rest(1));
+    return status.ok() ? 0 : Fail(status);
+  }
+
+  const std::string server = args.get("server").value_or("127.0.0.1:50051");
+  std::unique_ptr<loopmap::MapClient> client = loopmap::MapClient::Connect(server);
+  absl::Status status;
+  if (command == "map" && sub == "create") {
+    status = loopmap::RunMapCreate(*client, rest(2));
+  } else if (command == "map" && sub == "list") {
+    status = loopmap::RunMapList(*client, rest(2));
+  } else if (command == "map" && sub == "render") {
+    status = loopmap::RunMapRender(*client, rest(2));
+  } else if (command == "replay") {
+    status = loopmap::RunReplay(*client, rest(1));
+  } else if (command == "graph") {
+    status = loopmap::RunGraph(*client, rest(1));
+  } else if (command == "versions") {
+    status = loopmap::RunVersions(*client, rest(1));
+  } else if (command == "closures") {
+    status = loopmap::RunClosures(*client, rest(1));
+  } else if (command == "closure" && sub == "show") {
+    status = loopmap::RunClosureShow(*client, rest(2));
+  } else {
+    std::fprintf(stderr, "loopmap: unknown command \"%s\"\n%s", command.c_str(), kUsage);
+    return 2;
+  }
+  if (!status.ok()) {
+    if (status.code() == absl::StatusCode::kUnavailable) {
+      std::fprintf(stderr, "loopmap: server %s: %s\n", server.c_str(),
+                   std::string(status.message()).c_str());
+      return 1;
+    }
+    return Fail(status);
+  }
+  return 0;
+}

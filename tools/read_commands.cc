@@ -1,0 +1,154 @@
+// Read-only commands: map list, graph, versions, closures, closure show.
+#include <cstdio>
+#include <iostream>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "base/status_macros.h"
+#include "tools/commands.h"
+#include "tools/json_convert.h"
+
+namespace loopmap {
+namespace {
+
+void PrintJson(const nlohmann::json& json) { std::cout << json.dump(2) << "\n"; }
+
+// g2o's EDGE_SE2 information from loopmap's translation variance (metres)
+// and heading sigma: isotropic in x, y.
+void PrintG2o(const FullGraph& graph) {
+  for (const v1::GraphNode& node : graph.nodes) {
+    std::printf("VERTEX_SE2 %lld %.9g %.9g %.9g\n", static_cast<long long>(node.id()),
+                node.pose().x(), node.pose().y(), node.pose().theta());
+  }
+  for (const v1::GraphEdge& edge : graph.edges) {
+    const double v = std::max(edge.variance(), 1e-6);
+    const double s = std::max(edge.theta_sigma(), 1e-6);
+    std::printf("EDGE_SE2 %lld %lld %.9g %.9g %.9g %.9g 0 0 %.9g 0 %.9g\n",
+                static_cast<long long>(edge.from()), static_cast<long long>(edge.to()),
+                edge.measurement().x(), edge.measurement().y(), edge.measurement().theta(),
+                1.0 / (v * v), 1.0 / (v * v), 1.0 / (s * s));
+  }
+}
+
+}  // namespace
+
+absl::Status RunMapCreate(MapClient& client, const CliArgs& args) {
+  if (args.positional().size() != 1) return absl::InvalidArgumentError("usage: map create NAME");
+  LM_ASSIGN_OR_RETURN(v1::MapInfo map, client.CreateMap(args.positional()[0]));
+  if (args.has("json")) {
+    PrintJson(ToJson(map));
+  } else {
+    std::printf("created map \"%s\"\n", map.name().c_str());
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunMapList(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::vector<v1::MapInfo> maps, client.ListMaps());
+  if (args.has("json")) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const v1::MapInfo& map : maps) out.push_back(ToJson(map));
+    PrintJson(out);
+    return absl::OkStatus();
+  }
+  std::printf("%-24s %8s %8s %8s\n", "NAME", "NODES", "VERSION", "CLOSURES");
+  for (const v1::MapInfo& map : maps) {
+    std::printf("%-24s %8lld %8lld %8lld\n", map.name().c_str(),
+                static_cast<long long>(map.node_count()),
+                static_cast<long long>(map.head_version()),
+                static_cast<long long>(map.closure_count()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunGraph(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  LM_ASSIGN_OR_RETURN(int64_t version, args.integer("version", 0));
+  LM_ASSIGN_OR_RETURN(FullGraph graph, client.GetGraph(map, version));
+  if (args.has("g2o")) {
+    PrintG2o(graph);
+  } else if (args.has("json")) {
+    nlohmann::json nodes = nlohmann::json::array(), edges = nlohmann::json::array();
+    for (const v1::GraphNode& node : graph.nodes) nodes.push_back(ToJson(node));
+    for (const v1::GraphEdge& edge : graph.edges) edges.push_back(ToJson(edge));
+    PrintJson({{"map", map}, {"version", graph.version}, {"nodes", nodes}, {"edges", edges}});
+  } else {
+    std::printf("map \"%s\" version %lld: %zu nodes, %zu edges\n", map.c_str(),
+                static_cast<long long>(graph.version), graph.nodes.size(), graph.edges.size());
+    for (const v1::GraphNode& node : graph.nodes) {
+      std::printf("node %lld seq %lld  (%.3f, %.3f, %.3f)  variance %.3f\n",
+                  static_cast<long long>(node.id()), static_cast<long long>(node.seq()),
+                  node.pose().x(), node.pose().y(), node.pose().theta(), node.variance());
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunVersions(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  LM_ASSIGN_OR_RETURN(std::vector<v1::VersionInfo> versions, client.ListVersions(map));
+  if (args.has("json")) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const v1::VersionInfo& version : versions) out.push_back(ToJson(version));
+    PrintJson(out);
+    return absl::OkStatus();
+  }
+  for (const v1::VersionInfo& version : versions) {
+    std::printf("%6lld <- %-6lld %s\n", static_cast<long long>(version.version()),
+                static_cast<long long>(version.parent()), version.cause().c_str());
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunClosures(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(map));
+  if (args.has("json")) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const v1::Closure& closure : closures) out.push_back(ToJson(closure));
+    PrintJson(out);
+    return absl::OkStatus();
+  }
+  std::printf("%4s %6s %8s %-9s %9s %7s %7s\n", "ID", "QUERY", "MATCHED", "STATE", "SCORE",
+              "INLIERS", "DIST_M");
+  for (const v1::Closure& closure : closures) {
+    std::printf("%4lld %6lld %8lld %-9s %9.2f %7d %7.2f\n", static_cast<long long>(closure.id()),
+                static_cast<long long>(closure.query_node()),
+                static_cast<long long>(closure.matched_node()), StateName(closure.state()),
+                closure.appearance_score(), closure.inliers(), closure.distance_m());
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunClosureShow(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  int64_t id = 0;
+  if (args.positional().size() != 1 || !absl::SimpleAtoi(args.positional()[0], &id)) {
+    return absl::InvalidArgumentError("usage: closure show --map NAME ID");
+  }
+  LM_ASSIGN_OR_RETURN(v1::GetClosureResponse detail, client.GetClosure(map, id));
+  if (args.has("json")) {
+    nlohmann::json audit = nlohmann::json::array();
+    for (const auto& record : detail.audit()) audit.push_back(ToJson(record));
+    PrintJson({{"closure", ToJson(detail.closure())}, {"audit", audit}});
+    return absl::OkStatus();
+  }
+  const v1::Closure& c = detail.closure();
+  std::printf("closure %lld: node %lld ~ node %lld, %s\n", static_cast<long long>(c.id()),
+              static_cast<long long>(c.query_node()), static_cast<long long>(c.matched_node()),
+              StateName(c.state()));
+  std::printf("  appearance %.2f, %d matches, %d inliers, %.2f m from the estimate\n",
+              c.appearance_score(), c.matches(), c.inliers(), c.distance_m());
+  std::printf("  T_matched_query (%.3f, %.3f, %.3f) by %s\n  %s: %s\n", c.relative_pose().x(),
+              c.relative_pose().y(), c.relative_pose().theta(), c.method().c_str(),
+              c.detector().c_str(), c.reason().c_str());
+  std::printf("  candidates considered for node %lld:\n", static_cast<long long>(c.query_node()));
+  for (const auto& a : detail.audit()) {
+    std::printf("    node %-6lld %-12s %-12s score %8.2f  %s\n",
+                static_cast<long long>(a.candidate_node()), a.stage().c_str(), a.outcome().c_str(),
+                a.appearance_score(), a.reason().c_str());
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace loopmap

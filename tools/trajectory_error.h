@@ -1,0 +1,33 @@
+// Trajectory error of a map against ground truth, and of raw odometry for
+// comparison. Both are expressed in the map's frame (first pose at the origin,
+// heading 0), which is how loopmap anchors a robot's first node, so no
+// alignment is fitted: a fitted alignment would hide the drift being measured.
+#ifndef LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
+#define LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
+
+#include <vector>
+
+#include "client/keyframe_log.h"
+#include "client/map_client.h"
+
+namespace loopmap {
+
+struct TrajectoryError {
+  int compared = 0;            // Nodes with ground truth.
+  double odometry_rmse_m = 0;  // Raw odometry vs truth.
+  double map_rmse_m = 0;       // Map estimate vs truth.
+  double odometry_max_m = 0;
+  double map_max_m = 0;
+};
+
+// Matches nodes to rows by seq. Rows without ground truth are skipped.
+TrajectoryError ComputeTrajectoryError(const std::vector<KeyframeLogRow>& rows,
+                                       const FullGraph& graph);
+
+// Ground truth per node id in the map's frame (empty where unknown).
+std::vector<Pose2> GroundTruthByNode(const std::vector<KeyframeLogRow>& rows,
+                                     const FullGraph& graph);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
