@@ -18,7 +18,7 @@
 // Guarantees: node 0 is bit-for-bit unchanged; every relaxed node's variance is
 // >= min_variance; every heading written back is wrapped to (-pi, pi]; nodes
 // without valid edges are unchanged; a graph whose edges agree exactly with its
-// poses (e.g. pure dead-reckoned odometry, no loops) keeps its poses (variances
+// poses (e.g. pure dead-reckoned odometry, no loops) keeps its poses to rounding (variances
 // still follow the harmonic rule). Deterministic. Cost O(N + E) per sweep.
 //
 // Convergence: with fixed orientation this is Gauss-Seidel on a weighted graph

@@ -27,12 +27,6 @@ constexpr std::array<uint32_t, 256> MakeCrcTable() {
 }
 constexpr std::array<uint32_t, 256> kCrcTable = MakeCrcTable();
 
-uint32_t Crc32(std::string_view data) {
-  uint32_t c = 0xFFFFFFFFu;
-  for (unsigned char byte : data) c = kCrcTable[(c ^ byte) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
-
 void PutU16(std::string& out, uint16_t v) {
   out.push_back(static_cast<char>(v & 0xFF));
   out.push_back(static_cast<char>(v >> 8));
@@ -78,6 +72,12 @@ void ReadDescriptorRow(const unsigned char* in, cv::Mat& descriptors, int row) {
 
 }  // namespace
 
+uint32_t FeatureBlobCrc32(std::string_view bytes) {
+  uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char byte : bytes) c = kCrcTable[(c ^ byte) & 0xFF] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
 std::string EncodeFeatures(const ImageFeatures& features) {
   const int n = static_cast<int>(features.keypoints.size());
   const cv::Mat& d = features.descriptors;
@@ -99,7 +99,7 @@ std::string EncodeFeatures(const ImageFeatures& features) {
     out.push_back(static_cast<char>(static_cast<int8_t>(p.octave)));
   }
   for (int row = 0; row < std::min(n, d.rows); ++row) AppendDescriptorRow(out, d, row);
-  PutU32(out, Crc32(out));
+  PutU32(out, FeatureBlobCrc32(out));
   return out;
 }
 
@@ -115,7 +115,7 @@ absl::StatusOr<ImageFeatures> DecodeFeatures(std::string_view bytes) {
         "feature blob has version ", version, "; this binary reads up to ", kFeatureCodecVersion));
   }
   const std::string_view body = bytes.substr(0, bytes.size() - kCrcBytes);
-  if (Crc32(body) != GetU32(in + body.size())) return Corrupt("checksum mismatch");
+  if (FeatureBlobCrc32(body) != GetU32(in + body.size())) return Corrupt("checksum mismatch");
 
   const uint8_t kind = in[1], depth = in[2], reserved = in[3];
   const uint32_t width = GetU32(in + 4), height = GetU32(in + 8), n = GetU32(in + 12);

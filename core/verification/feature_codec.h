@@ -37,6 +37,10 @@ std::string EncodeFeatures(const ImageFeatures& features);
 
 absl::StatusOr<ImageFeatures> DecodeFeatures(std::string_view bytes);
 
+// The CRC-32 (IEEE 802.3, as zlib's crc32) a blob ends with; exposed so tests
+// and fuzzers can forge well-checksummed blobs.
+uint32_t FeatureBlobCrc32(std::string_view bytes);
+
 }  // namespace loopmap
 
 #endif  // LOOPMAP_CORE_VERIFICATION_FEATURE_CODEC_H_

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <string>
 
 #include "core/verification/testing/synthetic_panorama.h"
@@ -130,6 +131,53 @@ TEST(FeatureCodecTest, WellFormedButInconsistentContentIsDataLoss) {
   wrong_width.descriptors = wrong_width.descriptors.colRange(0, 16).clone();
   EXPECT_EQ(DecodeFeatures(EncodeFeatures(wrong_width)).status().code(),
             absl::StatusCode::kDataLoss);
+}
+
+// A reference CRC-32 (IEEE), bitwise, to forge blobs with a valid checksum.
+uint32_t ReferenceCrc32(std::string_view data) {
+  uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char byte : data) {
+    c ^= byte;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+  }
+  return c ^ 0xFFFFFFFFu;
+}
+
+std::string WithChecksum(std::string body) {
+  const uint32_t crc = ReferenceCrc32(body);
+  for (int shift = 0; shift < 32; shift += 8) body.push_back(static_cast<char>(crc >> shift));
+  return body;
+}
+
+TEST(FeatureCodecTest, ChecksumIsStandardCrc32) {
+  const std::string blob = EncodeFeatures(Extract(DescriptorKind::kOrb));
+  EXPECT_EQ(WithChecksum(blob.substr(0, blob.size() - 4)), blob);
+}
+
+TEST(FeatureCodecTest, ForgedHeadersWithValidChecksumAreRejected) {
+  // Random header fields behind a correct checksum: sizes that claim more data
+  // than present must be rejected before anything is allocated.
+  const std::string blob = EncodeFeatures(Extract(DescriptorKind::kOrb));
+  const std::string body = blob.substr(0, blob.size() - 4);
+  std::mt19937 rng(99);
+  int accepted = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::string forged = body;
+    const int fields = 1 + static_cast<int>(rng() % 3);
+    for (int f = 0; f < fields; ++f) forged[1 + rng() % 17] = static_cast<char>(rng());
+    const absl::StatusOr<ImageFeatures> decoded = DecodeFeatures(WithChecksum(forged));
+    if (decoded.ok()) {
+      ++accepted;  // Possible (e.g. a larger image size); must then be valid.
+      EXPECT_TRUE(ValidateImageFeatures(*decoded).ok());
+    } else {
+      EXPECT_EQ(decoded.status().code(), absl::StatusCode::kDataLoss) << decoded.status();
+    }
+  }
+  EXPECT_LT(accepted, 400);
+  // A count of 2^32 - 1 features.
+  std::string huge = body;
+  for (int i = 12; i < 16; ++i) huge[i] = '\xff';
+  EXPECT_EQ(DecodeFeatures(WithChecksum(huge)).status().code(), absl::StatusCode::kDataLoss);
 }
 
 }  // namespace

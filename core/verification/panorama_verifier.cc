@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numbers>
 #include <random>
-#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "core/panorama.h"
@@ -34,7 +33,6 @@ double Median(std::vector<double> values) {
 struct Consensus {
   std::vector<int> votes;         // Indices into the vote list.
   std::vector<double> residuals;  // Wrapped vote - centre, same order.
-  double cost = 0.0;              // Sum of |residual|, to break count ties.
 };
 
 Consensus Gather(const std::vector<Vote>& votes, double centre, double tolerance) {
@@ -44,25 +42,52 @@ Consensus Gather(const std::vector<Vote>& votes, double centre, double tolerance
     if (std::abs(r) <= tolerance) {
       consensus.votes.push_back(i);
       consensus.residuals.push_back(r);
-      consensus.cost += std::abs(r);
     }
   }
   return consensus;
 }
 
-bool Better(const Consensus& a, const Consensus& b) {
-  if (a.votes.size() != b.votes.size()) return a.votes.size() > b.votes.size();
-  return a.cost < b.cost;
+// Inlier count and summed |residual| of a centre, without collecting them.
+struct Score {
+  int count = 0;
+  double cost = 0.0;
+
+  bool BetterThan(const Score& other) const {
+    if (count != other.count) return count > other.count;
+    return cost < other.cost;
+  }
+};
+
+// a - b for a, b in (-pi, pi], wrapped: cheaper than WrapAngle in the
+// O(matches^2) hypothesis loop.
+double AngleDifference(double a, double b) {
+  double d = a - b;
+  if (d > std::numbers::pi) d -= 2.0 * std::numbers::pi;
+  if (d <= -std::numbers::pi) d += 2.0 * std::numbers::pi;
+  return d;
 }
 
-// The shift hypothesis with the largest consensus among 1-point hypotheses.
+Score ScoreCentre(const std::vector<Vote>& votes, double centre, double tolerance) {
+  Score score;
+  for (const Vote& vote : votes) {
+    const double r = std::abs(AngleDifference(vote.heading, centre));
+    if (r <= tolerance) {
+      ++score.count;
+      score.cost += r;
+    }
+  }
+  return score;
+}
+
+// The shift hypothesis with the largest consensus among 1-point hypotheses
+// (ties: smallest summed residual, then earliest tried).
 double BestHypothesis(const std::vector<Vote>& votes, const PanoramaVerifierOptions& options) {
-  Consensus best;
+  Score best;
   double best_centre = votes.front().heading;
   auto consider = [&](double centre) {
-    Consensus c = Gather(votes, centre, options.heading_tolerance_rad);
-    if (Better(c, best)) {
-      best = std::move(c);
+    const Score score = ScoreCentre(votes, centre, options.heading_tolerance_rad);
+    if (score.BetterThan(best)) {
+      best = score;
       best_centre = centre;
     }
   };
