@@ -13,11 +13,14 @@
 //  - Results are ordered by ascending score, ties by ascending NodeId, so they
 //    do not depend on insertion order.
 //
-// Costs (m = 60, measured in bench/haar_query_bench.cc): Add is O(3m)
-// amortised; memory is about 1.2 kB per node at 100k nodes (uint32 postings or
-// bitmap bits, the signature itself for BruteForceQuery, DC means, id, vector
-// growth slack) plus a fixed ~2.8 MB of list headers. Nodes cannot be removed: maps only grow, and
-// a rebuilt index (from persisted signatures) replaces an old one.
+// Costs (m = 60, measured by bench/haar_query_bench.cc on a 2-core Xeon,
+// SSE2 build): a query takes ~0.1 ms at 10k nodes and ~1.2-1.5 ms at 100k
+// (brute force: ~17 ms and ~165-190 ms). Add is O(3m) amortised. Memory is
+// ~1.2-1.4 kB per node at 10k-100k nodes (uint32 postings or bitmap bits,
+// the int16 signature kept for BruteForceQuery, DC means, id, duplicate-id
+// set, vector growth slack) plus a fixed ~2.8 MB of list headers. Nodes
+// cannot be removed: maps only grow, and a rebuilt index (from persisted
+// signatures) replaces an old one.
 //
 // Thread-safety: const methods (Query, BruteForceQuery, size) are safe to call
 // concurrently with each other. Add needs exclusive access: no other call may
