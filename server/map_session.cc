@@ -171,15 +171,16 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
       depends_on_commit.push_back(i);
       continue;
     }
-    absl::StatusOr<KeyframeEdit> edit =
+    absl::StatusOr<ComputedEdit> computed =
         ComputeKeyframeEdit(*state_, keyframe, options_.engine, clock_->NowMicros());
-    if (!edit.ok()) {
-      results.push_back(edit.status());
+    if (!computed.ok()) {
+      results.push_back(computed.status());
       continue;
     }
+    KeyframeEdit* edit = &computed->edit;
     // Applied before the commit so the next keyframe of the batch sees it;
     // nothing is acked or published until the commit succeeds.
-    state_->Apply(*edit, std::move(keyframe.signature), std::move(keyframe.features));
+    state_->Apply(*edit, std::move(computed->signature), std::move(keyframe.features));
     v1::KeyframeResult result = MakeKeyframeResult(*edit, *state_);
     JournaledEdit journaled;
     journaled.journal = {input.robot_id, input.seq, input.stamp, std::move(items[i].input_bytes),

@@ -6,7 +6,9 @@ namespace loopmap {
 
 absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(haar.Validate());
-  LM_RETURN_IF_ERROR(features.Validate());
+  LM_RETURN_IF_ERROR(decode.Validate());
+  LM_RETURN_IF_ERROR(panorama_features.Validate());
+  LM_RETURN_IF_ERROR(camera_features.Validate());
   LM_RETURN_IF_ERROR(verifier.Validate());
   LM_RETURN_IF_ERROR(detection.Validate());
   LM_RETURN_IF_ERROR(variance.Validate());

@@ -17,7 +17,10 @@ namespace loopmap {
 struct EngineOptions {
   ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
   HaarOptions haar;                   // m = 60 coefficients, scanned weights.
-  FeatureOptions features;            // ORB, extracted once at insert.
+  // ORB, extracted once at insert; small-patch settings for 64-row
+  // panoramas, OpenCV's stock ORB for ordinary camera images.
+  FeatureOptions panorama_features = PanoramaFeatureOptions();
+  FeatureOptions camera_features = PerspectiveFeatureOptions();
   PanoramaVerifierOptions verifier;   // Ratio test + column-shift RANSAC.
   RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
   VarianceModelOptions variance;      // +6 % of distance travelled.

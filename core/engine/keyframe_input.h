@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/appearance/haar_signature.h"
+#include "opencv2/core/mat.hpp"
 #include "core/types.h"
 #include "core/verification/image_features.h"
 
@@ -37,8 +38,11 @@ struct KeyframeInput {
 
 struct PreparedKeyframe {
   KeyframeInput input;
-  std::optional<HaarSignature> signature;  // Present iff an image was given.
+  cv::Mat image;                           // Decoded BGR; empty without an image.
   std::optional<ImageFeatures> features;   // Present iff an image was given.
+  // Set by the engine, which knows the heading a panorama is rolled by
+  // (see canonical_panorama.h); moved into the map state when applied.
+  std::optional<HaarSignature> signature;
 };
 
 }  // namespace loopmap

@@ -6,6 +6,8 @@
 #include "absl/strings/str_format.h"
 #include "core/appearance/haar_signature.h"
 #include "core/detection/rank_based_detector.h"
+#include "core/engine/canonical_panorama.h"
+#include "core/graph/path_variance.h"
 #include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
 #include "core/verification/feature_codec.h"
@@ -70,6 +72,7 @@ std::pair<std::vector<PoseUpdate>, RelaxationSummary> RelaxWithEdit(
   if (edit.odometry_edge) graph.edges.push_back(*edit.odometry_edge);
   if (edit.loop_edge) graph.edges.push_back(*edit.loop_edge);
   const RelaxationSummary summary = Relax(graph, options);
+  AssignPathVariances(graph);
   std::vector<PoseUpdate> updates;
   for (size_t i = 0; i < graph.nodes.size(); ++i) {
     const GraphNode& after = graph.nodes[i];
@@ -87,7 +90,7 @@ std::pair<std::vector<PoseUpdate>, RelaxationSummary> RelaxWithEdit(
 
 }  // namespace
 
-absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
                                                  const PreparedKeyframe& keyframe,
                                                  const EngineOptions& options,
                                                  int64_t now_micros) {
@@ -96,7 +99,8 @@ absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
   absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
   if (!placement.ok()) return placement.status();
 
-  KeyframeEdit edit;
+  ComputedEdit computed;
+  KeyframeEdit& edit = computed.edit;
   edit.version.id = state.next_version();
   edit.version.parent = state.head();
   edit.version.created_micros = now_micros;
@@ -110,8 +114,19 @@ absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
   edit.node.created_version = edit.version.id;
   edit.odometry_edge = placement->odometry_edge;
 
-  if (keyframe.signature) {
-    edit.descriptors.push_back({id, "haar", EncodeHaarSignature(*keyframe.signature)});
+  if (!keyframe.image.empty()) {
+    // Panoramas are signed as seen at world heading 0, by the estimate.
+    absl::StatusOr<HaarSignature> signature = ComputeHaarSignature(
+        input.panoramic ? RollPanoramaToWorld(keyframe.image, edit.node.T_world_node.theta)
+                        : keyframe.image,
+        options.haar);
+    if (!signature.ok()) {
+      return absl::InvalidArgumentError(absl::StrFormat("keyframe %d of robot \"%s\": image: %s",
+                                                        input.seq, input.robot_id,
+                                                        signature.status().message()));
+    }
+    computed.signature = *std::move(signature);
+    edit.descriptors.push_back({id, "haar", EncodeHaarSignature(*computed.signature)});
   }
   if (keyframe.features) {
     edit.descriptors.push_back({id, "orb", EncodeFeatures(*keyframe.features)});
@@ -120,7 +135,7 @@ absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
     edit.descriptors.push_back({id, "raw", input.raw_descriptor});
   }
   edit.version.cause = absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
-  if (!keyframe.signature) return edit;
+  if (!computed.signature) return computed;
 
   // Recent nodes of the same robot are linked by odometry: excluded by the
   // distance travelled since them, not by a count.
@@ -139,13 +154,13 @@ absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
   const DetectionQuery query{id,
                              edit.node.T_world_node,
                              edit.node.variance,
-                             &*keyframe.signature,
+                             &*computed.signature,
                              keyframe.features ? &*keyframe.features : nullptr,
                              input.panoramic};
   Detection detection = DetectRankBased(query, {state.haar(), state.graph(), features, eligible},
                                         options.detection, options.verifier);
   edit.audit = std::move(detection.audit);
-  if (!detection.accepted) return edit;
+  if (!detection.accepted) return computed;
 
   const AcceptedCandidate& accepted = *detection.accepted;
   ClosureRecord closure;
@@ -183,7 +198,7 @@ absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
       ": closure %d accepted (node %d ~ node %d), relaxed %d iterations, max correction %.2f m",
       closure.id.value(), id.value(), accepted.matched.value(), summary.iterations,
       summary.max_correction_m);
-  return edit;
+  return computed;
 }
 
 }  // namespace loopmap

@@ -22,9 +22,16 @@
 
 namespace loopmap {
 
+struct ComputedEdit {
+  KeyframeEdit edit;
+  // The keyframe's signature, for MapState::Apply (it is also encoded in the
+  // edit's descriptors, for storage).
+  std::optional<HaarSignature> signature;
+};
+
 // INVALID_ARGUMENT for a sequence number at or below the robot's last one
 // (the caller answers duplicates before calling) or an impossible jump.
-absl::StatusOr<KeyframeEdit> ComputeKeyframeEdit(const MapState& state,
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
                                                  const PreparedKeyframe& keyframe,
                                                  const EngineOptions& options,
                                                  int64_t now_micros);

@@ -79,13 +79,10 @@ absl::StatusOr<PreparedKeyframe> PrepareKeyframe(KeyframeInput input,
       return FieldError(input, absl::StrFormat("depth has %d values but the image has %d columns",
                                                input.depth.size(), image->cols));
     }
-    absl::StatusOr<HaarSignature> signature = ComputeHaarSignature(*image, options.haar);
-    if (!signature.ok()) return FieldError(input, std::string(signature.status().message()));
-    FeatureOptions feature_options = options.features;
-    feature_options.wrap_columns = feature_options.wrap_columns || input.panoramic;
-    absl::StatusOr<ImageFeatures> features = ExtractFeatures(*image, feature_options);
+    absl::StatusOr<ImageFeatures> features = ExtractFeatures(
+        *image, input.panoramic ? options.panorama_features : options.camera_features);
     if (!features.ok()) return FieldError(input, std::string(features.status().message()));
-    prepared.signature = *std::move(signature);
+    prepared.image = *std::move(image);
     prepared.features = *std::move(features);
   }
   prepared.input = std::move(input);

@@ -1,5 +1,6 @@
 // PrepareKeyframe: validates a keyframe and computes everything that depends
-// on the keyframe alone (image decode, Haar signature, features).
+// on the keyframe alone (image decode, features). The Haar signature depends
+// on the estimated heading and is computed by ComputeKeyframeEdit.
 //
 // Bad input is INVALID_ARGUMENT naming the keyframe and the field, e.g.
 //   keyframe 42 of robot "r1": odometry.theta is NaN
