@@ -9,3 +9,8 @@ add_library(loopmap::engine ALIAS loopmap_engine)
 target_link_libraries(loopmap_engine
   PUBLIC loopmap::detection loopmap::appearance loopmap::verification loopmap::graph
          loopmap::records absl::flat_hash_map)
+
+loopmap_test(prepare_keyframe_test SOURCES prepare_keyframe_test.cc
+  LIBS loopmap::engine opencv_imgcodecs LABELS unit)
+loopmap_test(keyframe_processor_test SOURCES keyframe_processor_test.cc
+  LIBS loopmap::engine opencv_imgcodecs LABELS unit)

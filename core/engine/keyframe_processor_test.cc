@@ -1,0 +1,120 @@
+#include "core/engine/keyframe_processor.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "core/engine/prepare_keyframe.h"
+#include "core/verification/testing/synthetic_panorama.h"
+#include "gtest/gtest.h"
+#include "opencv2/imgcodecs.hpp"
+
+namespace loopmap {
+namespace {
+
+// Drives a MapState through keyframes the way the server does: compute the
+// edit, then apply it.
+class Driver {
+ public:
+  absl::StatusOr<KeyframeEdit> Step(Pose2 odom, int place = -1, double true_heading = 0) {
+    KeyframeInput input;
+    input.map = "m";
+    input.robot_id = "r";
+    input.seq = ++seq_;
+    input.T_odom_robot = odom;
+    if (place >= 0) {
+      const int shift =
+          static_cast<int>(std::lround(true_heading * 320 / (2 * std::numbers::pi)));
+      std::vector<uint8_t> png;
+      cv::imencode(".png",
+                   testing::ShiftColumns(testing::SyntheticPanorama(1000 + place), shift), png);
+      input.image.assign(png.begin(), png.end());
+      input.panoramic = true;
+    }
+    absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
+    if (!prepared.ok()) return prepared.status();
+    absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+    if (!computed.ok()) return computed.status();
+    state.Apply(computed->edit, computed->signature, prepared->features);
+    return computed->edit;
+  }
+
+  EngineOptions options;
+  MapState state{MapId(1), "m"};
+  int64_t seq_ = 0;
+};
+
+TEST(KeyframeProcessorTest, EveryKeyframeIsANewVersionWithAnOdometryEdge) {
+  Driver driver;
+  auto first = driver.Step({0, 0, 0});
+  ASSERT_TRUE(first.ok());
+  EXPECT_FALSE(first->odometry_edge.has_value());
+  EXPECT_FALSE(first->version.parent.valid());
+  auto second = driver.Step({1, 0, 0});
+  ASSERT_TRUE(second.ok());
+  ASSERT_TRUE(second->odometry_edge.has_value());
+  EXPECT_EQ(second->odometry_edge->from, first->node.id);
+  EXPECT_EQ(second->version.parent, first->version.id);
+  EXPECT_NEAR(second->node.variance, 0.06, 1e-12);
+}
+
+TEST(KeyframeProcessorTest, ImpossibleOdometryJumpIsRefused) {
+  Driver driver;
+  ASSERT_TRUE(driver.Step({0, 0, 0}).ok());
+  auto jump = driver.Step({5000, 0, 0});
+  ASSERT_FALSE(jump.ok());
+  EXPECT_NE(jump.status().message().find("jumps"), std::string::npos);
+}
+
+TEST(KeyframeProcessorTest, RecentNodesAreNotCandidates) {
+  Driver driver;
+  // The same place seen at every step for 5 m: all within the exclusion.
+  for (int i = 0; i < 6; ++i) {
+    auto edit = driver.Step({double(i), 0, 0}, /*place=*/7);
+    ASSERT_TRUE(edit.ok()) << edit.status();
+    EXPECT_TRUE(edit->audit.empty()) << "step " << i;
+    EXPECT_FALSE(edit->closure.has_value());
+  }
+}
+
+TEST(KeyframeProcessorTest, SamePlaceFarFromTheEstimateIsRejectedByTheGate) {
+  Driver driver;
+  ASSERT_TRUE(driver.Step({0, 0, 0}, 1).ok());
+  for (int i = 1; i <= 20; ++i) ASSERT_TRUE(driver.Step({double(i), 0, 0}, 100 + i).ok());
+  // Place 1 again, but 20 m from where it was seen: perceptual aliasing.
+  auto edit = driver.Step({21, 0, 0}, 1);
+  ASSERT_TRUE(edit.ok());
+  EXPECT_FALSE(edit->closure.has_value());
+  bool gated = false;
+  for (const CandidateAudit& audit : edit->audit) {
+    if (audit.candidate == NodeId(0)) {
+      gated = audit.stage == "gate" && audit.outcome == "rejected";
+      EXPECT_NE(audit.thresholds.find("max_selection_distance_m"), std::string::npos);
+    }
+  }
+  EXPECT_TRUE(gated);
+}
+
+TEST(KeyframeProcessorTest, ClosureRecoversHeadingFromTheColumnShift) {
+  Driver driver;
+  // Out 6 m east, back west to the start: at the end the robot faces west
+  // (heading pi) where it first faced east, so the panorama is shifted by half.
+  ASSERT_TRUE(driver.Step({0, 0, 0}, 0, 0).ok());
+  for (int i = 1; i <= 6; ++i) ASSERT_TRUE(driver.Step({double(i), 0, 0}, 10 + i, 0).ok());
+  ASSERT_TRUE(driver.Step({6, 0, std::numbers::pi}, 17, std::numbers::pi).ok());
+  for (int i = 5; i >= 1; --i) {
+    ASSERT_TRUE(driver.Step({double(i), 0, std::numbers::pi}, 20 + i, std::numbers::pi).ok());
+  }
+  // Back at the start; odometry says 0.3 m off and heading 0.05 rad off.
+  auto edit = driver.Step({0.3, 0, std::numbers::pi + 0.05}, 0, std::numbers::pi);
+  ASSERT_TRUE(edit.ok()) << edit.status();
+  ASSERT_TRUE(edit->closure.has_value());
+  EXPECT_EQ(edit->closure->matched, NodeId(0));
+  EXPECT_NEAR(std::abs(edit->closure->evidence.T_matched_query.theta), std::numbers::pi, 0.03);
+  EXPECT_EQ(edit->closure->evidence.T_matched_query.x, 0.0);  // Position-only constraint.
+  EXPECT_GT(edit->closure->evidence.covariance[0], 0.1);       // ... and it says so.
+  ASSERT_TRUE(edit->loop_edge.has_value());
+  EXPECT_FALSE(edit->pose_updates.empty());
+}
+
+}  // namespace
+}  // namespace loopmap
