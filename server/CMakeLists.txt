@@ -16,3 +16,7 @@ loopmap_test(map_session_test
   SOURCES map_session_test.cc
   LIBS loopmap::server
   LABELS unit)
+loopmap_test(map_service_test
+  SOURCES map_service_test.cc
+  LIBS loopmap::server loopmap::client
+  LABELS unit)
