@@ -1,1 +1,21 @@
+# Tests that span modules: integration tests against the real loopmapd and
+# loopmap binaries over loopback sockets, and libFuzzer targets for request
+# validation and the keyframe-log reader. Unit tests live beside their sources.
 
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(testing)
+
+# The integration tests start bin/loopmapd and bin/loopmap; building a test
+# builds them too.
+foreach(test durability_test)
+  loopmap_test(${test}
+    SOURCES ${test}.cc
+    LIBS loopmap::integration_testing loopmap::client loopmap::keyframe_log
+         nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs absl::strings
+         absl::str_format
+    LABELS integration)
+  add_dependencies(${test} loopmapd loopmap)
+endforeach()
+
+add_subdirectory(fuzz)
