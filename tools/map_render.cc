@@ -69,8 +69,12 @@ absl::Status RenderMapPng(const FullGraph& graph, const std::vector<v1::Closure>
     const v1::GraphNode* a = node_at(closure.query_node());
     const v1::GraphNode* b = node_at(closure.matched_node());
     if (a && b) {
+      // Revisits are usually under a metre apart: ring the revisiting node
+      // so the closure stays visible at map scale.
       cv::line(image, px(a->pose().x(), a->pose().y()), px(b->pose().x(), b->pose().y()),
                StateColour(closure.state()), 3, cv::LINE_AA);
+      cv::circle(image, px(a->pose().x(), a->pose().y()), 7, StateColour(closure.state()), 2,
+                 cv::LINE_AA);
     }
   }
   for (const v1::GraphNode& node : graph.nodes) {

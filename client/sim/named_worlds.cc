@@ -51,20 +51,23 @@ absl::StatusOr<World> MakeLoopWorld() {
   LM_RETURN_IF_ERROR(AddBox(world, 1.5, 1.5, 5.0, 7.5, next_id));
   world.SetRoute(
       {
-          // The outer ring, counter-clockwise from the bottom middle junction.
+          // Round the right block first (31 m back to the start), so the first
+          // revisit comes before drift exceeds what the rank-based framework's
+          // T_D = 1 m accepts, as the paper's active loop closing intends.
           {0, 0},
           {6.5, 0},
           {6.5, 9},
-          {-6.5, 9},
-          {-6.5, 0},
-          {0, 0},
-          // Up the middle corridor, then clockwise round the right block and
-          // west along the bottom again (through the start), ending far from
-          // the start so heading drift shows as position error.
           {0, 9},
-          {6.5, 9},
-          {6.5, 0},
+          {0, 0},
+          // Then round the left block, whose return leg re-traverses the
+          // middle corridor, and out along the outer ring, ending far from the
+          // start so heading drift shows as position error.
           {-6.5, 0},
+          {-6.5, 9},
+          {0, 9},
+          {0, 0},
+          {6.5, 0},
+          {6.5, 9},
           {-6.5, 9},
       },
       kCornerRadiusM);
