@@ -4,3 +4,17 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/haar_query_bench.cc)
   add_executable(haar_query_bench haar_query_bench.cc)
   target_link_libraries(haar_query_bench PRIVATE loopmap::appearance benchmark::benchmark)
 endif()
+
+# End-to-end ingest: an in-process loopmapd (gRPC + SQLite) fed by a forked
+# client over loopback TCP, beside raw SQLite inserts of the same rows.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ingest_bench.cc)
+  add_executable(ingest_bench
+    ingest_bench.cc
+    ingest_baseline.cc
+    ingest_client.cc
+    ingest_server.cc
+    ingest_stages.cc
+    ingest_workload.cc)
+  target_link_libraries(ingest_bench PRIVATE loopmap::server loopmap::client SQLite::SQLite3
+                        opencv_imgcodecs opencv_imgproc absl::strings absl::str_format)
+endif()

@@ -1,0 +1,352 @@
+// ingest_bench: keyframes/s through gRPC into SQLite with durable acks, beside
+// raw SQLite inserts of the same rows, in the same run on the same disk.
+//
+// Per configuration a fresh loopmapd is assembled in this process (see
+// ingest_server.h; SQLite file in a temp dir, synchronous=FULL by default),
+// and a forked client process (ingest_client.h) streams keyframes over real
+// loopback TCP, one connection and one map per stream, and times each ack.
+// Because the client is another process, getrusage(RUSAGE_SELF) here is the
+// server's CPU: "keyframes per server core-second" = keyframes / server CPU s.
+//
+//   descriptor_1KiB keyframes (odometry + 1 KiB raw_descriptor, no image) at
+//     max_batch 1, 16, 256, with 1 and 4 streams, and one run at client
+//     window 1 (send, wait for the ack) for the unloaded ack latency;
+//   panorama_png_320x64 keyframes (decode, ORB, Haar, detection, relaxation);
+//   baselines: raw SQLite, 1 KiB BLOB rows, WAL, at 100 rows per transaction
+//     and 1 row per fsync-ed transaction, before and after the ingest runs;
+//   stages: the same server work without gRPC, one thread (ingest_stages.h).
+// Prints one JSON document to stdout; progress goes to stderr.
+//
+// Usage: ingest_bench [--n=N] [--png_n=N] [--quick] [--synchronous=full|normal]
+//   --n: descriptor keyframes per run (default 20000; runs bounded by one
+//   fsync per keyframe, max_batch 1 or client window 1, use n/20); --png_n: panorama
+//   keyframes per run (default 500); --quick: a smoke run (n=600, png_n=60).
+#include <sys/resource.h>
+#include <sys/utsname.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/strip.h"
+#include "bench/ingest_baseline.h"
+#include "bench/ingest_client.h"
+#include "bench/ingest_server.h"
+#include "bench/ingest_stages.h"
+
+namespace loopmap::bench {
+namespace {
+
+constexpr double kAimKeyframesPerCoreSecond = 10000.0;
+
+struct Flags {
+  int n = 20000;
+  int png_n = 500;
+  bool full_sync = true;
+};
+
+struct Usage {
+  double user_s = 0.0;
+  double system_s = 0.0;
+  int64_t context_switches = 0;
+};
+
+Usage ProcessUsage() {
+  rusage r{};
+  getrusage(RUSAGE_SELF, &r);
+  auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
+  return {seconds(r.ru_utime), seconds(r.ru_stime), r.ru_nvcsw + r.ru_nivcsw};
+}
+
+struct IngestRun {
+  KeyframeKind kind = KeyframeKind::kDescriptor;
+  int max_batch = 256;
+  int streams = 1;
+  int window = 0;
+  int keyframes = 0;
+};
+
+struct IngestResult {
+  IngestRun run;
+  ClientReport client;
+  Usage server;  // Over the timed span.
+  int64_t db_bytes = 0;
+  double keyframes_per_s() const { return client.acked / client.wall_s; }
+  double server_cpu_s() const { return server.user_s + server.system_s; }
+  double keyframes_per_core_s() const { return client.acked / server_cpu_s(); }
+};
+
+[[noreturn]] void Die(const std::string& what) {
+  std::fprintf(stderr, "ingest_bench: %s\n", what.c_str());
+  std::exit(1);
+}
+
+std::string FirstLine(const std::string& path, const std::string& prefix = "") {
+  std::ifstream file(path);
+  std::string line;
+  while (std::getline(file, line)) {
+    absl::string_view rest = line;
+    if (absl::ConsumePrefix(&rest, prefix)) return std::string(absl::StripAsciiWhitespace(rest));
+  }
+  return "";
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out.push_back('\\');
+    if (static_cast<unsigned char>(c) >= 0x20) out.push_back(c);
+  }
+  return out + "\"";
+}
+
+IngestResult RunIngest(IngestClient& client, const IngestRun& run, const std::string& db_path,
+                       bool full_sync) {
+  ServerConfig config;
+  config.db_path = db_path;
+  config.max_batch = run.max_batch;
+  config.synchronous =
+      full_sync ? SqliteOptions::Synchronous::kFull : SqliteOptions::Synchronous::kNormal;
+  absl::StatusOr<std::unique_ptr<InProcessServer>> server = InProcessServer::Start(config);
+  if (!server.ok()) Die(server.status().ToString());
+
+  StreamPlan plan;
+  plan.port = (*server)->port();
+  plan.kind = run.kind;
+  plan.keyframes = run.keyframes;
+  plan.streams = run.streams;
+  plan.window = run.window;
+  plan.map_prefix = absl::StrFormat("b%d-s%d-w%d", run.max_batch, run.streams, run.window);
+  if (absl::Status status = client.Prepare(plan); !status.ok()) Die(status.ToString());
+
+  IngestResult result;
+  result.run = run;
+  const Usage before = ProcessUsage();
+  absl::StatusOr<ClientReport> report = client.Go();
+  const Usage after = ProcessUsage();
+  if (!report.ok()) Die(report.status().ToString());
+  result.client = *report;
+  result.server = {after.user_s - before.user_s, after.system_s - before.system_s,
+                   after.context_switches - before.context_switches};
+  (*server)->Stop();
+  std::error_code error;
+  result.db_bytes = static_cast<int64_t>(std::filesystem::file_size(db_path, error));
+  std::filesystem::remove(db_path, error);
+  std::fprintf(stderr,
+               "  %s max_batch=%d streams=%d window=%d: %lld/%d acked, %.0f keyframes/s, "
+               "p50 %.2f ms, p99 %.2f ms, %.1f us server CPU/keyframe%s\n",
+               KindName(run.kind), run.max_batch, run.streams, run.window,
+               static_cast<long long>(result.client.acked), run.keyframes, result.keyframes_per_s(),
+               result.client.latency_p50_ms, result.client.latency_p99_ms,
+               1e6 * result.server_cpu_s() / result.client.acked,
+               result.client.ok ? "" : (" ERROR " + result.client.error).c_str());
+  return result;
+}
+
+std::string ToJson(const IngestResult& r) {
+  const ClientReport& c = r.client;
+  const double acked = static_cast<double>(std::max<int64_t>(1, c.acked));
+  return absl::StrFormat(
+      R"({"kind": "%s", "max_batch": %d, "streams": %d, "client_window": %d, "keyframes": %d, )"
+      R"("ok": %s, "error": %s, "sent": %d, "acked": %d, "wall_s": %.4f, "keyframes_per_s": %.0f, )"
+      R"("ack_latency_ms": {"mean": %.3f, "p50": %.3f, "p99": %.3f, "max": %.3f}, )"
+      R"("server_cpu_s": {"user": %.4f, "system": %.4f, "total": %.4f}, )"
+      R"("server_cpu_us_per_keyframe": %.1f, "keyframes_per_server_core_s": %.0f, )"
+      R"("server_cores_busy": %.2f, "server_context_switches_per_keyframe": %.2f, )"
+      R"("client_cpu_s": %.4f, "loop_outcomes": {"none": %d, "candidates_rejected": %d, )"
+      R"("closure_accepted": %d}, "db_bytes_per_keyframe": %.0f})",
+      KindName(r.run.kind), r.run.max_batch, r.run.streams, r.run.window, r.run.keyframes,
+      c.ok ? "true" : "false", Quote(c.error), c.sent, c.acked, c.wall_s, r.keyframes_per_s(),
+      c.latency_mean_ms, c.latency_p50_ms, c.latency_p99_ms, c.latency_max_ms, r.server.user_s,
+      r.server.system_s, r.server_cpu_s(), 1e6 * r.server_cpu_s() / acked, r.keyframes_per_core_s(),
+      r.server_cpu_s() / c.wall_s, static_cast<double>(r.server.context_switches) / acked,
+      c.client_cpu_s, c.outcome_none, c.outcome_rejected, c.outcome_accepted,
+      static_cast<double>(r.db_bytes) / acked);
+}
+
+std::string ToJson(const BaselineResult& b, const char* when) {
+  return absl::StrFormat(
+      R"({"name": "raw_sqlite_1KiB_blob", "when": "%s", "rows_per_txn": %d, "rows": %d, )"
+      R"("seconds": %.4f, "rows_per_s": %.0f})",
+      when, b.rows_per_txn, b.rows, b.seconds, b.rows_per_s());
+}
+
+std::string ToJson(KeyframeKind kind, const StageCosts& s) {
+  auto stage = [](const StageCost& c) {
+    return absl::StrFormat(R"({"cpu_us": %.1f, "wall_us": %.1f})", c.cpu_us_per_keyframe,
+                           c.wall_us_per_keyframe);
+  };
+  const double cpu = s.proto.cpu_us_per_keyframe + s.prepare.cpu_us_per_keyframe +
+                     s.engine.cpu_us_per_keyframe + s.commit.cpu_us_per_keyframe;
+  return absl::StrFormat(
+      R"({"kind": "%s", "keyframes": %d, "commit_batch": %d, "per_keyframe": {"proto": %s, )"
+      R"("prepare": %s, "engine": %s, "commit": %s}, "cpu_us_sum": %.1f, )"
+      R"("keyframes_per_core_s_without_grpc": %.0f})",
+      KindName(kind), s.keyframes, s.batch, stage(s.proto), stage(s.prepare), stage(s.engine),
+      stage(s.commit), cpu, 1e6 / cpu);
+}
+
+Flags ParseFlags(int argc, char** argv) {
+  Flags flags;
+  for (int i = 1; i < argc; ++i) {
+    absl::string_view arg = argv[i];
+    if (absl::ConsumePrefix(&arg, "--n=")) {
+      if (!absl::SimpleAtoi(arg, &flags.n) || flags.n < 40) Die("--n must be an integer >= 40");
+    } else if (absl::ConsumePrefix(&arg, "--png_n=")) {
+      if (!absl::SimpleAtoi(arg, &flags.png_n) || flags.png_n < 4) Die("--png_n must be >= 4");
+    } else if (arg == "--quick") {
+      flags.n = 600;
+      flags.png_n = 60;
+    } else if (arg == "--synchronous=normal" || arg == "--synchronous=full") {
+      flags.full_sync = arg == "--synchronous=full";
+    } else if (absl::StartsWith(arg, "--benchmark_")) {
+      // bench/run_all.sh passes Google Benchmark flags; this prints JSON anyway.
+    } else {
+      Die(absl::StrCat("unknown flag ", arg,
+                       "\nusage: ingest_bench [--n=N] [--png_n=N] [--quick] "
+                       "[--synchronous=full|normal]"));
+    }
+  }
+  return flags;
+}
+
+int Main(int argc, char** argv) {
+  const Flags flags = ParseFlags(argc, argv);
+  const std::string load_start = FirstLine("/proc/loadavg");
+  // Before any thread exists: the client process must not inherit gRPC state.
+  absl::StatusOr<std::unique_ptr<IngestClient>> client = IngestClient::Fork();
+  if (!client.ok()) Die(client.status().ToString());
+  const auto start = std::chrono::steady_clock::now();
+
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / absl::StrFormat("ingest_bench.%d", getpid());
+  std::filesystem::create_directories(dir);
+  int file_number = 0;
+  auto fresh_file = [&] { return (dir / absl::StrCat("db", file_number++, ".sqlite")).string(); };
+  auto baselines = [&](const char* when) {
+    std::vector<BaselineResult> results;
+    // As many rows as the ingest runs with the same commit pattern.
+    for (auto [per_txn, rows] : {std::pair(100, flags.n), std::pair(1, flags.n / 20)}) {
+      absl::StatusOr<BaselineResult> r =
+          RawSqliteInsert(fresh_file(), flags.full_sync, per_txn, rows);
+      if (!r.ok()) Die(r.status().ToString());
+      std::fprintf(stderr, "  raw sqlite %d rows/txn (%s): %.0f rows/s\n", per_txn, when,
+                   r->rows_per_s());
+      results.push_back(*r);
+    }
+    return results;
+  };
+
+  std::fprintf(stderr, "ingest_bench: baselines\n");
+  const std::vector<BaselineResult> before = baselines("before");
+
+  std::vector<IngestRun> runs;
+  for (int streams : {1, 4}) {
+    for (int batch : {1, 16, 256}) {
+      runs.push_back(
+          {KeyframeKind::kDescriptor, batch, streams, 0, batch == 1 ? flags.n / 20 : flags.n});
+    }
+  }
+  runs.push_back({KeyframeKind::kDescriptor, 256, 1, 1, flags.n / 20});
+  runs.push_back({KeyframeKind::kPanorama, 256, 1, 0, flags.png_n});
+  runs.push_back({KeyframeKind::kPanorama, 256, 4, 0, flags.png_n});
+  std::fprintf(stderr, "ingest_bench: %zu ingest runs\n", runs.size());
+  std::vector<IngestResult> results;
+  for (const IngestRun& run : runs) {
+    results.push_back(RunIngest(**client, run, fresh_file(), flags.full_sync));
+  }
+
+  std::fprintf(stderr, "ingest_bench: stages without gRPC\n");
+  std::vector<std::string> stages;
+  for (auto [kind, n] : {std::pair(KeyframeKind::kDescriptor, flags.n),
+                         std::pair(KeyframeKind::kPanorama, flags.png_n)}) {
+    const Workload workload(kind);
+    absl::StatusOr<StageCosts> costs = MeasureStages(
+        workload, n, 256, fresh_file(),
+        flags.full_sync ? SqliteOptions::Synchronous::kFull : SqliteOptions::Synchronous::kNormal);
+    if (!costs.ok()) Die(costs.status().ToString());
+    stages.push_back(ToJson(kind, *costs));
+  }
+  const std::vector<BaselineResult> after = baselines("after");
+  std::filesystem::remove_all(dir);
+
+  // Ratios against the better of the two baseline measurements of each kind.
+  const double raw_100 = std::max(before[0].rows_per_s(), after[0].rows_per_s());
+  const double raw_1 = std::max(before[1].rows_per_s(), after[1].rows_per_s());
+  auto find = [&](KeyframeKind kind, int batch, int streams) -> const IngestResult& {
+    for (const IngestResult& r : results) {
+      if (r.run.kind == kind && r.run.max_batch == batch && r.run.streams == streams &&
+          r.run.window == 0) {
+        return r;
+      }
+    }
+    Die("no such run");
+  };
+  const IngestResult& b256 = find(KeyframeKind::kDescriptor, 256, 1);
+  const IngestResult& b1 = find(KeyframeKind::kDescriptor, 1, 1);
+  double best_per_core = 0.0;
+  bool all_ok = true;
+  for (const IngestResult& r : results) {
+    all_ok = all_ok && r.client.ok;
+    if (r.run.kind == KeyframeKind::kDescriptor && r.run.window == 0) {
+      best_per_core = std::max(best_per_core, r.keyframes_per_core_s());
+    }
+  }
+
+  std::vector<std::string> baseline_json, ingest_json;
+  for (const BaselineResult& b : before) baseline_json.push_back(ToJson(b, "before"));
+  for (const BaselineResult& b : after) baseline_json.push_back(ToJson(b, "after"));
+  for (const IngestResult& r : results) ingest_json.push_back(ToJson(r));
+  utsname host{};
+  uname(&host);
+  absl::PrintF(
+      "{\n  \"benchmark\": \"ingest\",\n  \"ok\": %s,\n"
+      "  \"machine\": {\"nproc\": %d, \"cpu\": %s, \"kernel\": \"%s\", "
+      "\"loadavg_start\": \"%s\", \"loadavg_end\": \"%s\", \"tmp_dir\": %s},\n"
+      "  \"config\": {\"synchronous\": \"%s\", \"journal_mode\": \"WAL\", "
+      "\"descriptor_bytes\": %zu, \"descriptor_keyframes\": %d, \"panorama_keyframes\": %d, "
+      "\"panorama_mean_png_bytes\": %.0f, \"panorama_places_per_lap\": %d, "
+      "\"transport\": \"gRPC over TCP 127.0.0.1, one connection and one map per stream\", "
+      "\"server\": \"in-process loopmapd assembly (SqliteMapStore, MapRegistry, MapServiceImpl, "
+      "ServerBuilder), default MapServiceOptions\", "
+      "\"server_cpu\": \"getrusage(RUSAGE_SELF) of the server process over the timed span; the "
+      "client runs in a forked child\", \"ack_latency\": \"client send (before Write) to ack "
+      "read, every keyframe\", \"client_window_0\": \"client pipelines freely (server "
+      "max_in_flight_per_stream bounds it)\"},\n"
+      "  \"baselines\": [\n    %s\n  ],\n  \"ingest\": [\n    %s\n  ],\n"
+      "  \"stages_without_grpc\": [\n    %s\n  ],\n"
+      "  \"ratios\": {\"ingest_b256_vs_raw_100_per_txn\": %.3f, "
+      "\"ingest_b256_vs_raw_1_per_txn\": %.2f, \"ingest_b1_vs_raw_1_per_txn\": %.3f, "
+      "\"raw_100_per_txn_rows_per_s\": %.0f, \"raw_1_per_txn_rows_per_s\": %.0f},\n"
+      "  \"aim\": {\"descriptor_keyframes_per_server_core_s\": %.0f, \"best_measured\": %.0f, "
+      "\"met\": %s},\n"
+      "  \"reference_rows_per_s\": {\"raw_100_per_txn\": 110000, \"raw_1_per_txn\": 5700},\n"
+      "  \"total_seconds\": %.1f\n}\n",
+      all_ok ? "true" : "false", sysconf(_SC_NPROCESSORS_ONLN),
+      Quote(FirstLine("/proc/cpuinfo", "model name\t: ")), host.release, load_start,
+      FirstLine("/proc/loadavg"), Quote(dir.parent_path().string()),
+      flags.full_sync ? "FULL" : "NORMAL", Workload::kDescriptorBytes, flags.n, flags.png_n,
+      Workload(KeyframeKind::kPanorama).mean_image_bytes(), Workload::kPlaces,
+      absl::StrJoin(baseline_json, ",\n    "), absl::StrJoin(ingest_json, ",\n    "),
+      absl::StrJoin(stages, ",\n    "), b256.keyframes_per_s() / raw_100,
+      b256.keyframes_per_s() / raw_1, b1.keyframes_per_s() / raw_1, raw_100, raw_1,
+      kAimKeyframesPerCoreSecond, best_per_core,
+      best_per_core >= kAimKeyframesPerCoreSecond ? "true" : "false",
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return all_ok ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace loopmap::bench
+
+int main(int argc, char** argv) { return loopmap::bench::Main(argc, argv); }
