@@ -14,9 +14,13 @@ struct RankBasedOptions {
   int top_s = 5;
   // T_S: a candidate's Haar score must be below this (lower is better). The
   // paper's -200 is unreachable with the published weights and m = 60 (best
-  // possible about -60.8, ALGORITHMS.md §1.6). The default is calibrated on
-  // the simulated panoramas and the RTAB-Map images (see the issue note).
-  double max_appearance_score = -20.0;
+  // possible about -60.8, ALGORITHMS.md §1.6). Calibrated on the simulated
+  // "loop" world, seeds 1-8, panoramas rolled to a canonical heading: true
+  // revisits score about -15 to -43, the best wrong place rarely below -20;
+  // -20 closed 7-35 loops per run, -15 closed 21-36 with none false (the
+  // correspondence check and T_D reject what retrieval lets through). On the
+  // RTAB-Map images true loops median -16.3, other pairs median -12.1.
+  double max_appearance_score = -15.0;
   // Nodes of the same robot within this much travelled distance of the query
   // are already linked by odometry and trivially similar: excluded.
   double recent_exclusion_m = 8.0;
