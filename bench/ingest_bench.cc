@@ -10,7 +10,8 @@
 //
 //   descriptor_1KiB keyframes (odometry + 1 KiB raw_descriptor, no image) at
 //     max_batch 1, 16, 256, with 1 and 4 streams, and one run at client
-//     window 1 (send, wait for the ack) for the unloaded ack latency;
+//     window 1 (send, wait for the ack) for the unloaded ack latency and one
+//     at window 512 (latency under load with a bounded client);
 //   panorama_png_320x64 keyframes (decode, ORB, Haar, detection, relaxation);
 //   baselines: raw SQLite, 1 KiB BLOB rows, WAL, at 100 rows per transaction
 //     and 1 row per fsync-ed transaction, before and after the ingest runs;
@@ -258,6 +259,8 @@ int Main(int argc, char** argv) {
     }
   }
   runs.push_back({KeyframeKind::kDescriptor, 256, 1, 1, flags.n / 20});
+  // A robot that caps what it has in flight bounds its ack latency under load.
+  runs.push_back({KeyframeKind::kDescriptor, 256, 1, 512, flags.n});
   runs.push_back({KeyframeKind::kPanorama, 256, 1, 0, flags.png_n});
   runs.push_back({KeyframeKind::kPanorama, 256, 4, 0, flags.png_n});
   std::fprintf(stderr, "ingest_bench: %zu ingest runs\n", runs.size());
