@@ -1,5 +1,8 @@
 #include "core/verification/descriptor_matcher.h"
 
+#include <bit>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "absl/strings/str_cat.h"
@@ -7,6 +10,37 @@
 #include "opencv2/core.hpp"
 
 namespace loopmap {
+namespace {
+
+// Hamming distances between 32-byte ORB descriptors, as XOR + popcount over
+// four 64-bit words, straight into the float matrix the ratio test reads.
+// cv::batchDistance computes the same numbers, but calls a traced,
+// parallel_for-wrapped kernel per pair: measured 3.7-4.1 ms for 500 x 500
+// descriptors here against 0.5-0.8 ms for this loop. The popcnt clone is
+// chosen at load time where the CPU has the instruction (Debian's x86-64
+// baseline does not assume it).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("popcnt", "default")))
+#endif
+void OrbDistances(const cv::Mat& query, const cv::Mat& candidate, cv::Mat& distances) {
+  distances.create(query.rows, candidate.rows, CV_32F);
+  std::vector<uint64_t> words(static_cast<size_t>(candidate.rows) * 4);
+  for (int c = 0; c < candidate.rows; ++c) {
+    std::memcpy(&words[static_cast<size_t>(c) * 4], candidate.ptr<uint8_t>(c), 32);
+  }
+  for (int q = 0; q < query.rows; ++q) {
+    uint64_t a[4];
+    std::memcpy(a, query.ptr<uint8_t>(q), 32);
+    float* row = distances.ptr<float>(q);
+    const uint64_t* b = words.data();
+    for (int c = 0; c < candidate.rows; ++c, b += 4) {
+      row[c] = static_cast<float>(std::popcount(a[0] ^ b[0]) + std::popcount(a[1] ^ b[1]) +
+                                  std::popcount(a[2] ^ b[2]) + std::popcount(a[3] ^ b[3]));
+    }
+  }
+}
+
+}  // namespace
 
 absl::Status MatchOptions::Validate() const {
   if (!(ratio > 0.0 && ratio <= 1.0)) {
@@ -39,9 +73,14 @@ absl::StatusOr<std::vector<FeatureMatch>> MatchFeatures(const ImageFeatures& que
   cv::Mat distances;
   try {
     const bool orb = query.kind == DescriptorKind::kOrb;
-    cv::batchDistance(query.descriptors, candidate.descriptors, distances, orb ? CV_32S : CV_32F,
-                      cv::noArray(), orb ? cv::NORM_HAMMING : cv::NORM_L2);
-    if (orb) distances.convertTo(distances, CV_32F);
+    if (orb && query.descriptors.cols == 32 && candidate.descriptors.cols == 32 &&
+        query.descriptors.type() == CV_8U && candidate.descriptors.type() == CV_8U) {
+      OrbDistances(query.descriptors, candidate.descriptors, distances);
+    } else {
+      cv::batchDistance(query.descriptors, candidate.descriptors, distances, orb ? CV_32S : CV_32F,
+                        cv::noArray(), orb ? cv::NORM_HAMMING : cv::NORM_L2);
+      if (orb) distances.convertTo(distances, CV_32F);
+    }
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("descriptor distance computation failed for ",
                                             num_query, " x ", num_candidate,

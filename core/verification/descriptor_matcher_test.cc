@@ -15,6 +15,7 @@
 #include "core/verification/testing/synthetic_panorama.h"
 #include "gtest/gtest.h"
 #include "opencv2/core.hpp"
+#include "opencv2/features2d.hpp"
 #include "opencv2/imgcodecs.hpp"
 
 namespace loopmap {
@@ -76,6 +77,46 @@ TEST(DescriptorMatcherTest, MutualCheckRemovesManyToOne) {
   ASSERT_EQ(matches->size(), 1u);
   EXPECT_EQ((*matches)[0].query_index, 1);
   EXPECT_EQ((*matches)[0].candidate_index, 0);
+}
+
+// The popcount fast path for ORB must agree with OpenCV's brute-force
+// Hamming matcher, pair for pair.
+TEST(DescriptorMatcherTest, OrbMatchesAgreeWithOpenCvBruteForce) {
+  cv::RNG rng(77);
+  ImageFeatures query, candidate;
+  for (ImageFeatures* f : {&query, &candidate}) {
+    f->kind = DescriptorKind::kOrb;
+    f->image_width = 320;
+    f->image_height = 64;
+  }
+  query.descriptors.create(300, 32, CV_8U);
+  rng.fill(query.descriptors, cv::RNG::UNIFORM, 0, 256);
+  candidate.descriptors.create(280, 32, CV_8U);
+  rng.fill(candidate.descriptors, cv::RNG::UNIFORM, 0, 256);
+  // Half the candidates are noisy copies of query rows: real matches.
+  for (int c = 0; c < 140; ++c) {
+    query.descriptors.row(2 * c).copyTo(candidate.descriptors.row(c));
+    for (int flip = 0; flip < 6; ++flip) {
+      candidate.descriptors.at<uint8_t>(c, rng.uniform(0, 32)) ^= 1 << rng.uniform(0, 8);
+    }
+  }
+  query.keypoints.assign(300, {});
+  candidate.keypoints.assign(280, {});
+  auto ours = MatchFeatures(query, candidate, {.ratio = 0.8});
+  ASSERT_TRUE(ours.ok()) << ours.status();
+
+  std::vector<std::vector<cv::DMatch>> knn;
+  cv::BFMatcher(cv::NORM_HAMMING).knnMatch(query.descriptors, candidate.descriptors, knn, 2);
+  std::set<std::pair<int, int>> expected;
+  for (const auto& pair : knn) {
+    if (pair.size() == 2 && pair[0].distance < 0.8f * pair[1].distance) {
+      expected.insert({pair[0].queryIdx, pair[0].trainIdx});
+    }
+  }
+  std::set<std::pair<int, int>> got;
+  for (const FeatureMatch& m : *ours) got.insert({m.query_index, m.candidate_index});
+  EXPECT_EQ(got, expected);
+  EXPECT_GE(got.size(), 130u);
 }
 
 TEST(DescriptorMatcherTest, TooFewCandidatesGiveNoMatches) {
