@@ -1,5 +1,7 @@
 #include "client/map_client.h"
 
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 namespace loopmap {
@@ -91,16 +93,26 @@ absl::StatusOr<v1::GetClosureResponse> MapClient::GetClosure(const std::string& 
 
 StreamSummary MapClient::StreamKeyframes(
     const std::function<bool(v1::Keyframe*)>& next,
-    const std::function<void(const v1::KeyframeResult&)>& on_ack) {
+    const std::function<void(const v1::KeyframeResult&)>& on_ack, int max_in_flight) {
   StreamSummary summary;
   grpc::ClientContext context;
   std::shared_ptr<grpc::ClientReaderWriter<v1::Keyframe, v1::KeyframeResult>> stream =
       stub_->StreamKeyframes(&context);
+  std::mutex mu;
+  std::condition_variable cv;
+  int64_t in_flight = 0;
+  bool reading_done = false;
   // Keyframes go out on their own thread so acks are read while sending.
   std::thread sender([&] {
     v1::Keyframe keyframe;
     while (next(&keyframe)) {
-      if (!stream->Write(keyframe)) break;  // The stream ended; Finish() says why.
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return reading_done || in_flight < max_in_flight; });
+        if (reading_done) break;  // The stream ended; Finish() says why.
+        ++in_flight;
+      }
+      if (!stream->Write(keyframe)) break;
       ++summary.sent;
       keyframe.Clear();
     }
@@ -108,10 +120,20 @@ StreamSummary MapClient::StreamKeyframes(
   });
   v1::KeyframeResult result;
   while (stream->Read(&result)) {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      --in_flight;
+    }
+    cv.notify_one();
     ++summary.acked;
     summary.last_acked_seq = result.acked_seq();
     on_ack(result);
   }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    reading_done = true;
+  }
+  cv.notify_one();
   sender.join();
   summary.status = FromGrpc(stream->Finish());
   return summary;
