@@ -45,7 +45,7 @@ class MapSessionTest : public ::testing::Test {
     if (!prepared.ok()) return prepared.status();
     std::promise<absl::StatusOr<v1::KeyframeResult>> promise;
     session_->Submit(*std::move(prepared), "input-bytes",
-                     [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(r); });
+                     [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
     return promise.get_future().get();
   }
 
