@@ -4,7 +4,7 @@ BUILD_DIR ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
 
-.PHONY: all bootstrap build test eval bench demo clean
+.PHONY: all bootstrap build test eval bench demo tsan clean
 
 all: build
 
@@ -28,6 +28,14 @@ bench: build
 
 demo: build
 	./deploy/demo.sh $(BUILD_DIR)
+
+# Server tests under ThreadSanitizer (Debian's libraries are not instrumented:
+# deploy/tsan.supp silences their internals, never our code).
+tsan: bootstrap
+	cmake --preset tsan
+	cmake --build build-tsan -j$(JOBS) --target map_session_test map_service_test
+	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/deploy/tsan.supp" ./build-tsan/bin/map_session_test
+	TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/deploy/tsan.supp" ./build-tsan/bin/map_service_test
 
 clean:
 	rm -rf $(BUILD_DIR)
