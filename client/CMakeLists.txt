@@ -18,3 +18,4 @@ add_library(loopmap::client ALIAS loopmap_client)
 target_link_libraries(loopmap_client
   PUBLIC loopmap::proto loopmap::keyframe_log absl::status absl::statusor
   PRIVATE absl::str_format)
+add_subdirectory(graph_io)

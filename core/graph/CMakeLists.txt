@@ -11,3 +11,4 @@ target_link_libraries(loopmap_graph PUBLIC loopmap::base absl::status absl::stri
 loopmap_test(variance_model_test SOURCES variance_model_test.cc LIBS loopmap::graph LABELS unit)
 loopmap_test(relaxation_test SOURCES relaxation_test.cc LIBS loopmap::graph LABELS unit)
 loopmap_test(path_variance_test SOURCES path_variance_test.cc LIBS loopmap::graph LABELS unit)
+add_subdirectory(optimizer)

@@ -1,0 +1,20 @@
+# Pose-graph optimisation on Ceres in g2o's EDGE_SE2 convention: the problem
+# type, initial guesses, the analytic cost and the optimiser. Ceres is linked
+# PRIVATE; se2_edge_cost.h (tests, benchmarks) needs Ceres::ceres itself.
+add_library(loopmap_optimizer
+  se2_initialization.cc
+  se2_optimizer.cc
+  se2_problem.cc)
+add_library(loopmap::optimizer ALIAS loopmap_optimizer)
+target_link_libraries(loopmap_optimizer
+  PUBLIC loopmap::graph Eigen3::Eigen absl::status absl::statusor
+  PRIVATE Ceres::ceres absl::str_format)
+
+loopmap_test(se2_problem_test SOURCES se2_problem_test.cc
+  LIBS loopmap::optimizer LABELS unit)
+loopmap_test(se2_edge_cost_test SOURCES se2_edge_cost_test.cc
+  LIBS loopmap::optimizer Ceres::ceres LABELS unit)
+loopmap_test(se2_initialization_test SOURCES se2_initialization_test.cc
+  LIBS loopmap::optimizer LABELS unit)
+loopmap_test(se2_optimizer_test SOURCES se2_optimizer_test.cc
+  LIBS loopmap::optimizer LABELS unit)
