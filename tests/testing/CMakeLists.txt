@@ -12,6 +12,8 @@ target_link_libraries(loopmap_integration_testing
   PUBLIC loopmap::proto loopmap::base absl::status absl::statusor protobuf::libprotobuf
          gRPC::grpc++ opencv_core
   PRIVATE SQLite::SQLite3 absl::strings absl::str_format opencv_imgproc opencv_imgcodecs)
+target_compile_definitions(loopmap_integration_testing
+  PRIVATE LOOPMAP_TEST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 target_include_directories(loopmap_integration_testing
   PUBLIC ${CMAKE_CURRENT_BINARY_DIR} ${OpenCV_INCLUDE_DIRS})
 protobuf_generate(TARGET loopmap_integration_testing LANGUAGE cpp

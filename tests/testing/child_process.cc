@@ -58,6 +58,14 @@ absl::StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Spawn(
   args.push_back(nullptr);
   const std::string out = stdout_path.string(), err = stderr_path.string();
   const pid_t parent = getpid();
+  // Truncated here, before the child exists, so a reader never sees what an
+  // earlier process left in the same files.
+  for (const std::string& path : {out, err}) {
+    const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0)
+      return absl::UnavailableError(absl::StrCat("open ", path, ": ", std::strerror(errno)));
+    close(fd);
+  }
 
   const pid_t pid = fork();
   if (pid < 0) return absl::InternalError(absl::StrCat("fork: ", std::strerror(errno)));

@@ -67,7 +67,7 @@ absl::Status WaitUntilServing(const std::shared_ptr<grpc::Channel>& channel,
 absl::StatusOr<std::unique_ptr<LoopmapdProcess>> LoopmapdProcess::Start(LoopmapdOptions options) {
   if (options.binary.empty()) options.binary = BinaryPath("loopmapd");
   if (options.binary.empty()) {
-    return absl::FailedPreconditionError("LOOPMAP_BIN_DIR is not set; run the test through ctest");
+    return absl::FailedPreconditionError("no bin directory: set LOOPMAP_BIN_DIR");
   }
   if (options.db.empty()) return absl::InvalidArgumentError("LoopmapdOptions.db is required");
   if (options.log_dir.empty()) options.log_dir = options.db.parent_path();
@@ -85,7 +85,9 @@ absl::Status LoopmapdProcess::Launch() {
   std::vector<std::string> argv = {options_.binary.string(), "--db", options_.db.string(),
                                    "--listen", "127.0.0.1:0"};
   argv.insert(argv.end(), options_.extra_flags.begin(), options_.extra_flags.end());
-  const std::string stem = absl::StrCat("loopmapd.", runs_);
+  // Named after the database so servers sharing a log directory never share
+  // (and misread) each other's files.
+  const std::string stem = absl::StrCat(options_.db.filename().string(), ".loopmapd.", runs_);
   absl::StatusOr<std::unique_ptr<ChildProcess>> child = ChildProcess::Spawn(
       argv, options_.log_dir / (stem + ".stdout"), options_.log_dir / (stem + ".stderr"));
   if (!child.ok()) return child.status();

@@ -27,8 +27,15 @@ TempDir::~TempDir() {
 
 std::filesystem::path BinaryPath(const std::string& name) {
   const char* dir = std::getenv("LOOPMAP_BIN_DIR");
-  if (dir == nullptr || *dir == '\0') return {};
-  return std::filesystem::path(dir) / name;
+  if (dir != nullptr && *dir != '\0') return std::filesystem::path(dir) / name;
+#ifdef LOOPMAP_TEST_BIN_DIR
+  // The build's own bin directory: loopmap_test()'s ENVIRONMENT does not reach
+  // the tests gtest_discover_tests() registers (its list is split into
+  // separate properties), and a test run by hand has no environment either.
+  return std::filesystem::path(LOOPMAP_TEST_BIN_DIR) / name;
+#else
+  return {};
+#endif
 }
 
 std::string ReadFileOrEmpty(const std::filesystem::path& path) {

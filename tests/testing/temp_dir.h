@@ -27,8 +27,8 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// $LOOPMAP_BIN_DIR/<name>, set by loopmap_test() to <build>/bin. Empty when
-// the variable is unset (the test was run by hand without it).
+// $LOOPMAP_BIN_DIR/<name> (loopmap_test() means to set it to <build>/bin),
+// else <build>/bin/<name> as configured.
 std::filesystem::path BinaryPath(const std::string& name);
 
 // Whole file as bytes; empty if it cannot be read.
