@@ -18,3 +18,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ingest_bench.cc)
   target_link_libraries(ingest_bench PRIVATE loopmap::server loopmap::client SQLite::SQLite3
                         opencv_imgcodecs opencv_imgproc absl::strings absl::str_format)
 endif()
+
+# SE(2) pose-graph optimisation on the standard graphs (LOOPMAP_DATA), loopmap's
+# optimiser beside a plain Ceres solve of the same problem.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pose_graph_bench.cc)
+  add_executable(pose_graph_bench pose_graph_bench.cc)
+  target_link_libraries(pose_graph_bench PRIVATE loopmap::graph_io loopmap::optimizer Ceres::ceres)
+endif()

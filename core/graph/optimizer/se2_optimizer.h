@@ -61,10 +61,10 @@ struct Se2OptimizerOptions {
   // Default 100. Upper bound on outer iterations; a solve that hits it reports
   // termination "NO_CONVERGENCE" and keeps its best poses.
   int max_iterations = 100;
-  // Default 1e-10. Stop when |delta cost| / cost falls below this. Ceres'
-  // 1e-6 can stop ~1e-6 relative above the optimum; 1e-10 costs 1-2 extra
-  // cheap iterations.
-  double function_tolerance = 1e-10;
+  // Default 1e-8. Stop when |delta cost| / cost falls below this. Ceres' 1e-6
+  // stops up to ~5e-7 relative above the optimum (intel); 1e-8 reaches it to
+  // ~1e-8 on the standard graphs for at most one extra iteration.
+  double function_tolerance = 1e-8;
   // Default 1e-12. Stop when the max-norm of the projected gradient is below.
   double gradient_tolerance = 1e-12;
   // Default 1e-10. Stop when the step is this small relative to the poses.

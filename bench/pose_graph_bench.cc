@@ -1,0 +1,205 @@
+// pose_graph_bench: loopmap's SE(2) optimiser against a plain Ceres solve of
+// the same g2o-convention problem, in the same run, on the standard graphs.
+//
+//   pose_graph_bench [--repeats N] [--data DIR] [--only NAME]
+//                    [--function_tolerance F] [--threads T]   (loopmap's options)
+//
+// For each dataset (intel, M3500 from carlone, city10000, manhattan from
+// se-sync) and each solver it prints, as one JSON document on stdout:
+// initial/final chi2, relative gap to the known optimum, iterations, and the
+// median wall time over N repeats of (a) ceres::Solve only and (b) building the
+// problem + solving. All solvers start from the same spanning-tree guess.
+//
+//   loopmap            Se2Optimizer defaults (analytic Jacobian, LM with
+//                      initial trust radius 1e12, SuiteSparse, tight tolerances)
+//   loopmap_eigen      the same with Eigen's sparse Cholesky
+//   ceres_default      AutoDiffCostFunction of Se2EdgeResidual, default
+//                      ceres::Solver::Options (LM, radius 1e4, tolerances 1e-6)
+//   ceres_tuned        the same with initial_trust_region_radius 1e12
+//
+// "ratio_vs_*" = that solver's median solve time / loopmap's.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ceres/ceres.h"
+#include "client/graph_io/se2_graph_io.h"
+#include "core/graph/optimizer/se2_edge_cost.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+
+namespace loopmap {
+namespace {
+
+struct Dataset {
+  const char* name;
+  const char* path;  // Relative to the data root.
+  double optimum_chi2;
+};
+
+constexpr Dataset kDatasets[] = {
+    {"intel", "pose-graphs/se-sync/intel.g2o", 45.004696},
+    {"M3500", "pose-graphs/carlone/input_M3500_g2o.g2o", 137.912951},
+    {"city10000", "pose-graphs/se-sync/city10000.g2o", 511.985164},
+    {"manhattan", "pose-graphs/se-sync/manhattan.g2o", 3549.036796},
+};
+
+struct Run {
+  double solve_s = 0, total_s = 0, initial_chi2 = 0, final_chi2 = 0;
+  int iterations = 0;
+  std::string termination;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+Run RunLoopmap(const Se2Problem& problem, const Se2OptimizerOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  auto optimizer = Se2Optimizer::Create(problem, options);
+  if (!optimizer.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(optimizer.status().message()).c_str());
+    std::exit(1);
+  }
+  const Se2OptimizerSummary s = (*optimizer)->Solve();
+  Run run;
+  run.total_s = Seconds(start);
+  run.solve_s = s.solve_seconds;
+  run.initial_chi2 = s.initial_chi2;
+  run.final_chi2 = s.final_chi2;
+  run.iterations = s.iterations;
+  run.termination = s.termination;
+  return run;
+}
+
+// Plain Ceres: autodiff residual, one 3-vector per pose, node 0 constant.
+Run RunPlainCeres(const Se2Problem& problem, const std::vector<Pose2>& initial,
+                  double initial_trust_radius) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::array<double, 3>> x(initial.size());
+  for (size_t k = 0; k < initial.size(); ++k) x[k] = {initial[k].x, initial[k].y, initial[k].theta};
+  ceres::Problem ceres_problem;
+  for (const Se2Edge& e : problem.edges) {
+    ceres_problem.AddResidualBlock(Se2EdgeResidual::Create(e), nullptr, x[e.from.value()].data(),
+                                   x[e.to.value()].data());
+  }
+  ceres_problem.SetParameterBlockConstant(x[0].data());
+  ceres::Solver::Options options;
+  options.initial_trust_region_radius = initial_trust_radius;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  const auto solve_start = std::chrono::steady_clock::now();
+  ceres::Solve(options, &ceres_problem, &summary);
+  Run run;
+  run.solve_s = Seconds(solve_start);
+  run.total_s = Seconds(start);
+  std::vector<Pose2> poses(x.size());
+  for (size_t k = 0; k < x.size(); ++k) poses[k] = {x[k][0], x[k][1], x[k][2]};
+  run.initial_chi2 = Se2Chi2(problem, initial);
+  run.final_chi2 = Se2Chi2(problem, poses);
+  run.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  run.termination = ceres::TerminationTypeToString(summary.termination_type);
+  return run;
+}
+
+// Median by solve time over `repeats` runs.
+Run Median(int repeats, const std::function<Run()>& once) {
+  std::vector<Run> runs;
+  for (int r = 0; r < repeats; ++r) runs.push_back(once());
+  std::sort(runs.begin(), runs.end(),
+            [](const Run& a, const Run& b) { return a.solve_s < b.solve_s; });
+  Run median = runs[runs.size() / 2];
+  std::vector<double> totals;
+  for (const Run& r : runs) totals.push_back(r.total_s);
+  std::sort(totals.begin(), totals.end());
+  median.total_s = totals[totals.size() / 2];
+  return median;
+}
+
+void PrintRun(const char* name, const Run& run, double optimum, bool last) {
+  std::printf(
+      "      \"%s\": {\"solve_ms\": %.3f, \"setup_and_solve_ms\": %.3f, \"iterations\": %d, "
+      "\"initial_chi2\": %.9g, \"final_chi2\": %.9f, \"relative_gap\": %.3e, "
+      "\"termination\": \"%s\"}%s\n",
+      name, run.solve_s * 1e3, run.total_s * 1e3, run.iterations, run.initial_chi2, run.final_chi2,
+      (run.final_chi2 - optimum) / optimum, run.termination.c_str(), last ? "" : ",");
+}
+
+int Main(int argc, char** argv) {
+  int repeats = 5;
+  const char* env_root = std::getenv("LOOPMAP_DATA");
+  std::string root = env_root != nullptr ? env_root : "../shared/data";
+  std::string only;
+  double ftol = Se2OptimizerOptions{}.function_tolerance;
+  int threads = 1;
+  for (int k = 1; k + 1 < argc; k += 2) {
+    if (std::strcmp(argv[k], "--repeats") == 0) repeats = std::max(1, std::atoi(argv[k + 1]));
+    if (std::strcmp(argv[k], "--data") == 0) root = argv[k + 1];
+    if (std::strcmp(argv[k], "--only") == 0) only = argv[k + 1];
+    if (std::strcmp(argv[k], "--function_tolerance") == 0) ftol = std::atof(argv[k + 1]);
+    if (std::strcmp(argv[k], "--threads") == 0) threads = std::atoi(argv[k + 1]);
+  }
+  double load[3] = {0, 0, 0};
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
+    std::fclose(f);
+  }
+  std::printf("{\n  \"benchmark\": \"pose_graph_bench\",\n  \"repeats\": %d,\n", repeats);
+  std::printf("  \"loadavg_at_start\": [%.2f, %.2f, %.2f],\n  \"datasets\": [\n", load[0], load[1],
+              load[2]);
+  bool first = true;
+  for (const Dataset& d : kDatasets) {
+    if (!only.empty() && only != d.name) continue;
+    const std::string path = root + "/" + d.path;
+    if (!std::filesystem::exists(path)) {
+      std::fprintf(stderr, "pose_graph_bench: skipping %s: %s not present\n", d.name, path.c_str());
+      continue;
+    }
+    absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+    if (!graph.ok()) {
+      std::fprintf(stderr, "%s\n", std::string(graph.status().message()).c_str());
+      return 1;
+    }
+    const Se2Problem& problem = graph->problem;
+    const std::vector<Pose2> initial = InitialSe2Poses(problem, Se2Initialization::kSpanningTree);
+
+    Se2OptimizerOptions ours;
+    ours.function_tolerance = ftol;
+    ours.num_threads = threads;
+    Se2OptimizerOptions ours_eigen = ours;
+    ours_eigen.sparse_library = Se2OptimizerOptions::SparseLibrary::kEigenSparse;
+    const Run a = Median(repeats, [&] { return RunLoopmap(problem, ours); });
+    const Run b = Median(repeats, [&] { return RunLoopmap(problem, ours_eigen); });
+    const Run c = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e4); });
+    const Run e = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e12); });
+
+    std::printf("%s    {\"name\": \"%s\", \"nodes\": %d, \"edges\": %zu, \"optimum_chi2\": %.6f,\n",
+                first ? "" : ",\n", d.name, problem.num_nodes(), problem.edges.size(),
+                d.optimum_chi2);
+    std::printf("     \"initialisation\": \"tree\",\n     \"solvers\": {\n");
+    PrintRun("loopmap", a, d.optimum_chi2, false);
+    PrintRun("loopmap_eigen", b, d.optimum_chi2, false);
+    PrintRun("ceres_default", c, d.optimum_chi2, false);
+    PrintRun("ceres_tuned", e, d.optimum_chi2, true);
+    std::printf("     },\n     \"ratio_vs_ceres_default\": %.2f, \"ratio_vs_ceres_tuned\": %.2f}",
+                c.solve_s / a.solve_s, e.solve_s / a.solve_s);
+    first = false;
+    std::fflush(stdout);
+  }
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
+    std::fclose(f);
+  }
+  std::printf("\n  ],\n  \"loadavg_at_end\": [%.2f, %.2f, %.2f]\n}\n", load[0], load[1], load[2]);
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) { return loopmap::Main(argc, argv); }
