@@ -44,7 +44,13 @@ function(loopmap_test name)
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
-  gtest_discover_tests(${name}
+  # Sanitizer binaries are listed when ctest runs, not at build time: a
+  # sanitizer runtime that trips at start-up must not delete the binary.
+  set(_discovery POST_BUILD)
+  if(LOOPMAP_SANITIZE)
+    set(_discovery PRE_TEST)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_MODE ${_discovery}
     PROPERTIES LABELS "${ARG_LABELS}"
                ENVIRONMENT "LOOPMAP_DATA=${LOOPMAP_DATA_DIR};LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
     DISCOVERY_TIMEOUT 30)

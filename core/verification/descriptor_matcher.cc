@@ -16,13 +16,9 @@ namespace {
 // four 64-bit words, straight into the float matrix the ratio test reads.
 // cv::batchDistance computes the same numbers, but calls a traced,
 // parallel_for-wrapped kernel per pair: measured 3.7-4.1 ms for 500 x 500
-// descriptors here against 0.5-0.8 ms for this loop. The popcnt clone is
-// chosen at load time where the CPU has the instruction (Debian's x86-64
-// baseline does not assume it).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("popcnt", "default")))
-#endif
-void OrbDistances(const cv::Mat& query, const cv::Mat& candidate, cv::Mat& distances) {
+// descriptors here against 0.5-0.8 ms for this loop.
+[[gnu::always_inline]] inline void OrbDistancesImpl(const cv::Mat& query, const cv::Mat& candidate,
+                                                    cv::Mat& distances) {
   distances.create(query.rows, candidate.rows, CV_32F);
   std::vector<uint64_t> words(static_cast<size_t>(candidate.rows) * 4);
   for (int c = 0; c < candidate.rows; ++c) {
@@ -38,6 +34,25 @@ void OrbDistances(const cv::Mat& query, const cv::Mat& candidate, cv::Mat& dista
                                   std::popcount(a[2] ^ b[2]) + std::popcount(a[3] ^ b[3]));
     }
   }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// Debian's x86-64 baseline does not assume POPCNT, so the instruction is used
+// only where the CPU reports it. (A plain runtime branch rather than an ifunc:
+// ifunc resolvers run before sanitizer runtimes start and crash them.)
+__attribute__((target("popcnt"))) void OrbDistancesPopcnt(const cv::Mat& query,
+                                                          const cv::Mat& candidate,
+                                                          cv::Mat& distances) {
+  OrbDistancesImpl(query, candidate, distances);
+}
+#endif
+
+void OrbDistances(const cv::Mat& query, const cv::Mat& candidate, cv::Mat& distances) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool has_popcnt = __builtin_cpu_supports("popcnt");
+  if (has_popcnt) return OrbDistancesPopcnt(query, candidate, distances);
+#endif
+  OrbDistancesImpl(query, candidate, distances);
 }
 
 }  // namespace
