@@ -4,6 +4,7 @@ add_library(loopmap_tools
   cli_args.cc
   json_convert.cc
   map_render.cc
+  optimize_command.cc
   read_commands.cc
   replay_command.cc
   trajectory_error.cc
@@ -12,6 +13,8 @@ add_library(loopmap::tools ALIAS loopmap_tools)
 target_link_libraries(loopmap_tools
   PUBLIC loopmap::client loopmap::keyframe_log nlohmann_json::nlohmann_json
   PRIVATE loopmap::sim opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
+
+target_link_libraries(loopmap_tools PRIVATE loopmap::graph_io loopmap::optimizer)
 
 add_executable(loopmap loopmap_main.cc)
 target_link_libraries(loopmap PRIVATE loopmap::tools)

@@ -19,6 +19,8 @@ absl::Status RunClosures(MapClient& client, const CliArgs& args);
 absl::Status RunClosureShow(MapClient& client, const CliArgs& args);
 // Needs no server.
 absl::Status RunSimulate(const CliArgs& args);
+// Offline: optimise a g2o/TORO pose-graph file. Needs no server.
+absl::Status RunOptimize(const CliArgs& args);
 
 }  // namespace loopmap
 

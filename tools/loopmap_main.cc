@@ -26,7 +26,9 @@ constexpr char kUsage[] =
     "  versions --map NAME [--json]\n"
     "  closures --map NAME [--json]\n"
     "  closure show --map NAME ID [--json]\n"
-    "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n";
+    "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n"
+    "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]\n"
+    "                                      optimise a g2o/TORO file (no server needed)\n";
 
 int Fail(const absl::Status& status) {
   std::fprintf(stderr, "loopmap: %s\n", std::string(status.message()).c_str());
@@ -47,7 +49,8 @@ int main(int argc, char** argv) {
     return words.empty() && !args.has("help") ? 2 : 0;
   }
   absl::Status known = args.OnlyKnown({"server", "json", "g2o", "map", "version", "out", "gt",
-                                       "robot", "no-panoramic", "world", "seed", "help"});
+                                       "robot", "no-panoramic", "world", "seed", "help",
+                                       "init"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.
@@ -56,6 +59,11 @@ int main(int argc, char** argv) {
   const std::string sub = words.size() > 1 ? words[1] : "";
   if (command == "simulate") {
     const absl::Status status = loopmap::RunSimulate(rest(1));
+    return status.ok() ? 0 : Fail(status);
+  }
+
+  if (command == "optimize") {
+    const absl::Status status = loopmap::RunOptimize(rest(1));
     return status.ok() ? 0 : Fail(status);
   }
 

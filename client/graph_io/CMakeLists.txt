@@ -1,6 +1,6 @@
 # Pose-graph file formats: g2o (2-D and 3-D) and TORO readers and writers, and
 # the real-data checks that the optimiser reaches each benchmark's optimum.
-add_library(loopmap_graph_io se2_graph_io.cc)
+add_library(loopmap_graph_io se2_graph_io.cc se3_graph_io.cc)
 add_library(loopmap::graph_io ALIAS loopmap_graph_io)
 target_link_libraries(loopmap_graph_io
   PUBLIC loopmap::optimizer absl::status absl::statusor
@@ -8,6 +8,8 @@ target_link_libraries(loopmap_graph_io
 
 loopmap_test(se2_graph_io_test SOURCES se2_graph_io_test.cc
   LIBS loopmap::graph_io LABELS unit)
+loopmap_test(se3_graph_io_test SOURCES se3_graph_io_test.cc
+  LIBS loopmap::graph_io LABELS eval)
 # Real benchmark graphs from LOOPMAP_DATA: intel and M3500 are fast (unit);
 # city10000 and manhattan are slower (eval).
 loopmap_test(standard_graphs_test SOURCES standard_graphs_test.cc

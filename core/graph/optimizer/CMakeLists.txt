@@ -4,7 +4,9 @@
 add_library(loopmap_optimizer
   se2_initialization.cc
   se2_optimizer.cc
-  se2_problem.cc)
+  se2_problem.cc
+  se3_optimizer.cc
+  se3_problem.cc)
 add_library(loopmap::optimizer ALIAS loopmap_optimizer)
 target_link_libraries(loopmap_optimizer
   PUBLIC loopmap::graph Eigen3::Eigen absl::status absl::statusor

@@ -1,0 +1,193 @@
+// loopmap optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]
+//
+// Offline SE(2) optimisation of a g2o or TORO file with loopmap's optimiser
+// (no server). Prints initial/final chi2 (g2o's convention), iterations and
+// solve time; with --gt, the trajectory error of the initial guess and of the
+// result against ground truth. Two errors are reported, each the RMSE of
+// positions over the nodes that have truth:
+//   anchored  both trajectories expressed relative to their first pose (how
+//             loopmap anchors a map; shows drift with nothing fitted);
+//   aligned   after the least-squares rigid 2-D alignment (rotation +
+//             translation, no scale; Umeyama) of the estimate onto the truth:
+//             the usual ATE.
+// Ground truth may be a g2o/TORO file with vertices (matched by vertex id), a
+// file of "x y theta" lines (line k = vertex k; Vertigo's
+// groundTruth_nodes.dat), or of "id x y theta" lines (Vertigo's
+// groundTruth_poses.txt).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "base/status_macros.h"
+#include "client/graph_io/se2_graph_io.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+#include "nlohmann/json.hpp"
+#include "tools/commands.h"
+
+namespace loopmap {
+namespace {
+
+using TruthById = absl::flat_hash_map<int64_t, Pose2>;
+
+// "x y theta" or "id x y theta" lines; nullopt if the text is not such a table.
+std::optional<TruthById> ParsePoseTable(const std::string& text) {
+  TruthById truth;
+  int64_t line_index = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    std::vector<absl::string_view> tokens =
+        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+    if (tokens.empty()) continue;
+    std::vector<double> v(tokens.size());
+    for (size_t k = 0; k < tokens.size(); ++k) {
+      if (!absl::SimpleAtod(tokens[k], &v[k])) return std::nullopt;
+    }
+    if (tokens.size() == 3) {
+      truth[line_index] = {v[0], v[1], v[2]};
+    } else if (tokens.size() == 4) {
+      truth[static_cast<int64_t>(v[0])] = {v[1], v[2], v[3]};
+    } else {
+      return std::nullopt;
+    }
+    ++line_index;
+  }
+  return truth;
+}
+
+absl::StatusOr<TruthById> ReadTruth(const std::string& path) {
+  LM_ASSIGN_OR_RETURN(std::string text, ReadTextFile(path));
+  if (std::optional<TruthById> table = ParsePoseTable(text)) return *std::move(table);
+  LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ParseSe2Graph(text, path));
+  if (!graph.has_vertices) {
+    return absl::InvalidArgumentError(absl::StrFormat("%s: ground truth has no vertices", path));
+  }
+  TruthById truth;
+  for (size_t k = 0; k < graph.file_ids.size(); ++k) {
+    truth[graph.file_ids[k]] = graph.problem.poses[k];
+  }
+  return truth;
+}
+
+struct TrajectoryErrors {
+  int compared = 0;
+  double anchored_rmse_m = 0;
+  double aligned_rmse_m = 0;
+};
+
+TrajectoryErrors Compare(const std::vector<Pose2>& estimate, const std::vector<int64_t>& ids,
+                         const TruthById& truth) {
+  std::vector<Eigen::Vector2d> est, gt, est_anchored, gt_anchored;
+  std::optional<Pose2> est_first, gt_first;
+  for (size_t k = 0; k < estimate.size(); ++k) {
+    auto it = truth.find(ids[k]);
+    if (it == truth.end()) continue;
+    if (!est_first) {
+      est_first = estimate[k];
+      gt_first = it->second;
+    }
+    est.emplace_back(estimate[k].x, estimate[k].y);
+    gt.emplace_back(it->second.x, it->second.y);
+    const Pose2 a = Between(*est_first, estimate[k]);
+    const Pose2 b = Between(*gt_first, it->second);
+    est_anchored.emplace_back(a.x, a.y);
+    gt_anchored.emplace_back(b.x, b.y);
+  }
+  TrajectoryErrors out;
+  out.compared = static_cast<int>(est.size());
+  if (est.empty()) return out;
+  double sum = 0;
+  for (size_t k = 0; k < est.size(); ++k) sum += (est_anchored[k] - gt_anchored[k]).squaredNorm();
+  out.anchored_rmse_m = std::sqrt(sum / est.size());
+  // Umeyama without scale: R = argmax tr(R^T C), C = sum (g - g_mean)(e - e_mean)^T.
+  Eigen::Vector2d e_mean = Eigen::Vector2d::Zero(), g_mean = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < est.size(); ++k) {
+    e_mean += est[k];
+    g_mean += gt[k];
+  }
+  e_mean /= est.size();
+  g_mean /= est.size();
+  double sxx = 0, sxy = 0;  // tr and skew parts of the cross-covariance.
+  for (size_t k = 0; k < est.size(); ++k) {
+    const Eigen::Vector2d e = est[k] - e_mean, g = gt[k] - g_mean;
+    sxx += e.x() * g.x() + e.y() * g.y();
+    sxy += e.x() * g.y() - e.y() * g.x();
+  }
+  const double angle = std::atan2(sxy, sxx);
+  Eigen::Matrix2d R;
+  R << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+  sum = 0;
+  for (size_t k = 0; k < est.size(); ++k) {
+    sum += (R * (est[k] - e_mean) - (gt[k] - g_mean)).squaredNorm();
+  }
+  out.aligned_rmse_m = std::sqrt(sum / est.size());
+  return out;
+}
+
+}  // namespace
+
+absl::Status RunOptimize(const CliArgs& args) {
+  if (args.positional().size() != 1) {
+    return absl::InvalidArgumentError(
+        "usage: optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]");
+  }
+  const std::string path = args.positional()[0];
+  LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
+  Se2OptimizerOptions options;
+  LM_ASSIGN_OR_RETURN(options.initialization,
+                      ParseSe2Initialization(args.get("init").value_or("tree")));
+  const std::vector<Pose2> initial = InitialSe2Poses(graph.problem, options.initialization);
+  LM_ASSIGN_OR_RETURN(Se2OptimizerResult result, OptimizeSe2(graph.problem, options));
+  const Se2OptimizerSummary& s = result.summary;
+
+  std::optional<TrajectoryErrors> before, after;
+  if (std::optional<std::string> gt_path = args.get("gt")) {
+    LM_ASSIGN_OR_RETURN(TruthById truth, ReadTruth(*gt_path));
+    before = Compare(initial, graph.file_ids, truth);
+    after = Compare(result.poses, graph.file_ids, truth);
+    if (after->compared == 0) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("%s shares no vertex id with %s", *gt_path, path));
+    }
+  }
+  if (args.has("json")) {
+    nlohmann::json j = {{"file", path},
+                        {"nodes", graph.problem.num_nodes()},
+                        {"edges", graph.problem.edges.size()},
+                        {"init", std::string(Se2InitializationName(options.initialization))},
+                        {"initial_chi2", s.initial_chi2},
+                        {"final_chi2", s.final_chi2},
+                        {"iterations", s.iterations},
+                        {"solve_ms", s.solve_seconds * 1e3},
+                        {"termination", s.termination}};
+    if (after) {
+      j["trajectory_error"] = {{"compared", after->compared},
+                               {"initial_anchored_rmse_m", before->anchored_rmse_m},
+                               {"initial_aligned_rmse_m", before->aligned_rmse_m},
+                               {"anchored_rmse_m", after->anchored_rmse_m},
+                               {"aligned_rmse_m", after->aligned_rmse_m}};
+    }
+    std::cout << j.dump(2) << "\n";
+    return absl::OkStatus();
+  }
+  std::printf("%s: %d nodes, %zu edges, init %s\n", path.c_str(), graph.problem.num_nodes(),
+              graph.problem.edges.size(),
+              std::string(Se2InitializationName(options.initialization)).c_str());
+  std::printf("chi2 %.6f -> %.6f in %d iterations, %.1f ms (%s)\n", s.initial_chi2, s.final_chi2,
+              s.iterations, s.solve_seconds * 1e3, s.termination.c_str());
+  if (after) {
+    std::printf(
+        "trajectory RMSE over %d poses: anchored at first pose %.4f m (initial %.4f m), "
+        "rigidly aligned %.4f m (initial %.4f m)\n",
+        after->compared, after->anchored_rmse_m, before->anchored_rmse_m, after->aligned_rmse_m,
+        before->aligned_rmse_m);
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace loopmap
