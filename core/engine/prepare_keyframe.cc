@@ -3,6 +3,7 @@
 #include <cmath>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "core/appearance/image_codec.h"
@@ -74,14 +75,16 @@ absl::StatusOr<PreparedKeyframe> PrepareKeyframe(KeyframeInput input,
   PreparedKeyframe prepared;
   if (!input.image.empty() || input.panoramic) {
     absl::StatusOr<cv::Mat> image = DecodeImage(input.image, options.decode);
-    if (!image.ok()) return FieldError(input, std::string(image.status().message()));
+    if (!image.ok()) return FieldError(input, absl::StrCat("image: ", image.status().message()));
     if (!input.depth.empty() && static_cast<int>(input.depth.size()) != image->cols) {
       return FieldError(input, absl::StrFormat("depth has %d values but the image has %d columns",
                                                input.depth.size(), image->cols));
     }
     absl::StatusOr<ImageFeatures> features = ExtractFeatures(
         *image, input.panoramic ? options.panorama_features : options.camera_features);
-    if (!features.ok()) return FieldError(input, std::string(features.status().message()));
+    if (!features.ok()) {
+      return FieldError(input, absl::StrCat("image: ", features.status().message()));
+    }
     prepared.image = *std::move(image);
     prepared.features = *std::move(features);
   }
