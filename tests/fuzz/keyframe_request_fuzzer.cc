@@ -20,6 +20,7 @@
 #include "core/engine/keyframe_processor.h"
 #include "core/engine/map_state.h"
 #include "core/engine/prepare_keyframe.h"
+#include "google/protobuf/stubs/logging.h"
 #include "loopmap/v1/map_service.pb.h"
 #include "server/proto_convert.h"
 
@@ -39,6 +40,12 @@ void Check(bool condition) {
 }
 
 }  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  // Invalid UTF-8 in string fields is an expected parse failure, not news.
+  google::protobuf::SetLogHandler(nullptr);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   loopmap::v1::Keyframe keyframe;
