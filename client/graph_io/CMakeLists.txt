@@ -16,3 +16,5 @@ loopmap_test(standard_graphs_test SOURCES standard_graphs_test.cc
   LIBS loopmap::graph_io LABELS unit)
 loopmap_test(standard_graphs_eval_test SOURCES standard_graphs_eval_test.cc
   LIBS loopmap::graph_io LABELS eval)
+loopmap_test(robust_m3500_eval_test SOURCES robust_m3500_eval_test.cc
+  LIBS loopmap::graph_io LABELS eval)

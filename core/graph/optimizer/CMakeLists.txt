@@ -2,6 +2,8 @@
 # type, initial guesses, the analytic cost and the optimiser. Ceres is linked
 # PRIVATE; se2_edge_cost.h (tests, benchmarks) needs Ceres::ceres itself.
 add_library(loopmap_optimizer
+  false_loop_injector.cc
+  loop_consistency_gate.cc
   se2_initialization.cc
   se2_optimizer.cc
   se2_problem.cc
@@ -19,4 +21,6 @@ loopmap_test(se2_edge_cost_test SOURCES se2_edge_cost_test.cc
 loopmap_test(se2_initialization_test SOURCES se2_initialization_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(se2_optimizer_test SOURCES se2_optimizer_test.cc
+  LIBS loopmap::optimizer LABELS unit)
+loopmap_test(false_loop_injector_test SOURCES false_loop_injector_test.cc
   LIBS loopmap::optimizer LABELS unit)
