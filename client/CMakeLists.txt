@@ -19,3 +19,4 @@ target_link_libraries(loopmap_client
   PUBLIC loopmap::proto loopmap::keyframe_log absl::status absl::statusor
   PRIVATE absl::str_format)
 add_subdirectory(graph_io)
+add_subdirectory(datasets)

@@ -1,0 +1,113 @@
+#include "client/datasets/carmen_reader.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+#include "gtest/gtest.h"
+
+namespace loopmap {
+namespace {
+
+// Two ODOM messages bracket the first scan; the ODOM stamps are out of order,
+// as in the real logs. The second scan has a max-range marker (81.83).
+constexpr char kLog[] =
+    "# message formats defined: PARAM SYNC ODOM FLASER\n"
+    "PARAM robot_frontlaser_offset 0.0 nohost 0\n"
+    "ODOM 2 0 0.2 0 0 0 2.0 pippo 2.0\n"
+    "ODOM 0 0 0 0 0 0 1.0 pippo 1.0\n"
+    "FLASER 4 1.0 2.0 3.0 4.0 10 20 0.5 10 20 0.5 1.5 pippo 1.5\n"
+    "NEFF 15\n"
+    "\n"
+    "FLASER 4 1.0 81.83 0 -1 11 21 -3.2 11 21 -3.2 5.0 pippo 5.0\n";
+
+TEST(CarmenReaderTest, ParsesScansWithCorrectedPoseAndInterpolatedOdometry) {
+  absl::StatusOr<CarmenLog> log = ParseCarmenLog(kLog, "inline.log");
+  ASSERT_TRUE(log.ok()) << log.status();
+  ASSERT_EQ(log->scans.size(), 2u);
+  EXPECT_EQ(log->odom_messages, 2);
+  const CarmenScan& a = log->scans[0];
+  EXPECT_EQ(a.line, 5);
+  EXPECT_DOUBLE_EQ(a.stamp, 1.5);
+  EXPECT_DOUBLE_EQ(a.scan.angle_min, -std::numbers::pi / 2);
+  EXPECT_DOUBLE_EQ(a.scan.angle_increment, std::numbers::pi / 4);
+  EXPECT_EQ(a.scan.ranges, (std::vector<float>{1.f, 2.f, 3.f, 4.f}));
+  EXPECT_EQ(a.T_world_robot, (Pose2{10, 20, 0.5}));
+  EXPECT_NEAR(a.T_odom_robot.x, 1.0, 1e-12);
+  EXPECT_NEAR(a.T_odom_robot.theta, 0.1, 1e-12);
+  // After the last ODOM: the nearest (last) pose.
+  EXPECT_NEAR(log->scans[1].T_odom_robot.x, 2.0, 1e-12);
+  EXPECT_NEAR(log->scans[1].T_world_robot.theta, WrapAngle(-3.2), 1e-12);
+}
+
+TEST(CarmenReaderTest, MaxRangeAndNonPositiveReadingsBecomeNoReturn) {
+  absl::StatusOr<CarmenLog> log = ParseCarmenLog(kLog, "inline.log");
+  ASSERT_TRUE(log.ok()) << log.status();
+  EXPECT_EQ(log->scans[1].scan.ranges, (std::vector<float>{1.f, 0.f, 0.f, 0.f}));
+}
+
+TEST(CarmenReaderTest, OddBeamCountsKeepOneDegreeSteps) {
+  std::string line = "ODOM 0 0 0 0 0 0 1.0 h 1.0\nFLASER 181";
+  for (int i = 0; i < 181; ++i) line += " 1";
+  line += " 0 0 0 0 0 0 1.0 h 1.0\n";
+  absl::StatusOr<CarmenLog> log = ParseCarmenLog(line, "odd.log");
+  ASSERT_TRUE(log.ok()) << log.status();
+  EXPECT_NEAR(log->scans[0].scan.angle_increment, std::numbers::pi / 180, 1e-15);
+}
+
+TEST(CarmenReaderTest, ShortFlaserNamesFileAndLine) {
+  absl::StatusOr<CarmenLog> log =
+      ParseCarmenLog("ODOM 0 0 0 0 0 0 1 h 1\n\nFLASER 5 1 2 3 0 0 0\n", "bad.log");
+  ASSERT_FALSE(log.ok());
+  EXPECT_EQ(log.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(log.status().message().find("bad.log:3"), std::string::npos) << log.status();
+}
+
+TEST(CarmenReaderTest, NonNumericOdomFieldNamesTheField) {
+  absl::StatusOr<CarmenLog> log = ParseCarmenLog("ODOM 0 zz 0 0 0 0 1 h 1\n", "bad.log");
+  ASSERT_FALSE(log.ok());
+  EXPECT_NE(log.status().message().find("bad.log:1: ODOM y 'zz'"), std::string::npos)
+      << log.status();
+}
+
+TEST(CarmenReaderTest, LogWithoutOdometryIsRejected) {
+  absl::StatusOr<CarmenLog> log = ParseCarmenLog("FLASER 2 1 1 0 0 0 0 0 0 1 h 1\n", "noodom.log");
+  EXPECT_EQ(log.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(CarmenReaderTest, MissingFileIsNotFound) {
+  EXPECT_EQ(ReadCarmenLog("/nonexistent/x.log.gz").status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(CarmenReaderTest, ReadsPlainTextFiles) {
+  const std::filesystem::path path =
+      std::filesystem::path(::testing::TempDir()) / "carmen_reader_plain.log";
+  std::ofstream(path) << kLog;
+  absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status();
+  EXPECT_EQ(log->scans.size(), 2u);
+}
+
+TEST(CarmenReaderTest, ReadsTheRealIntelLog) {
+  const char* data = std::getenv("LOOPMAP_DATA");
+  const std::filesystem::path path =
+      std::filesystem::path(data ? data : "") / "laser/carmen/intel-corrected.log.gz";
+  if (data == nullptr || !std::filesystem::exists(path)) {
+    GTEST_SKIP() << "intel log not found at " << path << " (set LOOPMAP_DATA)";
+  }
+  absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status();
+  ASSERT_EQ(log->scans.size(), 910u);
+  EXPECT_EQ(log->odom_messages, 14541);
+  for (const CarmenScan& s : log->scans) {
+    ASSERT_EQ(s.scan.ranges.size(), 180u);
+    // ODOM tracks the corrected pose closely in these logs (see the header).
+    EXPECT_LT(Distance(s.T_odom_robot, s.T_world_robot), 1.0) << "line " << s.line;
+  }
+}
+
+}  // namespace
+}  // namespace loopmap
