@@ -29,3 +29,4 @@ loopmap_test(image_codec_test
   SOURCES image_codec_test.cc
   LIBS loopmap::appearance opencv_imgcodecs
   LABELS unit)
+add_subdirectory(laser)
