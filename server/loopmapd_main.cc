@@ -1,6 +1,7 @@
 // loopmapd: the loopmap map server.
 //
 //   loopmapd --db PATH --listen HOST:PORT [--max-batch N] [--sync full|normal]
+//            [--backend ceres|relaxation]
 //
 // Opens (creating and migrating) the SQLite map database, serves MapService and
 // the standard gRPC health service, and on SIGTERM/SIGINT stops accepting
@@ -30,12 +31,13 @@ struct Flags {
   std::string listen = "127.0.0.1:50051";
   int max_batch = 256;
   std::string sync = "full";
+  std::string backend = "ceres";
 };
 
 [[noreturn]] void Usage(const std::string& error) {
   std::fprintf(stderr,
                "loopmapd: %s\nusage: loopmapd --db PATH --listen HOST:PORT [--max-batch N] "
-               "[--sync full|normal]\n",
+               "[--sync full|normal] [--backend ceres|relaxation]\n",
                error.c_str());
   std::exit(2);
 }
@@ -59,6 +61,11 @@ Flags ParseFlags(int argc, char** argv) {
     } else if (arg == "--sync") {
       flags.sync = value();
       if (flags.sync != "full" && flags.sync != "normal") Usage("--sync must be full or normal");
+    } else if (arg == "--backend") {
+      flags.backend = value();
+      if (flags.backend != "ceres" && flags.backend != "relaxation") {
+        Usage("--backend must be ceres or relaxation");
+      }
     } else if (arg == "--help" || arg == "-h") {
       Usage("help");
     } else {
@@ -97,6 +104,8 @@ int main(int argc, char** argv) {
 
   loopmap::MapSessionOptions session_options;
   session_options.max_batch = flags.max_batch;
+  session_options.engine.backend = flags.backend == "ceres" ? loopmap::GraphBackend::kCeres
+                                                            : loopmap::GraphBackend::kRelaxation;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});
 

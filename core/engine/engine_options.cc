@@ -13,6 +13,10 @@ absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(detection.Validate());
   LM_RETURN_IF_ERROR(variance.Validate());
   LM_RETURN_IF_ERROR(relaxation.Validate());
+  LM_RETURN_IF_ERROR(optimizer.Validate());
+  if (backend != GraphBackend::kRelaxation && backend != GraphBackend::kCeres) {
+    return absl::InvalidArgumentError("engine.backend is not a known backend");
+  }
   if (!(max_step_m > 0)) return absl::InvalidArgumentError("engine.max_step_m must be > 0");
   return absl::OkStatus();
 }

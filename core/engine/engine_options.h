@@ -7,12 +7,22 @@
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
 #include "core/detection/rank_based_options.h"
+#include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
 #include "core/verification/image_features.h"
 #include "core/verification/panorama_verifier.h"
 
 namespace loopmap {
+
+// What corrects the graph after an accepted closure.
+enum class GraphBackend {
+  // Duckett, Marsland & Shapiro's relaxation, the paper's choice (§5.1).
+  kRelaxation = 1,
+  // Least squares on Ceres in g2o's EDGE_SE2 convention, warm-started from
+  // the current estimate.
+  kCeres = 2,
+};
 
 struct EngineOptions {
   ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
@@ -24,12 +34,25 @@ struct EngineOptions {
   PanoramaVerifierOptions verifier;   // Ratio test + column-shift RANSAC.
   RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
   VarianceModelOptions variance;      // +6 % of distance travelled.
+  // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
+  // see the same closures; Ceres converges where 20 relaxation sweeps leave
+  // most of a long loop's error in place (numbers in the issue note).
+  GraphBackend backend = GraphBackend::kCeres;
   RelaxationOptions relaxation;       // 20 Duckett iterations after a closure.
+  Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
   // Odometry jumps longer than this between two keyframes are refused as bad
   // input: they are a reset or a unit error, not motion.
   double max_step_m = 100.0;
 
   absl::Status Validate() const;
+
+  // The optimiser starts from the map's current estimate (the previous
+  // solution plus odometry), not from a fresh spanning tree.
+  static Se2OptimizerOptions WarmStartOptimizerOptions() {
+    Se2OptimizerOptions options;
+    options.initialization = Se2Initialization::kFromProblem;
+    return options;
+  }
 };
 
 }  // namespace loopmap

@@ -7,6 +7,7 @@
 #include "core/appearance/haar_signature.h"
 #include "core/detection/rank_based_detector.h"
 #include "core/engine/canonical_panorama.h"
+#include "core/graph/optimizer/se2_problem.h"
 #include "core/graph/path_variance.h"
 #include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
@@ -63,29 +64,70 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
   return placement;
 }
 
-// Runs relaxation over the graph with the edit's node and edges added, and
-// returns every node whose estimate changed.
-std::pair<std::vector<PoseUpdate>, RelaxationSummary> RelaxWithEdit(
-    const MapState& state, const KeyframeEdit& edit, const RelaxationOptions& options) {
+struct Correction {
+  std::vector<PoseUpdate> updates;
+  int iterations = 0;
+  double max_correction_m = 0.0;
+  std::string backend;
+};
+
+// Every node no odometry edge leads into (a robot's first node) holds its
+// robot's gauge.
+std::vector<NodeId> Anchors(const PoseGraph& graph) {
+  std::vector<bool> has_parent(graph.nodes.size(), false);
+  for (const GraphEdge& edge : graph.edges) {
+    if (edge.kind == EdgeKind::kOdometry) has_parent[static_cast<size_t>(edge.to.value())] = true;
+  }
+  std::vector<NodeId> anchors;
+  for (size_t i = 0; i < has_parent.size(); ++i) {
+    if (!has_parent[i]) anchors.push_back(NodeId(static_cast<int64_t>(i)));
+  }
+  return anchors;
+}
+
+// Corrects the graph with the edit's node and edges added, by the configured
+// backend, and returns every node whose estimate changed.
+absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdit& edit,
+                                        const EngineOptions& options) {
   PoseGraph graph = state.graph();
   graph.nodes.push_back({edit.node.id, edit.node.T_world_node, edit.node.variance});
   if (edit.odometry_edge) graph.edges.push_back(*edit.odometry_edge);
   if (edit.loop_edge) graph.edges.push_back(*edit.loop_edge);
-  const RelaxationSummary summary = Relax(graph, options);
+  Correction correction;
+  if (options.backend == GraphBackend::kCeres) {
+    Se2Problem problem = Se2ProblemFromPoseGraph(graph);
+    problem.fixed = Anchors(graph);
+    absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, options.optimizer);
+    if (!result.ok()) {
+      return absl::InternalError(absl::StrFormat("optimising after closure at node %d: %s",
+                                                 edit.node.id.value(),
+                                                 result.status().message()));
+    }
+    absl::Status applied = ApplyPosesToPoseGraph(result->poses, graph);
+    if (!applied.ok()) return applied;
+    correction.iterations = result->summary.iterations;
+    correction.backend = absl::StrFormat("ceres, chi2 %.3g -> %.3g", result->summary.initial_chi2,
+                                         result->summary.final_chi2);
+  } else {
+    const RelaxationSummary summary = Relax(graph, options.relaxation);
+    correction.iterations = summary.iterations;
+    correction.backend = "relaxation";
+  }
   AssignPathVariances(graph);
-  std::vector<PoseUpdate> updates;
   for (size_t i = 0; i < graph.nodes.size(); ++i) {
     const GraphNode& after = graph.nodes[i];
     const bool is_new = i + 1 == graph.nodes.size();
     const Pose2 before = is_new ? edit.node.T_world_node : state.graph().nodes[i].T_world_node;
     const double before_variance = is_new ? edit.node.variance : state.graph().nodes[i].variance;
+    correction.max_correction_m =
+        std::max(correction.max_correction_m, Distance(before, after.T_world_node));
     if (Distance(before, after.T_world_node) > kPoseEpsilon ||
         std::abs(WrapAngle(before.theta - after.T_world_node.theta)) > kPoseEpsilon ||
         std::abs(before_variance - after.variance) > kPoseEpsilon) {
-      updates.push_back({after.id, after.T_world_node, after.variance});
+      correction.updates.push_back({after.id, after.T_world_node, after.variance});
     }
   }
-  return {std::move(updates), summary};
+  return correction;
 }
 
 }  // namespace
@@ -192,12 +234,14 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   // Correct the robot pose by the constraint, then relax the whole graph.
   const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
   edit.node.T_world_node = Compose(matched.T_world_node, loop.T_from_to);
-  auto [updates, summary] = RelaxWithEdit(state, edit, options.relaxation);
-  edit.pose_updates = std::move(updates);
+  absl::StatusOr<Correction> correction = CorrectGraph(state, edit, options);
+  if (!correction.ok()) return correction.status();
+  edit.pose_updates = std::move(correction->updates);
   edit.version.cause += absl::StrFormat(
-      ": closure %d accepted (node %d ~ node %d), relaxed %d iterations, max correction %.2f m",
-      closure.id.value(), id.value(), accepted.matched.value(), summary.iterations,
-      summary.max_correction_m);
+      ": closure %d accepted (node %d ~ node %d), corrected by %s in %d iterations, max "
+      "correction %.2f m",
+      closure.id.value(), id.value(), accepted.matched.value(), correction->backend,
+      correction->iterations, correction->max_correction_m);
   return computed;
 }
 
