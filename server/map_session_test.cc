@@ -122,8 +122,21 @@ TEST_F(MapSessionTest, FailedCommitLatchesTheMapAndAcksNothing) {
 }
 
 // A 4 x 4 m square driven with a slight heading bias; on returning to the
-// start the robot sees the first place again and the loop is closed.
-TEST_F(MapSessionTest, RevisitingAPlaceClosesTheLoopAndRelaxes) {
+// start the robot sees the first place again and the loop is closed, by
+// either backend.
+class MapSessionBackendTest : public MapSessionTest,
+                              public ::testing::WithParamInterface<GraphBackend> {
+ protected:
+  void SetUp() override {
+    options_.engine.backend = GetParam();
+    MapSessionTest::SetUp();
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, MapSessionBackendTest,
+                         ::testing::Values(GraphBackend::kCeres, GraphBackend::kRelaxation));
+
+TEST_P(MapSessionBackendTest, RevisitingAPlaceClosesTheLoopAndCorrectsTheGraph) {
   Pose2 truth;
   Pose2 odom;
   int64_t seq = 0;
