@@ -50,9 +50,13 @@ function(loopmap_test name)
   if(LOOPMAP_SANITIZE)
     set(_discovery PRE_TEST)
   endif()
+  # The environment goes through `cmake -E env` as the test's launcher:
+  # gtest_discover_tests splits an ENVIRONMENT value at its semicolons, so
+  # only the first variable would arrive.
+  set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR
+    "${CMAKE_COMMAND};-E;env;LOOPMAP_DATA=${LOOPMAP_DATA_DIR};LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_MODE ${_discovery}
     PROPERTIES LABELS "${ARG_LABELS}"
-               ENVIRONMENT "LOOPMAP_DATA=${LOOPMAP_DATA_DIR};LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
     DISCOVERY_TIMEOUT 30)
 endfunction()
 
