@@ -121,6 +121,46 @@ TEST_F(MapSessionTest, FailedCommitLatchesTheMapAndAcksNothing) {
   EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 1u);
 }
 
+ProposedLoop Proposal(int64_t node, Pose2 T_matched_query) {
+  ProposedLoop loop;
+  loop.matched_node = node;
+  loop.T_matched_query = T_matched_query;
+  loop.covariance = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.001};
+  loop.source = "scan_matcher";
+  return loop;
+}
+
+// A robot drives a 3 x 3 m square (odometry drifting) and, back at the start,
+// proposes a loop to node 0 from its own scan matcher.
+TEST_F(MapSessionTest, ConsistentRobotProposalClosesTheLoop) {
+  Pose2 odom;
+  for (int step = 0; step < 12; ++step) {
+    ASSERT_TRUE(Send(Input(step + 1, odom)).ok());
+    const bool corner = (step + 1) % 3 == 0;
+    odom = Compose(odom, {1.0, 0.0, (corner ? std::numbers::pi / 2 : 0.0) + 0.02});
+  }
+  KeyframeInput back = Input(13, odom);
+  back.proposed_loops.push_back(Proposal(0, {0.0, 0.0, 0.0}));
+  auto result = Send(back);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << result->DebugString();
+  EXPECT_EQ(result->closure().matched_node(), 0);
+  EXPECT_LT(std::hypot(result->pose().x(), result->pose().y()), 0.1);
+  auto closures = store_.ListClosures(map_.id);
+  ASSERT_EQ(closures->size(), 1u);
+  EXPECT_EQ((*closures)[0].detector, "proposed/scan_matcher");
+}
+
+TEST_F(MapSessionTest, ProposalToAnUnknownNodeIsRefusedAndStoresNothing) {
+  ASSERT_TRUE(Send(Input(1, {0, 0, 0})).ok());
+  KeyframeInput bad = Input(2, {1, 0, 0});
+  bad.proposed_loops.push_back(Proposal(77, {}));
+  auto result = Send(bad);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(result.status().message().find("proposed_loops[0]"), std::string::npos);
+  EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 1u);
+}
+
 // A 4 x 4 m square driven with a slight heading bias; on returning to the
 // start the robot sees the first place again and the loop is closed, by
 // either backend.

@@ -23,6 +23,23 @@ KeyframeInput FromProto(const v1::Keyframe& keyframe) {
   input.frontier_headings.assign(keyframe.frontier_headings().begin(),
                                  keyframe.frontier_headings().end());
   input.raw_descriptor = keyframe.raw_descriptor();
+  for (const v1::ProposedLoop& proposed : keyframe.proposed_loops()) {
+    ProposedLoop loop;
+    if (proposed.target_case() == v1::ProposedLoop::kMatchedNode) {
+      loop.matched_node = proposed.matched_node();
+    } else if (proposed.target_case() == v1::ProposedLoop::kMatchedStamp) {
+      loop.matched_stamp = proposed.matched_stamp();
+    }
+    loop.T_matched_query = {proposed.relative_pose().x(), proposed.relative_pose().y(),
+                            proposed.relative_pose().theta()};
+    // A covariance of the wrong size stays all-zero and is refused as such.
+    if (proposed.covariance_size() == 9) {
+      for (int k = 0; k < 9; ++k) loop.covariance[k] = proposed.covariance(k);
+    }
+    loop.score = proposed.score();
+    loop.source = proposed.source();
+    input.proposed_loops.push_back(std::move(loop));
+  }
   return input;
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/appearance/haar_signature.h"
+#include "core/detection/proposed_loop.h"
 #include "opencv2/core/mat.hpp"
 #include "core/types.h"
 #include "core/verification/image_features.h"
@@ -34,6 +35,7 @@ struct KeyframeInput {
   double scan_angle_increment = 0.0;
   std::vector<double> frontier_headings;
   std::string raw_descriptor;              // Stored as is.
+  std::vector<ProposedLoop> proposed_loops;
 };
 
 struct PreparedKeyframe {

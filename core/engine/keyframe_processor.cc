@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_format.h"
 #include "core/appearance/haar_signature.h"
+#include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_detector.h"
 #include "core/engine/canonical_panorama.h"
 #include "core/graph/optimizer/se2_problem.h"
@@ -177,62 +178,97 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
     edit.descriptors.push_back({id, "raw", input.raw_descriptor});
   }
   edit.version.cause = absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
-  if (!computed.signature) return computed;
+  // What closes this keyframe, if anything: the map's own detector first,
+  // then the robot's proposals.
+  std::optional<AcceptedCandidate> accepted;
+  std::string detector, reason;
+  double loop_variance = options.detection.closure_position_sigma_m;
+  DetectionQuery query{id, edit.node.T_world_node, edit.node.variance, nullptr, nullptr,
+                       input.panoramic};
+  if (computed.signature) {
+    // Recent nodes of the same robot are linked by odometry: excluded by the
+    // distance travelled since them, not by a count.
+    const double travelled_now =
+        state.robot(input.robot_id) == nullptr
+            ? 0.0
+            : state.travelled(state.robot(input.robot_id)->last_node) +
+                  std::hypot(placement->odometry_edge->T_from_to.x,
+                             placement->odometry_edge->T_from_to.y);
+    auto eligible = [&](NodeId candidate) {
+      const NodeRecord& record = state.node(candidate);
+      if (record.robot_id != input.robot_id) return true;
+      return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
+    };
+    auto features = [&](NodeId candidate) { return state.features(candidate); };
+    query.signature = &*computed.signature;
+    query.features = keyframe.features ? &*keyframe.features : nullptr;
+    Detection detection = DetectRankBased(query, {state.haar(), state.graph(), features, eligible},
+                                          options.detection, options.verifier);
+    edit.audit = std::move(detection.audit);
+    if (detection.accepted) {
+      accepted = detection.accepted;
+      detector = "rank_based/haar+orb";
+      reason = absl::StrFormat("%d inliers >= %d, %.2f m < T_D %.2f m",
+                               accepted->evidence.inliers, options.detection.min_inliers,
+                               accepted->evidence.distance_m,
+                               options.detection.max_selection_distance_m);
+    }
+  }
+  if (!input.proposed_loops.empty()) {
+    auto node_at_stamp = [&](double stamp) {
+      return state.NodeAtStamp(stamp, options.proposed_loops.stamp_tolerance_s);
+    };
+    absl::StatusOr<ProposedLoopDecision> decision = GateProposedLoops(
+        query, input.proposed_loops, state.graph(), node_at_stamp, options.proposed_loops);
+    if (!decision.ok()) {
+      return absl::Status(decision.status().code(),
+                          absl::StrFormat("keyframe %d of robot \"%s\": %s", input.seq,
+                                          input.robot_id, decision.status().message()));
+    }
+    for (CandidateAudit& audit : decision->audit) {
+      if (accepted && audit.outcome != "rejected") {
+        audit.outcome = "not_selected";
+        audit.reason += "; the map's own detector closed this keyframe";
+      }
+      edit.audit.push_back(std::move(audit));
+    }
+    if (!accepted && decision->accepted) {
+      accepted = decision->accepted;
+      detector = "proposed/" + (decision->source.empty() ? "robot" : decision->source);
+      reason = "robot proposal consistent with the map's estimate";
+      loop_variance = std::sqrt(std::max(accepted->evidence.covariance[0],
+                                         accepted->evidence.covariance[4]));
+    }
+  }
+  if (!accepted) return computed;
 
-  // Recent nodes of the same robot are linked by odometry: excluded by the
-  // distance travelled since them, not by a count.
-  const double travelled_now =
-      state.robot(input.robot_id) == nullptr
-          ? 0.0
-          : state.travelled(state.robot(input.robot_id)->last_node) +
-                std::hypot(placement->odometry_edge->T_from_to.x,
-                           placement->odometry_edge->T_from_to.y);
-  auto eligible = [&](NodeId candidate) {
-    const NodeRecord& record = state.node(candidate);
-    if (record.robot_id != input.robot_id) return true;
-    return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
-  };
-  auto features = [&](NodeId candidate) { return state.features(candidate); };
-  const DetectionQuery query{id,
-                             edit.node.T_world_node,
-                             edit.node.variance,
-                             &*computed.signature,
-                             keyframe.features ? &*keyframe.features : nullptr,
-                             input.panoramic};
-  Detection detection = DetectRankBased(query, {state.haar(), state.graph(), features, eligible},
-                                        options.detection, options.verifier);
-  edit.audit = std::move(detection.audit);
-  if (!detection.accepted) return computed;
-
-  const AcceptedCandidate& accepted = *detection.accepted;
   ClosureRecord closure;
   closure.id = state.next_closure_id();
   closure.query = id;
-  closure.matched = accepted.matched;
+  closure.matched = accepted->matched;
   closure.state = ClosureState::kAccepted;
-  closure.evidence = accepted.evidence;
+  closure.evidence = accepted->evidence;
   closure.created_version = edit.version.id;
-  closure.detector = "rank_based/haar+orb";
-  closure.reason = absl::StrFormat("%d inliers >= %d, %.2f m < T_D %.2f m",
-                                   accepted.evidence.inliers, options.detection.min_inliers,
-                                   accepted.evidence.distance_m,
-                                   options.detection.max_selection_distance_m);
+  closure.detector = detector;
+  closure.reason = reason;
   for (CandidateAudit& audit : edit.audit) {
-    if (audit.candidate == accepted.matched && audit.outcome == "accepted") audit.closure = closure.id;
+    if (audit.candidate == accepted->matched && audit.outcome == "accepted") {
+      audit.closure = closure.id;
+    }
   }
 
   GraphEdge loop;
-  loop.from = accepted.matched;
+  loop.from = accepted->matched;
   loop.to = id;
   loop.kind = EdgeKind::kLoop;
-  loop.T_from_to = accepted.evidence.T_matched_query;
-  loop.variance = options.detection.closure_position_sigma_m;
-  loop.theta_sigma = accepted.heading_sigma_rad;
+  loop.T_from_to = accepted->evidence.T_matched_query;
+  loop.variance = loop_variance;
+  loop.theta_sigma = accepted->heading_sigma_rad;
   edit.loop_edge = loop;
   edit.closure = closure;
 
   // Correct the robot pose by the constraint, then relax the whole graph.
-  const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
+  const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted->matched.value())];
   edit.node.T_world_node = Compose(matched.T_world_node, loop.T_from_to);
   absl::StatusOr<Correction> correction = CorrectGraph(state, edit, options);
   if (!correction.ok()) return correction.status();
@@ -240,7 +276,7 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   edit.version.cause += absl::StrFormat(
       ": closure %d accepted (node %d ~ node %d), corrected by %s in %d iterations, max "
       "correction %.2f m",
-      closure.id.value(), id.value(), accepted.matched.value(), correction->backend,
+      closure.id.value(), id.value(), accepted->matched.value(), correction->backend,
       correction->iterations, correction->max_correction_m);
   return computed;
 }

@@ -1,5 +1,6 @@
 #include "core/engine/map_state.h"
 
+#include <cmath>
 #include <utility>
 
 namespace loopmap {
@@ -10,6 +11,19 @@ MapState::MapState(MapId id, std::string name, HaarWeightSet weight_set)
 const ImageFeatures* MapState::features(NodeId id) const {
   if (!id.valid() || static_cast<size_t>(id.value()) >= features_.size()) return nullptr;
   return features_[static_cast<size_t>(id.value())].get();
+}
+
+std::optional<NodeId> MapState::NodeAtStamp(double stamp, double tolerance) const {
+  std::optional<NodeId> best;
+  double best_gap = tolerance;
+  for (const NodeRecord& node : nodes_) {
+    const double gap = std::abs(node.stamp - stamp);
+    if (gap <= best_gap) {
+      best_gap = gap;
+      best = node.id;
+    }
+  }
+  return best;
 }
 
 const RobotTrack* MapState::robot(const std::string& robot_id) const {

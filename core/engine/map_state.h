@@ -45,6 +45,9 @@ class MapState {
   double travelled(NodeId id) const { return travelled_[static_cast<size_t>(id.value())]; }
   const RobotTrack* robot(const std::string& robot_id) const;
   const std::vector<ClosureRecord>& closures() const { return closures_; }
+  // The node whose keyframe stamp is nearest `stamp`, within `tolerance`
+  // seconds. O(N): proposals by stamp are rare next to keyframes.
+  std::optional<NodeId> NodeAtStamp(double stamp, double tolerance) const;
   NodeId next_node_id() const { return NodeId(static_cast<int64_t>(nodes_.size())); }
   ClosureId next_closure_id() const { return ClosureId(static_cast<int64_t>(closures_.size()) + 1); }
   VersionId next_version() const { return VersionId(head_.valid() ? head_.value() + 1 : 1); }

@@ -61,6 +61,36 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
     LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_min", input.scan_angle_min));
     LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_increment", input.scan_angle_increment));
   }
+  for (size_t i = 0; i < input.proposed_loops.size(); ++i) {
+    const ProposedLoop& loop = input.proposed_loops[i];
+    const std::string field = absl::StrFormat("proposed_loops[%d]", i);
+    if (loop.matched_node.has_value() == loop.matched_stamp.has_value()) {
+      return FieldError(input, field + ": set exactly one of matched_node and matched_stamp");
+    }
+    if (loop.matched_node && *loop.matched_node < 0) {
+      return FieldError(input, field + ".matched_node is negative");
+    }
+    if (loop.matched_stamp && !std::isfinite(*loop.matched_stamp)) {
+      return FieldError(input, field + ".matched_stamp is not finite");
+    }
+    if (!std::isfinite(loop.T_matched_query.x) || !std::isfinite(loop.T_matched_query.y) ||
+        !std::isfinite(loop.T_matched_query.theta)) {
+      return FieldError(input, field + ".relative_pose is not finite");
+    }
+    for (int k = 0; k < 9; ++k) {
+      if (!std::isfinite(loop.covariance[k])) {
+        return FieldError(input, absl::StrFormat("%s.covariance[%d] is not finite", field, k));
+      }
+    }
+    for (int d = 0; d < 3; ++d) {
+      const double c = loop.covariance[4 * d];
+      if (!(c > 0) || c > 1e6) {
+        return FieldError(input, absl::StrFormat("%s.covariance[%d] = %g must be in (0, 1e6]",
+                                                 field, 4 * d, c));
+      }
+    }
+    if (!std::isfinite(loop.score)) return FieldError(input, field + ".score is not finite");
+  }
   for (size_t i = 0; i < input.frontier_headings.size(); ++i) {
     if (!std::isfinite(input.frontier_headings[i])) {
       return FieldError(input, absl::StrFormat("frontier_headings[%d] is not finite", i));

@@ -1,0 +1,115 @@
+#include "core/detection/proposed_loop_gate.h"
+
+#include <cmath>
+#include <limits>
+
+#include "Eigen/Dense"
+#include "absl/strings/str_format.h"
+
+namespace loopmap {
+
+absl::Status ProposedLoopOptions::Validate() const {
+  if (!(max_mahalanobis_sq > 0) || !(min_position_sigma_m > 0) ||
+      !(heading_sigma_per_metre >= 0) || !(min_heading_sigma_rad > 0) ||
+      !(stamp_tolerance_s >= 0)) {
+    return absl::InvalidArgumentError(
+        "proposed_loops options: thresholds and sigmas must be positive");
+  }
+  return absl::OkStatus();
+}
+
+std::string ProposedLoopOptions::ThresholdsJson() const {
+  return absl::StrFormat(
+      R"({"max_mahalanobis_sq":%g,"min_position_sigma_m":%g,"heading_sigma_per_metre":%g,)"
+      R"("min_heading_sigma_rad":%g})",
+      max_mahalanobis_sq, min_position_sigma_m, heading_sigma_per_metre, min_heading_sigma_rad);
+}
+
+absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
+    const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
+    const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
+    const ProposedLoopOptions& options) {
+  ProposedLoopDecision decision;
+  const std::string thresholds = options.ThresholdsJson();
+  double best_mahalanobis = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < proposals.size(); ++i) {
+    const ProposedLoop& proposal = proposals[i];
+    std::optional<NodeId> matched;
+    if (proposal.matched_node) {
+      if (*proposal.matched_node < static_cast<int64_t>(graph.nodes.size()) &&
+          *proposal.matched_node != query.id.value()) {
+        matched = NodeId(*proposal.matched_node);
+      }
+    } else {
+      matched = node_at_stamp(*proposal.matched_stamp);
+    }
+    if (!matched) {
+      return absl::NotFoundError(absl::StrFormat(
+          "proposed_loops[%d]: %s is not an earlier node of this map", i,
+          proposal.matched_node ? absl::StrFormat("matched_node %d", *proposal.matched_node)
+                                : absl::StrFormat("matched_stamp %.6f", *proposal.matched_stamp)));
+    }
+    const GraphNode& node = graph.nodes[static_cast<size_t>(matched->value())];
+    // Innovation: where the proposal puts the robot, seen from where the map
+    // predicts it (both in the matched node's frame).
+    const Pose2 T_matched_predicted = Between(node.T_world_node, query.T_world_estimate);
+    const Pose2 e = Between(proposal.T_matched_query, T_matched_predicted);
+    const double sigma_p = std::max(options.min_position_sigma_m, query.variance);
+    const double sigma_theta =
+        std::max(options.min_heading_sigma_rad, options.heading_sigma_per_metre * sigma_p);
+    Eigen::Matrix3d covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+        proposal.covariance.data());
+    covariance = 0.5 * (covariance + covariance.transpose()).eval();
+    covariance += Eigen::Vector3d(sigma_p * sigma_p, sigma_p * sigma_p, sigma_theta * sigma_theta)
+                      .asDiagonal();
+    const Eigen::Vector3d innovation(e.x, e.y, WrapAngle(e.theta));
+    const double mahalanobis_sq = innovation.dot(covariance.ldlt().solve(innovation));
+
+    CandidateAudit audit;
+    audit.query = query.id;
+    audit.candidate = *matched;
+    audit.stage = "proposed_gate";
+    audit.appearance_score = proposal.score;
+    audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
+    audit.variance_m = query.variance;
+    audit.thresholds = thresholds;
+    if (!(mahalanobis_sq <= options.max_mahalanobis_sq)) {
+      audit.outcome = "rejected";
+      audit.reason = absl::StrFormat(
+          "proposed by %s: Mahalanobis^2 %.2f > %.2f (innovation %.2f m, %.2f rad)",
+          proposal.source.empty() ? "the robot" : proposal.source, mahalanobis_sq,
+          options.max_mahalanobis_sq, std::hypot(e.x, e.y), WrapAngle(e.theta));
+      decision.audit.push_back(std::move(audit));
+      continue;
+    }
+    audit.outcome = "not_selected";
+    audit.reason = absl::StrFormat("proposed by %s: Mahalanobis^2 %.2f <= %.2f",
+                                   proposal.source.empty() ? "the robot" : proposal.source,
+                                   mahalanobis_sq, options.max_mahalanobis_sq);
+    if (mahalanobis_sq < best_mahalanobis) {
+      best_mahalanobis = mahalanobis_sq;
+      AcceptedCandidate accepted;
+      accepted.matched = *matched;
+      accepted.evidence.appearance_score = proposal.score;
+      accepted.evidence.distance_m = audit.distance_m;
+      accepted.evidence.T_matched_query = proposal.T_matched_query;
+      accepted.evidence.covariance = proposal.covariance;
+      accepted.evidence.method = "proposed:" + (proposal.source.empty() ? "robot" : proposal.source);
+      accepted.heading_sigma_rad = std::sqrt(proposal.covariance[8]);
+      decision.accepted = accepted;
+      decision.source = proposal.source;
+    }
+    decision.audit.push_back(std::move(audit));
+  }
+  if (decision.accepted) {
+    for (CandidateAudit& audit : decision.audit) {
+      if (audit.candidate == decision.accepted->matched && audit.outcome == "not_selected") {
+        audit.outcome = "accepted";
+        break;
+      }
+    }
+  }
+  return decision;
+}
+
+}  // namespace loopmap

@@ -1,0 +1,59 @@
+// ProposedLoopGate: decides on loop candidates a robot proposes itself (e.g.
+// from its own scan matcher), the same way for every robot: a proposal is
+// accepted only if its relative pose agrees with the map's current estimate
+// within the combined uncertainty (a chi-square test on the SE(2) innovation),
+// and every proposal, accepted or not, is audited with its numbers.
+//
+// A proposal naming a node (or stamp) the map does not have is bad input: the
+// whole keyframe is refused with NOT_FOUND, so nothing is stored.
+// Thread-safety: a pure function.
+#ifndef LOOPMAP_CORE_DETECTION_PROPOSED_LOOP_GATE_H_
+#define LOOPMAP_CORE_DETECTION_PROPOSED_LOOP_GATE_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/functional/function_ref.h"
+#include "absl/status/statusor.h"
+#include "core/detection/rank_based_detector.h"
+#include "core/detection/proposed_loop.h"
+
+namespace loopmap {
+
+struct ProposedLoopOptions {
+  // Squared Mahalanobis distance of the innovation above which a proposal is
+  // rejected. Default chi2(3 dof) at 0.99 = 11.34: a true loop fails 1 % of
+  // the time; a loop several sigmas off never passes.
+  double max_mahalanobis_sq = 11.34;
+  // Position uncertainty of the prediction: the robot's positional variance
+  // (metres), floored here so a robot that has barely moved is not judged
+  // with zero uncertainty.
+  double min_position_sigma_m = 0.2;
+  // Heading uncertainty of the prediction per metre of positional variance,
+  // floored at min_heading_sigma_rad.
+  double heading_sigma_per_metre = 0.1;
+  double min_heading_sigma_rad = 0.05;
+  // A matched_stamp names the node whose stamp is nearest, within this.
+  double stamp_tolerance_s = 0.05;
+
+  absl::Status Validate() const;
+  std::string ThresholdsJson() const;
+};
+
+struct ProposedLoopDecision {
+  std::vector<CandidateAudit> audit;   // One record per proposal.
+  std::optional<AcceptedCandidate> accepted;  // The most consistent passing one.
+  std::string source;                  // Of the accepted proposal.
+};
+
+// `node_at_stamp` returns the node created from the keyframe with that stamp
+// (nearest within the tolerance), or nullopt.
+absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
+    const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
+    const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
+    const ProposedLoopOptions& options);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_DETECTION_PROPOSED_LOOP_GATE_H_
