@@ -19,3 +19,22 @@ loopmap_test(keyframe_selector_test SOURCES keyframe_selector_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(carmen_keyframe_log_test SOURCES carmen_keyframe_log_test.cc
   LIBS loopmap::datasets LABELS unit)
+
+# Loop-closure evaluation of the laser pipeline on CARMEN logs (library for
+# tests, loopmap_laser_eval for the command line).
+add_library(loopmap_laser_loop_eval laser_loop_eval.cc)
+add_library(loopmap::laser_loop_eval ALIAS loopmap_laser_loop_eval)
+target_link_libraries(loopmap_laser_loop_eval
+  PUBLIC loopmap::datasets loopmap::scan_descriptor loopmap::icp2d
+  PRIVATE absl::strings absl::str_format)
+
+add_executable(loopmap_laser_eval ${PROJECT_SOURCE_DIR}/tools/laser_eval_main.cc)
+target_link_libraries(loopmap_laser_eval PRIVATE loopmap::laser_loop_eval opencv_core
+                      opencv_imgproc opencv_imgcodecs absl::strings)
+target_include_directories(loopmap_laser_eval PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+loopmap_test(laser_loop_eval_test SOURCES laser_loop_eval_test.cc
+  LIBS loopmap::laser_loop_eval LABELS unit)
+# Whole logs (intel ~5 s, aces ~4 s, freiburg-079 ~1 min): eval, not unit.
+loopmap_test(laser_loop_eval_real_test SOURCES laser_loop_eval_real_test.cc
+  LIBS loopmap::laser_loop_eval LABELS eval)

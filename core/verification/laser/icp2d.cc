@@ -209,7 +209,9 @@ absl::Status Icp2dOptions::Validate() const {
       !pos(inlier_distance_m) || !pos(max_linear_correction_m) ||
       !pos(max_angular_correction_rad) || !pos(covariance_inflation) || !pos(max_variance) ||
       !pos(min_sigma_xy_m) || !pos(min_sigma_theta_rad) || min_correspondences < 3 ||
-      !(min_overlap >= 0.0 && min_overlap <= 1.0) || !pos(max_mean_residual_m)) {
+      !(min_overlap >= 0.0 && min_overlap <= 1.0) ||
+      !(min_information_condition >= 0.0 && min_information_condition <= 1.0) ||
+      !pos(max_mean_residual_m)) {
     return absl::InvalidArgumentError(
         "invalid Icp2dOptions: distances, epsilons, sigmas and the inflation must be finite "
         "and > 0, final <= initial correspondence distance, quantiles in (0, 1], "
@@ -339,6 +341,10 @@ Icp2dResult RegisterScans(const LaserPoints& reference, const LaserPoints& senso
   } else if (result.mean_residual_m > o.max_mean_residual_m) {
     result.reason = absl::StrFormat("rejected: mean residual %.3f m > %.3f m (%s)",
                                     result.mean_residual_m, o.max_mean_residual_m, stats);
+  } else if (result.information_condition < o.min_information_condition) {
+    result.reason =
+        absl::StrFormat("rejected: degenerate geometry, condition %.3f < %.3f (%s)",
+                        result.information_condition, o.min_information_condition, stats);
   } else {
     result.accepted = true;
     result.reason = absl::StrCat("accepted: ", stats);

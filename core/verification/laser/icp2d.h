@@ -96,9 +96,9 @@ struct Icp2dOptions {
   // Default 0.1 m. A sensor point whose |e| is below this (with a
   // correspondence at the final level) counts towards overlap_ratio.
   double inlier_distance_m = 0.1;
-  // Defaults 2.0 m / 0.5 rad. Larger corrections from the guess are treated
-  // as divergence (not converged).
-  double max_linear_correction_m = 2.0;
+  // Defaults 1.5 m / 0.5 rad (revisits are < 1 m apart). Larger corrections from the guess are
+  // treated as divergence (not converged).
+  double max_linear_correction_m = 1.5;
   double max_angular_correction_rad = 0.5;
   // Covariance shaping, see above. Defaults 4, 100 m^2 / rad^2, 0.01 m,
   // 0.002 rad.
@@ -106,12 +106,18 @@ struct Icp2dOptions {
   double max_variance = 100.0;
   double min_sigma_xy_m = 0.01;
   double min_sigma_theta_rad = 0.002;
-  // Acceptance (tuned on intel / aces / freiburg-079, tools/laser_eval_main.cc):
+  // Acceptance, tuned on intel and aces (tools/laser_eval_main.cc) for zero
+  // accepted closures > 2 m: overlap 0.6 / residual 0.05 accepted 109 of 2021
+  // false candidates on intel; 0.8 / 0.03 / condition 0.1 accepted none.
   // converged, at least min_correspondences, overlap_ratio >= min_overlap,
-  // mean |e| <= max_mean_residual_m.
+  // mean |e| <= max_mean_residual_m, information_condition >=
+  // min_information_condition.
   int min_correspondences = 40;
-  double min_overlap = 0.6;
-  double max_mean_residual_m = 0.05;
+  // Default 0.1. Reject when information_condition is below this: a
+  // corridor registers well across its axis and arbitrarily along it.
+  double min_information_condition = 0.1;
+  double min_overlap = 0.8;
+  double max_mean_residual_m = 0.03;
 
   // INVALID_ARGUMENT unless every value is finite and in range
   // (0 < final <= initial distance, quantiles in (0, 1], ...).

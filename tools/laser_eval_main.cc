@@ -1,0 +1,164 @@
+// loopmap_laser_eval --log FILE.log.gz [--log ...] [--json OUT] [--png OUT]
+//     [--max-scans N] [--cell reach|hits] [--candidates N] [--max-range M]
+//     [--min-overlap F] [--max-residual M] [--max-distance D]
+// Offline Scan Context + PLICP loop-closure evaluation on CARMEN logs
+// (client/datasets/laser_loop_eval.h states the protocol). Prints one JSON
+// object per log (an array when several) and draws their PR curves.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "client/datasets/carmen_reader.h"
+#include "client/datasets/laser_loop_eval.h"
+
+namespace loopmap {
+namespace {
+
+int Usage() {
+  std::fprintf(stderr,
+               "usage: loopmap_laser_eval --log FILE.log.gz [--log ...] [--json OUT] [--png OUT]\n"
+               "  [--max-scans N] [--cell reach|hits] [--candidates N] [--max-range M]\n"
+               "  [--min-overlap F] [--max-residual M] [--max-distance D] [--verify N]\n  "
+               "[--min-condition C] [--max-correction M]\n");
+  return 2;
+}
+
+std::string Basename(const std::string& path) {
+  std::string b = path.substr(path.find_last_of('/') + 1);
+  for (const char* suffix : {".gz", ".log", "-corrected"}) {
+    const std::string s(suffix);
+    if (b.size() > s.size() && b.compare(b.size() - s.size(), s.size(), s) == 0) {
+      b.resize(b.size() - s.size());
+    }
+  }
+  return b;
+}
+
+bool DrawCurves(const std::vector<LaserLoopEvalReport>& reports, const std::string& path) {
+  const int w = 640, h = 480, m = 60;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto px = [&](double recall, double precision) {
+    return cv::Point(m + static_cast<int>(recall * (w - 2 * m)),
+                     h - m - static_cast<int>(precision * (h - 2 * m)));
+  };
+  cv::rectangle(img, px(0, 0), px(1, 1), cv::Scalar(0, 0, 0), 1);
+  for (int k = 0; k <= 10; k += 2) {
+    cv::putText(img, absl::StrCat(k / 10.0).substr(0, 3), px(k / 10.0, 0) + cv::Point(-8, 18),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+    cv::putText(img, absl::StrCat(k / 10.0).substr(0, 3), px(0, k / 10.0) + cv::Point(-30, 4),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+  }
+  cv::putText(img, "recall", cv::Point(w / 2 - 20, h - 15), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0));
+  cv::putText(img, "precision", cv::Point(5, 30), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0));
+  const cv::Scalar colors[] = {{200, 0, 0}, {0, 140, 0}, {0, 0, 220}, {150, 0, 150}};
+  for (size_t i = 0; i < reports.size(); ++i) {
+    const cv::Scalar c = colors[i % 4];
+    cv::Point prev = px(0, 1);
+    for (const PrPoint& p : reports[i].pr_curve) {
+      const cv::Point q = px(p.recall, p.precision);
+      cv::line(img, prev, cv::Point(q.x, prev.y), c, 2);
+      cv::line(img, cv::Point(q.x, prev.y), q, c, 2);
+      prev = q;
+    }
+    char label[160];
+    std::snprintf(label, sizeof(label), "%s AP %.3f R@100%%P %.3f", reports[i].log.c_str(),
+                  reports[i].average_precision, reports[i].recall_at_full_precision);
+    cv::putText(img, label, cv::Point(m + 10, m + 20 + 20 * static_cast<int>(i)),
+                cv::FONT_HERSHEY_SIMPLEX, 0.5, c, 1);
+  }
+  try {
+    return cv::imwrite(path, img);
+  } catch (const cv::Exception& e) {
+    std::fprintf(stderr, "cannot write %s: %s\n", path.c_str(), e.what());
+    return false;
+  }
+}
+
+int Main(int argc, char** argv) {
+  std::vector<std::string> logs;
+  std::string json_path, png_path;
+  LaserLoopEvalOptions options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) return Usage();
+    const std::string value = argv[++i];
+    double d = 0.0;
+    int n = 0;
+    if (flag == "--log") {
+      logs.push_back(value);
+    } else if (flag == "--json") {
+      json_path = value;
+    } else if (flag == "--png") {
+      png_path = value;
+    } else if (flag == "--max-scans" && absl::SimpleAtoi(value, &n)) {
+      options.max_scans = n;
+    } else if (flag == "--candidates" && absl::SimpleAtoi(value, &n)) {
+      options.index.num_candidates = n;
+    } else if (flag == "--verify" && absl::SimpleAtoi(value, &n)) {
+      options.verify_candidates = n;
+    } else if (flag == "--cell" && (value == "reach" || value == "hits")) {
+      options.descriptor.cell =
+          value == "reach" ? ScanContextCell::kReach : ScanContextCell::kHitCount;
+    } else if (flag == "--max-range" && absl::SimpleAtod(value, &d)) {
+      options.descriptor.max_range_m = d;
+    } else if (flag == "--min-overlap" && absl::SimpleAtod(value, &d)) {
+      options.icp.min_overlap = d;
+    } else if (flag == "--max-residual" && absl::SimpleAtod(value, &d)) {
+      options.icp.max_mean_residual_m = d;
+    } else if (flag == "--min-condition" && absl::SimpleAtod(value, &d)) {
+      options.icp.min_information_condition = d;
+    } else if (flag == "--max-correction" && absl::SimpleAtod(value, &d)) {
+      options.icp.max_linear_correction_m = d;
+    } else if (flag == "--max-distance" && absl::SimpleAtod(value, &d)) {
+      options.max_descriptor_distance = d;
+    } else {
+      return Usage();
+    }
+  }
+  if (logs.empty()) return Usage();
+  for (const absl::Status& s : {options.descriptor.Validate(), options.index.Validate(),
+                                options.icp.Validate(), options.keyframes.Validate()}) {
+    if (!s.ok()) {
+      std::fprintf(stderr, "%s\n", s.ToString().c_str());
+      return 2;
+    }
+  }
+  std::vector<LaserLoopEvalReport> reports;
+  std::string json = logs.size() > 1 ? "[" : "";
+  for (const std::string& path : logs) {
+    absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
+    if (!log.ok()) {
+      std::fprintf(stderr, "%s\n", log.status().ToString().c_str());
+      return 1;
+    }
+    reports.push_back(EvaluateLaserLoops(*log, Basename(path), options));
+    absl::StrAppend(&json, reports.size() > 1 ? ",\n" : "",
+                    LaserLoopEvalReportJson(reports.back()));
+  }
+  if (logs.size() > 1) json += "]";
+  std::printf("%s\n", json.c_str());
+  if (!json_path.empty()) {
+    std::ofstream out(json_path);
+    out << json << "\n";
+    if (!out) {
+      std::fprintf(stderr, "cannot write %s\n", json_path.c_str());
+      return 1;
+    }
+  }
+  if (!png_path.empty() && !DrawCurves(reports, png_path)) return 1;
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) { return loopmap::Main(argc, argv); }
