@@ -1,14 +1,10 @@
 // Robustness on Manhattan M3500 (carlone) with 10, 100 and 1000 injected
-// false loops (random, local, grouped; seed 1): the windowed pairwise gate
-// (core/graph/optimizer/loop_consistency_gate.h) then a least-squares solve.
-// Issue 4's target: within 1 cm RMSE of the outlier-free optimum, every
-// injected loop rejected, >= 99 % of true loops kept, <= 2x the clean solve.
-// The gate alone does not meet that target yet (see loop_consistency_gate.h);
-// this test prints every measurement and asserts only what the gate does
-// guarantee today: >= 98 % of RANDOM false loops rejected. Label eval.
-// Skipped when the data is absent.
-#include <algorithm>
-#include <chrono>
+// false loops (random, local, grouped; seed 1) through RejectOutlierLoops
+// (core/graph/optimizer/outlier_rejection.h). Issue 4's target, asserted for
+// the default pipeline: within 1 cm RMSE of the outlier-free optimum, every
+// injected loop rejected, >= 99 % of true loops kept. Time against the clean
+// solve is printed, not asserted (speed lives in bench/robust_bench.cc).
+// Label eval. Skipped when the data is absent.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +13,7 @@
 
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/false_loop_injector.h"
-#include "core/graph/optimizer/loop_consistency_gate.h"
+#include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
 
@@ -30,9 +26,21 @@ double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
   return std::sqrt(sum / a.size());
 }
 
+const char* ModeName(FalseLoopOptions::Mode mode) {
+  switch (mode) {
+    case FalseLoopOptions::Mode::kRandom:
+      return "random";
+    case FalseLoopOptions::Mode::kLocal:
+      return "local";
+    case FalseLoopOptions::Mode::kGrouped:
+      return "grouped";
+  }
+  return "?";
+}
+
 class RobustM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
-TEST_P(RobustM3500EvalTest, GateRejectsMostRandomFalseLoopsAndReportsTheGap) {
+TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseLoop) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
@@ -41,6 +49,7 @@ TEST_P(RobustM3500EvalTest, GateRejectsMostRandomFalseLoopsAndReportsTheGap) {
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
   ASSERT_TRUE(clean.ok());
+  clean = OptimizeSe2(graph->problem);  // Second run: warm caches for the timing.
   const double clean_s = clean->summary.solve_seconds;
   for (int count : {10, 100, 1000}) {
     FalseLoopOptions inject;
@@ -48,33 +57,38 @@ TEST_P(RobustM3500EvalTest, GateRejectsMostRandomFalseLoopsAndReportsTheGap) {
     inject.count = count;
     absl::StatusOr<InjectedProblem> injected = InjectFalseLoops(graph->problem, inject);
     ASSERT_TRUE(injected.ok());
-    const auto start = std::chrono::steady_clock::now();
-    absl::StatusOr<LoopGateResult> gate = GateLoopClosures(injected->problem);
-    ASSERT_TRUE(gate.ok()) << gate.status();
-    const double gate_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    absl::StatusOr<Se2OptimizerResult> robust =
-        OptimizeSe2(KeepGatedEdges(injected->problem, *gate));
-    ASSERT_TRUE(robust.ok());
+    absl::StatusOr<OutlierRejectionResult> robust = RejectOutlierLoops(injected->problem);
+    ASSERT_TRUE(robust.ok()) << robust.status();
     int false_accepted = 0;
-    for (int k : injected->injected) false_accepted += gate->keep[k] ? 1 : 0;
+    for (int k : injected->injected) false_accepted += robust->keep[k] ? 1 : 0;
     int true_loops = 0, true_kept = 0;
     for (size_t k = 0; k < graph->problem.edges.size(); ++k) {
-      if (graph->problem.edges[k].to.value() == graph->problem.edges[k].from.value() + 1) continue;
+      if (IsOdometryEdge(graph->problem.edges[k])) continue;
       ++true_loops;
-      true_kept += gate->keep[k] ? 1 : 0;
+      true_kept += robust->keep[k] ? 1 : 0;
+    }
+    int shown = 0;
+    for (const LoopVerdict& v : robust->verdicts) {
+      if (v.kept || v.edge >= static_cast<int>(graph->problem.edges.size()) || ++shown > 3)
+        continue;
+      const Se2Edge& e = graph->problem.edges[v.edge];
+      std::printf("  true loop %d (%d -> %d) rejected at %s: %s; final chi2 %.4g, error %.3f m\n",
+                  v.edge, static_cast<int>(e.from.value()), static_cast<int>(e.to.value()),
+                  std::string(LoopStageName(v.stage)).c_str(), v.reason.c_str(), v.chi2, v.error_m);
     }
     const double rmse = PositionRmse(robust->poses, clean->poses);
-    const double total_s = gate_s + robust->summary.solve_seconds;
+    const double true_kept_pct = 100.0 * true_kept / true_loops;
     std::printf(
-        "mode %d, %4d false: false accepted %d, true kept %d/%d (%.2f %%), RMSE to clean "
-        "optimum %.4f m, gate %.1f ms + solve %.1f ms = %.2fx clean solve (%.1f ms)\n",
-        static_cast<int>(GetParam()), count, false_accepted, true_kept, true_loops,
-        100.0 * true_kept / true_loops, rmse, gate_s * 1e3, robust->summary.solve_seconds * 1e3,
-        total_s / clean_s, clean_s * 1e3);
-    if (GetParam() == FalseLoopOptions::Mode::kRandom) {
-      EXPECT_LE(false_accepted, std::max(1, count / 50)) << count;
-    }
+        "%-7s %4d false: accepted %d, true kept %d/%d (%.2f %%), RMSE to clean %.5f m, "
+        "gate %.1f + robust %.1f + final %.1f = %.1f ms = %.2fx clean (%.1f ms); "
+        "gate-rejected %d, robust-rejected %d, quarantined %d\n",
+        ModeName(GetParam()), count, false_accepted, true_kept, true_loops, true_kept_pct, rmse,
+        robust->gate_seconds * 1e3, robust->robust_seconds * 1e3, robust->final_seconds * 1e3,
+        robust->total_seconds * 1e3, robust->total_seconds / clean_s, clean_s * 1e3,
+        robust->gate_rejected, robust->robust_rejected, robust->quarantined);
+    EXPECT_EQ(false_accepted, 0) << ModeName(GetParam()) << " " << count;
+    EXPECT_GE(true_kept_pct, 99.0) << ModeName(GetParam()) << " " << count;
+    EXPECT_LT(rmse, 0.01) << ModeName(GetParam()) << " " << count;
   }
 }
 

@@ -24,3 +24,12 @@ loopmap_test(se2_optimizer_test SOURCES se2_optimizer_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(false_loop_injector_test SOURCES false_loop_injector_test.cc
   LIBS loopmap::optimizer LABELS unit)
+
+# Robust back end: kernels on loop edges (Huber, Cauchy, DCS, GNC-TLS) and the
+# outlier-rejection pipeline with per-loop verdicts. Real-data evals (M3500 in
+# client/graph_io, Bicocca and TUC corridor here) are LABELS eval.
+target_sources(loopmap_optimizer PRIVATE outlier_rejection.cc robust_se2_solver.cc)
+loopmap_test(robust_se2_solver_test SOURCES robust_se2_solver_test.cc
+  LIBS loopmap::optimizer LABELS unit)
+loopmap_test(outlier_rejection_test SOURCES outlier_rejection_test.cc
+  LIBS loopmap::optimizer LABELS unit)

@@ -1,0 +1,186 @@
+#include "core/graph/optimizer/outlier_rejection.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+
+namespace loopmap {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Odometry plus the loops with keep[k].
+Se2Problem Subproblem(const Se2Problem& problem, const std::vector<bool>& keep) {
+  Se2Problem out;
+  out.poses = problem.poses;
+  out.fixed = problem.fixed;
+  for (size_t k = 0; k < problem.edges.size(); ++k) {
+    if (keep[k]) out.edges.push_back(problem.edges[k]);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string_view LoopStageName(LoopStage stage) {
+  switch (stage) {
+    case LoopStage::kGate:
+      return "gate";
+    case LoopStage::kRobustSolve:
+      return "robust-solve";
+    case LoopStage::kReadmission:
+      return "readmission";
+    case LoopStage::kPostSolveCheck:
+      return "post-solve-check";
+  }
+  return "unknown";
+}
+
+absl::Status OutlierRejectionOptions::Validate() const {
+  if (use_gate) {
+    if (absl::Status s = gate.Validate(); !s.ok()) return s;
+  }
+  if (absl::Status s = robust.Validate(); !s.ok()) return s;
+  if (!(accept_chi2 > 0.0) || !(quarantine_chi2 > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("OutlierRejectionOptions.accept_chi2 (%g) and quarantine_chi2 (%g) "
+                        "must be > 0",
+                        accept_chi2, quarantine_chi2));
+  }
+  if (!(max_loop_error_m >= 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("OutlierRejectionOptions.max_loop_error_m must be >= 0 (0 = off), got %g",
+                        max_loop_error_m));
+  }
+  if (max_post_rounds < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "OutlierRejectionOptions.max_post_rounds must be >= 0, got %d", max_post_rounds));
+  }
+  return final_solver.Validate();
+}
+
+absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& problem,
+                                                          const OutlierRejectionOptions& options) {
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  if (absl::Status s = problem.Validate(); !s.ok()) return s;
+  const auto start = std::chrono::steady_clock::now();
+  const size_t num_edges = problem.edges.size();
+  OutlierRejectionResult result;
+
+  // Stage 1: pairwise gate.
+  std::vector<bool> gated(num_edges, true);
+  std::vector<int> partners(num_edges, 0);
+  if (options.use_gate) {
+    absl::StatusOr<LoopGateResult> gate = GateLoopClosures(problem, options.gate);
+    if (!gate.ok()) return gate.status();
+    gated = gate->keep;
+    partners = gate->partners;
+  }
+  result.gate_seconds = Seconds(start);
+
+  // Stage 2: robust solve over the gated loops.
+  const auto robust_start = std::chrono::steady_clock::now();
+  absl::StatusOr<RobustSolveResult> robust =
+      SolveSe2Robust(Subproblem(problem, gated), options.robust);
+  if (!robust.ok()) return robust.status();
+  result.robust_seconds = Seconds(robust_start);
+
+  // Stage 3: every loop against the robust solution.
+  result.keep.assign(num_edges, true);
+  for (size_t k = 0; k < num_edges; ++k) {
+    const Se2Edge& edge = problem.edges[k];
+    if (IsOdometryEdge(edge)) continue;
+    LoopVerdict v;
+    v.edge = static_cast<int>(k);
+    v.gate_partners = partners[k];
+    v.robust_chi2 = Se2EdgeChi2(edge, robust->poses);
+    v.kept = v.robust_chi2 < options.accept_chi2;
+    if (v.kept) {
+      v.stage = LoopStage::kReadmission;
+      v.reason =
+          absl::StrFormat("chi2 %.3g < %.4g at the robust solution%s", v.robust_chi2,
+                          options.accept_chi2, gated[k] ? "" : " (readmitted after the gate)");
+    } else if (!gated[k]) {
+      v.stage = LoopStage::kGate;
+      v.reason = absl::StrFormat(
+          "%d consistent partners < %d in the pairwise gate; chi2 %.4g >= %.4g at the robust "
+          "solution",
+          partners[k], options.gate.min_consistent_partners, v.robust_chi2, options.accept_chi2);
+      ++result.gate_rejected;
+    } else {
+      v.stage = LoopStage::kRobustSolve;
+      v.reason = absl::StrFormat("chi2 %.4g >= %.4g at the robust solution", v.robust_chi2,
+                                 options.accept_chi2);
+      ++result.robust_rejected;
+    }
+    result.keep[k] = v.kept;
+    result.verdicts.push_back(std::move(v));
+  }
+  result.loops = static_cast<int>(result.verdicts.size());
+
+  // Stage 4: warm least squares over the accepted loops, then quarantine.
+  const auto final_start = std::chrono::steady_clock::now();
+  RobustSolveOptions final_options;
+  final_options.kernel = RobustKernel::kNone;
+  final_options.solver = options.final_solver;
+  std::vector<Pose2> poses = robust->poses;
+  for (int round = 0;; ++round) {
+    absl::StatusOr<RobustSolveResult> final_solve =
+        SolveSe2Robust(Subproblem(problem, result.keep), final_options, &poses);
+    if (!final_solve.ok()) return final_solve.status();
+    poses = std::move(final_solve->poses);
+    int quarantined = 0, readmitted = 0;
+    for (LoopVerdict& v : result.verdicts) {
+      const Se2Edge& edge = problem.edges[v.edge];
+      const Eigen::Vector3d e =
+          Se2EdgeError(edge, poses[edge.from.value()], poses[edge.to.value()]);
+      v.chi2 = e.dot(edge.information * e);
+      v.error_m = e.head<2>().norm();
+      v.error_rad = std::abs(e.z());
+      if (!v.kept) {
+        // A loop rejected at a worse solution gets another chance at a better
+        // one (a lonely true loop the gate dropped can move the optimum).
+        if (v.stage == LoopStage::kPostSolveCheck || round >= options.max_post_rounds ||
+            v.chi2 >= options.accept_chi2) {
+          continue;
+        }
+        if (v.stage == LoopStage::kGate) --result.gate_rejected;
+        if (v.stage == LoopStage::kRobustSolve) --result.robust_rejected;
+        v.kept = true;
+        v.stage = LoopStage::kReadmission;
+        v.reason = absl::StrFormat("chi2 %.3g < %.4g at the final solution of round %d", v.chi2,
+                                   options.accept_chi2, round + 1);
+        result.keep[v.edge] = true;
+        ++readmitted;
+        continue;
+      }
+      const bool chi2_fails = v.chi2 >= options.quarantine_chi2;
+      const bool error_fails = options.max_loop_error_m > 0 && v.error_m > options.max_loop_error_m;
+      if (!chi2_fails && !error_fails) continue;
+      if (round >= options.max_post_rounds) continue;  // Reported by its numbers only.
+      v.kept = false;
+      v.stage = LoopStage::kPostSolveCheck;
+      v.reason = chi2_fails ? absl::StrFormat("chi2 %.4g >= %.4g at the final solution (round %d)",
+                                              v.chi2, options.quarantine_chi2, round + 1)
+                            : absl::StrFormat(
+                                  "translation error %.3g m > %.3g m at the final "
+                                  "solution (round %d)",
+                                  v.error_m, options.max_loop_error_m, round + 1);
+      result.keep[v.edge] = false;
+      ++quarantined;
+    }
+    result.quarantined += quarantined;
+    if (quarantined == 0 && readmitted == 0) break;
+  }
+  result.final_seconds = Seconds(final_start);
+  result.poses = std::move(poses);
+  result.final_chi2 = Se2Chi2(Subproblem(problem, result.keep), result.poses);
+  for (const LoopVerdict& v : result.verdicts) result.kept += v.kept ? 1 : 0;
+  result.total_seconds = Seconds(start);
+  return result;
+}
+
+}  // namespace loopmap

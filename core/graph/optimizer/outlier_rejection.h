@@ -1,0 +1,111 @@
+// RejectOutlierLoops: decides, for every loop closure of a Se2Problem, whether
+// the graph can agree with it, and returns the solution over the kept ones
+// with a per-loop verdict (kept / rejected, at which stage, with the numbers).
+// The server quarantines a closure from its verdict.
+//
+// Pipeline (each stage is cheap because the previous one removed what makes
+// the next one slow):
+//   1. kGate: the windowed pairwise-consistency gate (loop_consistency_gate.h)
+//      keeps loops that agree with a nearby loop. It removes ~99 % of random
+//      false loops, ~60 % of local ones, few grouped ones, and ~8 % of the true
+//      loops (lonely ones), all in ~2 ms on M3500.
+//   2. kRobustSolve: a robust solve (default DCS, Phi = 1) of odometry + the
+//      gated loops. With the bulk of the outliers gone there is little
+//      fill-in, so it costs about a clean solve; DCS down-weights the grouped
+//      and local false loops the gate let through.
+//   3. kReadmission: EVERY loop (gate-rejected ones too) is tested at that
+//      solution: chi2 = e^T Omega e with the loop's own information, against
+//      accept_chi2. True loops the gate dropped come back; false ones fail.
+//   4. kPostSolveCheck: a warm least-squares solve over odometry + accepted
+//      loops, then the same test at the final solution; a loop failing it (or
+//      whose translation error exceeds max_loop_error_m) is quarantined and the
+//      solve repeated, at most max_post_rounds times. A rejected loop that
+//      passes accept_chi2 at a final solution is readmitted the same way
+//      (on M3500 the ~8 % lonely true loops the gate drops move the optimum by
+//      0.67 m RMSE; one of them only passes at the second solution).
+// The test uses only the loop's information, not the marginal covariance of
+// the two poses: a pose graph's stated information is usually conservative
+// (on M3500 the mean chi2 per edge at the optimum is 0.025 for 3 dof), so
+// true loops sit far below a chi2_3 quantile while false ones are metres off.
+//
+// Guarantees: odometry edges are always kept; verdicts lists every loop edge
+// in edge order, each with a reason; deterministic. Thread-safety: pure.
+#ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_OUTLIER_REJECTION_H_
+#define LOOPMAP_CORE_GRAPH_OPTIMIZER_OUTLIER_REJECTION_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/graph/optimizer/loop_consistency_gate.h"
+#include "core/graph/optimizer/robust_se2_solver.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+#include "core/graph/optimizer/se2_problem.h"
+
+namespace loopmap {
+
+struct OutlierRejectionOptions {
+  // Default true. False skips stage 1 (the robust solve then sees every loop:
+  // exact with DCS but ~100x slower on M3500 with 1000 false loops).
+  bool use_gate = true;
+  LoopGateOptions gate;
+  // Default DCS with Phi = 1 from a spanning-tree guess over the gated graph.
+  RobustSolveOptions robust;
+  // Default 30 (chi2 units, above chi2_3(0.9999) = 21.1). A loop is
+  // accepted at the robust solution, or readmitted at a final one, when its
+  // chi2 is below this. The solutions exclude the loop under test, so a lonely
+  // true loop closing a long odometry cycle scores high: on M3500 loop
+  // 3271 -> 3355 scores 21.7 there (0.69 m). Higher admits false loops that
+  // happen to lie within ~0.85 m of the truth (at Vertigo's information 42).
+  double accept_chi2 = 30.0;
+  // Default 16.27. The same test at the final solution (quarantine).
+  double quarantine_chi2 = 16.27;
+  // Default 0 = off. Also quarantine a loop whose translation error at the
+  // final solution exceeds this many metres (a correction-magnitude bound).
+  double max_loop_error_m = 0.0;
+  // Default 3. Re-solves after a quarantine or readmission; 0 reports
+  // without re-solving.
+  int max_post_rounds = 3;
+  // Default Se2OptimizerOptions{} (warm-started from the robust solution).
+  Se2OptimizerOptions final_solver;
+
+  absl::Status Validate() const;
+};
+
+enum class LoopStage {
+  kGate = 1,            // Rejected by the pairwise gate and not readmitted.
+  kRobustSolve = 2,     // Rejected at the robust solution.
+  kReadmission = 3,     // Kept: passed the test at the robust solution.
+  kPostSolveCheck = 4,  // Quarantined at a final solution.
+};
+std::string_view LoopStageName(LoopStage stage);
+
+struct LoopVerdict {
+  int edge = -1;  // Index into problem.edges.
+  bool kept = false;
+  LoopStage stage = LoopStage::kGate;  // Where it was decided.
+  int gate_partners = 0;               // Consistent partners in the gate.
+  double robust_chi2 = 0.0;            // e^T Omega e at the robust solution.
+  double chi2 = 0.0;                   // ... at the final solution.
+  double error_m = 0.0;                // Translation error at the final solution.
+  double error_rad = 0.0;              // |heading error| at the final solution.
+  std::string reason;                  // "chi2 41.2 >= 16.27 at the robust solution".
+};
+
+struct OutlierRejectionResult {
+  std::vector<Pose2> poses;           // Final solution over the kept loops.
+  std::vector<LoopVerdict> verdicts;  // One per loop edge, in edge order.
+  std::vector<bool> keep;             // Per edge of the input problem.
+  int loops = 0, kept = 0, gate_rejected = 0, robust_rejected = 0, quarantined = 0;
+  double final_chi2 = 0.0;  // Over odometry + kept loops.
+  double gate_seconds = 0.0, robust_seconds = 0.0, final_seconds = 0.0, total_seconds = 0.0;
+};
+
+// INVALID_ARGUMENT for an invalid problem or options.
+absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(
+    const Se2Problem& problem, const OutlierRejectionOptions& options = {});
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_GRAPH_OPTIMIZER_OUTLIER_REJECTION_H_
