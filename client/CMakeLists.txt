@@ -20,3 +20,4 @@ target_link_libraries(loopmap_client
   PRIVATE absl::str_format)
 add_subdirectory(graph_io)
 add_subdirectory(datasets)
+add_subdirectory(tuc)

@@ -20,8 +20,11 @@ constexpr char kUsage[] =
     "  map create NAME                     create an empty map\n"
     "  map list [--json]                   maps with node, version and closure counts\n"
     "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
-    "  replay --map NAME DIR [--robot ID] [--no-panoramic]\n"
+    "  replay --map NAME DIR [--robot ID] [--no-panoramic] [--quiet]\n"
     "                                      stream a keyframe-log directory\n"
+    "  replay --map NAME --format tuc INPUT.txt [--gt GT.txt] [--min-score S]\n"
+    "                                      stream the TUC SLAM dataset, its loop\n"
+    "                                      candidates as robot-proposed loops\n"
     "  graph --map NAME [--version V] [--json|--g2o]\n"
     "  versions --map NAME [--json]\n"
     "  closures --map NAME [--json]\n"
@@ -40,7 +43,7 @@ int Fail(const absl::Status& status) {
 int main(int argc, char** argv) {
   std::vector<std::string> argv_list(argv + 1, argv + argc);
   absl::StatusOr<loopmap::CliArgs> parsed =
-      loopmap::CliArgs::Parse(argv_list, {"json", "g2o", "no-panoramic", "help"});
+      loopmap::CliArgs::Parse(argv_list, {"json", "g2o", "no-panoramic", "help", "quiet"});
   if (!parsed.ok()) return Fail(parsed.status());
   loopmap::CliArgs args = *std::move(parsed);
   std::vector<std::string> words = args.positional();
@@ -49,7 +52,8 @@ int main(int argc, char** argv) {
     return words.empty() && !args.has("help") ? 2 : 0;
   }
   absl::Status known = args.OnlyKnown({"server", "json", "g2o", "map", "version", "out", "gt",
-                                       "robot", "no-panoramic", "world", "seed", "help",
+                                       "robot", "no-panoramic", "world", "seed", "help", "format",
+                                       "min-score", "quiet",
                                        "init"});
   if (!known.ok()) return Fail(known);
 

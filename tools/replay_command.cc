@@ -1,29 +1,148 @@
 // `loopmap replay --map NAME DIR`: streams a keyframe log into the server like
 // a robot would, with progress, and a summary that always names the last
 // acked sequence number, even when the server dies mid-stream.
+#include <cmath>
 #include <cstdio>
+#include <functional>
+#include <memory>
 
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "client/keyframe_log_source.h"
+#include "client/tuc/tuc_run.h"
 #include "tools/commands.h"
 #include "tools/json_convert.h"
 #include "tools/trajectory_error.h"
 
 namespace loopmap {
 
+namespace {
+
+// What a replay streams: keyframes by index, and the rows (odometry, ground
+// truth) the summary measures against.
+struct ReplayInput {
+  size_t size = 0;
+  std::function<absl::Status(size_t, v1::Keyframe*)> fill;
+  std::vector<KeyframeLogRow> rows;
+  std::string description;
+};
+
+absl::StatusOr<ReplayInput> OpenKeyframeLog(const CliArgs& args, const std::string& map,
+                                            const std::string& robot) {
+  const std::string dir = args.positional()[0];
+  LM_ASSIGN_OR_RETURN(KeyframeLogSource source,
+                      KeyframeLogSource::Open(dir, map, robot, !args.has("no-panoramic")));
+  auto shared = std::make_shared<KeyframeLogSource>(std::move(source));
+  ReplayInput input;
+  input.size = shared->size();
+  input.rows = shared->rows();
+  input.fill = [shared](size_t i, v1::Keyframe* keyframe) { return shared->Fill(i, keyframe); };
+  input.description = dir;
+  return input;
+}
+
+// The TUC SLAM dataset: odometry keyframes carrying the dataset's appearance
+// loop candidates as robot-proposed loops.
+absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
+                                    const std::string& robot) {
+  TucOptions options;
+  if (std::optional<std::string> score = args.get("min-score")) {
+    if (!absl::SimpleAtod(*score, &options.min_score)) {
+      return absl::InvalidArgumentError("--min-score must be a number");
+    }
+  }
+  LM_ASSIGN_OR_RETURN(TucRun run,
+                      ReadTucRun(args.positional()[0], args.get("gt").value_or(""), options));
+  auto shared = std::make_shared<TucRun>(std::move(run));
+  ReplayInput input;
+  input.size = shared->keyframes.size();
+  for (const TucKeyframe& keyframe : shared->keyframes) {
+    input.rows.push_back({keyframe.seq, keyframe.stamp, keyframe.T_odom_robot, "", "", "",
+                          keyframe.ground_truth});
+  }
+  const double sigma = options.candidate_position_sigma_m;
+  input.fill = [shared, map, robot, sigma](size_t i, v1::Keyframe* out) {
+    const TucKeyframe& keyframe = shared->keyframes[i];
+    out->set_map(map);
+    out->set_robot_id(robot);
+    out->set_seq(keyframe.seq);
+    out->set_stamp(keyframe.stamp);
+    out->mutable_odometry()->set_x(keyframe.T_odom_robot.x);
+    out->mutable_odometry()->set_y(keyframe.T_odom_robot.y);
+    out->mutable_odometry()->set_theta(keyframe.T_odom_robot.theta);
+    for (const TucCandidate& candidate : keyframe.candidates) {
+      v1::ProposedLoop* loop = out->add_proposed_loops();
+      loop->set_matched_stamp(candidate.matched_stamp);
+      loop->mutable_relative_pose();  // Identity: "I am where I was then".
+      const double c[9] = {sigma * sigma, 0, 0, 0, sigma * sigma, 0, 0, 0, M_PI * M_PI};
+      for (double v : c) loop->add_covariance(v);
+      loop->set_score(candidate.score);
+      loop->set_source("tuc_appearance");
+    }
+    return absl::OkStatus();
+  };
+  input.description = absl::StrFormat("%s (%d of %d candidates sent)", args.positional()[0],
+                                      shared->candidates_sent, shared->candidates_read);
+  return input;
+}
+
+// Accepted closures whose two nodes are far apart in ground truth.
+void PrintClosureTruth(MapClient& client, const std::string& map,
+                       const std::vector<KeyframeLogRow>& rows, const FullGraph& graph) {
+  absl::StatusOr<std::vector<v1::Closure>> closures = client.ListClosures(map);
+  if (!closures.ok()) return;
+  absl::flat_hash_map<int64_t, const KeyframeLogRow*> by_seq;
+  for (const KeyframeLogRow& row : rows) by_seq[row.seq] = &row;
+  int judged = 0, far = 0;
+  double worst = 0;
+  for (const v1::Closure& closure : *closures) {
+    if (closure.state() != v1::CLOSURE_STATE_ACCEPTED) continue;
+    const auto query = static_cast<size_t>(closure.query_node());
+    const auto matched = static_cast<size_t>(closure.matched_node());
+    if (query >= graph.nodes.size() || matched >= graph.nodes.size()) continue;
+    auto a = by_seq.find(graph.nodes[query].seq());
+    auto b = by_seq.find(graph.nodes[matched].seq());
+    if (a == by_seq.end() || b == by_seq.end() || !a->second->ground_truth ||
+        !b->second->ground_truth) {
+      continue;
+    }
+    const double d = Distance(*a->second->ground_truth, *b->second->ground_truth);
+    ++judged;
+    worst = std::max(worst, d);
+    if (d > 2.0) ++far;
+  }
+  if (judged > 0) {
+    std::printf("accepted closures with ground truth: %d, false (> 2 m apart in truth): %d, "
+                "largest true distance %.2f m\n",
+                judged, far, worst);
+  }
+}
+
+}  // namespace
+
 absl::Status RunReplay(MapClient& client, const CliArgs& args) {
   LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
   if (args.positional().size() != 1) {
-    return absl::InvalidArgumentError("usage: replay --map NAME DIR");
+    return absl::InvalidArgumentError("usage: replay --map NAME [--format log|tuc] PATH");
   }
-  const std::string dir = args.positional()[0];
   const std::string robot = args.get("robot").value_or("robot-1");
-  LM_ASSIGN_OR_RETURN(KeyframeLogSource source,
-                      KeyframeLogSource::Open(dir, map, robot, !args.has("no-panoramic")));
-  const size_t total = source.size();
-  std::fprintf(stderr, "replaying %zu keyframes from %s into map \"%s\"\n", total, dir.c_str(),
-               map.c_str());
+  const std::string format = args.get("format").value_or("log");
+  absl::StatusOr<ReplayInput> opened;
+  if (format == "log") {
+    opened = OpenKeyframeLog(args, map, robot);
+  } else if (format == "tuc") {
+    opened = OpenTuc(args, map, robot);
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("--format must be log or tuc, got \"%s\"", format));
+  }
+  if (!opened.ok()) return opened.status();
+  ReplayInput& source = *opened;
+  const size_t total = source.size;
+  std::fprintf(stderr, "replaying %zu keyframes from %s into map \"%s\"\n", total,
+               source.description.c_str(), map.c_str());
 
   size_t next = 0;
   absl::Status read_error;
@@ -33,19 +152,21 @@ absl::Status RunReplay(MapClient& client, const CliArgs& args) {
   StreamSummary summary = client.StreamKeyframes(
       [&](v1::Keyframe* keyframe) {
         if (next >= total) return false;
-        read_error = source.Fill(next++, keyframe);
+        read_error = source.fill(next++, keyframe);
         return read_error.ok();
       },
       [&](const v1::KeyframeResult& ack) {
         if (ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_ACCEPTED ||
             ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_PENDING) {
           ++closures;
-          std::fprintf(stderr, "  seq %lld: closure %lld node %lld ~ node %lld (%d inliers)\n",
-                       static_cast<long long>(ack.acked_seq()),
-                       static_cast<long long>(ack.closure().closure_id()),
-                       static_cast<long long>(ack.node_id()),
-                       static_cast<long long>(ack.closure().matched_node()),
-                       ack.closure().inliers());
+          if (!args.has("quiet")) {
+            std::fprintf(stderr, "  seq %lld: closure %lld node %lld ~ node %lld (%d inliers)\n",
+                         static_cast<long long>(ack.acked_seq()),
+                         static_cast<long long>(ack.closure().closure_id()),
+                         static_cast<long long>(ack.node_id()),
+                         static_cast<long long>(ack.closure().matched_node()),
+                         ack.closure().inliers());
+          }
         }
         if (++acked % progress_every == 0 || acked == total) {
           std::fprintf(stderr, "  %3zu%%  acked seq %lld\n", 100 * acked / total,
@@ -64,13 +185,14 @@ absl::Status RunReplay(MapClient& client, const CliArgs& args) {
   }
   absl::StatusOr<FullGraph> graph = client.GetGraph(map);
   if (graph.ok()) {
-    const TrajectoryError error = ComputeTrajectoryError(source.rows(), *graph);
+    const TrajectoryError error = ComputeTrajectoryError(source.rows, *graph);
     if (error.compared > 0) {
       std::printf("trajectory error over %d nodes: odometry RMSE %.3f m (max %.3f), "
                   "map RMSE %.3f m (max %.3f)\n",
                   error.compared, error.odometry_rmse_m, error.odometry_max_m, error.map_rmse_m,
                   error.map_max_m);
     }
+    PrintClosureTruth(client, map, source.rows, *graph);
   }
   return absl::OkStatus();
 }

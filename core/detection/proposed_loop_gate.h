@@ -48,11 +48,13 @@ struct ProposedLoopDecision {
 };
 
 // `node_at_stamp` returns the node created from the keyframe with that stamp
-// (nearest within the tolerance), or nullopt.
+// (nearest within the tolerance), or nullopt. `eligible` is false for nodes
+// already linked to the query by recent odometry: a proposal to one of those
+// says nothing the odometry does not, and is rejected as such.
 absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
     const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
-    const ProposedLoopOptions& options);
+    absl::FunctionRef<bool(NodeId)> eligible, const ProposedLoopOptions& options);
 
 }  // namespace loopmap
 

@@ -185,20 +185,20 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   double loop_variance = options.detection.closure_position_sigma_m;
   DetectionQuery query{id, edit.node.T_world_node, edit.node.variance, nullptr, nullptr,
                        input.panoramic};
+  // Recent nodes of the same robot are linked by odometry: excluded by the
+  // distance travelled since them, not by a count.
+  const double travelled_now =
+      state.robot(input.robot_id) == nullptr
+          ? 0.0
+          : state.travelled(state.robot(input.robot_id)->last_node) +
+                std::hypot(placement->odometry_edge->T_from_to.x,
+                           placement->odometry_edge->T_from_to.y);
+  auto eligible = [&](NodeId candidate) {
+    const NodeRecord& record = state.node(candidate);
+    if (record.robot_id != input.robot_id) return true;
+    return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
+  };
   if (computed.signature) {
-    // Recent nodes of the same robot are linked by odometry: excluded by the
-    // distance travelled since them, not by a count.
-    const double travelled_now =
-        state.robot(input.robot_id) == nullptr
-            ? 0.0
-            : state.travelled(state.robot(input.robot_id)->last_node) +
-                  std::hypot(placement->odometry_edge->T_from_to.x,
-                             placement->odometry_edge->T_from_to.y);
-    auto eligible = [&](NodeId candidate) {
-      const NodeRecord& record = state.node(candidate);
-      if (record.robot_id != input.robot_id) return true;
-      return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
-    };
     auto features = [&](NodeId candidate) { return state.features(candidate); };
     query.signature = &*computed.signature;
     query.features = keyframe.features ? &*keyframe.features : nullptr;
@@ -219,7 +219,8 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
       return state.NodeAtStamp(stamp, options.proposed_loops.stamp_tolerance_s);
     };
     absl::StatusOr<ProposedLoopDecision> decision = GateProposedLoops(
-        query, input.proposed_loops, state.graph(), node_at_stamp, options.proposed_loops);
+        query, input.proposed_loops, state.graph(), node_at_stamp, eligible,
+        options.proposed_loops);
     if (!decision.ok()) {
       return absl::Status(decision.status().code(),
                           absl::StrFormat("keyframe %d of robot \"%s\": %s", input.seq,
