@@ -38,3 +38,10 @@ loopmap_test(laser_loop_eval_test SOURCES laser_loop_eval_test.cc
 # Whole logs (intel ~5 s, aces ~4 s, freiburg-079 ~1 min): eval, not unit.
 loopmap_test(laser_loop_eval_real_test SOURCES laser_loop_eval_real_test.cc
   LIBS loopmap::laser_loop_eval LABELS eval)
+
+# bench/scan_context_bench.cc: retrieval at 1k-100k nodes, ICP per pair (JSON).
+if(LOOPMAP_BUILD_BENCH)
+  add_executable(scan_context_bench ${PROJECT_SOURCE_DIR}/bench/scan_context_bench.cc)
+  target_link_libraries(scan_context_bench PRIVATE loopmap::datasets loopmap::scan_descriptor
+                        loopmap::icp2d benchmark::benchmark)
+endif()
