@@ -14,7 +14,8 @@
 //    monotone "free-space profile" and its cosine against a column seen from a
 //    point 0.5 m away degrades smoothly instead of dropping to 0 when the wall
 //    crosses a ring edge; measured on intel/aces/freiburg-079 it retrieves
-//    better than kHitCount (see tools/laser_eval_main.cc).
+//    better than kHitCount (loopmap_laser_eval --cell: Recall@1/@5 intel
+//    0.359/0.564 vs 0.333/0.528, aces 0.386/0.579 vs 0.333/0.561).
 //  - kHitCount: the fraction of the sector's beams that end in the bin (the
 //    "normalised point count" of ALGORITHMS.md 5.1).
 //

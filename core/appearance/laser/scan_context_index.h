@@ -43,7 +43,7 @@ struct ScanContextIndexOptions {
   // Default 25. Ring-key neighbours re-ranked by the full distance. The
   // authors use 10 with a 360-degree lidar; a 180-degree scanner's ring key
   // changes with heading (the unobserved half differs), so more candidates
-  // are needed for the same recall (measured: intel Recall@1 rises with 25).
+  // are needed for the same recall (an assumption; 10 vs 25 not yet measured).
   // Cost: ~20 us of full distance per candidate at 20 x 60.
   int num_candidates = 25;
   // Default 0.5; see ScanContextOptions::min_common_fraction.
