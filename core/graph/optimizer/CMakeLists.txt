@@ -33,3 +33,5 @@ loopmap_test(robust_se2_solver_test SOURCES robust_se2_solver_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(outlier_rejection_test SOURCES outlier_rejection_test.cc
   LIBS loopmap::optimizer LABELS unit)
+loopmap_test(robust_bicocca_eval_test SOURCES robust_bicocca_eval_test.cc
+  LIBS loopmap::graph_io loopmap::optimizer LABELS eval)
