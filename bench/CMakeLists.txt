@@ -25,3 +25,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pose_graph_bench.cc)
   add_executable(pose_graph_bench pose_graph_bench.cc)
   target_link_libraries(pose_graph_bench PRIVATE loopmap::graph_io loopmap::optimizer Ceres::ceres)
 endif()
+
+# Robust back end on M3500 with injected false loops: RejectOutlierLoops (DCS
+# and GNC-TLS) against plain least squares of the same graph, in one run.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/robust_bench.cc)
+  add_executable(robust_bench robust_bench.cc)
+  target_link_libraries(robust_bench PRIVATE loopmap::graph_io loopmap::optimizer)
+endif()
