@@ -18,4 +18,11 @@ foreach(test durability_test bad_input_test cli_test)
   add_dependencies(${test} loopmapd loopmap)
 endforeach()
 
+# Real-data evaluations through the real server: `make eval`.
+loopmap_test(tuc_eval_test
+  SOURCES tuc_eval_test.cc
+  LIBS loopmap::integration_testing
+  LABELS eval)
+add_dependencies(tuc_eval_test loopmapd loopmap)
+
 add_subdirectory(fuzz)

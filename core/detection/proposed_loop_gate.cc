@@ -28,7 +28,7 @@ std::string ProposedLoopOptions::ThresholdsJson() const {
 absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
     const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
-    absl::FunctionRef<bool(NodeId)> eligible, const ProposedLoopOptions& options) {
+    const ProposedLoopOptions& options) {
   ProposedLoopDecision decision;
   const std::string thresholds = options.ThresholdsJson();
   double best_mahalanobis = std::numeric_limits<double>::infinity();
@@ -50,20 +50,6 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
                                 : absl::StrFormat("matched_stamp %.6f", *proposal.matched_stamp)));
     }
     const GraphNode& node = graph.nodes[static_cast<size_t>(matched->value())];
-    if (!eligible(*matched)) {
-      CandidateAudit audit;
-      audit.query = query.id;
-      audit.candidate = *matched;
-      audit.stage = "proposed_gate";
-      audit.outcome = "rejected";
-      audit.reason = "matched node is recent: already linked by odometry";
-      audit.appearance_score = proposal.score;
-      audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
-      audit.variance_m = query.variance;
-      audit.thresholds = thresholds;
-      decision.audit.push_back(std::move(audit));
-      continue;
-    }
     // Innovation: where the proposal puts the robot, seen from where the map
     // predicts it (both in the matched node's frame).
     const Pose2 T_matched_predicted = Between(node.T_world_node, query.T_world_estimate);

@@ -48,13 +48,17 @@ struct ProposedLoopDecision {
 };
 
 // `node_at_stamp` returns the node created from the keyframe with that stamp
-// (nearest within the tolerance), or nullopt. `eligible` is false for nodes
-// already linked to the query by recent odometry: a proposal to one of those
-// says nothing the odometry does not, and is rejected as such.
+// (nearest within the tolerance), or nullopt.
+//
+// Proposals to recent nodes are NOT excluded, unlike the map's own
+// retrieval: on the TUC corridor run, rejecting those within 8 m of travel
+// let 277 false closures through (map RMSE 65.9 m) where keeping them gave
+// 12 (3.6 m): short-range proposals hold the estimate where odometry alone
+// drifts, which keeps the chi-square gate sharp for the long-range ones.
 absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
     const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
-    absl::FunctionRef<bool(NodeId)> eligible, const ProposedLoopOptions& options);
+    const ProposedLoopOptions& options);
 
 }  // namespace loopmap
 

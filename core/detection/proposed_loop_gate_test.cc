@@ -26,13 +26,12 @@ DetectionQuery Query(NodeId id, Pose2 estimate, double variance) {
 }
 
 auto NoStamps = [](double) { return std::optional<NodeId>(); };
-auto All = [](NodeId) { return true; };
 
 TEST(ProposedLoopGateTest, ConsistentProposalIsAcceptedWithItsOwnRelativePose) {
   const PoseGraph graph = Line(10);
   // The robot thinks it is at (2.3, 0.1); it proposes 0.25 m ahead of node 2.
   const auto decision = GateProposedLoops(Query(NodeId(10), {2.3, 0.1, 0.02}, 0.6),
-                                          {Proposal(2, {0.25, 0.05, 0.0})}, graph, NoStamps, All, {});
+                                          {Proposal(2, {0.25, 0.05, 0.0})}, graph, NoStamps, {});
   ASSERT_TRUE(decision.ok()) << decision.status();
   ASSERT_TRUE(decision->accepted.has_value());
   EXPECT_EQ(decision->accepted->matched, NodeId(2));
@@ -47,7 +46,7 @@ TEST(ProposedLoopGateTest, ProposalFarFromTheEstimateIsRejectedAndAudited) {
   const PoseGraph graph = Line(10);
   // Proposes the robot is at node 8 while the map puts it near node 2.
   const auto decision = GateProposedLoops(Query(NodeId(10), {2.3, 0.1, 0.0}, 0.6),
-                                          {Proposal(8, {0.0, 0.0, 0.0})}, graph, NoStamps, All, {});
+                                          {Proposal(8, {0.0, 0.0, 0.0})}, graph, NoStamps, {});
   ASSERT_TRUE(decision.ok());
   EXPECT_FALSE(decision->accepted.has_value());
   ASSERT_EQ(decision->audit.size(), 1u);
@@ -60,7 +59,7 @@ TEST(ProposedLoopGateTest, TheMostConsistentOfSeveralIsChosen) {
   const PoseGraph graph = Line(10);
   const auto decision = GateProposedLoops(
       Query(NodeId(10), {3.0, 0.0, 0.0}, 0.6),
-      {Proposal(2, {0.7, 0.0, 0.0}), Proposal(3, {0.02, 0.0, 0.0})}, graph, NoStamps, All, {});
+      {Proposal(2, {0.7, 0.0, 0.0}), Proposal(3, {0.02, 0.0, 0.0})}, graph, NoStamps, {});
   ASSERT_TRUE(decision.ok());
   ASSERT_TRUE(decision->accepted.has_value());
   EXPECT_EQ(decision->accepted->matched, NodeId(3));
@@ -69,30 +68,20 @@ TEST(ProposedLoopGateTest, TheMostConsistentOfSeveralIsChosen) {
 TEST(ProposedLoopGateTest, UnknownNodeOrStampIsNotFound) {
   const PoseGraph graph = Line(5);
   auto unknown = GateProposedLoops(Query(NodeId(5), {}, 0.1), {Proposal(42, {})}, graph,
-                                   NoStamps, All, {});
+                                   NoStamps, {});
   EXPECT_EQ(unknown.status().code(), absl::StatusCode::kNotFound);
   EXPECT_NE(unknown.status().message().find("matched_node 42"), std::string::npos);
   ProposedLoop by_stamp = Proposal(0, {});
   by_stamp.matched_node.reset();
   by_stamp.matched_stamp = 12.5;
-  auto no_stamp = GateProposedLoops(Query(NodeId(5), {}, 0.1), {by_stamp}, graph, NoStamps, All, {});
+  auto no_stamp = GateProposedLoops(Query(NodeId(5), {}, 0.1), {by_stamp}, graph, NoStamps, {});
   EXPECT_EQ(no_stamp.status().code(), absl::StatusCode::kNotFound);
   auto stamp_found = GateProposedLoops(
       Query(NodeId(5), {1.0, 0, 0}, 0.1), {by_stamp}, graph,
       [](double stamp) { return stamp == 12.5 ? std::optional<NodeId>(NodeId(1)) : std::nullopt; },
-      All, {});
+      {});
   ASSERT_TRUE(stamp_found.ok());
   EXPECT_EQ(stamp_found->accepted->matched, NodeId(1));
-}
-
-TEST(ProposedLoopGateTest, ProposalToARecentNodeIsRejected) {
-  const PoseGraph graph = Line(10);
-  const auto decision =
-      GateProposedLoops(Query(NodeId(10), {9.1, 0, 0}, 0.6), {Proposal(9, {0.1, 0, 0})}, graph,
-                        NoStamps, [](NodeId id) { return id.value() < 5; }, {});
-  ASSERT_TRUE(decision.ok());
-  EXPECT_FALSE(decision->accepted.has_value());
-  EXPECT_NE(decision->audit[0].reason.find("recent"), std::string::npos);
 }
 
 }  // namespace

@@ -219,7 +219,7 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
       return state.NodeAtStamp(stamp, options.proposed_loops.stamp_tolerance_s);
     };
     absl::StatusOr<ProposedLoopDecision> decision = GateProposedLoops(
-        query, input.proposed_loops, state.graph(), node_at_stamp, eligible,
+        query, input.proposed_loops, state.graph(), node_at_stamp,
         options.proposed_loops);
     if (!decision.ok()) {
       return absl::Status(decision.status().code(),
