@@ -92,7 +92,7 @@ absl::StatusOr<StageCosts> MeasureStages(const Workload& workload, int keyframes
     absl::StatusOr<ComputedEdit> computed =
         ComputeKeyframeEdit(state, *prepared, options, clock.NowMicros());
     if (!computed.ok()) return computed.status();
-    state.Apply(computed->edit, std::move(computed->signature), std::move(prepared->features));
+    state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     const v1::KeyframeResult result = MakeKeyframeResult(computed->edit, state);
     JournaledEdit journaled;
     journaled.journal = {prepared->input.robot_id, seq, prepared->input.stamp,

@@ -6,6 +6,7 @@
 #include "base/status_macros.h"
 #include "core/appearance/haar_signature.h"
 #include "core/engine/keyframe_processor.h"
+#include "core/engine/scan_codec.h"
 #include "core/verification/feature_codec.h"
 #include "server/proto_convert.h"
 
@@ -17,8 +18,7 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
   auto state =
       std::make_unique<MapState>(loaded.map.id, loaded.map.name, options.haar.weight_set);
   // Descriptors arrive grouped by node; index them once.
-  std::vector<std::optional<HaarSignature>> signatures(loaded.nodes.size());
-  std::vector<std::optional<ImageFeatures>> features(loaded.nodes.size());
+  std::vector<NodeDescriptors> descriptors(loaded.nodes.size());
   for (const DescriptorRecord& descriptor : loaded.descriptors) {
     const size_t node = static_cast<size_t>(descriptor.node.value());
     if (node >= loaded.nodes.size()) {
@@ -26,9 +26,16 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
                                                  loaded.map.name, node));
     }
     if (descriptor.kind == "haar") {
-      LM_ASSIGN_OR_RETURN(signatures[node], DecodeHaarSignature(descriptor.data));
+      LM_ASSIGN_OR_RETURN(descriptors[node].signature, DecodeHaarSignature(descriptor.data));
     } else if (descriptor.kind == "orb") {
-      LM_ASSIGN_OR_RETURN(features[node], DecodeFeatures(descriptor.data));
+      LM_ASSIGN_OR_RETURN(descriptors[node].features, DecodeFeatures(descriptor.data));
+    } else if (descriptor.kind == "scan") {
+      LM_ASSIGN_OR_RETURN(StoredScan scan, DecodeScan(descriptor.data));
+      LM_ASSIGN_OR_RETURN(descriptors[node].scan_context,
+                          MakeScanContext(scan.angle_min, scan.angle_increment, scan.ranges,
+                                          options.laser.descriptor));
+      descriptors[node].scan_points =
+          ScanToPoints(scan.angle_min, scan.angle_increment, scan.ranges);
     }
   }
   for (size_t i = 0; i < loaded.nodes.size(); ++i) {
@@ -36,7 +43,7 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
       return absl::DataLossError(absl::StrFormat("map \"%s\": node ids are not dense at %d",
                                                  loaded.map.name, i));
     }
-    state->RestoreNode(loaded.nodes[i], std::move(signatures[i]), std::move(features[i]));
+    state->RestoreNode(loaded.nodes[i], std::move(descriptors[i]));
   }
   for (const StoredEdge& edge : loaded.edges) state->RestoreEdge(edge.edge);
   for (const ClosureRecord& closure : loaded.closures) state->RestoreClosure(closure);
@@ -180,7 +187,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
     KeyframeEdit* edit = &computed->edit;
     // Applied before the commit so the next keyframe of the batch sees it;
     // nothing is acked or published until the commit succeeds.
-    state_->Apply(*edit, std::move(computed->signature), std::move(keyframe.features));
+    state_->Apply(*edit, TakeDescriptors(*computed, keyframe));
     v1::KeyframeResult result = MakeKeyframeResult(*edit, *state_);
     JournaledEdit journaled;
     journaled.journal = {input.robot_id, input.seq, input.stamp, std::move(items[i].input_bytes),

@@ -19,10 +19,12 @@ foreach(test durability_test bad_input_test cli_test)
 endforeach()
 
 # Real-data evaluations through the real server: `make eval`.
-loopmap_test(tuc_eval_test
-  SOURCES tuc_eval_test.cc
-  LIBS loopmap::integration_testing
-  LABELS eval)
-add_dependencies(tuc_eval_test loopmapd loopmap)
+foreach(test tuc_eval_test carmen_eval_test)
+  loopmap_test(${test}
+    SOURCES ${test}.cc
+    LIBS loopmap::integration_testing
+    LABELS eval)
+  add_dependencies(${test} loopmapd loopmap)
+endforeach()
 
 add_subdirectory(fuzz)

@@ -11,7 +11,7 @@ add_library(loopmap_tools
   write_commands.cc)
 add_library(loopmap::tools ALIAS loopmap_tools)
 target_link_libraries(loopmap_tools
-  PUBLIC loopmap::client loopmap::keyframe_log loopmap::tuc nlohmann_json::nlohmann_json
+  PUBLIC loopmap::client loopmap::keyframe_log loopmap::tuc loopmap_datasets nlohmann_json::nlohmann_json
   PRIVATE loopmap::sim opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
 
 target_link_libraries(loopmap_tools PRIVATE loopmap::graph_io loopmap::optimizer)

@@ -22,6 +22,7 @@ constexpr char kUsage[] =
     "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
     "  replay --map NAME DIR [--robot ID] [--no-panoramic] [--quiet]\n"
     "                                      stream a keyframe-log directory\n"
+    "  replay --map NAME --format carmen LOG[.gz]   stream a CARMEN laser log\n"
     "  replay --map NAME --format tuc INPUT.txt [--gt GT.txt] [--min-score S]\n"
     "                                      stream the TUC SLAM dataset, its loop\n"
     "                                      candidates as robot-proposed loops\n"

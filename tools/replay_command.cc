@@ -10,6 +10,8 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
+#include "client/datasets/carmen_reader.h"
+#include "client/datasets/keyframe_selector.h"
 #include "client/keyframe_log_source.h"
 #include "client/tuc/tuc_run.h"
 #include "tools/commands.h"
@@ -88,6 +90,43 @@ absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
   return input;
 }
 
+// A CARMEN laser log: scans with odometry interpolated at their stamps, a
+// keyframe every 0.5 m / 0.35 rad, the corrected poses as ground truth.
+absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& map,
+                                       const std::string& robot) {
+  LM_ASSIGN_OR_RETURN(CarmenLog log, ReadCarmenLog(args.positional()[0]));
+  std::vector<Pose2> odometry;
+  for (const CarmenScan& scan : log.scans) odometry.push_back(scan.T_odom_robot);
+  const std::vector<size_t> selected = SelectKeyframes(odometry);
+  auto shared = std::make_shared<std::vector<CarmenScan>>();
+  for (size_t i : selected) shared->push_back(std::move(log.scans[i]));
+  ReplayInput input;
+  input.size = shared->size();
+  for (size_t k = 0; k < shared->size(); ++k) {
+    const CarmenScan& scan = (*shared)[k];
+    input.rows.push_back({static_cast<int64_t>(k), scan.stamp, scan.T_odom_robot, "", "", "",
+                          scan.T_world_robot});
+  }
+  input.fill = [shared, map, robot](size_t k, v1::Keyframe* out) {
+    const CarmenScan& scan = (*shared)[k];
+    out->set_map(map);
+    out->set_robot_id(robot);
+    out->set_seq(static_cast<int64_t>(k));
+    out->set_stamp(scan.stamp);
+    out->mutable_odometry()->set_x(scan.T_odom_robot.x);
+    out->mutable_odometry()->set_y(scan.T_odom_robot.y);
+    out->mutable_odometry()->set_theta(scan.T_odom_robot.theta);
+    out->mutable_scan()->set_angle_min(static_cast<float>(scan.scan.angle_min));
+    out->mutable_scan()->set_angle_increment(static_cast<float>(scan.scan.angle_increment));
+    out->mutable_scan()->mutable_ranges()->Assign(scan.scan.ranges.begin(),
+                                                  scan.scan.ranges.end());
+    return absl::OkStatus();
+  };
+  input.description = absl::StrFormat("%s (%d of %d scans as keyframes)", args.positional()[0],
+                                      shared->size(), odometry.size());
+  return input;
+}
+
 // Accepted closures whose two nodes are far apart in ground truth.
 void PrintClosureTruth(MapClient& client, const std::string& map,
                        const std::vector<KeyframeLogRow>& rows, const FullGraph& graph) {
@@ -125,7 +164,7 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
 absl::Status RunReplay(MapClient& client, const CliArgs& args) {
   LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
   if (args.positional().size() != 1) {
-    return absl::InvalidArgumentError("usage: replay --map NAME [--format log|tuc] PATH");
+    return absl::InvalidArgumentError("usage: replay --map NAME [--format log|tuc|carmen] PATH");
   }
   const std::string robot = args.get("robot").value_or("robot-1");
   const std::string format = args.get("format").value_or("log");
@@ -134,9 +173,11 @@ absl::Status RunReplay(MapClient& client, const CliArgs& args) {
     opened = OpenKeyframeLog(args, map, robot);
   } else if (format == "tuc") {
     opened = OpenTuc(args, map, robot);
+  } else if (format == "carmen") {
+    opened = OpenCarmen(args, map, robot);
   } else {
     return absl::InvalidArgumentError(
-        absl::StrFormat("--format must be log or tuc, got \"%s\"", format));
+        absl::StrFormat("--format must be log, tuc or carmen, got \"%s\"", format));
   }
   if (!opened.ok()) return opened.status();
   ReplayInput& source = *opened;
@@ -191,6 +232,8 @@ absl::Status RunReplay(MapClient& client, const CliArgs& args) {
                   "map RMSE %.3f m (max %.3f)\n",
                   error.compared, error.odometry_rmse_m, error.odometry_max_m, error.map_rmse_m,
                   error.map_max_m);
+      std::printf("after rigid alignment: odometry RMSE %.3f m, map RMSE %.3f m\n",
+                  error.odometry_aligned_rmse_m, error.map_aligned_rmse_m);
     }
     PrintClosureTruth(client, map, source.rows, *graph);
   }

@@ -2,6 +2,7 @@
 // comparison. Both are expressed in the map's frame (first pose at the origin,
 // heading 0), which is how loopmap anchors a robot's first node, so no
 // alignment is fitted: a fitted alignment would hide the drift being measured.
+// The aligned figures beside them show the error of the shape alone.
 #ifndef LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
 #define LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
 
@@ -18,6 +19,10 @@ struct TrajectoryError {
   double map_rmse_m = 0;       // Map estimate vs truth.
   double odometry_max_m = 0;
   double map_max_m = 0;
+  // The same after the least-squares rigid alignment (rotation + translation)
+  // of each trajectory to the truth: the shape error, without the gauge.
+  double odometry_aligned_rmse_m = 0;
+  double map_aligned_rmse_m = 0;
 };
 
 // Matches nodes to rows by seq. Rows without ground truth are skipped.

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <limits>
 
-#include "Eigen/Dense"
 #include "absl/strings/str_format.h"
+#include "core/detection/pose_consistency.h"
 
 namespace loopmap {
 
@@ -52,18 +52,14 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     const GraphNode& node = graph.nodes[static_cast<size_t>(matched->value())];
     // Innovation: where the proposal puts the robot, seen from where the map
     // predicts it (both in the matched node's frame).
-    const Pose2 T_matched_predicted = Between(node.T_world_node, query.T_world_estimate);
-    const Pose2 e = Between(proposal.T_matched_query, T_matched_predicted);
     const double sigma_p = std::max(options.min_position_sigma_m, query.variance);
     const double sigma_theta =
         std::max(options.min_heading_sigma_rad, options.heading_sigma_per_metre * sigma_p);
-    Eigen::Matrix3d covariance = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
-        proposal.covariance.data());
-    covariance = 0.5 * (covariance + covariance.transpose()).eval();
-    covariance += Eigen::Vector3d(sigma_p * sigma_p, sigma_p * sigma_p, sigma_theta * sigma_theta)
-                      .asDiagonal();
-    const Eigen::Vector3d innovation(e.x, e.y, WrapAngle(e.theta));
-    const double mahalanobis_sq = innovation.dot(covariance.ldlt().solve(innovation));
+    const PoseInnovation innovation =
+        PoseInnovationOf(Between(node.T_world_node, query.T_world_estimate),
+                         proposal.T_matched_query, proposal.covariance, sigma_p, sigma_theta);
+    const Pose2& e = innovation.error;
+    const double mahalanobis_sq = innovation.mahalanobis_sq;
 
     CandidateAudit audit;
     audit.query = query.id;

@@ -4,7 +4,8 @@ add_library(loopmap_engine
   engine_options.cc
   keyframe_processor.cc
   map_state.cc
-  prepare_keyframe.cc)
+  prepare_keyframe.cc
+  scan_codec.cc)
 add_library(loopmap::engine ALIAS loopmap_engine)
 target_link_libraries(loopmap_engine
   PUBLIC loopmap::detection loopmap::appearance loopmap::verification loopmap::graph

@@ -6,6 +6,7 @@
 #include "absl/status/status.h"
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
+#include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_options.h"
 #include "core/graph/optimizer/se2_optimizer.h"
@@ -35,6 +36,7 @@ struct EngineOptions {
   PanoramaVerifierOptions verifier;   // Ratio test + column-shift RANSAC.
   RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
   ProposedLoopOptions proposed_loops; // Chi-square gate on robots' own candidates.
+  LaserDetectorOptions laser;         // Scan Context + point-to-line ICP for scans.
   VarianceModelOptions variance;      // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
   // see the same closures; Ceres converges where 20 relaxation sweeps leave

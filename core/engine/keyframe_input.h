@@ -13,10 +13,12 @@
 #include <vector>
 
 #include "core/appearance/haar_signature.h"
+#include "core/appearance/laser/scan_context.h"
 #include "core/detection/proposed_loop.h"
 #include "opencv2/core/mat.hpp"
 #include "core/types.h"
 #include "core/verification/image_features.h"
+#include "core/verification/laser/icp2d.h"
 
 namespace loopmap {
 
@@ -38,10 +40,20 @@ struct KeyframeInput {
   std::vector<ProposedLoop> proposed_loops;
 };
 
+// What a node is recognised and verified by, for MapState::Apply.
+struct NodeDescriptors {
+  std::optional<HaarSignature> signature;
+  std::optional<ImageFeatures> features;
+  std::optional<ScanContext> scan_context;
+  std::optional<LaserPoints> scan_points;
+};
+
 struct PreparedKeyframe {
   KeyframeInput input;
   cv::Mat image;                           // Decoded BGR; empty without an image.
   std::optional<ImageFeatures> features;   // Present iff an image was given.
+  std::optional<ScanContext> scan_context;  // Present iff a scan was given.
+  std::optional<LaserPoints> scan_points;
   // Set by the engine, which knows the heading a panorama is rolled by
   // (see canonical_panorama.h); moved into the map state when applied.
   std::optional<HaarSignature> signature;

@@ -5,9 +5,11 @@
 
 #include "absl/strings/str_format.h"
 #include "core/appearance/haar_signature.h"
+#include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_detector.h"
 #include "core/engine/canonical_panorama.h"
+#include "core/engine/scan_codec.h"
 #include "core/graph/optimizer/se2_problem.h"
 #include "core/graph/path_variance.h"
 #include "core/graph/relaxation.h"
@@ -133,6 +135,11 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
 
 }  // namespace
 
+NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
+  return {std::move(computed.signature), std::move(keyframe.features),
+          std::move(keyframe.scan_context), std::move(keyframe.scan_points)};
+}
+
 absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
                                                  const PreparedKeyframe& keyframe,
                                                  const EngineOptions& options,
@@ -177,6 +184,11 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   if (!input.raw_descriptor.empty()) {
     edit.descriptors.push_back({id, "raw", input.raw_descriptor});
   }
+  if (!input.scan_ranges.empty()) {
+    edit.descriptors.push_back(
+        {id, "scan",
+         EncodeScan({input.scan_angle_min, input.scan_angle_increment, input.scan_ranges})});
+  }
   edit.version.cause = absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
   // What closes this keyframe, if anything: the map's own detector first,
   // then the robot's proposals.
@@ -212,6 +224,22 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
                                accepted->evidence.inliers, options.detection.min_inliers,
                                accepted->evidence.distance_m,
                                options.detection.max_selection_distance_m);
+    }
+  }
+  if (!accepted && keyframe.scan_context && keyframe.scan_points) {
+    const LaserQuery laser_query{id, edit.node.T_world_node, edit.node.variance,
+                                 &*keyframe.scan_context, &*keyframe.scan_points};
+    auto points = [&](NodeId candidate) { return state.scan_points(candidate); };
+    Detection detection = DetectLaser(laser_query, {state.scan_index(), state.graph(), points,
+                                                    eligible},
+                                      options.laser);
+    for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
+    if (detection.accepted) {
+      accepted = detection.accepted;
+      detector = "scan_context+plicp";
+      reason = "ICP registration accepted";
+      loop_variance = std::sqrt(std::max(accepted->evidence.covariance[0],
+                                         accepted->evidence.covariance[4]));
     }
   }
   if (!input.proposed_loops.empty()) {

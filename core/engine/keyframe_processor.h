@@ -29,6 +29,9 @@ struct ComputedEdit {
   std::optional<HaarSignature> signature;
 };
 
+// What MapState::Apply needs of a computed keyframe, moved out of it.
+NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe);
+
 // INVALID_ARGUMENT for a sequence number at or below the robot's last one
 // (the caller answers duplicates before calling) or an impossible jump.
 absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,

@@ -34,7 +34,7 @@ class Driver {
     if (!prepared.ok()) return prepared.status();
     absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
     if (!computed.ok()) return computed.status();
-    state.Apply(computed->edit, computed->signature, prepared->features);
+    state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     return computed->edit;
   }
 

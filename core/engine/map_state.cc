@@ -31,8 +31,12 @@ const RobotTrack* MapState::robot(const std::string& robot_id) const {
   return it == robots_.end() ? nullptr : &it->second;
 }
 
-void MapState::AddNode(const NodeRecord& record, std::optional<HaarSignature> signature,
-                       std::optional<ImageFeatures> features) {
+const LaserPoints* MapState::scan_points(NodeId id) const {
+  if (!id.valid() || static_cast<size_t>(id.value()) >= scan_points_.size()) return nullptr;
+  return scan_points_[static_cast<size_t>(id.value())].get();
+}
+
+void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
   RobotTrack& track = robots_[record.robot_id];
   double travelled = 0.0;
   if (track.last_node.valid()) {
@@ -46,14 +50,19 @@ void MapState::AddNode(const NodeRecord& record, std::optional<HaarSignature> si
   nodes_.push_back(record);
   travelled_.push_back(travelled);
   graph_.nodes.push_back({record.id, record.T_world_node, record.variance});
-  features_.push_back(features ? std::make_shared<const ImageFeatures>(*std::move(features))
-                               : nullptr);
-  if (signature) haar_.Add(record.id, *signature);
+  features_.push_back(descriptors.features
+                          ? std::make_shared<const ImageFeatures>(*std::move(descriptors.features))
+                          : nullptr);
+  if (descriptors.signature) haar_.Add(record.id, *descriptors.signature);
+  scan_points_.push_back(
+      descriptors.scan_points
+          ? std::make_shared<const LaserPoints>(*std::move(descriptors.scan_points))
+          : nullptr);
+  if (descriptors.scan_context) scan_index_.Add(record.id, *std::move(descriptors.scan_context));
 }
 
-void MapState::Apply(const KeyframeEdit& edit, std::optional<HaarSignature> signature,
-                     std::optional<ImageFeatures> features) {
-  AddNode(edit.node, std::move(signature), std::move(features));
+void MapState::Apply(const KeyframeEdit& edit, NodeDescriptors descriptors) {
+  AddNode(edit.node, std::move(descriptors));
   if (edit.odometry_edge) graph_.edges.push_back(*edit.odometry_edge);
   if (edit.loop_edge) graph_.edges.push_back(*edit.loop_edge);
   if (edit.closure) closures_.push_back(*edit.closure);
@@ -65,9 +74,8 @@ void MapState::Apply(const KeyframeEdit& edit, std::optional<HaarSignature> sign
   head_ = edit.version.id;
 }
 
-void MapState::RestoreNode(const NodeRecord& record, std::optional<HaarSignature> signature,
-                           std::optional<ImageFeatures> features) {
-  AddNode(record, std::move(signature), std::move(features));
+void MapState::RestoreNode(const NodeRecord& record, NodeDescriptors descriptors) {
+  AddNode(record, std::move(descriptors));
 }
 
 }  // namespace loopmap

@@ -16,6 +16,8 @@
 #include "absl/container/flat_hash_map.h"
 #include "base/strong_id.h"
 #include "core/appearance/haar_index.h"
+#include "core/appearance/laser/scan_context_index.h"
+#include "core/engine/keyframe_input.h"
 #include "core/graph/pose_graph.h"
 #include "core/map_edit.h"
 #include "core/verification/image_features.h"
@@ -52,21 +54,21 @@ class MapState {
   ClosureId next_closure_id() const { return ClosureId(static_cast<int64_t>(closures_.size()) + 1); }
   VersionId next_version() const { return VersionId(head_.valid() ? head_.value() + 1 : 1); }
 
-  // Applies a persisted edit. `signature` and `features` are the prepared
-  // keyframe's, moved in so the index need not decode what it just encoded.
-  void Apply(const KeyframeEdit& edit, std::optional<HaarSignature> signature,
-             std::optional<ImageFeatures> features);
+  const ScanContextIndex& scan_index() const { return scan_index_; }
+  const LaserPoints* scan_points(NodeId id) const;
+
+  // Applies a persisted edit. The descriptors are the prepared keyframe's,
+  // moved in so the indexes need not decode what was just encoded.
+  void Apply(const KeyframeEdit& edit, NodeDescriptors descriptors);
 
   // Rebuilding from storage at start; nodes must come in id order.
-  void RestoreNode(const NodeRecord& record, std::optional<HaarSignature> signature,
-                   std::optional<ImageFeatures> features);
+  void RestoreNode(const NodeRecord& record, NodeDescriptors descriptors);
   void RestoreEdge(const GraphEdge& edge) { graph_.edges.push_back(edge); }
   void RestoreClosure(const ClosureRecord& closure) { closures_.push_back(closure); }
   void RestoreHead(VersionId head) { head_ = head; }
 
  private:
-  void AddNode(const NodeRecord& record, std::optional<HaarSignature> signature,
-               std::optional<ImageFeatures> features);
+  void AddNode(const NodeRecord& record, NodeDescriptors descriptors);
 
   MapId id_;
   std::string name_;
@@ -77,6 +79,8 @@ class MapState {
   // Shared so copies of features handed to verification stay cheap.
   std::vector<std::shared_ptr<const ImageFeatures>> features_;
   HaarIndex haar_;
+  ScanContextIndex scan_index_;
+  std::vector<std::shared_ptr<const LaserPoints>> scan_points_;
   absl::flat_hash_map<std::string, RobotTrack> robots_;
   std::vector<ClosureRecord> closures_;
 };

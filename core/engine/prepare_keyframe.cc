@@ -60,6 +60,15 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
   if (!input.scan_ranges.empty()) {
     LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_min", input.scan_angle_min));
     LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_increment", input.scan_angle_increment));
+    if (input.scan_angle_increment == 0 ||
+        std::abs(input.scan_angle_increment) * input.scan_ranges.size() > 2 * 3.1416) {
+      return FieldError(input, "scan.angle_increment must be non-zero and cover at most 360 deg");
+    }
+    for (size_t i = 0; i < input.scan_ranges.size(); ++i) {
+      if (std::isnan(input.scan_ranges[i])) {
+        return FieldError(input, absl::StrFormat("scan.ranges[%d] is NaN", i));
+      }
+    }
   }
   for (size_t i = 0; i < input.proposed_loops.size(); ++i) {
     const ProposedLoop& loop = input.proposed_loops[i];
@@ -117,6 +126,15 @@ absl::StatusOr<PreparedKeyframe> PrepareKeyframe(KeyframeInput input,
     }
     prepared.image = *std::move(image);
     prepared.features = *std::move(features);
+  }
+  if (!input.scan_ranges.empty()) {
+    absl::StatusOr<ScanContext> context = MakeScanContext(
+        input.scan_angle_min, input.scan_angle_increment, input.scan_ranges,
+        options.laser.descriptor);
+    if (!context.ok()) return FieldError(input, absl::StrCat("scan: ", context.status().message()));
+    prepared.scan_context = *std::move(context);
+    prepared.scan_points =
+        ScanToPoints(input.scan_angle_min, input.scan_angle_increment, input.scan_ranges);
   }
   prepared.input = std::move(input);
   return prepared;

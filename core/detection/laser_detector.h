@@ -1,0 +1,70 @@
+// The laser counterpart of the rank-based framework: for a keyframe with a
+// 2-D scan, retrieve the nearest places by Scan Context (ring-key kd-tree,
+// then the full rotation-searched distance), drop candidates outside the
+// robot's variance gate, verify the best few by point-to-line ICP seeded with
+// the descriptor's yaw, and accept the verified candidate with the largest
+// overlap. Unlike the image path the closure carries the full relative pose
+// and the registration's covariance.
+//
+// Thresholds were tuned offline on the CARMEN logs intel, aces and
+// freiburg-079 with loopmap_laser_eval (zero false closures at these values;
+// numbers in the issue note). Thread-safety: a pure function.
+#ifndef LOOPMAP_CORE_DETECTION_LASER_DETECTOR_H_
+#define LOOPMAP_CORE_DETECTION_LASER_DETECTOR_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/functional/function_ref.h"
+#include "absl/status/status.h"
+#include "core/appearance/laser/scan_context_index.h"
+#include "core/detection/rank_based_detector.h"
+#include "core/verification/laser/icp2d.h"
+
+namespace loopmap {
+
+struct LaserDetectorOptions {
+  ScanContextOptions descriptor;       // 20 rings x 60 sectors, 20 m.
+  Icp2dOptions icp;                    // Overlap >= 0.8, residual <= 3 cm.
+  int top_k = 5;                       // Candidates retrieved.
+  int verify_candidates = 3;           // ... of which this many are registered.
+  // Candidates farther in Scan Context distance are not registered.
+  double max_descriptor_distance = 0.35;
+  // Variance gate, as in the image path: max(min radius, scale * variance).
+  double gate_variance_scale = 1.0;
+  double gate_min_radius_m = 2.0;
+  // The registered relative pose must agree with the map's prediction
+  // (PoseConsistency): chi2(3) at 0.99, prediction sigmas as for proposals.
+  // Without this, a corridor registered from its other end (heading off by
+  // pi) was accepted on freiburg-079 and folded the map (RMSE 0.05 -> 23 m).
+  double max_mahalanobis_sq = 11.34;
+  double min_position_sigma_m = 0.2;
+  double heading_sigma_per_metre = 0.1;
+  double min_heading_sigma_rad = 0.05;
+
+  absl::Status Validate() const;
+  std::string ThresholdsJson() const;
+};
+
+struct LaserQuery {
+  NodeId id;
+  Pose2 T_world_estimate;
+  double variance = 0.0;
+  const ScanContext* descriptor = nullptr;
+  const LaserPoints* points = nullptr;
+};
+
+struct LaserMapView {
+  const ScanContextIndex& index;
+  const PoseGraph& graph;
+  absl::FunctionRef<const LaserPoints*(NodeId)> points;
+  absl::FunctionRef<bool(NodeId)> eligible;
+};
+
+Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
+                      const LaserDetectorOptions& options);
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_DETECTION_LASER_DETECTOR_H_
