@@ -6,6 +6,7 @@
 
 #include "core/engine/prepare_keyframe.h"
 #include "gtest/gtest.h"
+#include "core/appearance/laser/testing/synthetic_scans.h"
 #include "server/testing/test_images.h"
 #include "storage/memory/memory_map_store.h"
 
@@ -159,6 +160,77 @@ TEST_F(MapSessionTest, ProposalToAnUnknownNodeIsRefusedAndStoresNothing) {
   EXPECT_EQ(result.status().code(), absl::StatusCode::kNotFound);
   EXPECT_NE(result.status().message().find("proposed_loops[0]"), std::string::npos);
   EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 1u);
+}
+
+// Laser keyframes round a room (26 m) with a heading bias in odometry; the
+// last scan is taken where the first was. Returns the true poses.
+std::vector<Pose2> RoomLoop() {
+  std::vector<Pose2> truth;
+  auto leg = [&](Pose2 from, Pose2 to, int steps) {
+    for (int i = 0; i < steps; ++i) {
+      const double a = static_cast<double>(i) / steps;
+      truth.push_back({from.x + a * (to.x - from.x), from.y + a * (to.y - from.y), from.theta});
+    }
+  };
+  const double half_pi = std::numbers::pi / 2;
+  leg({-3, -2, 0}, {7, -2, 0}, 10);
+  leg({7, -2, half_pi}, {7, 1, half_pi}, 3);
+  leg({7, 1, 2 * half_pi}, {-3, 1, 2 * half_pi}, 10);
+  leg({-3, 1, -half_pi}, {-3, -2, -half_pi}, 3);
+  truth.push_back({-3, -2, 0});
+  return truth;
+}
+
+KeyframeInput ScanInput(int64_t seq, const Pose2& truth, const Pose2& odom) {
+  KeyframeInput input;
+  input.map = "lab";
+  input.robot_id = "r1";
+  input.seq = seq;
+  input.stamp = static_cast<double>(seq);
+  input.T_odom_robot = odom;
+  const testing::SyntheticScan scan =
+      testing::RayCast(testing::IrregularRoom(), truth, 30.0, 0.005, static_cast<uint32_t>(seq));
+  input.scan_angle_min = scan.angle_min;
+  input.scan_angle_increment = scan.angle_increment;
+  input.scan_ranges = scan.ranges;
+  return input;
+}
+
+TEST_F(MapSessionTest, LaserRevisitClosesWithTheRegisteredRelativePoseAndSurvivesReopen) {
+  const std::vector<Pose2> truth = RoomLoop();
+  // Odometry: true motion with a 0.01 rad/m heading bias.
+  Pose2 odom = truth[0];
+  std::vector<Pose2> odometry = {odom};
+  for (size_t i = 1; i < truth.size(); ++i) {
+    Pose2 motion = Between(truth[i - 1], truth[i]);
+    motion.theta += 0.01 * std::hypot(motion.x, motion.y);
+    odom = Compose(odom, motion);
+    odometry.push_back(odom);
+  }
+  absl::StatusOr<v1::KeyframeResult> last;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    last = Send(ScanInput(static_cast<int64_t>(i + 1), truth[i], odometry[i]));
+    ASSERT_TRUE(last.ok()) << last.status();
+  }
+  ASSERT_EQ(last->loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << last->DebugString();
+  EXPECT_EQ(last->closure().matched_node(), 0);
+  // The registration, not a placeholder: near the true relative pose (identity).
+  EXPECT_LT(std::hypot(last->closure().relative_pose().x(), last->closure().relative_pose().y()),
+            0.05);
+  auto closures = store_.ListClosures(map_.id);
+  ASSERT_EQ(closures->size(), 1u);
+  EXPECT_EQ((*closures)[0].detector, "scan_context+plicp");
+  EXPECT_GT((*closures)[0].evidence.covariance[0], 0.0);
+
+  // After a restart the scans are re-indexed from storage: driving on past
+  // the start revisits node 1.
+  Reopen();
+  const Pose2 again = {-2, -2, 0};
+  auto revisit = Send(ScanInput(static_cast<int64_t>(truth.size() + 1), again,
+                                Compose(odometry.back(), Between(truth.back(), again))));
+  ASSERT_TRUE(revisit.ok()) << revisit.status();
+  EXPECT_EQ(revisit->loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << revisit->DebugString();
+  EXPECT_EQ(revisit->closure().matched_node(), 1);
 }
 
 // A 4 x 4 m square driven with a slight heading bias; on returning to the
