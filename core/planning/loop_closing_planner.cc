@@ -1,0 +1,174 @@
+#include "core/planning/loop_closing_planner.h"
+
+#include <cmath>
+#include <limits>
+
+#include "absl/strings/str_format.h"
+
+namespace loopmap {
+namespace {
+
+// Nodes joined to `node` by an odometry edge: its neighbours before any
+// closure was committed against it.
+bool IsPreCommitNeighbour(const PoseGraph& graph, NodeId node, NodeId other) {
+  for (const GraphEdge& edge : graph.edges) {
+    if (edge.kind != EdgeKind::kOdometry) continue;
+    if ((edge.from == node && edge.to == other) || (edge.to == node && edge.from == other)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+// Is the point one node spacing ahead along `heading` already mapped?
+// Nodes near `exempt` (the target) do not count.
+bool LeadsOntoExplored(const PoseGraph& graph, const Pose2& from, double heading,
+                       const PlannerOptions& options, NodeId self,
+                       const std::optional<Pose2>& exempt) {
+  const Pose2 probe{from.x + options.node_spacing_m * std::cos(heading),
+                    from.y + options.node_spacing_m * std::sin(heading), heading};
+  if (exempt && Distance(probe, *exempt) < 2 * options.detection_radius_m) return false;
+  for (const GraphNode& node : graph.nodes) {
+    if (node.id == self) continue;
+    if (Distance(node.T_world_node, probe) < options.explored_radius_m) return true;
+  }
+  return false;
+}
+
+std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robot,
+                                    const std::optional<Pose2>& target,
+                                    const PlannerOptions& options) {
+  std::optional<double> best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (double heading : input.frontier_headings) {
+    const double aim =
+        target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
+    double cost = std::abs(WrapAngle(heading - aim));
+    if (LeadsOntoExplored(input.graph, robot, heading, options, input.robot_node, target)) {
+      // Exploring: unexplored first, whatever the turn. Closing: a trade-off.
+      cost += target ? options.explored_heading_penalty_rad : 2 * 3.141592653589793;
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = WrapAngle(heading);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+const char* PlannerModeName(PlannerMode mode) {
+  switch (mode) {
+    case PlannerMode::kPureExploration:
+      return "pure_exploration";
+    case PlannerMode::kLoopClosing:
+      return "loop_closing";
+    case PlannerMode::kActiveValidation:
+      return "active_validation";
+  }
+  return "unknown";
+}
+
+double PlannerOptions::loop_closing_after_m() const { return std::ceil(0.25 * max_travel_m()); }
+
+absl::Status PlannerOptions::Validate() const {
+  if (!(drift_rate > 0) || !(detection_radius_m > 0) || !(node_spacing_m > 0) ||
+      !(explored_radius_m >= 0)) {
+    return absl::InvalidArgumentError("planner options must be positive");
+  }
+  return absl::OkStatus();
+}
+
+PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& input,
+                             const PlannerOptions& options) {
+  PlannerDecision decision;
+  PlannerState& state = decision.state;
+  state = previous;
+  state.distance_since_closure_m += input.step_m;
+  const GraphNode& robot = input.graph.nodes[static_cast<size_t>(input.robot_node.value())];
+
+  // D_F resets only on a valid closure at the target or its pre-commit
+  // neighbours; any other closure leaves the robot's plan as it was.
+  if (input.closed_with && previous.target &&
+      (*input.closed_with == *previous.target ||
+       IsPreCommitNeighbour(input.graph, *previous.target, *input.closed_with))) {
+    state.distance_since_closure_m = 0.0;
+    state.target.reset();
+    state.mode = PlannerMode::kPureExploration;
+    decision.reason = absl::StrFormat("closed at target node %d: D_F reset",
+                                      previous.target->value());
+  }
+  if (state.mode == PlannerMode::kActiveValidation) {
+    decision.target = state.target;
+    decision.reason = "active validation in progress";
+    return decision;
+  }
+  if (state.mode == PlannerMode::kPureExploration &&
+      state.distance_since_closure_m > options.loop_closing_after_m()) {
+    state.mode = PlannerMode::kLoopClosing;
+  }
+  if (state.mode == PlannerMode::kPureExploration) {
+    decision.heading = ChooseHeading(input, robot.T_world_node, std::nullopt, options);
+    if (decision.reason.empty()) {
+      decision.reason = absl::StrFormat("exploring: D_F %.1f m <= D_I %.0f m",
+                                        state.distance_since_closure_m,
+                                        options.loop_closing_after_m());
+    }
+    return decision;
+  }
+
+  // Loop closing + exploration: choose the target.
+  const double d_f = state.distance_since_closure_m;
+  const double d_max = options.max_travel_m();
+  std::optional<size_t> l0, h_first_reachable, h_nearest;
+  double h_nearest_distance = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < input.graph.nodes.size(); ++i) {
+    const GraphNode& node = input.graph.nodes[i];
+    if (node.id == input.robot_node) continue;
+    if (!l0 || node.variance < input.graph.nodes[*l0].variance) l0 = i;
+    if (node.variance < 0.5 * robot.variance) {
+      const double d_e = Distance(node.T_world_node, robot.T_world_node);
+      if (d_f + d_e < d_max &&
+          (!h_first_reachable || node.variance < input.graph.nodes[*h_first_reachable].variance)) {
+        h_first_reachable = i;
+      }
+      if (d_e < h_nearest_distance) {
+        h_nearest_distance = d_e;
+        h_nearest = i;
+      }
+    }
+  }
+  std::optional<size_t> chosen;
+  if (l0) {
+    const double d_e0 = Distance(input.graph.nodes[*l0].T_world_node, robot.T_world_node);
+    if (d_e0 + d_f < d_max) {
+      chosen = l0;
+      decision.reason = absl::StrFormat("D_E[0] %.1f + D_F %.1f < D_max %.0f: lowest variance",
+                                        d_e0, d_f, d_max);
+    }
+  }
+  if (!chosen && d_f < d_max && h_first_reachable) {
+    chosen = h_first_reachable;
+    decision.reason = "lowest-variance node of H within D_max";
+  }
+  if (!chosen && h_nearest) {
+    chosen = h_nearest;
+    decision.reason = "nearest node of H";
+  }
+  if (!chosen && l0) {
+    chosen = l0;
+    decision.reason = "H empty: lowest-variance node";
+  }
+  if (chosen) {
+    state.target = input.graph.nodes[*chosen].id;
+    decision.target = state.target;
+    decision.target_pose = input.graph.nodes[*chosen].T_world_node;
+  }
+  decision.heading = ChooseHeading(
+      input, robot.T_world_node,
+      chosen ? std::optional<Pose2>(decision.target_pose) : std::nullopt, options);
+  return decision;
+}
+
+}  // namespace loopmap
