@@ -35,3 +35,9 @@ loopmap_test(outlier_rejection_test SOURCES outlier_rejection_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(robust_bicocca_eval_test SOURCES robust_bicocca_eval_test.cc
   LIBS loopmap::graph_io loopmap::optimizer LABELS eval)
+
+# Time-ordered loop acceptance against the warm-started estimate
+# (incremental_loop_gate.h), selectable in OutlierRejectionOptions.
+target_sources(loopmap_optimizer PRIVATE incremental_loop_gate.cc)
+loopmap_test(incremental_loop_gate_test SOURCES incremental_loop_gate_test.cc
+  LIBS loopmap::optimizer LABELS unit)

@@ -35,11 +35,20 @@ std::string_view LoopStageName(LoopStage stage) {
       return "readmission";
     case LoopStage::kPostSolveCheck:
       return "post-solve-check";
+    case LoopStage::kIncremental:
+      return "incremental";
   }
   return "unknown";
 }
 
 absl::Status OutlierRejectionOptions::Validate() const {
+  if (method != Method::kGateRobust && method != Method::kIncremental) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "OutlierRejectionOptions.method %d is not a Method", static_cast<int>(method)));
+  }
+  if (method == Method::kIncremental) {
+    if (absl::Status s = incremental.Validate(); !s.ok()) return s;
+  }
   if (use_gate) {
     if (absl::Status s = gate.Validate(); !s.ok()) return s;
   }
@@ -70,63 +79,97 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
   const size_t num_edges = problem.edges.size();
   OutlierRejectionResult result;
 
-  // Stage 1: pairwise gate.
-  std::vector<bool> gated(num_edges, true);
-  std::vector<int> partners(num_edges, 0);
-  if (options.use_gate) {
-    absl::StatusOr<LoopGateResult> gate = GateLoopClosures(problem, options.gate);
-    if (!gate.ok()) return gate.status();
-    gated = gate->keep;
-    partners = gate->partners;
-  }
-  result.gate_seconds = Seconds(start);
-
-  // Stage 2: robust solve over the gated loops.
-  const auto robust_start = std::chrono::steady_clock::now();
-  absl::StatusOr<RobustSolveResult> robust =
-      SolveSe2Robust(Subproblem(problem, gated), options.robust);
-  if (!robust.ok()) return robust.status();
-  result.robust_seconds = Seconds(robust_start);
-
-  // Stage 3: every loop against the robust solution.
-  result.keep.assign(num_edges, true);
-  for (size_t k = 0; k < num_edges; ++k) {
-    const Se2Edge& edge = problem.edges[k];
-    if (IsOdometryEdge(edge)) continue;
-    LoopVerdict v;
-    v.edge = static_cast<int>(k);
-    v.gate_partners = partners[k];
-    v.robust_chi2 = Se2EdgeChi2(edge, robust->poses);
-    v.kept = v.robust_chi2 < options.accept_chi2;
-    if (v.kept) {
-      v.stage = LoopStage::kReadmission;
-      v.reason =
-          absl::StrFormat("chi2 %.3g < %.4g at the robust solution%s", v.robust_chi2,
-                          options.accept_chi2, gated[k] ? "" : " (readmitted after the gate)");
-    } else if (!gated[k]) {
-      v.stage = LoopStage::kGate;
-      v.reason = absl::StrFormat(
-          "%d consistent partners < %d in the pairwise gate; chi2 %.4g >= %.4g at the robust "
-          "solution",
-          partners[k], options.gate.min_consistent_partners, v.robust_chi2, options.accept_chi2);
-      ++result.gate_rejected;
-    } else {
-      v.stage = LoopStage::kRobustSolve;
-      v.reason = absl::StrFormat("chi2 %.4g >= %.4g at the robust solution", v.robust_chi2,
-                                 options.accept_chi2);
-      ++result.robust_rejected;
+  std::vector<Pose2> poses;
+  if (options.method == OutlierRejectionOptions::Method::kIncremental) {
+    absl::StatusOr<IncrementalLoopGateResult> walk =
+        GateLoopsIncrementally(problem, options.incremental);
+    if (!walk.ok()) return walk.status();
+    result.keep = walk->keep;
+    result.incremental_resolves = walk->resolves;
+    for (const IncrementalLoopDecision& d : walk->decisions) {
+      LoopVerdict v;
+      v.edge = d.edge;
+      v.kept = d.accepted;
+      v.stage = LoopStage::kIncremental;
+      v.robust_chi2 = d.chi2;
+      if (d.accepted) {
+        v.reason = absl::StrFormat("path chi2 %.3g < %.4g in time order (own chi2 %.3g)", d.chi2,
+                                   options.incremental.accept_chi2, d.own_chi2);
+      } else if (d.burst_rejected) {
+        v.reason = absl::StrFormat(
+            "path chi2 %.3g passed in time order, but its re-solve broke an earlier accepted "
+            "loop (chi2 >= %.4g)",
+            d.chi2, options.incremental.quarantine_chi2);
+        ++result.incremental_rejected;
+      } else {
+        v.reason = absl::StrFormat("path chi2 %.4g >= %.4g in time order (own chi2 %.4g)", d.chi2,
+                                   options.incremental.accept_chi2, d.own_chi2);
+        ++result.incremental_rejected;
+      }
+      result.verdicts.push_back(std::move(v));
     }
-    result.keep[k] = v.kept;
-    result.verdicts.push_back(std::move(v));
+    result.loops = static_cast<int>(result.verdicts.size());
+    result.gate_seconds = Seconds(start);
+    poses = std::move(walk->poses);
+  } else {
+    // Stage 1: pairwise gate.
+    std::vector<bool> gated(num_edges, true);
+    std::vector<int> partners(num_edges, 0);
+    if (options.use_gate) {
+      absl::StatusOr<LoopGateResult> gate = GateLoopClosures(problem, options.gate);
+      if (!gate.ok()) return gate.status();
+      gated = gate->keep;
+      partners = gate->partners;
+    }
+    result.gate_seconds = Seconds(start);
+
+    // Stage 2: robust solve over the gated loops.
+    const auto robust_start = std::chrono::steady_clock::now();
+    absl::StatusOr<RobustSolveResult> robust =
+        SolveSe2Robust(Subproblem(problem, gated), options.robust);
+    if (!robust.ok()) return robust.status();
+    result.robust_seconds = Seconds(robust_start);
+
+    // Stage 3: every loop against the robust solution.
+    result.keep.assign(num_edges, true);
+    for (size_t k = 0; k < num_edges; ++k) {
+      const Se2Edge& edge = problem.edges[k];
+      if (IsOdometryEdge(edge)) continue;
+      LoopVerdict v;
+      v.edge = static_cast<int>(k);
+      v.gate_partners = partners[k];
+      v.robust_chi2 = Se2EdgeChi2(edge, robust->poses);
+      v.kept = v.robust_chi2 < options.accept_chi2;
+      if (v.kept) {
+        v.stage = LoopStage::kReadmission;
+        v.reason =
+            absl::StrFormat("chi2 %.3g < %.4g at the robust solution%s", v.robust_chi2,
+                            options.accept_chi2, gated[k] ? "" : " (readmitted after the gate)");
+      } else if (!gated[k]) {
+        v.stage = LoopStage::kGate;
+        v.reason = absl::StrFormat(
+            "%d consistent partners < %d in the pairwise gate; chi2 %.4g >= %.4g at the robust "
+            "solution",
+            partners[k], options.gate.min_consistent_partners, v.robust_chi2, options.accept_chi2);
+        ++result.gate_rejected;
+      } else {
+        v.stage = LoopStage::kRobustSolve;
+        v.reason = absl::StrFormat("chi2 %.4g >= %.4g at the robust solution", v.robust_chi2,
+                                   options.accept_chi2);
+        ++result.robust_rejected;
+      }
+      result.keep[k] = v.kept;
+      result.verdicts.push_back(std::move(v));
+    }
+    result.loops = static_cast<int>(result.verdicts.size());
+    poses = robust->poses;
   }
-  result.loops = static_cast<int>(result.verdicts.size());
 
   // Stage 4: warm least squares over the accepted loops, then quarantine.
   const auto final_start = std::chrono::steady_clock::now();
   RobustSolveOptions final_options;
   final_options.kernel = RobustKernel::kNone;
   final_options.solver = options.final_solver;
-  std::vector<Pose2> poses = robust->poses;
   for (int round = 0;; ++round) {
     absl::StatusOr<RobustSolveResult> final_solve =
         SolveSe2Robust(Subproblem(problem, result.keep), final_options, &poses);

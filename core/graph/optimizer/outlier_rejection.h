@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/graph/optimizer/incremental_loop_gate.h"
 #include "core/graph/optimizer/loop_consistency_gate.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
 #include "core/graph/optimizer/se2_optimizer.h"
@@ -46,6 +47,18 @@
 namespace loopmap {
 
 struct OutlierRejectionOptions {
+  enum class Method {
+    // Stages 1-3 above: pairwise gate, robust solve, readmission.
+    kGateRobust = 1,
+    // Stages 1-3 replaced by the time-ordered walk of incremental_loop_gate.h
+    // (each loop against the warm-started estimate with its path
+    // covariance); stage 4 unchanged.
+    kIncremental = 2,
+  };
+  // Default: see outlier_rejection.cc's measurement note (kDefaultMethod).
+  Method method = Method::kIncremental;
+  // Used by kIncremental.
+  IncrementalLoopGateOptions incremental;
   // Default true. False skips stage 1 (the robust solve then sees every loop:
   // exact with DCS but ~100x slower on M3500 with 1000 false loops).
   bool use_gate = true;
@@ -78,6 +91,7 @@ enum class LoopStage {
   kRobustSolve = 2,     // Rejected at the robust solution.
   kReadmission = 3,     // Kept: passed the test at the robust solution.
   kPostSolveCheck = 4,  // Quarantined at a final solution.
+  kIncremental = 5,     // Decided by the time-ordered walk (kIncremental).
 };
 std::string_view LoopStageName(LoopStage stage);
 
@@ -86,7 +100,8 @@ struct LoopVerdict {
   bool kept = false;
   LoopStage stage = LoopStage::kGate;  // Where it was decided.
   int gate_partners = 0;               // Consistent partners in the gate.
-  double robust_chi2 = 0.0;            // e^T Omega e at the robust solution.
+  double robust_chi2 = 0.0;            // e^T Omega e at the robust solution
+                                       // (kIncremental: the walk's path chi2).
   double chi2 = 0.0;                   // ... at the final solution.
   double error_m = 0.0;                // Translation error at the final solution.
   double error_rad = 0.0;              // |heading error| at the final solution.
@@ -98,7 +113,9 @@ struct OutlierRejectionResult {
   std::vector<LoopVerdict> verdicts;  // One per loop edge, in edge order.
   std::vector<bool> keep;             // Per edge of the input problem.
   int loops = 0, kept = 0, gate_rejected = 0, robust_rejected = 0, quarantined = 0;
-  double final_chi2 = 0.0;  // Over odometry + kept loops.
+  int incremental_rejected = 0, incremental_resolves = 0;  // kIncremental only.
+  double final_chi2 = 0.0;                                 // Over odometry + kept loops.
+  // kIncremental: the walk's time is gate_seconds, robust_seconds is 0.
   double gate_seconds = 0.0, robust_seconds = 0.0, final_seconds = 0.0, total_seconds = 0.0;
 };
 

@@ -47,7 +47,9 @@ TEST(OutlierRejectionTest, ALoopTheGateDropsIsReadmittedWhenTheSolutionAgrees) {
   // Keep only one true loop: it has no partner, so the gate drops it.
   std::erase_if(g.problem.edges,
                 [](const Se2Edge& e) { return !IsOdometryEdge(e) && e.from.value() != 60; });
-  absl::StatusOr<OutlierRejectionResult> result = RejectOutlierLoops(g.problem);
+  OutlierRejectionOptions options;
+  options.method = OutlierRejectionOptions::Method::kGateRobust;
+  absl::StatusOr<OutlierRejectionResult> result = RejectOutlierLoops(g.problem, options);
   ASSERT_TRUE(result.ok());
   ASSERT_EQ(result->verdicts.size(), 1u);
   EXPECT_TRUE(result->verdicts[0].kept) << result->verdicts[0].reason;
