@@ -30,3 +30,4 @@ loopmap_test(image_codec_test
   LIBS loopmap::appearance opencv_imgcodecs
   LABELS unit)
 add_subdirectory(laser)
+add_subdirectory(bow)

@@ -29,3 +29,13 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   target_link_libraries(feature_codec_fuzzer PRIVATE loopmap::verification)
 endif()
 add_subdirectory(laser)
+
+# Geometric verification of ordinary (perspective) camera images: ratio-test
+# matches + RANSAC fundamental matrix or homography.
+add_library(loopmap_perspective_verifier perspective_verifier.cc)
+add_library(loopmap::perspective_verifier ALIAS loopmap_perspective_verifier)
+target_link_libraries(loopmap_perspective_verifier
+  PUBLIC loopmap::verification absl::status absl::statusor
+  PRIVATE opencv_calib3d absl::str_format)
+loopmap_test(perspective_verifier_test SOURCES perspective_verifier_test.cc
+  LIBS loopmap::perspective_verifier opencv_imgcodecs opencv_imgproc LABELS unit)

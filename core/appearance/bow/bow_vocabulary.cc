@@ -1,0 +1,115 @@
+#include "core/appearance/bow/bow_vocabulary.h"
+
+#include <bit>
+#include <cstring>
+#include <limits>
+
+#include "absl/strings/str_format.h"
+
+namespace loopmap {
+namespace {
+
+BowVocabulary::Descriptor RowOf(const cv::Mat& descriptors, int row) {
+  BowVocabulary::Descriptor d;
+  std::memcpy(d.data(), descriptors.ptr<uint8_t>(row), BowVocabulary::kDescriptorBytes);
+  return d;
+}
+
+int Hamming(const BowVocabulary::Descriptor& a, const BowVocabulary::Descriptor& b) {
+  return std::popcount(a[0] ^ b[0]) + std::popcount(a[1] ^ b[1]) + std::popcount(a[2] ^ b[2]) +
+         std::popcount(a[3] ^ b[3]);
+}
+
+uint16_t ChunkOf(const BowVocabulary::Descriptor& d, int chunk) {
+  return static_cast<uint16_t>(d[chunk / 4] >> (16 * (chunk % 4)));
+}
+
+absl::Status ValidateDescriptors(const cv::Mat& descriptors) {
+  if (descriptors.empty()) return absl::OkStatus();
+  if (descriptors.type() != CV_8U || descriptors.cols != BowVocabulary::kDescriptorBytes) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("bag of words needs ORB descriptors (CV_8U x 32), got type %d x %d columns",
+                        descriptors.type(), descriptors.cols));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status BowVocabularyOptions::Validate() const {
+  if (radius_bits < 0 || radius_bits > 47) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "BowVocabularyOptions.radius_bits must be in [0, 47], got %d", radius_bits));
+  }
+  return absl::OkStatus();
+}
+
+BowVocabulary::BowVocabulary(BowVocabularyOptions options)
+    : options_(options), heads_(size_t{kChunks} << 16, kEnd) {
+  const int max_flips = options_.radius_bits / kChunks;
+  flip_masks_.push_back(0);
+  for (uint32_t mask = 1; mask < (1u << 16); ++mask) {
+    if (std::popcount(mask) <= max_flips) flip_masks_.push_back(static_cast<uint16_t>(mask));
+  }
+}
+
+BowWordId BowVocabulary::Nearest(const Descriptor& d) const {
+  int best_distance = options_.radius_bits + 1;
+  BowWordId best = kNoBowWord;
+  for (int chunk = 0; chunk < kChunks; ++chunk) {
+    const uint16_t value = ChunkOf(d, chunk);
+    const uint32_t* table = heads_.data() + (size_t{static_cast<uint32_t>(chunk)} << 16);
+    for (uint16_t mask : flip_masks_) {
+      for (uint32_t w = table[static_cast<uint16_t>(value ^ mask)]; w != kEnd;
+           w = next_[size_t{w} * kChunks + chunk]) {
+        const int distance = Hamming(d, words_[w]);
+        if (distance < best_distance ||
+            (distance == best_distance && best != kNoBowWord && w < best)) {
+          best_distance = distance;
+          best = w;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+void BowVocabulary::AddWord(const Descriptor& d) {
+  const uint32_t id = static_cast<uint32_t>(words_.size());
+  words_.push_back(d);
+  next_.resize(next_.size() + kChunks);
+  for (int chunk = 0; chunk < kChunks; ++chunk) {
+    uint32_t& head = heads_[(size_t{static_cast<uint32_t>(chunk)} << 16) + ChunkOf(d, chunk)];
+    next_[size_t{id} * kChunks + chunk] = head;
+    head = id;
+  }
+}
+
+absl::StatusOr<std::vector<BowWordId>> BowVocabulary::Quantize(const cv::Mat& descriptors) const {
+  if (absl::Status s = ValidateDescriptors(descriptors); !s.ok()) return s;
+  std::vector<BowWordId> words(descriptors.rows);
+  for (int r = 0; r < descriptors.rows; ++r) words[r] = Nearest(RowOf(descriptors, r));
+  return words;
+}
+
+absl::StatusOr<std::vector<BowWordId>> BowVocabulary::QuantizeAndGrow(const cv::Mat& descriptors) {
+  if (absl::Status s = ValidateDescriptors(descriptors); !s.ok()) return s;
+  std::vector<BowWordId> words(descriptors.rows);
+  for (int r = 0; r < descriptors.rows; ++r) {
+    const Descriptor d = RowOf(descriptors, r);
+    BowWordId w = Nearest(d);
+    if (w == kNoBowWord) {
+      w = static_cast<BowWordId>(words_.size());
+      AddWord(d);
+    }
+    words[r] = w;
+  }
+  return words;
+}
+
+size_t BowVocabulary::MemoryBytes() const {
+  return words_.capacity() * sizeof(Descriptor) + heads_.capacity() * sizeof(uint32_t) +
+         next_.capacity() * sizeof(uint32_t) + flip_masks_.capacity() * sizeof(uint16_t);
+}
+
+}  // namespace loopmap

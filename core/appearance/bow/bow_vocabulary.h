@@ -1,0 +1,92 @@
+// BowVocabulary: a binary (ORB, 256-bit) visual vocabulary that grows from the
+// map's own keyframes, so no pre-trained vocabulary is needed
+// (ALGORITHMS.md 1; issue 3 item 1).
+//
+// Words are leaders: the first descriptor seen that was farther than
+// `radius_bits` (Hamming) from every existing word becomes a new word, and
+// keeps its bits forever (words never move, so a node's bag never goes stale).
+// Lookup is exact nearest-word-within-radius by multi-index hashing: the
+// 256 bits are cut into 16 chunks of 16 bits; by the pigeonhole principle a
+// word within r bits agrees with the descriptor to within floor(r / 16) bits
+// on at least one chunk, so probing every chunk's table with all flips of up
+// to floor(r / 16) bits finds every word within r, and the nearest (ties: the
+// lowest word id) is returned.
+//
+// Guarantees: deterministic for identical descriptor sequences (rows are
+// processed in order, and a word created by an earlier row of the same image
+// can absorb a later one). The vocabulary saturates on repeated images: a
+// descriptor identical to an existing word never creates one.
+//
+// Costs: ~4 MB fixed (16 tables of 65536 list heads) plus ~96 bytes per word.
+// A lookup probes 16 * (1 + 16 [+ 120]) buckets for r < 32 [r < 48].
+//
+// Thread-safety: const methods are safe concurrently; Grow needs exclusive
+// access (single writer, as for HaarIndex).
+#ifndef LOOPMAP_CORE_APPEARANCE_BOW_BOW_VOCABULARY_H_
+#define LOOPMAP_CORE_APPEARANCE_BOW_BOW_VOCABULARY_H_
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "opencv2/core/mat.hpp"
+
+namespace loopmap {
+
+using BowWordId = uint32_t;
+inline constexpr BowWordId kNoBowWord = 0xFFFFFFFFu;
+
+struct BowVocabularyOptions {
+  // Default 31. A descriptor farther than this from every word becomes a new
+  // word. Smaller radii give more, finer words (more distinctive, slower
+  // growth to saturation, bigger index); larger radii merge views. Must be in
+  // [0, 47]: the lookup enumerates floor(radius / 16) bit flips per chunk.
+  int radius_bits = 31;
+  absl::Status Validate() const;
+};
+
+class BowVocabulary {
+ public:
+  static constexpr int kDescriptorBytes = 32;
+  using Descriptor = std::array<uint64_t, 4>;
+
+  explicit BowVocabulary(BowVocabularyOptions options = {});
+
+  // One word per descriptor row: the nearest word within the radius, or
+  // kNoBowWord. INVALID_ARGUMENT unless descriptors are CV_8U with 32 columns
+  // (or empty).
+  absl::StatusOr<std::vector<BowWordId>> Quantize(const cv::Mat& descriptors) const;
+
+  // Like Quantize, but a row with no word within the radius becomes a new
+  // word, so every entry is a valid word id.
+  absl::StatusOr<std::vector<BowWordId>> QuantizeAndGrow(const cv::Mat& descriptors);
+
+  size_t size() const { return words_.size(); }
+  const BowVocabularyOptions& options() const { return options_; }
+  const Descriptor& word(BowWordId id) const { return words_[id]; }
+  size_t MemoryBytes() const;
+
+ private:
+  static constexpr int kChunks = 16;
+  static constexpr uint32_t kEnd = 0xFFFFFFFFu;
+
+  BowWordId Nearest(const Descriptor& d) const;
+  void AddWord(const Descriptor& d);
+
+  BowVocabularyOptions options_;
+  std::vector<Descriptor> words_;
+  // heads_[chunk * 65536 + value] is the last word whose chunk equals value;
+  // next_[word * kChunks + chunk] the previous one (singly linked buckets, so
+  // growth needs no rehash and the fixed cost is one uint32 per bucket).
+  std::vector<uint32_t> heads_;
+  std::vector<uint32_t> next_;
+  // All 16-bit masks with at most floor(radius / 16) bits set, zero first.
+  std::vector<uint16_t> flip_masks_;
+};
+
+}  // namespace loopmap
+
+#endif  // LOOPMAP_CORE_APPEARANCE_BOW_BOW_VOCABULARY_H_
