@@ -21,3 +21,4 @@ target_link_libraries(loopmap_client
 add_subdirectory(graph_io)
 add_subdirectory(datasets)
 add_subdirectory(tuc)
+add_subdirectory(image_eval)
