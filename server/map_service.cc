@@ -171,4 +171,18 @@ grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext*, const v1::GetClosu
   return grpc::Status::OK;
 }
 
+grpc::Status MapServiceImpl::GetNavigationTarget(grpc::ServerContext*,
+                                                 const v1::GetNavigationTargetRequest* request,
+                                                 v1::GetNavigationTargetResponse* response) {
+  if (request->robot_id().empty()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "robot_id is empty");
+  }
+  absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(request->map());
+  if (!session.ok()) return ToGrpc(session.status());
+  absl::StatusOr<v1::NavigationTarget> navigation = (*session)->navigation(request->robot_id());
+  if (!navigation.ok()) return ToGrpc(navigation.status());
+  *response->mutable_navigation() = *std::move(navigation);
+  return grpc::Status::OK;
+}
+
 }  // namespace loopmap

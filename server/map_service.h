@@ -39,6 +39,8 @@ class MapServiceImpl final : public v1::MapService::Service {
                             v1::ListClosuresResponse*) override;
   grpc::Status GetClosure(grpc::ServerContext*, const v1::GetClosureRequest*,
                           v1::GetClosureResponse*) override;
+  grpc::Status GetNavigationTarget(grpc::ServerContext*, const v1::GetNavigationTargetRequest*,
+                                   v1::GetNavigationTargetResponse*) override;
 
  private:
   MapRegistry* const registry_;

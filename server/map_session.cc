@@ -1,5 +1,6 @@
 #include "server/map_session.h"
 
+#include <cmath>
 #include <utility>
 
 #include "absl/strings/str_format.h"
@@ -66,8 +67,26 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store,
   LM_RETURN_IF_ERROR(options.Validate());
   LM_ASSIGN_OR_RETURN(LoadedMap loaded, store->LoadMap(map.id));
   LM_ASSIGN_OR_RETURN(std::unique_ptr<MapState> state, BuildState(loaded, options.engine));
-  return std::unique_ptr<MapSession>(
+  // Each robot's planner resumes from the navigation its last ack carried.
+  absl::flat_hash_map<std::string, v1::NavigationTarget> navigation;
+  for (const std::string& robot_id : state->robot_ids()) {
+    LM_ASSIGN_OR_RETURN(std::optional<JournalEntry> entry,
+                        store->FindJournal(map.id, robot_id, state->robot(robot_id)->last_seq));
+    v1::KeyframeResult last;
+    if (!entry || !last.ParseFromString(entry->response)) {
+      return absl::DataLossError(absl::StrFormat(
+          "map \"%s\": the last ack of robot \"%s\" is missing or corrupt", map.name, robot_id));
+    }
+    state->SetPlannerState(robot_id, PlannerStateFromProto(last.navigation()));
+    navigation[robot_id] = last.navigation();
+  }
+  auto session = std::unique_ptr<MapSession>(
       new MapSession(store, map, options, clock, std::move(state)));
+  {
+    std::lock_guard<std::mutex> lock(session->mu_);
+    session->navigation_ = std::move(navigation);
+  }
+  return session;
 }
 
 MapSession::MapSession(MapStore* store, MapRecord map, MapSessionOptions options,
@@ -127,6 +146,33 @@ void MapSession::Run() {
     ProcessBatch(items);
     items.clear();
   }
+}
+
+v1::NavigationTarget MapSession::Plan(const KeyframeEdit& edit, const KeyframeInput& input) {
+  const PlannerInput planner_input{
+      state_->graph(), edit.node.id,
+      edit.odometry_edge ? std::hypot(edit.odometry_edge->T_from_to.x, edit.odometry_edge->T_from_to.y)
+                         : 0.0,
+      edit.closure && edit.closure->state == ClosureState::kAccepted
+          ? std::optional<NodeId>(edit.closure->matched)
+          : std::nullopt,
+      input.frontier_headings};
+  const PlannerDecision decision =
+      PlanNextStep(state_->robot(input.robot_id)->planner, planner_input, options_.engine.planner);
+  state_->SetPlannerState(input.robot_id, decision.state);
+  v1::NavigationTarget navigation = ToProto(decision);
+  pending_navigation_[input.robot_id] = navigation;
+  return navigation;
+}
+
+absl::StatusOr<v1::NavigationTarget> MapSession::navigation(const std::string& robot_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = navigation_.find(robot_id);
+  if (it == navigation_.end()) {
+    return absl::NotFoundError(absl::StrFormat("robot \"%s\" has sent no keyframe to map \"%s\"",
+                                               robot_id, map_.name));
+  }
+  return it->second;
 }
 
 absl::StatusOr<v1::KeyframeResult> MapSession::AnswerRepeat(
@@ -189,6 +235,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
     // nothing is acked or published until the commit succeeds.
     state_->Apply(*edit, TakeDescriptors(*computed, keyframe));
     v1::KeyframeResult result = MakeKeyframeResult(*edit, *state_);
+    *result.mutable_navigation() = Plan(*edit, input);
     JournaledEdit journaled;
     journaled.journal = {input.robot_id, input.seq, input.stamp, std::move(items[i].input_bytes),
                          result.SerializeAsString()};
@@ -209,6 +256,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
   }
   if (latched_.ok()) {
     std::lock_guard<std::mutex> lock(mu_);
+    for (auto& [robot_id, navigation] : pending_navigation_) navigation_[robot_id] = navigation;
     summary_.node_count = static_cast<int64_t>(state_->node_count());
     summary_.head_version = state_->head().valid() ? state_->head().value() : 0;
     summary_.closure_count = static_cast<int64_t>(state_->closures().size());
@@ -216,6 +264,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
     std::lock_guard<std::mutex> lock(mu_);
     summary_.latched = true;
   }
+  pending_navigation_.clear();
   for (size_t i = 0; i < items.size(); ++i) items[i].done(std::move(results[i]));
 }
 

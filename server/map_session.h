@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
+#include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "base/clock.h"
 #include "core/engine/engine_options.h"
@@ -70,6 +71,9 @@ class MapSession {
 
   MapSummary summary() const;
   const MapRecord& map() const { return map_; }
+  // The navigation target the robot's last ack carried; NOT_FOUND for a robot
+  // that has sent no keyframe to this map.
+  absl::StatusOr<v1::NavigationTarget> navigation(const std::string& robot_id) const;
 
   // Finishes every queued keyframe (commits included), then stops the writer.
   // Later Submit()s are refused with UNAVAILABLE.
@@ -86,6 +90,9 @@ class MapSession {
              std::unique_ptr<MapState> state);
   void Run();
   void ProcessBatch(std::vector<Item>& items);
+  // Runs the planner for the keyframe just applied; the decision is
+  // published with the batch's commit.
+  v1::NavigationTarget Plan(const KeyframeEdit& edit, const KeyframeInput& input);
   // The stored ack for a repeated (robot, seq), or the out-of-order error.
   absl::StatusOr<v1::KeyframeResult> AnswerRepeat(const KeyframeInput& input,
                                                   const std::vector<JournaledEdit>& batch);
@@ -98,12 +105,14 @@ class MapSession {
   // Owned by the writer thread alone.
   std::unique_ptr<MapState> state_;
   absl::Status latched_;
+  absl::flat_hash_map<std::string, v1::NavigationTarget> pending_navigation_;
 
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Item> queue_ ABSL_GUARDED_BY(mu_);
   bool closing_ ABSL_GUARDED_BY(mu_) = false;
   MapSummary summary_ ABSL_GUARDED_BY(mu_);
+  absl::flat_hash_map<std::string, v1::NavigationTarget> navigation_ ABSL_GUARDED_BY(mu_);
   std::thread writer_;
 };
 

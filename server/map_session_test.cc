@@ -122,6 +122,37 @@ TEST_F(MapSessionTest, FailedCommitLatchesTheMapAndAcksNothing) {
   EXPECT_EQ(store_.LoadMap(map_.id)->nodes.size(), 1u);
 }
 
+TEST_F(MapSessionTest, AcksCarryTheNavigationTargetAndThePlannerSurvivesReopen) {
+  std::vector<v1::KeyframeResult> acks;
+  for (int i = 0; i <= 9; ++i) {
+    KeyframeInput input = Input(i + 1, {double(i), 0, 0});
+    input.frontier_headings = {0.0, std::numbers::pi};
+    auto ack = Send(input);
+    ASSERT_TRUE(ack.ok()) << ack.status();
+    acks.push_back(*ack);
+  }
+  EXPECT_EQ(acks[5].navigation().mode(), v1::NAVIGATION_MODE_PURE_EXPLORATION);
+  EXPECT_TRUE(acks[5].navigation().has_heading());
+  EXPECT_EQ(acks[5].navigation().heading(), 0.0);  // Least turn, unexplored.
+  const v1::NavigationTarget& last = acks.back().navigation();
+  EXPECT_EQ(last.mode(), v1::NAVIGATION_MODE_LOOP_CLOSING);  // D_F 9 m > D_I 7 m.
+  ASSERT_TRUE(last.has_target());
+  EXPECT_EQ(last.target_node(), 0);
+  EXPECT_NEAR(last.distance_since_closure_m(), 9.0, 1e-9);
+  auto asked = session_->navigation("r1");
+  ASSERT_TRUE(asked.ok());
+  EXPECT_EQ(asked->target_node(), 0);
+  EXPECT_EQ(session_->navigation("nobody").status().code(), absl::StatusCode::kNotFound);
+
+  Reopen();
+  auto restored = session_->navigation("r1");
+  ASSERT_TRUE(restored.ok()) << restored.status();
+  EXPECT_EQ(restored->mode(), v1::NAVIGATION_MODE_LOOP_CLOSING);
+  auto next = Send(Input(11, {10, 0, 0}));
+  ASSERT_TRUE(next.ok());
+  EXPECT_NEAR(next->navigation().distance_since_closure_m(), 10.0, 1e-9);  // Resumed, not reset.
+}
+
 ProposedLoop Proposal(int64_t node, Pose2 T_matched_query) {
   ProposedLoop loop;
   loop.matched_node = node;

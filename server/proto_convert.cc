@@ -118,6 +118,33 @@ v1::VersionInfo ToProto(const VersionRecord& version) {
   return out;
 }
 
+v1::NavigationTarget ToProto(const PlannerDecision& decision) {
+  v1::NavigationTarget out;
+  out.set_mode(static_cast<v1::NavigationMode>(static_cast<int>(decision.state.mode)));
+  if (decision.target) {
+    out.set_has_target(true);
+    out.set_target_node(decision.target->value());
+    *out.mutable_target_pose() = ToProto(decision.target_pose);
+  }
+  if (decision.heading) {
+    out.set_has_heading(true);
+    out.set_heading(*decision.heading);
+  }
+  out.set_distance_since_closure_m(decision.state.distance_since_closure_m);
+  out.set_reason(decision.reason);
+  return out;
+}
+
+PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation) {
+  PlannerState state;
+  if (navigation.mode() != v1::NAVIGATION_MODE_UNSPECIFIED) {
+    state.mode = static_cast<PlannerMode>(static_cast<int>(navigation.mode()));
+  }
+  state.distance_since_closure_m = navigation.distance_since_closure_m();
+  if (navigation.has_target()) state.target = NodeId(navigation.target_node());
+  return state;
+}
+
 v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& state) {
   v1::KeyframeResult result;
   result.set_acked_seq(edit.node.seq);

@@ -6,6 +6,7 @@
 #include "core/engine/keyframe_input.h"
 #include "core/engine/map_state.h"
 #include "core/map_edit.h"
+#include "core/planning/loop_closing_planner.h"
 #include "loopmap/v1/map_service.pb.h"
 #include "storage/map_store.h"
 
@@ -19,6 +20,9 @@ v1::GraphEdge ToProto(const GraphEdge& edge);
 v1::Closure ToProto(const ClosureRecord& closure);
 v1::CandidateAuditRecord ToProto(const CandidateAudit& audit);
 v1::VersionInfo ToProto(const VersionRecord& version);
+
+v1::NavigationTarget ToProto(const PlannerDecision& decision);
+PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation);
 
 // The ack for a keyframe whose edit has just been applied to `state`.
 v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& state);

@@ -9,7 +9,7 @@ add_library(loopmap_engine
 add_library(loopmap::engine ALIAS loopmap_engine)
 target_link_libraries(loopmap_engine
   PUBLIC loopmap::detection loopmap::appearance loopmap::verification loopmap::graph
-         loopmap::optimizer
+         loopmap::optimizer loopmap::planning
          loopmap::records absl::flat_hash_map)
 
 loopmap_test(prepare_keyframe_test SOURCES prepare_keyframe_test.cc

@@ -11,6 +11,7 @@
 #include "core/detection/rank_based_options.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/relaxation.h"
+#include "core/planning/loop_closing_planner.h"
 #include "core/graph/variance_model.h"
 #include "core/verification/image_features.h"
 #include "core/verification/panorama_verifier.h"
@@ -37,6 +38,7 @@ struct EngineOptions {
   RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
   ProposedLoopOptions proposed_loops; // Chi-square gate on robots' own candidates.
   LaserDetectorOptions laser;         // Scan Context + point-to-line ICP for scans.
+  PlannerOptions planner;             // Active loop closing: D_max 25 m, D_I 7 m.
   VarianceModelOptions variance;      // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
   // see the same closures; Ceres converges where 20 relaxation sweeps leave

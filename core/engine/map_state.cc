@@ -26,6 +26,17 @@ std::optional<NodeId> MapState::NodeAtStamp(double stamp, double tolerance) cons
   return best;
 }
 
+std::vector<std::string> MapState::robot_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& [id, track] : robots_) ids.push_back(id);
+  return ids;
+}
+
+void MapState::SetPlannerState(const std::string& robot_id, const PlannerState& planner) {
+  auto it = robots_.find(robot_id);
+  if (it != robots_.end()) it->second.planner = planner;
+}
+
 const RobotTrack* MapState::robot(const std::string& robot_id) const {
   auto it = robots_.find(robot_id);
   return it == robots_.end() ? nullptr : &it->second;

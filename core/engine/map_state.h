@@ -19,6 +19,7 @@
 #include "core/appearance/laser/scan_context_index.h"
 #include "core/engine/keyframe_input.h"
 #include "core/graph/pose_graph.h"
+#include "core/planning/loop_closing_planner.h"
 #include "core/map_edit.h"
 #include "core/verification/image_features.h"
 
@@ -29,6 +30,7 @@ struct RobotTrack {
   int64_t last_seq = -1;
   NodeId last_node;
   Pose2 last_T_odom_robot;
+  PlannerState planner;  // Where active loop closing stands for this robot.
 };
 
 class MapState {
@@ -46,6 +48,10 @@ class MapState {
   // Distance the node's robot had travelled (odometry) when it was created.
   double travelled(NodeId id) const { return travelled_[static_cast<size_t>(id.value())]; }
   const RobotTrack* robot(const std::string& robot_id) const;
+  std::vector<std::string> robot_ids() const;
+  // The planner's state is decided after an edit is applied (it depends on
+  // the corrected graph) and restored from the last ack at start.
+  void SetPlannerState(const std::string& robot_id, const PlannerState& planner);
   const std::vector<ClosureRecord>& closures() const { return closures_; }
   // The node whose keyframe stamp is nearest `stamp`, within `tolerance`
   // seconds. O(N): proposals by stamp are rare next to keyframes.
