@@ -84,7 +84,7 @@ struct Candidate {
 absl::Status RunPipeline(int query, bool has_loop, const std::vector<Candidate>& candidates,
                          const std::vector<ImageFeatures>& features, const std::vector<int>& ids,
                          const GroundTruth& gt, const PerspectiveVerifierOptions& options,
-                         MethodRun* run) {
+                         MethodRun* run, MethodRun* gated) {
   const auto slot_of = [&](int image) {
     return static_cast<size_t>(std::lower_bound(ids.begin(), ids.end(), image) - ids.begin());
   };
@@ -104,12 +104,33 @@ absl::Status RunPipeline(int query, bool has_loop, const std::vector<Candidate>&
     if (v.accepted) (is_loop ? run->true_accepted : run->false_accepted) += 1;
     verified.push_back({candidates[r].image, v.inliers, v.accepted, r});
   }
+  // Gated: the best-retrieved candidate that verification accepts, ranked by
+  // its retrieval score.
+  QueryDecision g{query, 0, has_loop, false, false, 0.0};
+  std::vector<bool> gated_ranked;
+  for (const Verified& v : verified) {
+    if (!v.accepted) continue;
+    const bool is_loop = gt.contains({query, v.image});
+    if (!g.detected) {
+      g = {query, v.image, has_loop, true, is_loop, candidates[v.rank].retrieval_score};
+      if (has_loop && is_loop) ++gated->loop_queries_correct_accepted;
+    }
+    gated_ranked.push_back(is_loop);
+  }
+  gated->decisions.push_back(g);
+  gated->ranked_correct.push_back(std::move(gated_ranked));
+  gated->has_loop.push_back(has_loop);
+  gated->true_pairs = run->true_pairs;
+  gated->true_accepted = run->true_accepted;
+  gated->false_pairs = run->false_pairs;
+  gated->false_accepted = run->false_accepted;
   std::stable_sort(verified.begin(), verified.end(),
                    [](const Verified& a, const Verified& b) { return a.inliers > b.inliers; });
-  QueryDecision d{query, has_loop, !verified.empty(), false, 0.0};
+  QueryDecision d{query, 0, has_loop, !verified.empty(), false, 0.0};
   std::vector<bool> ranked;
   for (const Verified& v : verified) ranked.push_back(gt.contains({query, v.image}));
   if (!verified.empty()) {
+    d.candidate = verified[0].image;
     d.correct = ranked[0];
     d.score = verified[0].inliers;
     if (has_loop && d.correct && verified[0].accepted) ++run->loop_queries_correct_accepted;
@@ -122,10 +143,11 @@ absl::Status RunPipeline(int query, bool has_loop, const std::vector<Candidate>&
 
 void RecordRetrieval(int query, bool has_loop, const std::vector<Candidate>& candidates,
                      const GroundTruth& gt, MethodRun* run) {
-  QueryDecision d{query, has_loop, !candidates.empty(), false, 0.0};
+  QueryDecision d{query, 0, has_loop, !candidates.empty(), false, 0.0};
   std::vector<bool> ranked;
   for (const Candidate& c : candidates) ranked.push_back(gt.contains({query, c.image}));
   if (!candidates.empty()) {
+    d.candidate = candidates[0].image;
     d.correct = ranked[0];
     d.score = candidates[0].retrieval_score;
   }
@@ -174,6 +196,8 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   MethodRun haar_retrieval{.name = "haar_retrieval"}, bow_retrieval{.name = "bow_retrieval"};
   MethodRun haar_pipeline{.name = "haar_pipeline", .pipeline = true};
   MethodRun bow_pipeline{.name = "bow_pipeline", .pipeline = true};
+  MethodRun haar_gated{.name = "haar_gated", .pipeline = true};
+  MethodRun bow_gated{.name = "bow_gated", .pipeline = true};
 
   HaarIndex haar_index;
   BowVocabulary vocabulary(options.vocabulary);
@@ -227,12 +251,14 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
     bow_candidates.resize(std::min<size_t>(bow_candidates.size(), options.top_k));
     t = Clock::now();
     LM_RETURN_IF_ERROR(RunPipeline(query, has_loop, haar_candidates, features, ids, gt,
-                                   options.verifier, &haar_pipeline));
+                                   options.verifier, &haar_pipeline, &haar_gated));
     haar_pipeline.total_ms += sig_ms + haar_query_ms + feat_ms + MsSince(t);
+    haar_gated.total_ms = haar_pipeline.total_ms;
     t = Clock::now();
     LM_RETURN_IF_ERROR(RunPipeline(query, has_loop, bow_candidates, features, ids, gt,
-                                   options.verifier, &bow_pipeline));
+                                   options.verifier, &bow_pipeline, &bow_gated));
     bow_pipeline.total_ms += feat_ms + bow_query_ms + MsSince(t);
+    bow_gated.total_ms = bow_pipeline.total_ms;
 
     haar_index.Add(NodeId(query), signature);
     t = Clock::now();
@@ -248,9 +274,11 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   report.ms_orb_extraction = orb_ms / n;
   report.ms_haar_signature = haar_ms / n;
   report.ms_bow_insert = insert_ms / n;
-  for (MethodRun* run : {&haar_retrieval, &bow_retrieval, &haar_pipeline, &bow_pipeline}) {
+  for (MethodRun* run :
+       {&haar_retrieval, &bow_retrieval, &haar_pipeline, &bow_pipeline, &haar_gated, &bow_gated}) {
     MethodReport m;
     m.name = run->name;
+    m.decisions = run->decisions;
     m.pr = ComputePrSummary(run->decisions);
     m.recall_at_1 = RecallAtK(run->ranked_correct, run->has_loop, 1);
     m.recall_at_5 = RecallAtK(run->ranked_correct, run->has_loop, 5);
@@ -292,7 +320,7 @@ std::string ImageEvalReportToJson(const ImageEvalReport& report, const ImageEval
         "\"threshold_at_100_precision\": %.4f, \"recall_at_1\": %.4f, \"recall_at_5\": %.4f, "
         "\"verified_pairs\": %d, \"true_pair_accept_rate\": %.4f, "
         "\"false_pair_accept_rate\": %.4f, \"verification_success_rate\": %.4f, "
-        "\"ms_per_query\": %.3f, \"pr_curve\": [",
+        "\"ms_per_query\": %.3f, \"pr_curve_threshold_precision_recall\": [",
         m.name, m.pr.average_precision, m.pr.recall_at_full_precision,
         std::isfinite(m.pr.threshold_at_full_precision) ? m.pr.threshold_at_full_precision : -1.0,
         m.recall_at_1, m.recall_at_5, m.verified_pairs, m.true_pair_accept_rate,
@@ -300,6 +328,12 @@ std::string ImageEvalReportToJson(const ImageEvalReport& report, const ImageEval
     for (size_t p = 0; p < m.pr.curve.size(); ++p) {
       absl::StrAppendFormat(&out, "%s[%.4f, %.4f, %.4f]", p ? ", " : "", m.pr.curve[p].threshold,
                             m.pr.curve[p].precision, m.pr.curve[p].recall);
+    }
+    absl::StrAppend(&out, "], \"decisions_query_candidate_score_correct_loop\": [");
+    for (size_t d = 0; d < m.decisions.size(); ++d) {
+      const QueryDecision& q = m.decisions[d];
+      absl::StrAppendFormat(&out, "%s[%d, %d, %.4f, %d, %d]", d ? ", " : "", q.query, q.candidate,
+                            q.score, q.correct ? 1 : 0, q.has_loop ? 1 : 0);
     }
     absl::StrAppend(&out, "]}", i + 1 < report.methods.size() ? ",\n" : "\n");
   }

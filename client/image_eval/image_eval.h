@@ -11,7 +11,11 @@
 //                   decision score = BoW score;
 //   haar_pipeline / bow_pipeline  the top_k retrieved candidates verified by
 //                   VerifyPerspective; the candidate with most inliers is the
-//                   decision, decision score = its inlier count.
+//                   decision, decision score = its inlier count;
+//   haar_gated / bow_gated  the same verification used as a gate: the
+//                   best-retrieved candidate that passes it is the decision,
+//                   decision score = its retrieval score (the DBoW2 /
+//                   RTAB-Map arrangement); no decision if none passes.
 // A query "has a loop" if some eligible j is a ground-truth match.
 //
 // Pure with respect to the filesystem it reads; not thread-safe to share
@@ -62,6 +66,8 @@ struct MethodReport {
   double false_pair_accept_rate = 0.0;
   double verification_success_rate = 0.0;
   int verified_pairs = 0;
+  // One per query image, in order (query, candidate, score, correct, loop).
+  std::vector<QueryDecision> decisions;
   // Mean wall time per query image, feature extraction included.
   double ms_per_query = 0.0;
 };

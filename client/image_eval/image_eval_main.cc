@@ -1,5 +1,6 @@
 // loopmap_image_eval --dir DATASET [--json OUT] [--png OUT] [--top_k N]
 //   [--exclude_recent N] [--radius BITS] [--min_inliers N]
+//   [--model fundamental|homography] [--ransac_px PX] [--ratio R] [--mutual 0|1]
 // Loop-closure precision/recall of Haar and bag-of-words retrieval, alone and
 // with perspective verification, on an ordered image sequence with ground
 // truth (see image_eval.h). Prints the JSON report to stdout.
@@ -19,7 +20,8 @@ namespace {
 int Usage(const char* message) {
   std::fprintf(stderr,
                "%s\nusage: loopmap_image_eval --dir DATASET [--json OUT] [--png OUT] "
-               "[--top_k N] [--exclude_recent N] [--radius BITS] [--min_inliers N]\n",
+               "[--top_k N] [--exclude_recent N] [--radius BITS] [--min_inliers N] "
+               "[--model fundamental|homography] [--ransac_px PX] [--ratio R] [--mutual 0|1]\n",
                message);
   return 2;
 }
@@ -34,6 +36,7 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return Usage(("missing value for " + flag).c_str());
     const std::string value = argv[++i];
     int number = 0;
+    double real = 0.0;
     const bool numeric = absl::SimpleAtoi(value, &number);
     if (flag == "--dir") {
       options.dir = value;
@@ -49,6 +52,15 @@ int main(int argc, char** argv) {
       options.vocabulary.radius_bits = number;
     } else if (flag == "--min_inliers" && numeric) {
       options.verifier.min_inliers = number;
+    } else if (flag == "--model" && (value == "fundamental" || value == "homography")) {
+      options.verifier.model = value == "fundamental" ? loopmap::PerspectiveModel::kFundamental
+                                                      : loopmap::PerspectiveModel::kHomography;
+    } else if (flag == "--ransac_px" && absl::SimpleAtod(value, &real)) {
+      options.verifier.ransac_threshold_px = real;
+    } else if (flag == "--ratio" && absl::SimpleAtod(value, &real)) {
+      options.verifier.match.ratio = real;
+    } else if (flag == "--mutual" && (value == "0" || value == "1")) {
+      options.verifier.match.mutual_check = value == "1";
     } else {
       return Usage(("bad flag " + flag + " " + value).c_str());
     }

@@ -10,7 +10,7 @@
 namespace loopmap {
 namespace {
 
-TEST(ImageEvalRtabmapTest, FullPipelineBeatsRetrievalOnTheRtabmapSamples) {
+TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples) {
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string dir = data == nullptr ? "" : std::string(data) + "/images/rtabmap-samples-lcd";
   if (dir.empty() || !std::filesystem::exists(dir)) GTEST_SKIP() << "LOOPMAP_DATA not set";
@@ -19,7 +19,7 @@ TEST(ImageEvalRtabmapTest, FullPipelineBeatsRetrievalOnTheRtabmapSamples) {
   auto report = RunImageEval(options);
   ASSERT_TRUE(report.ok()) << report.status();
   EXPECT_EQ(report->images, 84);
-  ASSERT_EQ(report->methods.size(), 4u);
+  ASSERT_EQ(report->methods.size(), 6u);
   for (const MethodReport& m : report->methods) {
     std::printf("%s AP %.4f R@100P %.4f R@1 %.4f R@5 %.4f verif %.4f ms %.2f\n", m.name.c_str(),
                 m.pr.average_precision, m.pr.recall_at_full_precision, m.recall_at_1, m.recall_at_5,

@@ -16,6 +16,7 @@ namespace loopmap {
 
 struct QueryDecision {
   int query = 0;
+  int candidate = 0;      // The proposed image (0 if none).
   bool has_loop = false;  // Some eligible candidate is a ground-truth match.
   bool detected = false;  // A candidate was proposed at all.
   bool correct = false;   // The proposed candidate is a ground-truth match.
