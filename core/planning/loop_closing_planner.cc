@@ -118,7 +118,19 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
     return decision;
   }
 
-  // Loop closing + exploration: choose the target.
+  // Loop closing + exploration: keep a recent target, else choose one.
+  state.since_target_chosen_m += input.step_m;
+  if (state.target && !input.closed_with &&
+      state.since_target_chosen_m < options.retarget_every_m &&
+      static_cast<size_t>(state.target->value()) < input.graph.nodes.size()) {
+    decision.target = state.target;
+    decision.target_pose =
+        input.graph.nodes[static_cast<size_t>(state.target->value())].T_world_node;
+    decision.reason = "keeping the target chosen within the last few metres";
+    decision.heading = ChooseHeading(input, robot.T_world_node, decision.target_pose, options);
+    return decision;
+  }
+  state.since_target_chosen_m = 0.0;
   const double d_f = state.distance_since_closure_m;
   const double d_max = options.max_travel_m();
   std::optional<size_t> l0, h_first_reachable, h_nearest;

@@ -51,6 +51,11 @@ struct PlannerOptions {
   // target's bearing, else the known way back is taken. (In pure exploration
   // an explored heading is taken only when nothing else is free.)
   double explored_heading_penalty_rad = 1.0;
+  // The target is re-chosen after this much travel (or at once after a
+  // closure or a mode change), not at every keyframe: choosing is O(nodes),
+  // and a target a couple of metres old is as good a goal. Measured: choosing
+  // at every keyframe halved the server's keyframes per core on a 20k-node map.
+  double retarget_every_m = 2.0;
 
   double max_travel_m() const { return detection_radius_m / drift_rate; }   // D_max
   double loop_closing_after_m() const;                                       // D_I
@@ -61,6 +66,7 @@ struct PlannerState {
   PlannerMode mode = PlannerMode::kPureExploration;
   double distance_since_closure_m = 0.0;  // D_F
   std::optional<NodeId> target;
+  double since_target_chosen_m = 0.0;
 };
 
 struct PlannerInput {

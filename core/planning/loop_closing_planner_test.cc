@@ -109,5 +109,18 @@ TEST(LoopClosingPlannerTest, LoopClosingHeadsTowardTheTarget) {
   EXPECT_NEAR(*d.heading, 2.3, 1e-12);
 }
 
+TEST(LoopClosingPlannerTest, TargetIsKeptForAFewMetresThenChosenAgain) {
+  PoseGraph graph = Straight(12);
+  PlannerState state;
+  for (int i = 0; i <= 8; ++i) Drive(graph, state, i);
+  ASSERT_EQ(state.target, NodeId(0));
+  // Node 5 becomes the lowest-variance node (say, corrected by a closure
+  // elsewhere); the plan notices only at the next re-choice, 2 m later.
+  graph.nodes[0].variance = 1.0;
+  graph.nodes[5].variance = 0.0;
+  EXPECT_EQ(*Drive(graph, state, 9).target, NodeId(0));
+  EXPECT_EQ(*Drive(graph, state, 10).target, NodeId(5));
+}
+
 }  // namespace
 }  // namespace loopmap
