@@ -9,7 +9,7 @@ packages=(
   libsqlite3-dev sqlite3
   libeigen3-dev libopencv-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev
+  nlohmann-json3-dev zlib1g-dev
 )
 
 missing=()
