@@ -47,29 +47,42 @@ absl::Status BowVocabularyOptions::Validate() const {
 BowVocabulary::BowVocabulary(BowVocabularyOptions options)
     : options_(options), heads_(size_t{kChunks} << 16, kEnd) {
   const int max_flips = options_.radius_bits / kChunks;
-  flip_masks_.push_back(0);
-  for (uint32_t mask = 1; mask < (1u << 16); ++mask) {
-    if (std::popcount(mask) <= max_flips) flip_masks_.push_back(static_cast<uint16_t>(mask));
+  for (int flips = 0; flips <= max_flips; ++flips) {
+    for (uint32_t mask = 0; mask < (1u << 16); ++mask) {
+      if (std::popcount(mask) == flips) flip_masks_.push_back(static_cast<uint16_t>(mask));
+    }
   }
 }
 
 BowWordId BowVocabulary::Nearest(const Descriptor& d) const {
   int best_distance = options_.radius_bits + 1;
   BowWordId best = kNoBowWord;
-  for (int chunk = 0; chunk < kChunks; ++chunk) {
-    const uint16_t value = ChunkOf(d, chunk);
-    const uint32_t* table = heads_.data() + (size_t{static_cast<uint32_t>(chunk)} << 16);
-    for (uint16_t mask : flip_masks_) {
-      for (uint32_t w = table[static_cast<uint16_t>(value ^ mask)]; w != kEnd;
-           w = next_[size_t{w} * kChunks + chunk]) {
-        const int distance = Hamming(d, words_[w]);
-        if (distance < best_distance ||
-            (distance == best_distance && best != kNoBowWord && w < best)) {
-          best_distance = distance;
-          best = w;
+  // Probe by increasing flip count. After all masks of <= f flips, every word
+  // within 16 * (f + 1) - 1 bits has been seen (pigeonhole), so a best word
+  // closer than that is exact and the costlier probes are skipped.
+  size_t mask_begin = 0;
+  for (int flips = 0; mask_begin < flip_masks_.size(); ++flips) {
+    size_t mask_end = mask_begin;
+    while (mask_end < flip_masks_.size() && std::popcount(flip_masks_[mask_end]) == flips) {
+      ++mask_end;
+    }
+    for (int chunk = 0; chunk < kChunks; ++chunk) {
+      const uint16_t value = ChunkOf(d, chunk);
+      const uint32_t* table = heads_.data() + (size_t{static_cast<uint32_t>(chunk)} << 16);
+      for (size_t m = mask_begin; m < mask_end; ++m) {
+        for (uint32_t w = table[static_cast<uint16_t>(value ^ flip_masks_[m])]; w != kEnd;
+             w = next_[size_t{w} * kChunks + chunk]) {
+          const int distance = Hamming(d, words_[w]);
+          if (distance < best_distance ||
+              (distance == best_distance && best != kNoBowWord && w < best)) {
+            best_distance = distance;
+            best = w;
+          }
         }
       }
     }
+    if (best != kNoBowWord && best_distance < kChunks * (flips + 1)) break;
+    mask_begin = mask_end;
   }
   return best;
 }

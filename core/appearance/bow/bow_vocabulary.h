@@ -18,7 +18,9 @@
 // descriptor identical to an existing word never creates one.
 //
 // Costs: ~4 MB fixed (16 tables of 65536 list heads) plus ~96 bytes per word.
-// A lookup probes 16 * (1 + 16 [+ 120]) buckets for r < 32 [r < 48].
+// A lookup probes 16 * (1 + 16 [+ 120]) buckets for r < 32 [r < 48], but
+// stops after the exact-chunk probes when they found a word within 15 bits
+// (then provably the nearest), which is the common case for a revisit.
 //
 // Thread-safety: const methods are safe concurrently; Grow needs exclusive
 // access (single writer, as for HaarIndex).
@@ -83,7 +85,8 @@ class BowVocabulary {
   // growth needs no rehash and the fixed cost is one uint32 per bucket).
   std::vector<uint32_t> heads_;
   std::vector<uint32_t> next_;
-  // All 16-bit masks with at most floor(radius / 16) bits set, zero first.
+  // All 16-bit masks with at most floor(radius / 16) bits set, by ascending
+  // popcount (zero first).
   std::vector<uint16_t> flip_masks_;
 };
 
