@@ -2,7 +2,10 @@
 // configuration (RejectOutlierLoops with DCS or GNC-TLS, a kernel alone)
 // against the plain least-squares solve of the SAME graph and of the clean
 // graph in the same run. Prints one JSON object. Data from LOOPMAP_DATA.
-//   robust_bench [--counts 10,100,1000]   (default 10,100,1000)
+//   robust_bench [--counts 10,100,1000] [--modes random,local,grouped]
+//                [--configs incremental,gate+dcs,gate+gnc-tls]
+// "incremental" is OutlierRejectionOptions::Method::kIncremental
+// (incremental_loop_gate.h); the gate+ configs are kGateRobust with that kernel.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,7 +28,15 @@ double Rmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
   return std::sqrt(s / a.size());
 }
 
-int Run(const std::vector<int>& counts) {
+bool Has(const std::vector<std::string>& list, const std::string& item) {
+  for (const std::string& s : list) {
+    if (s == item) return true;
+  }
+  return false;
+}
+
+int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wanted,
+        const std::vector<std::string>& configs) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
@@ -41,6 +52,7 @@ int Run(const std::vector<int>& counts) {
   bool first = true;
   const char* modes[] = {"", "random", "local", "grouped"};
   for (int mode = 1; mode <= 3; ++mode) {
+    if (!Has(modes_wanted, modes[mode])) continue;
     for (int count : counts) {
       FalseLoopOptions inject;
       inject.mode = static_cast<FalseLoopOptions::Mode>(mode);
@@ -48,10 +60,18 @@ int Run(const std::vector<int>& counts) {
       absl::StatusOr<InjectedProblem> injected = InjectFalseLoops(graph->problem, inject);
       if (!injected.ok()) return 1;
       absl::StatusOr<Se2OptimizerResult> plain = OptimizeSe2(injected->problem);
-      for (RobustKernel kernel : {RobustKernel::kDcs, RobustKernel::kGncTls}) {
+      for (const std::string& config : configs) {
         OutlierRejectionOptions options;
-        options.robust.kernel = kernel;
-        if (kernel == RobustKernel::kGncTls) options.robust.kernel_width = 16.27;
+        if (config == "incremental") {
+          options.method = OutlierRejectionOptions::Method::kIncremental;
+        } else if (config == "gate+dcs" || config == "gate+gnc-tls") {
+          options.method = OutlierRejectionOptions::Method::kGateRobust;
+          options.robust.kernel = config == "gate+dcs" ? RobustKernel::kDcs : RobustKernel::kGncTls;
+          if (options.robust.kernel == RobustKernel::kGncTls) options.robust.kernel_width = 16.27;
+        } else {
+          std::fprintf(stderr, "unknown config %s\n", config.c_str());
+          return 1;
+        }
         absl::StatusOr<OutlierRejectionResult> r = RejectOutlierLoops(injected->problem, options);
         if (!r.ok()) return 1;
         int false_accepted = 0, true_loops = 0, true_kept = 0;
@@ -62,14 +82,15 @@ int Run(const std::vector<int>& counts) {
           true_kept += r->keep[k] ? 1 : 0;
         }
         std::printf(
-            "%s  {\"mode\": \"%s\", \"false_loops\": %d, \"config\": \"gate+%s\", "
+            "%s  {\"mode\": \"%s\", \"false_loops\": %d, \"config\": \"%s\", "
             "\"rmse_to_clean_m\": %.5f, \"false_accepted\": %d, \"true_kept_pct\": %.2f, "
             "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"plain_ls_rmse_m\": %.4f, "
-            "\"plain_ls_ms\": %.2f}",
-            first ? "" : ",\n", modes[mode], count, std::string(RobustKernelName(kernel)).c_str(),
-            Rmse(r->poses, clean->poses), false_accepted, 100.0 * true_kept / true_loops,
-            r->total_seconds * 1e3, r->total_seconds * 1e3 / clean_ms,
-            Rmse(plain->poses, clean->poses), plain->summary.solve_seconds * 1e3);
+            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"quarantined\": %d}",
+            first ? "" : ",\n", modes[mode], count, config.c_str(), Rmse(r->poses, clean->poses),
+            false_accepted, 100.0 * true_kept / true_loops, r->total_seconds * 1e3,
+            r->total_seconds * 1e3 / clean_ms, Rmse(plain->poses, clean->poses),
+            plain->summary.solve_seconds * 1e3, r->incremental_resolves, r->quarantined);
+        std::fflush(stdout);
         first = false;
       }
     }
@@ -81,9 +102,21 @@ int Run(const std::vector<int>& counts) {
 }  // namespace
 }  // namespace loopmap
 
+std::vector<std::string> SplitList(char* arg) {
+  std::vector<std::string> out;
+  for (char* p = std::strtok(arg, ","); p != nullptr; p = std::strtok(nullptr, ",")) {
+    out.push_back(p);
+  }
+  return out;
+}
+
 int main(int argc, char** argv) {
   std::vector<int> counts = {10, 100, 1000};
+  std::vector<std::string> modes = {"random", "local", "grouped"};
+  std::vector<std::string> configs = {"incremental", "gate+dcs", "gate+gnc-tls"};
   for (int i = 1; i + 1 < argc; ++i) {
+    if (std::strcmp(argv[i], "--modes") == 0) modes = SplitList(argv[i + 1]);
+    if (std::strcmp(argv[i], "--configs") == 0) configs = SplitList(argv[i + 1]);
     if (std::strcmp(argv[i], "--counts") == 0) {
       counts.clear();
       for (char* p = std::strtok(argv[i + 1], ","); p != nullptr; p = std::strtok(nullptr, ",")) {
@@ -91,5 +124,5 @@ int main(int argc, char** argv) {
       }
     }
   }
-  return loopmap::Run(counts);
+  return loopmap::Run(counts, modes, configs);
 }

@@ -60,6 +60,7 @@ class Walk {
 
   const std::vector<Pose2>& estimate() const { return estimate_; }
   int resolves() const { return resolves_; }
+  double variance_factor() const { return variance_factor_; }
 
   // Covariance of X_f^-1 X_t (right perturbation in t's frame) along the
   // least-uncertain path over odometry and accepted loops among nodes <= newest.
@@ -170,6 +171,14 @@ class Walk {
     solver.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(solver, ceres_problem_.get(), &summary);
+    // A posteriori variance factor, shrunk toward the prior while the graph
+    // has little redundancy.
+    const double dof =
+        std::max(0, summary.num_residuals_reduced - summary.num_effective_parameters_reduced);
+    const double k0 = options_.variance_factor_prior_dof;
+    variance_factor_ =
+        std::clamp((2.0 * summary.final_cost + k0 * options_.variance_factor_prior) / (dof + k0),
+                   options_.min_variance_factor, options_.variance_factor_prior);
     for (int k = 0; k <= solved_upto_; ++k) {
       if (!ceres_problem_->HasParameterBlock(parameters_[k].data())) continue;
       estimate_[k] = {parameters_[k][0], parameters_[k][1], WrapAngle(parameters_[k][2])};
@@ -202,6 +211,7 @@ class Walk {
   int solved_upto_ = 0;
   bool gauge_set_ = false;
   int resolves_ = 0;
+  double variance_factor_ = options_.variance_factor_prior;
   // Dijkstra scratch, reused across searches (epoch-stamped).
   std::vector<Eigen::Matrix3d> search_cov_;
   std::vector<double> search_dist_;
@@ -218,6 +228,13 @@ absl::Status IncrementalLoopGateOptions::Validate() const {
         "resolve_chi2 (%g) >= 0",
         accept_chi2, quarantine_chi2, resolve_chi2));
   }
+  if (!(variance_factor_prior > 0.0) || !(min_variance_factor > 0.0) ||
+      min_variance_factor > variance_factor_prior || !(variance_factor_prior_dof > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("IncrementalLoopGateOptions: need 0 < min_variance_factor (%g) <= "
+                        "variance_factor_prior (%g) and variance_factor_prior_dof (%g) > 0",
+                        min_variance_factor, variance_factor_prior, variance_factor_prior_dof));
+  }
   if (resolve_max_iterations < 1 || max_search_nodes < 1) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "IncrementalLoopGateOptions: resolve_max_iterations (%d) and max_search_nodes (%d) "
@@ -228,7 +245,13 @@ absl::Status IncrementalLoopGateOptions::Validate() const {
 }
 
 absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
-    const Se2Problem& problem, const IncrementalLoopGateOptions& options) {
+    const Se2Problem& problem, const IncrementalLoopGateOptions& options,
+    const std::vector<bool>* candidates) {
+  if (candidates != nullptr && candidates->size() != problem.edges.size()) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "GateLoopsIncrementally: candidates has %d entries for %d edges",
+        static_cast<int>(candidates->size()), static_cast<int>(problem.edges.size())));
+  }
   if (absl::Status s = options.Validate(); !s.ok()) return s;
   if (absl::Status s = problem.Validate(); !s.ok()) return s;
   IncrementalLoopGateResult result;
@@ -250,18 +273,25 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
   for (int k : loops) {
     const Se2Edge& edge = problem.edges[k];
     const int newest = static_cast<int>(newer(k));
+    if (candidates != nullptr && !(*candidates)[k]) {
+      decisions[k].edge = k;
+      result.keep[k] = false;
+      continue;
+    }
+    decisions[k].tested = true;
     const std::vector<Pose2>& x = walk.estimate();
     const Eigen::Vector3d e = Se2EdgeError(edge, x[edge.from.value()], x[edge.to.value()]);
     IncrementalLoopDecision& d = decisions[k];
     d.edge = k;
+    const double scale = walk.variance_factor();
     d.own_chi2 = e.dot(edge.information * e);
-    d.chi2 = d.own_chi2;
-    if (d.own_chi2 >= options.accept_chi2) {
+    d.chi2 = d.own_chi2 / scale;
+    if (d.chi2 >= options.accept_chi2) {
       ++result.searches;
       const Eigen::Matrix3d cov = walk.PathCovariance(static_cast<int>(edge.from.value()),
                                                       static_cast<int>(edge.to.value()), newest);
       const Eigen::Matrix3d S = edge.information.inverse() + cov;
-      d.chi2 = e.dot(S.inverse() * e);
+      d.chi2 = e.dot(S.inverse() * e) / scale;
     }
     if (d.chi2 >= options.accept_chi2) {
       result.keep[k] = false;
@@ -297,6 +327,7 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     accepted.push_back(k);
   }
   result.resolves = walk.resolves();
+  result.variance_factor = walk.variance_factor();
   result.poses = walk.estimate();
   for (int k : loops) result.decisions.push_back(decisions[k]);
   std::sort(result.decisions.begin(), result.decisions.end(),

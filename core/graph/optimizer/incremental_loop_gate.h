@@ -17,13 +17,12 @@
 // every accepted loop (one ceres::Problem, residual blocks appended), so later
 // loops are judged against a corrected estimate.
 //
-// Bursts: a loop accepted through a large Sigma_ft (own chi2 >= resolve_chi2)
-// opens a probation window of `burst_window` nodes. Its re-solve is checked
-// against the loops accepted before it: if any of those now fails
-// quarantine_chi2, the loop and every loop accepted in its burst since are
-// rejected together and the previous solution restored (a group of
-// mutually consistent false loops contradicts the rest of the graph, a true
-// burst does not).
+// Groups: the re-solve after a correcting loop is checked against the loops
+// accepted before it: if one of them now fails quarantine_chi2, the loop is
+// rejected and the previous solution restored. Each member of a group of
+// mutually consistent false loops meets the same test on arrival (its
+// partners were rejected, so it still has to move the estimate), so the
+// group is rejected whole when it contradicts the graph accepted so far.
 //
 // Guarantees: odometry is never rejected; deterministic; every loop edge gets
 // a decision with its chi2. Thread-safety: pure function.
@@ -51,9 +50,16 @@ struct IncrementalLoopGateOptions {
   // Default 16.27. A previously accepted loop exceeding this after a re-solve
   // convicts the burst that caused it.
   double quarantine_chi2 = 16.27;
-  // Default 50 nodes. Loops accepted within this many nodes (newer end) after
-  // a burst opener belong to its burst.
-  int burst_window = 50;
+  // Variance factor sigma0^2: every chi2 above is divided by it. Stated
+  // covariances are often conservative (M3500: mean chi2 per edge 0.025 at
+  // the optimum, so the odometry chain's stated covariance makes almost any
+  // loop look plausible). After each re-solve sigma0^2 = (chi2 + k0 * prior)
+  // / (dof + k0), clamped to [min_variance_factor, prior]: the graph's own
+  // redundancy calibrates the test, the prior rules while there is none.
+  // Default prior 1 (trust the stated covariances), k0 = 30 dof, min 0.01.
+  double variance_factor_prior = 1.0;
+  double variance_factor_prior_dof = 30.0;
+  double min_variance_factor = 0.01;
   // Default 10. Iteration cap of each intermediate re-solve.
   int resolve_max_iterations = 10;
   // Default 200000. Cap on Dijkstra pops per tested loop; when reached before
@@ -65,6 +71,7 @@ struct IncrementalLoopGateOptions {
 
 struct IncrementalLoopDecision {
   int edge = -1;
+  bool tested = false;  // False: not a candidate (a prefilter dropped it).
   bool accepted = false;
   bool burst_rejected = false;  // Accepted, then convicted with its burst.
   double own_chi2 = 0.0;        // e^T Omega e at the estimate when tested.
@@ -76,11 +83,15 @@ struct IncrementalLoopGateResult {
   std::vector<Pose2> poses;                        // Estimate after the walk.
   std::vector<IncrementalLoopDecision> decisions;  // One per loop, edge order.
   int resolves = 0, searches = 0, bursts_rejected = 0;
+  double variance_factor = 1.0;  // sigma0^2 at the end of the walk.
 };
 
-// INVALID_ARGUMENT for an invalid problem or options.
+// Only loops with (*candidates)[k] are walked when `candidates` is given (one
+// entry per edge); the others are rejected untested. INVALID_ARGUMENT for an
+// invalid problem, options or candidates size.
 absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
-    const Se2Problem& problem, const IncrementalLoopGateOptions& options = {});
+    const Se2Problem& problem, const IncrementalLoopGateOptions& options = {},
+    const std::vector<bool>* candidates = nullptr);
 
 }  // namespace loopmap
 

@@ -81,8 +81,16 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
 
   std::vector<Pose2> poses;
   if (options.method == OutlierRejectionOptions::Method::kIncremental) {
+    std::vector<bool> candidates(num_edges, true);
+    std::vector<int> partners(num_edges, 0);
+    if (options.use_gate) {
+      absl::StatusOr<LoopGateResult> gate = GateLoopClosures(problem, options.gate);
+      if (!gate.ok()) return gate.status();
+      candidates = gate->keep;
+      partners = gate->partners;
+    }
     absl::StatusOr<IncrementalLoopGateResult> walk =
-        GateLoopsIncrementally(problem, options.incremental);
+        GateLoopsIncrementally(problem, options.incremental, &candidates);
     if (!walk.ok()) return walk.status();
     result.keep = walk->keep;
     result.incremental_resolves = walk->resolves;
@@ -92,7 +100,13 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
       v.kept = d.accepted;
       v.stage = LoopStage::kIncremental;
       v.robust_chi2 = d.chi2;
-      if (d.accepted) {
+      v.gate_partners = partners[d.edge];
+      if (!d.tested) {
+        v.stage = LoopStage::kGate;
+        v.reason = absl::StrFormat("%d consistent partners < %d in the pairwise gate",
+                                   partners[d.edge], options.gate.min_consistent_partners);
+        ++result.gate_rejected;
+      } else if (d.accepted) {
         v.reason = absl::StrFormat("path chi2 %.3g < %.4g in time order (own chi2 %.3g)", d.chi2,
                                    options.incremental.accept_chi2, d.own_chi2);
       } else if (d.burst_rejected) {
