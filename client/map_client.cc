@@ -22,22 +22,35 @@ std::unique_ptr<MapClient> MapClient::Connect(const std::string& address) {
       grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
 }
 
-absl::StatusOr<v1::MapInfo> MapClient::CreateMap(const std::string& name) {
+namespace {
+
+// One unary call: a fresh context, the stub method, the status translated.
+template <typename Request, typename Response, typename Method>
+absl::StatusOr<Response> Call(v1::MapService::Stub& stub, Method method, const Request& request) {
   grpc::ClientContext context;
+  Response response;
+  const grpc::Status status = (stub.*method)(&context, request, &response);
+  if (!status.ok()) return FromGrpc(status);
+  return response;
+}
+
+}  // namespace
+
+absl::StatusOr<v1::MapInfo> MapClient::CreateMap(const std::string& name) {
   v1::CreateMapRequest request;
   request.set_name(name);
-  v1::CreateMapResponse response;
-  grpc::Status status = stub_->CreateMap(&context, request, &response);
-  if (!status.ok()) return FromGrpc(status);
-  return response.map();
+  absl::StatusOr<v1::CreateMapResponse> response =
+      Call<v1::CreateMapRequest, v1::CreateMapResponse>(*stub_, &v1::MapService::Stub::CreateMap,
+                                                        request);
+  if (!response.ok()) return response.status();
+  return response->map();
 }
 
 absl::StatusOr<std::vector<v1::MapInfo>> MapClient::ListMaps() {
-  grpc::ClientContext context;
-  v1::ListMapsResponse response;
-  grpc::Status status = stub_->ListMaps(&context, {}, &response);
-  if (!status.ok()) return FromGrpc(status);
-  return std::vector<v1::MapInfo>(response.maps().begin(), response.maps().end());
+  absl::StatusOr<v1::ListMapsResponse> response =
+      Call<v1::ListMapsRequest, v1::ListMapsResponse>(*stub_, &v1::MapService::Stub::ListMaps, {});
+  if (!response.ok()) return response.status();
+  return std::vector<v1::MapInfo>(response->maps().begin(), response->maps().end());
 }
 
 absl::StatusOr<FullGraph> MapClient::GetGraph(const std::string& map, int64_t version,
@@ -61,34 +74,43 @@ absl::StatusOr<FullGraph> MapClient::GetGraph(const std::string& map, int64_t ve
 }
 
 absl::StatusOr<std::vector<v1::VersionInfo>> MapClient::ListVersions(const std::string& map) {
-  grpc::ClientContext context;
   v1::ListVersionsRequest request;
   request.set_map(map);
-  v1::ListVersionsResponse response;
-  grpc::Status status = stub_->ListVersions(&context, request, &response);
-  if (!status.ok()) return FromGrpc(status);
-  return std::vector<v1::VersionInfo>(response.versions().begin(), response.versions().end());
+  absl::StatusOr<v1::ListVersionsResponse> response =
+      Call<v1::ListVersionsRequest, v1::ListVersionsResponse>(
+          *stub_, &v1::MapService::Stub::ListVersions, request);
+  if (!response.ok()) return response.status();
+  return std::vector<v1::VersionInfo>(response->versions().begin(), response->versions().end());
 }
 
 absl::StatusOr<std::vector<v1::Closure>> MapClient::ListClosures(const std::string& map) {
-  grpc::ClientContext context;
   v1::ListClosuresRequest request;
   request.set_map(map);
-  v1::ListClosuresResponse response;
-  grpc::Status status = stub_->ListClosures(&context, request, &response);
-  if (!status.ok()) return FromGrpc(status);
-  return std::vector<v1::Closure>(response.closures().begin(), response.closures().end());
+  absl::StatusOr<v1::ListClosuresResponse> response =
+      Call<v1::ListClosuresRequest, v1::ListClosuresResponse>(
+          *stub_, &v1::MapService::Stub::ListClosures, request);
+  if (!response.ok()) return response.status();
+  return std::vector<v1::Closure>(response->closures().begin(), response->closures().end());
 }
 
 absl::StatusOr<v1::GetClosureResponse> MapClient::GetClosure(const std::string& map, int64_t id) {
-  grpc::ClientContext context;
   v1::GetClosureRequest request;
   request.set_map(map);
   request.set_closure_id(id);
-  v1::GetClosureResponse response;
-  grpc::Status status = stub_->GetClosure(&context, request, &response);
-  if (!status.ok()) return FromGrpc(status);
-  return response;
+  return Call<v1::GetClosureRequest, v1::GetClosureResponse>(
+      *stub_, &v1::MapService::Stub::GetClosure, request);
+}
+
+absl::StatusOr<v1::NavigationTarget> MapClient::GetNavigationTarget(const std::string& map,
+                                                                    const std::string& robot_id) {
+  v1::GetNavigationTargetRequest request;
+  request.set_map(map);
+  request.set_robot_id(robot_id);
+  absl::StatusOr<v1::GetNavigationTargetResponse> response =
+      Call<v1::GetNavigationTargetRequest, v1::GetNavigationTargetResponse>(
+          *stub_, &v1::MapService::Stub::GetNavigationTarget, request);
+  if (!response.ok()) return response.status();
+  return response->navigation();
 }
 
 StreamSummary MapClient::StreamKeyframes(

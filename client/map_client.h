@@ -45,6 +45,8 @@ class MapClient {
   absl::StatusOr<std::vector<v1::VersionInfo>> ListVersions(const std::string& map);
   absl::StatusOr<std::vector<v1::Closure>> ListClosures(const std::string& map);
   absl::StatusOr<v1::GetClosureResponse> GetClosure(const std::string& map, int64_t id);
+  absl::StatusOr<v1::NavigationTarget> GetNavigationTarget(const std::string& map,
+                                                           const std::string& robot_id);
 
   // Streams keyframes produced by `next` (which returns false at the end) and
   // calls `on_ack` for each ack, in order, from the calling thread. At most

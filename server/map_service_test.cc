@@ -138,5 +138,22 @@ TEST_F(MapServiceTest, KeyframesAckedBeforeABadOneStayAcked) {
   EXPECT_EQ(graph->nodes.size(), 3u);
 }
 
+TEST_F(MapServiceTest, NavigationTargetIsAnsweredForARobotThatAsks) {
+  ASSERT_TRUE(client_->CreateMap("a").ok());
+  std::vector<v1::KeyframeResult> acks;
+  ASSERT_TRUE(Stream("a", "r1", 30, &acks).status.ok());  // 14.5 m at 0.5 m per keyframe.
+  auto navigation = client_->GetNavigationTarget("a", "r1");
+  ASSERT_TRUE(navigation.ok()) << navigation.status();
+  EXPECT_EQ(navigation->mode(), v1::NAVIGATION_MODE_LOOP_CLOSING);
+  EXPECT_TRUE(navigation->has_target());
+  EXPECT_EQ(navigation->target_node(), acks.back().navigation().target_node());
+  EXPECT_EQ(client_->GetNavigationTarget("a", "r9").status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->GetNavigationTarget("a", "").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->GetNavigationTarget("zz", "r1").status().code(),
+            absl::StatusCode::kNotFound);
+}
+
 }  // namespace
 }  // namespace loopmap

@@ -30,6 +30,7 @@ constexpr char kUsage[] =
     "  versions --map NAME [--json]\n"
     "  closures --map NAME [--json]\n"
     "  closure show --map NAME ID [--json]\n"
+    "  navigation --map NAME --robot ID [--json]   where the robot should go next\n"
     "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n"
     "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]\n"
     "                                      optimise a g2o/TORO file (no server needed)\n";
@@ -89,6 +90,8 @@ int main(int argc, char** argv) {
     status = loopmap::RunVersions(*client, rest(1));
   } else if (command == "closures") {
     status = loopmap::RunClosures(*client, rest(1));
+  } else if (command == "navigation") {
+    status = loopmap::RunNavigation(*client, rest(1));
   } else if (command == "closure" && sub == "show") {
     status = loopmap::RunClosureShow(*client, rest(2));
   } else {

@@ -151,4 +151,33 @@ absl::Status RunClosureShow(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
+absl::Status RunNavigation(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  LM_ASSIGN_OR_RETURN(std::string robot, args.required("robot"));
+  LM_ASSIGN_OR_RETURN(v1::NavigationTarget navigation, client.GetNavigationTarget(map, robot));
+  nlohmann::json out = {{"mode", v1::NavigationMode_Name(navigation.mode())},
+                        {"distance_since_closure_m", navigation.distance_since_closure_m()},
+                        {"reason", navigation.reason()}};
+  if (navigation.has_target()) {
+    out["target_node"] = navigation.target_node();
+    out["target_pose"] = ToJson(navigation.target_pose());
+  }
+  if (navigation.has_heading()) out["heading"] = navigation.heading();
+  if (args.has("json")) {
+    PrintJson(out);
+  } else {
+    std::printf("%s: mode %s, D_F %.1f m", robot.c_str(),
+                v1::NavigationMode_Name(navigation.mode()).c_str(),
+                navigation.distance_since_closure_m());
+    if (navigation.has_target()) {
+      std::printf(", target node %lld at (%.2f, %.2f)",
+                  static_cast<long long>(navigation.target_node()), navigation.target_pose().x(),
+                  navigation.target_pose().y());
+    }
+    if (navigation.has_heading()) std::printf(", heading %.2f rad", navigation.heading());
+    std::printf(" (%s)\n", navigation.reason().c_str());
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace loopmap
