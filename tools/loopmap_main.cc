@@ -36,7 +36,10 @@ constexpr char kUsage[] =
     "                                      optimise a g2o/TORO file (no server needed)\n";
 
 int Fail(const absl::Status& status) {
-  std::fprintf(stderr, "loopmap: %s\n", std::string(status.message()).c_str());
+  // A server too old for a call answers UNIMPLEMENTED with no message.
+  const std::string message =
+      status.message().empty() ? status.ToString() : std::string(status.message());
+  std::fprintf(stderr, "loopmap: %s\n", message.c_str());
   return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
 }
 
