@@ -84,7 +84,7 @@ struct Candidate {
 absl::Status RunPipeline(int query, bool has_loop, const std::vector<Candidate>& candidates,
                          const std::vector<ImageFeatures>& features, const std::vector<int>& ids,
                          const GroundTruth& gt, const PerspectiveVerifierOptions& options,
-                         MethodRun* run, MethodRun* gated) {
+                         MethodRun* run, MethodRun* gated, MethodRun* fused) {
   const auto slot_of = [&](int image) {
     return static_cast<size_t>(std::lower_bound(ids.begin(), ids.end(), image) - ids.begin());
   };
@@ -103,6 +103,25 @@ absl::Status RunPipeline(int query, bool has_loop, const std::vector<Candidate>&
     (is_loop ? run->true_pairs : run->false_pairs) += 1;
     if (v.accepted) (is_loop ? run->true_accepted : run->false_accepted) += 1;
     verified.push_back({candidates[r].image, v.inliers, v.accepted, r});
+  }
+  // Fused: retrieval score x inliers (for scores in [0, 1] only).
+  if (fused != nullptr) {
+    QueryDecision f{query, 0, has_loop, false, false, 0.0};
+    std::vector<std::pair<double, bool>> scored;
+    for (const Verified& v : verified) {
+      scored.push_back(
+          {candidates[v.rank].retrieval_score * v.inliers, gt.contains({query, v.image})});
+      if (!f.detected || scored.back().first > f.score) {
+        f = {query, v.image, has_loop, true, scored.back().second, scored.back().first};
+      }
+    }
+    std::stable_sort(scored.begin(), scored.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<bool> ranked;
+    for (const auto& [score, is_loop] : scored) ranked.push_back(is_loop);
+    fused->decisions.push_back(f);
+    fused->ranked_correct.push_back(std::move(ranked));
+    fused->has_loop.push_back(has_loop);
   }
   // Gated: the best-retrieved candidate that verification accepts, ranked by
   // its retrieval score.
@@ -198,6 +217,7 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   MethodRun bow_pipeline{.name = "bow_pipeline", .pipeline = true};
   MethodRun haar_gated{.name = "haar_gated", .pipeline = true};
   MethodRun bow_gated{.name = "bow_gated", .pipeline = true};
+  MethodRun bow_fused{.name = "bow_fused"};
 
   HaarIndex haar_index;
   BowVocabulary vocabulary(options.vocabulary);
@@ -251,14 +271,15 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
     bow_candidates.resize(std::min<size_t>(bow_candidates.size(), options.top_k));
     t = Clock::now();
     LM_RETURN_IF_ERROR(RunPipeline(query, has_loop, haar_candidates, features, ids, gt,
-                                   options.verifier, &haar_pipeline, &haar_gated));
+                                   options.verifier, &haar_pipeline, &haar_gated, nullptr));
     haar_pipeline.total_ms += sig_ms + haar_query_ms + feat_ms + MsSince(t);
     haar_gated.total_ms = haar_pipeline.total_ms;
     t = Clock::now();
     LM_RETURN_IF_ERROR(RunPipeline(query, has_loop, bow_candidates, features, ids, gt,
-                                   options.verifier, &bow_pipeline, &bow_gated));
+                                   options.verifier, &bow_pipeline, &bow_gated, &bow_fused));
     bow_pipeline.total_ms += feat_ms + bow_query_ms + MsSince(t);
     bow_gated.total_ms = bow_pipeline.total_ms;
+    bow_fused.total_ms = bow_pipeline.total_ms;
 
     haar_index.Add(NodeId(query), signature);
     t = Clock::now();
@@ -274,8 +295,8 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   report.ms_orb_extraction = orb_ms / n;
   report.ms_haar_signature = haar_ms / n;
   report.ms_bow_insert = insert_ms / n;
-  for (MethodRun* run :
-       {&haar_retrieval, &bow_retrieval, &haar_pipeline, &bow_pipeline, &haar_gated, &bow_gated}) {
+  for (MethodRun* run : {&haar_retrieval, &bow_retrieval, &haar_pipeline, &bow_pipeline,
+                         &haar_gated, &bow_gated, &bow_fused}) {
     MethodReport m;
     m.name = run->name;
     m.decisions = run->decisions;

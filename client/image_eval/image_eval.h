@@ -15,7 +15,10 @@
 //   haar_gated / bow_gated  the same verification used as a gate: the
 //                   best-retrieved candidate that passes it is the decision,
 //                   decision score = its retrieval score (the DBoW2 /
-//                   RTAB-Map arrangement); no decision if none passes.
+//                   RTAB-Map arrangement); no decision if none passes;
+//   bow_fused       the verified candidate with the largest BoW score x
+//                   inliers, decision score = that product (verification
+//                   rates: see bow_pipeline, same pairs).
 // A query "has a loop" if some eligible j is a ground-truth match.
 //
 // Pure with respect to the filesystem it reads; not thread-safe to share

@@ -19,7 +19,7 @@ TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples)
   auto report = RunImageEval(options);
   ASSERT_TRUE(report.ok()) << report.status();
   EXPECT_EQ(report->images, 84);
-  ASSERT_EQ(report->methods.size(), 6u);
+  ASSERT_EQ(report->methods.size(), 7u);
   for (const MethodReport& m : report->methods) {
     std::printf("%s AP %.4f R@100P %.4f R@1 %.4f R@5 %.4f verif %.4f ms %.2f\n", m.name.c_str(),
                 m.pr.average_precision, m.pr.recall_at_full_precision, m.recall_at_1, m.recall_at_5,

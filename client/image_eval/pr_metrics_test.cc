@@ -6,8 +6,9 @@ namespace loopmap {
 namespace {
 
 TEST(PrMetricsTest, PerfectDetectorHasUnitApAndFullRecallAtFullPrecision) {
-  const std::vector<QueryDecision> d = {
-      {1, 0, true, true, true, 9.0}, {2, 0, true, true, true, 8.0}, {3, 0, false, true, false, 1.0}};
+  const std::vector<QueryDecision> d = {{1, 0, true, true, true, 9.0},
+                                        {2, 0, true, true, true, 8.0},
+                                        {3, 0, false, true, false, 1.0}};
   const PrSummary s = ComputePrSummary(d);
   EXPECT_EQ(s.positives, 2);
   EXPECT_DOUBLE_EQ(s.average_precision, 1.0);
@@ -18,8 +19,9 @@ TEST(PrMetricsTest, PerfectDetectorHasUnitApAndFullRecallAtFullPrecision) {
 }
 
 TEST(PrMetricsTest, WrongCandidateOfALoopQueryIsAFalsePositive) {
-  const std::vector<QueryDecision> d = {
-      {1, 0, true, true, false, 9.0}, {2, 0, true, true, true, 8.0}, {3, 0, true, false, false, 0.0}};
+  const std::vector<QueryDecision> d = {{1, 0, true, true, false, 9.0},
+                                        {2, 0, true, true, true, 8.0},
+                                        {3, 0, true, false, false, 0.0}};
   const PrSummary s = ComputePrSummary(d);
   EXPECT_EQ(s.positives, 3);
   EXPECT_DOUBLE_EQ(s.recall_at_full_precision, 0.0);
@@ -28,7 +30,8 @@ TEST(PrMetricsTest, WrongCandidateOfALoopQueryIsAFalsePositive) {
 }
 
 TEST(PrMetricsTest, TiedScoresAreAcceptedTogether) {
-  const std::vector<QueryDecision> d = {{1, 0, true, true, true, 5.0}, {2, 0, false, true, false, 5.0}};
+  const std::vector<QueryDecision> d = {{1, 0, true, true, true, 5.0},
+                                        {2, 0, false, true, false, 5.0}};
   const PrSummary s = ComputePrSummary(d);
   ASSERT_EQ(s.curve.size(), 1u);
   EXPECT_DOUBLE_EQ(s.curve[0].precision, 0.5);
