@@ -35,8 +35,10 @@ cv::Mat DrawPrCurves(const std::vector<PrCurve>& curves, const std::string& titl
               cv::Scalar(0, 0, 0));
   cv::putText(image, title, cv::Point(left + 60, top - 14), cv::FONT_HERSHEY_SIMPLEX, 0.55,
               cv::Scalar(0, 0, 0));
+  // One distinct colour per method (BGR); curves beyond eight reuse them.
   static const cv::Scalar kColors[] = {{200, 0, 0},   {0, 0, 220},   {0, 150, 0},
-                                       {0, 140, 255}, {160, 0, 160}, {120, 120, 0}};
+                                       {0, 140, 255}, {160, 0, 160}, {120, 120, 0},
+                                       {90, 90, 90},  {200, 120, 220}};
   for (size_t c = 0; c < curves.size(); ++c) {
     const cv::Scalar color = kColors[c % std::size(kColors)];
     std::vector<cv::Point> polyline = {to_pixel(0.0, 1.0)};
