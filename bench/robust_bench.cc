@@ -76,6 +76,13 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
         if (!r.ok()) return 1;
         int false_accepted = 0, true_loops = 0, true_kept = 0;
         for (int k : injected->injected) false_accepted += r->keep[k] ? 1 : 0;
+        for (const LoopVerdict& v : r->verdicts) {
+          if (!v.kept || v.edge < static_cast<int>(graph->problem.edges.size())) continue;
+          const Se2Edge& e = injected->problem.edges[v.edge];
+          std::fprintf(stderr, "false loop %d (%d -> %d) kept: %s; final chi2 %.4g, %.3f m\n",
+                       v.edge, static_cast<int>(e.from.value()), static_cast<int>(e.to.value()),
+                       v.reason.c_str(), v.chi2, v.error_m);
+        }
         for (size_t k = 0; k < graph->problem.edges.size(); ++k) {
           if (IsOdometryEdge(graph->problem.edges[k])) continue;
           ++true_loops;
@@ -85,11 +92,13 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             "%s  {\"mode\": \"%s\", \"false_loops\": %d, \"config\": \"%s\", "
             "\"rmse_to_clean_m\": %.5f, \"false_accepted\": %d, \"true_kept_pct\": %.2f, "
             "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"plain_ls_rmse_m\": %.4f, "
-            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"quarantined\": %d}",
+            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"quarantined\": %d, \"variance_factor\": "
+            "%.4g}",
             first ? "" : ",\n", modes[mode], count, config.c_str(), Rmse(r->poses, clean->poses),
             false_accepted, 100.0 * true_kept / true_loops, r->total_seconds * 1e3,
             r->total_seconds * 1e3 / clean_ms, Rmse(plain->poses, clean->poses),
-            plain->summary.solve_seconds * 1e3, r->incremental_resolves, r->quarantined);
+            plain->summary.solve_seconds * 1e3, r->incremental_resolves, r->quarantined,
+            r->variance_factor);
         std::fflush(stdout);
         first = false;
       }

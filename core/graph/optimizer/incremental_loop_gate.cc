@@ -187,6 +187,12 @@ class Walk {
     ++resolves_;
   }
 
+  void SetEstimate(const std::vector<Pose2>& poses) { estimate_ = poses; }
+  void AddAdjacency(int edge_index) {
+    const Se2Edge& edge = problem_.edges[edge_index];
+    adjacency_[edge.from.value()].push_back(edge_index);
+    adjacency_[edge.to.value()].push_back(edge_index);
+  }
   std::vector<Pose2> Snapshot() const { return estimate_; }
   void Restore(std::vector<Pose2> poses) { estimate_ = std::move(poses); }
 
@@ -335,6 +341,44 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
               return a.edge < b.edge;
             });
   return result;
+}
+
+absl::StatusOr<std::vector<double>> PathChi2AtSolution(const Se2Problem& problem,
+                                                       const std::vector<bool>& keep,
+                                                       const std::vector<Pose2>& poses,
+                                                       double variance_factor,
+                                                       const std::vector<int>& edges,
+                                                       const IncrementalLoopGateOptions& options) {
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  if (keep.size() != problem.edges.size() || poses.size() != problem.poses.size() ||
+      !(variance_factor > 0.0)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "PathChi2AtSolution: keep (%d) must match edges (%d), poses (%d) nodes (%d), and "
+        "variance_factor (%g) be > 0",
+        static_cast<int>(keep.size()), static_cast<int>(problem.edges.size()),
+        static_cast<int>(poses.size()), problem.num_nodes(), variance_factor));
+  }
+  Walk walk(problem, options);
+  walk.SetEstimate(poses);
+  for (size_t k = 0; k < problem.edges.size(); ++k) {
+    if (keep[k] && !IsOdometryEdge(problem.edges[k])) walk.AddAdjacency(static_cast<int>(k));
+  }
+  std::vector<double> chi2;
+  chi2.reserve(edges.size());
+  for (int k : edges) {
+    if (k < 0 || k >= static_cast<int>(problem.edges.size()) || keep[k]) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("PathChi2AtSolution: edge %d is out of range or kept", k));
+    }
+    const Se2Edge& edge = problem.edges[k];
+    const Eigen::Vector3d e = Se2EdgeError(edge, poses[edge.from.value()], poses[edge.to.value()]);
+    const Eigen::Matrix3d S =
+        edge.information.inverse() + walk.PathCovariance(static_cast<int>(edge.from.value()),
+                                                         static_cast<int>(edge.to.value()),
+                                                         problem.num_nodes() - 1);
+    chi2.push_back(e.dot(S.inverse() * e) / variance_factor);
+  }
+  return chi2;
 }
 
 }  // namespace loopmap

@@ -46,7 +46,7 @@ struct IncrementalLoopGateOptions {
   // Default 1.0. An accepted loop with e^T Omega e at or above this triggers
   // a re-solve (M3500's mean chi2 per edge at the optimum is 0.025, so a
   // consistent loop is far below; lower means more re-solves, more time).
-  double resolve_chi2 = 1.0;
+  double resolve_chi2 = 16.27;
   // Default 16.27. A previously accepted loop exceeding this after a re-solve
   // convicts the burst that caused it.
   double quarantine_chi2 = 16.27;
@@ -92,6 +92,16 @@ struct IncrementalLoopGateResult {
 absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     const Se2Problem& problem, const IncrementalLoopGateOptions& options = {},
     const std::vector<bool>* candidates = nullptr);
+
+// The same path test at a solution: for each (rejected) loop in `edges`,
+// e^T (Omega^-1 + Sigma_ft)^-1 e / variance_factor at `poses`, the path over
+// odometry and the loops with keep[k]. A lonely true loop closing a long
+// cycle has a large Sigma_ft and passes where its own information fails.
+// INVALID_ARGUMENT on size mismatches or an edge that is kept.
+absl::StatusOr<std::vector<double>> PathChi2AtSolution(
+    const Se2Problem& problem, const std::vector<bool>& keep, const std::vector<Pose2>& poses,
+    double variance_factor, const std::vector<int>& edges,
+    const IncrementalLoopGateOptions& options = {});
 
 }  // namespace loopmap
 

@@ -1,5 +1,6 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -94,6 +95,7 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
     if (!walk.ok()) return walk.status();
     result.keep = walk->keep;
     result.incremental_resolves = walk->resolves;
+    result.variance_factor = walk->variance_factor;
     for (const IncrementalLoopDecision& d : walk->decisions) {
       LoopVerdict v;
       v.edge = d.edge;
@@ -184,12 +186,19 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
   RobustSolveOptions final_options;
   final_options.kernel = RobustKernel::kNone;
   final_options.solver = options.final_solver;
+  // kIncremental: a rejected loop is readmitted by the walk's own test at the
+  // final solution (path covariance, sigma0^2), not by its stated information
+  // alone, which lets in false loops lying within ~0.8 m of the truth
+  // (measured: 10 of 1000 local on M3500) yet drops lonely true ones.
+  const bool incremental = options.method == OutlierRejectionOptions::Method::kIncremental;
+  const double readmit_chi2 = options.accept_chi2;
   for (int round = 0;; ++round) {
     absl::StatusOr<RobustSolveResult> final_solve =
         SolveSe2Robust(Subproblem(problem, result.keep), final_options, &poses);
     if (!final_solve.ok()) return final_solve.status();
     poses = std::move(final_solve->poses);
     int quarantined = 0, readmitted = 0;
+    std::vector<LoopVerdict*> pending;
     for (LoopVerdict& v : result.verdicts) {
       const Se2Edge& edge = problem.edges[v.edge];
       const Eigen::Vector3d e =
@@ -201,7 +210,11 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
         // A loop rejected at a worse solution gets another chance at a better
         // one (a lonely true loop the gate dropped can move the optimum).
         if (v.stage == LoopStage::kPostSolveCheck || round >= options.max_post_rounds ||
-            v.chi2 >= options.accept_chi2) {
+            v.chi2 >= readmit_chi2) {
+          continue;
+        }
+        if (incremental) {
+          pending.push_back(&v);
           continue;
         }
         if (v.stage == LoopStage::kGate) --result.gate_rejected;
@@ -209,7 +222,7 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
         v.kept = true;
         v.stage = LoopStage::kReadmission;
         v.reason = absl::StrFormat("chi2 %.3g < %.4g at the final solution of round %d", v.chi2,
-                                   options.accept_chi2, round + 1);
+                                   readmit_chi2, round + 1);
         result.keep[v.edge] = true;
         ++readmitted;
         continue;
@@ -228,6 +241,26 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
                                   v.error_m, options.max_loop_error_m, round + 1);
       result.keep[v.edge] = false;
       ++quarantined;
+    }
+    if (!pending.empty()) {
+      std::vector<int> edges;
+      for (const LoopVerdict* v : pending) edges.push_back(v->edge);
+      absl::StatusOr<std::vector<double>> path = PathChi2AtSolution(
+          problem, result.keep, poses, result.variance_factor, edges, options.incremental);
+      if (!path.ok()) return path.status();
+      for (size_t p = 0; p < pending.size(); ++p) {
+        LoopVerdict& v = *pending[p];
+        if ((*path)[p] >= options.incremental.accept_chi2) continue;
+        if (v.stage == LoopStage::kGate) --result.gate_rejected;
+        if (v.stage == LoopStage::kIncremental) --result.incremental_rejected;
+        v.kept = true;
+        v.stage = LoopStage::kReadmission;
+        v.reason = absl::StrFormat(
+            "path chi2 %.3g < %.4g at the final solution of round %d (own chi2 %.3g)", (*path)[p],
+            options.incremental.accept_chi2, round + 1, v.chi2);
+        result.keep[v.edge] = true;
+        ++readmitted;
+      }
     }
     result.quarantined += quarantined;
     if (quarantined == 0 && readmitted == 0) break;

@@ -114,7 +114,10 @@ struct OutlierRejectionResult {
   std::vector<bool> keep;             // Per edge of the input problem.
   int loops = 0, kept = 0, gate_rejected = 0, robust_rejected = 0, quarantined = 0;
   int incremental_rejected = 0, incremental_resolves = 0;  // kIncremental only.
-  double final_chi2 = 0.0;                                 // Over odometry + kept loops.
+  // kIncremental: the walk's sigma0^2 (incremental_loop_gate.h); stage 4
+  // readmits only below variance_factor * incremental.accept_chi2.
+  double variance_factor = 1.0;
+  double final_chi2 = 0.0;  // Over odometry + kept loops.
   // kIncremental: the walk's time is gate_seconds, robust_seconds is 0.
   double gate_seconds = 0.0, robust_seconds = 0.0, final_seconds = 0.0, total_seconds = 0.0;
 };
