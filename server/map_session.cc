@@ -30,6 +30,8 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
       LM_ASSIGN_OR_RETURN(descriptors[node].signature, DecodeHaarSignature(descriptor.data));
     } else if (descriptor.kind == "orb") {
       LM_ASSIGN_OR_RETURN(descriptors[node].features, DecodeFeatures(descriptor.data));
+    } else if (descriptor.kind == "bow") {
+      descriptors[node].bag_of_words = true;
     } else if (descriptor.kind == "scan") {
       LM_ASSIGN_OR_RETURN(StoredScan scan, DecodeScan(descriptor.data));
       LM_ASSIGN_OR_RETURN(descriptors[node].scan_context,

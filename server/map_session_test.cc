@@ -1,7 +1,10 @@
 #include "server/map_session.h"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <future>
+#include <iterator>
 #include <numbers>
 
 #include "core/engine/prepare_keyframe.h"
@@ -151,6 +154,42 @@ TEST_F(MapSessionTest, AcksCarryTheNavigationTargetAndThePlannerSurvivesReopen) 
   auto next = Send(Input(11, {10, 0, 0}));
   ASSERT_TRUE(next.ok());
   EXPECT_NEAR(next->navigation().distance_since_closure_m(), 10.0, 1e-9);  // Resumed, not reset.
+}
+
+// Real camera images (RTAB-Map samples): a 4 x 4 m square of places 1..16,
+// then back at the start the robot sees image 41, a true revisit of image 1.
+TEST_F(MapSessionTest, CameraRevisitClosesThroughTheBagOfWords) {
+  const char* data = std::getenv("LOOPMAP_DATA");
+  const std::filesystem::path dir =
+      std::filesystem::path(data ? data : "") / "images/rtabmap-samples-lcd/images";
+  if (!std::filesystem::exists(dir / "41.jpg")) GTEST_SKIP() << "no RTAB-Map images";
+  auto read = [&](int k) {
+    std::ifstream in(dir / (std::to_string(k) + ".jpg"), std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  Pose2 odom;
+  absl::StatusOr<v1::KeyframeResult> ack;
+  for (int step = 0; step <= 16; ++step) {
+    KeyframeInput input = Input(step + 1, odom, read(step == 16 ? 41 : step + 1));
+    input.panoramic = false;
+    ack = Send(input);
+    ASSERT_TRUE(ack.ok()) << ack.status();
+    const bool corner = (step + 1) % 4 == 0;
+    odom = Compose(odom, {1.0, 0.0, (corner ? std::numbers::pi / 2 : 0.0) + 0.01});
+  }
+  ASSERT_EQ(ack->loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << ack->DebugString();
+  // Image 41 revisits images 1-3 (nodes 0-2) by the dataset's ground truth.
+  EXPECT_LE(ack->closure().matched_node(), 2);
+  auto closures = store_.ListClosures(map_.id);
+  ASSERT_EQ(closures->size(), 1u);
+  EXPECT_EQ((*closures)[0].detector, "bow+perspective");
+  // The vocabulary is rebuilt from the stored features after a restart.
+  Reopen();
+  KeyframeInput again = Input(18, odom, read(41));
+  again.panoramic = false;
+  auto revisit = Send(again);
+  ASSERT_TRUE(revisit.ok()) << revisit.status();
+  EXPECT_EQ(revisit->loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << revisit->DebugString();
 }
 
 ProposedLoop Proposal(int64_t node, Pose2 T_matched_query) {

@@ -6,6 +6,7 @@
 #include "absl/status/status.h"
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
+#include "core/detection/bow_detector.h"
 #include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_options.h"
@@ -38,6 +39,7 @@ struct EngineOptions {
   RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
   ProposedLoopOptions proposed_loops; // Chi-square gate on robots' own candidates.
   LaserDetectorOptions laser;         // Scan Context + point-to-line ICP for scans.
+  BowDetectorOptions camera;          // ORB bag of words + perspective RANSAC.
   PlannerOptions planner;             // Active loop closing: D_max 25 m, D_I 7 m.
   VarianceModelOptions variance;      // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends

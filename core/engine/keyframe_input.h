@@ -46,6 +46,9 @@ struct NodeDescriptors {
   std::optional<ImageFeatures> features;
   std::optional<ScanContext> scan_context;
   std::optional<LaserPoints> scan_points;
+  // Camera (non-panoramic) image: its features join the bag of words, whose
+  // vocabulary grows with them (in node order, so a restart rebuilds it).
+  bool bag_of_words = false;
 };
 
 struct PreparedKeyframe {

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_format.h"
 #include "core/appearance/haar_signature.h"
+#include "core/detection/bow_detector.h"
 #include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_detector.h"
@@ -136,8 +137,9 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
 }  // namespace
 
 NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
+  const bool camera = !keyframe.image.empty() && !keyframe.input.panoramic;
   return {std::move(computed.signature), std::move(keyframe.features),
-          std::move(keyframe.scan_context), std::move(keyframe.scan_points)};
+          std::move(keyframe.scan_context), std::move(keyframe.scan_points), camera};
 }
 
 absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
@@ -210,7 +212,26 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
     if (record.robot_id != input.robot_id) return true;
     return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
   };
-  if (computed.signature) {
+  const bool camera = !keyframe.image.empty() && !input.panoramic && keyframe.features;
+  if (camera) {
+    edit.descriptors.push_back({id, "bow", ""});  // Marker: this node is in the BoW index.
+    absl::StatusOr<std::vector<BowWordId>> words =
+        state.vocabulary().Quantize(keyframe.features->descriptors);
+    if (words.ok()) {
+      const BowBag bag = MakeBowBag(*words);
+      auto features = [&](NodeId candidate) { return state.features(candidate); };
+      Detection detection = DetectBow(
+          {id, edit.node.T_world_node, edit.node.variance, &bag, &*keyframe.features},
+          {state.bow_index(), state.graph(), features, eligible}, options.camera);
+      edit.audit = std::move(detection.audit);
+      if (detection.accepted) {
+        accepted = detection.accepted;
+        detector = "bow+perspective";
+        reason = "perspective verification accepted";
+        loop_variance = options.camera.closure_position_sigma_m;
+      }
+    }
+  } else if (computed.signature) {
     auto features = [&](NodeId candidate) { return state.features(candidate); };
     query.signature = &*computed.signature;
     query.features = keyframe.features ? &*keyframe.features : nullptr;

@@ -61,6 +61,13 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
   nodes_.push_back(record);
   travelled_.push_back(travelled);
   graph_.nodes.push_back({record.id, record.T_world_node, record.variance});
+  if (descriptors.bag_of_words && descriptors.features &&
+      descriptors.features->kind == DescriptorKind::kOrb) {
+    absl::StatusOr<std::vector<BowWordId>> words =
+        vocabulary_.QuantizeAndGrow(descriptors.features->descriptors);
+    // Features were validated when extracted or decoded; a failure here is a bug.
+    if (words.ok()) bow_index_.Add(record.id, MakeBowBag(*words));
+  }
   features_.push_back(descriptors.features
                           ? std::make_shared<const ImageFeatures>(*std::move(descriptors.features))
                           : nullptr);

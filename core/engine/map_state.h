@@ -15,6 +15,8 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "base/strong_id.h"
+#include "core/appearance/bow/bow_index.h"
+#include "core/appearance/bow/bow_vocabulary.h"
 #include "core/appearance/haar_index.h"
 #include "core/appearance/laser/scan_context_index.h"
 #include "core/engine/keyframe_input.h"
@@ -61,6 +63,8 @@ class MapState {
   VersionId next_version() const { return VersionId(head_.valid() ? head_.value() + 1 : 1); }
 
   const ScanContextIndex& scan_index() const { return scan_index_; }
+  const BowVocabulary& vocabulary() const { return vocabulary_; }
+  const BowIndex& bow_index() const { return bow_index_; }
   const LaserPoints* scan_points(NodeId id) const;
 
   // Applies a persisted edit. The descriptors are the prepared keyframe's,
@@ -86,6 +90,8 @@ class MapState {
   std::vector<std::shared_ptr<const ImageFeatures>> features_;
   HaarIndex haar_;
   ScanContextIndex scan_index_;
+  BowVocabulary vocabulary_;
+  BowIndex bow_index_;
   std::vector<std::shared_ptr<const LaserPoints>> scan_points_;
   absl::flat_hash_map<std::string, RobotTrack> robots_;
   std::vector<ClosureRecord> closures_;
