@@ -56,8 +56,12 @@ struct IncrementalLoopGateOptions {
   // loop look plausible). After each re-solve sigma0^2 = (chi2 + k0 * prior)
   // / (dof + k0), clamped to [min_variance_factor, prior]: the graph's own
   // redundancy calibrates the test, the prior rules while there is none.
-  // Default prior 1 (trust the stated covariances), k0 = 30 dof, min 0.01.
-  double variance_factor_prior = 1.0;
+  // Default prior 0.1, k0 = 30 dof, min 0.01. The prior rules the first
+  // loops, when the odometry chain alone is the path: at 1 (trusting the
+  // stated covariances) early false loops on Bicocca pass and the ATE at
+  // threshold 0.0 is 3.3 m; at 0.1 it is 0.97 m (0.03, M3500's measured
+  // factor, rejects too many true ones: 1.78 m). Measured, not derived.
+  double variance_factor_prior = 0.1;
   double variance_factor_prior_dof = 30.0;
   double min_variance_factor = 0.01;
   // Default 10. Iteration cap of each intermediate re-solve.

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "Eigen/Core"
 #include "Eigen/LU"
@@ -156,10 +157,38 @@ TEST(RobustBicoccaEvalTest, RobustPipelineAtThresholdZeroMatchesTheCleanGraph) {
     row.plain_ms = plain->summary.solve_seconds * 1e3;
     row.robust_ms = robust->total_seconds * 1e3;
     std::printf(
-        "thr %s: loops %3d (false %3d) | plain LS: ATE %7.3f m, %6.1f ms | robust: ATE %7.3f m, "
+        "thr %s: loops %3d (false %3d) | plain LS: ATE %7.3f m, %6.1f ms | default: ATE %7.3f m, "
         "false kept %3d, non-false kept %3d/%3d, %6.1f ms\n",
         thr, row.loops, row.false_loops, row.plain_rmse, row.plain_ms, row.robust_rmse,
         row.robust_false, row.robust_true_kept, row.loops - row.false_loops, row.robust_ms);
+    // The other configurations, every 0.1, printed for comparison.
+    if (t % 4 == 0) {
+      struct Alternative {
+        const char* name;
+        OutlierRejectionOptions options;
+      };
+      std::vector<Alternative> alternatives(3);
+      alternatives[0].name = "incremental, prior 1";
+      alternatives[0].options.method = OutlierRejectionOptions::Method::kIncremental;
+      alternatives[0].options.incremental.variance_factor_prior = 1.0;
+      alternatives[1].name = "incremental, no prefilter";
+      alternatives[1].options.method = OutlierRejectionOptions::Method::kIncremental;
+      alternatives[1].options.use_gate = false;
+      alternatives[2].name = "gate+dcs";
+      alternatives[2].options.method = OutlierRejectionOptions::Method::kGateRobust;
+      for (const Alternative& alt : alternatives) {
+        absl::StatusOr<OutlierRejectionResult> r = RejectOutlierLoops(graph->problem, alt.options);
+        ASSERT_TRUE(r.ok()) << r.status();
+        int false_kept = 0, true_kept = 0;
+        for (size_t k = 0; k < is_false.size(); ++k) {
+          if (IsOdometryEdge(graph->problem.edges[k]) || !r->keep[k]) continue;
+          (is_false[k] ? false_kept : true_kept)++;
+        }
+        std::printf("    %-28s ATE %7.3f m, false kept %3d, non-false kept %3d, %6.1f ms\n",
+                    alt.name, AlignedRmse(r->poses, *truth), false_kept, true_kept,
+                    r->total_seconds * 1e3);
+      }
+    }
     rows[thr] = row;
   }
   const Row& zero = rows.at("0.000");
