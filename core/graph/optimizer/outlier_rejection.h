@@ -3,8 +3,21 @@
 // with a per-loop verdict (kept / rejected, at which stage, with the numbers).
 // The server quarantines a closure from its verdict.
 //
-// Pipeline (each stage is cheap because the previous one removed what makes
-// the next one slow):
+// Two methods (OutlierRejectionOptions::method):
+//   kIncremental (default): stage 1's gate as a prefilter, then the
+//     time-ordered walk of incremental_loop_gate.h replaces stages 2-3 (each
+//     loop against the warm-started estimate with its path covariance and a
+//     calibrated variance factor); stage 4 as below, except that a rejected
+//     loop is readmitted by the walk's path test at the final solution.
+//     Measured (M3500, seed 1, 10/100/1000 random/local/grouped): exact
+//     (RMSE < 1e-5 m, 0 false, 100 % true kept) in 8 of 9 configurations;
+//     1000 local keeps 2 false loops (0.024 m). Bicocca threshold 0.0: ATE
+//     0.974 m vs GPS, 0 false kept, but only 97/247 true loops kept. About
+//     15-30x the clean solve (~55 warm re-solves of a growing problem).
+//   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
+//     1000 on M3500; 3.25 m on Bicocca 0.0), ~2-2.5x the clean solve.
+// kGateRobust pipeline (each stage is cheap because the previous one removed
+// what makes the next one slow):
 //   1. kGate: the windowed pairwise-consistency gate (loop_consistency_gate.h)
 //      keeps loops that agree with a nearby loop. It removes ~99 % of random
 //      false loops, ~60 % of local ones, few grouped ones, and ~8 % of the true
@@ -55,12 +68,17 @@ struct OutlierRejectionOptions {
     // covariance); stage 4 unchanged.
     kIncremental = 2,
   };
-  // Default: see outlier_rejection.cc's measurement note (kDefaultMethod).
+  // Default kIncremental: it meets issue 4's accuracy targets in 8 of 9 M3500
+  // configurations and on Bicocca 0.0 where kGateRobust meets 5 and fails
+  // Bicocca (numbers above); kGateRobust is ~7x faster and keeps more true
+  // loops on the clean Bicocca graphs (0.5: 2.76 m vs 2.64 m, plain LS 1.00).
   Method method = Method::kIncremental;
   // Used by kIncremental.
   IncrementalLoopGateOptions incremental;
   // Default true. False skips stage 1 (the robust solve then sees every loop:
-  // exact with DCS but ~100x slower on M3500 with 1000 false loops).
+  // exact with DCS but ~100x slower on M3500 with 1000 false loops). With
+  // kIncremental, false walks every loop (Bicocca 0.0: 1.62 m instead of
+  // 0.97 m; better at 0.4-0.5: 1.05 / 0.96 m instead of 3.03 / 2.64 m).
   bool use_gate = true;
   LoopGateOptions gate;
   // Default DCS with Phi = 1 from a spanning-tree guess over the gated graph.

@@ -5,7 +5,9 @@
 // alignment, position RMSE) of the plain least-squares solve and of
 // RejectOutlierLoops, and how many false loops (GT distance > 5 m in
 // loop_labels_DERIVED.csv) each keeps. Issue 4's target, asserted: at 0.0 the
-// robust error is no worse than the 0.5 graph's plus 10 %. Label eval.
+// robust error is no worse than the 0.5 graph's plus 10 %. Every 0.1 the
+// alternatives (incremental with prior 1, incremental without the pairwise
+// prefilter, gate+DCS) are printed for comparison. Label eval.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
