@@ -35,9 +35,9 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
   const RobotTrack* track = state.robot(input.robot_id);
   if (track == nullptr) return placement;  // First node of this robot: origin, variance 0.
   if (input.seq <= track->last_seq) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "keyframe %d of robot \"%s\": seq is out of order (last acked %d)", input.seq,
-        input.robot_id, track->last_seq));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("keyframe %d of robot \"%s\": seq is out of order (last acked %d)",
+                        input.seq, input.robot_id, track->last_seq));
   }
   const Pose2 T_prev_robot = Between(track->last_T_odom_robot, input.T_odom_robot);
   const double step = std::hypot(T_prev_robot.x, T_prev_robot.y);
@@ -60,8 +60,8 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
   // metre is the simplest statement of that, floored for pure rotations.
   edge.theta_sigma = std::max(0.01, options.variance.growth_per_metre * step);
   if (input.odometry_covariance.size() == 9) {
-    edge.variance = std::max(edge.variance, std::sqrt(input.odometry_covariance[0] +
-                                                      input.odometry_covariance[4]));
+    edge.variance = std::max(
+        edge.variance, std::sqrt(input.odometry_covariance[0] + input.odometry_covariance[4]));
     edge.theta_sigma = std::max(0.001, std::sqrt(input.odometry_covariance[8]));
   }
   placement.odometry_edge = edge;
@@ -104,8 +104,7 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
     absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, options.optimizer);
     if (!result.ok()) {
       return absl::InternalError(absl::StrFormat("optimising after closure at node %d: %s",
-                                                 edit.node.id.value(),
-                                                 result.status().message()));
+                                                 edit.node.id.value(), result.status().message()));
     }
     absl::Status applied = ApplyPosesToPoseGraph(result->poses, graph);
     if (!applied.ok()) return applied;
@@ -134,38 +133,38 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
   return correction;
 }
 
-}  // namespace
-
-NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
-  const bool camera = !keyframe.image.empty() && !keyframe.input.panoramic;
-  return {std::move(computed.signature), std::move(keyframe.features),
-          std::move(keyframe.scan_context), std::move(keyframe.scan_points), camera};
+bool IsCameraKeyframe(const PreparedKeyframe& keyframe) {
+  return !keyframe.image.empty() && !keyframe.input.panoramic && keyframe.features.has_value();
 }
 
-absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
-                                                 const PreparedKeyframe& keyframe,
-                                                 const EngineOptions& options,
-                                                 int64_t now_micros) {
-  const KeyframeInput& input = keyframe.input;
-  const NodeId id = state.next_node_id();
-  absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
-  if (!placement.ok()) return placement.status();
-
+// The node, its version and its odometry edge, before any closure.
+ComputedEdit NewNodeEdit(const MapState& state, const KeyframeInput& input, NodeId id,
+                         const NodePlacement& placement, int64_t now_micros) {
   ComputedEdit computed;
   KeyframeEdit& edit = computed.edit;
   edit.version.id = state.next_version();
   edit.version.parent = state.head();
   edit.version.created_micros = now_micros;
+  edit.version.cause = absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
   edit.node.id = id;
   edit.node.robot_id = input.robot_id;
   edit.node.seq = input.seq;
   edit.node.stamp = input.stamp;
   edit.node.T_odom_robot = input.T_odom_robot;
-  edit.node.T_world_node = placement->T_world_node;
-  edit.node.variance = placement->variance;
+  edit.node.T_world_node = placement.T_world_node;
+  edit.node.variance = placement.variance;
   edit.node.created_version = edit.version.id;
-  edit.odometry_edge = placement->odometry_edge;
+  edit.odometry_edge = placement.odometry_edge;
+  return computed;
+}
 
+// Computes the Haar signature (it depends on the estimated heading) and lists
+// every descriptor to persist with the node.
+absl::Status AddDescriptors(const PreparedKeyframe& keyframe, const EngineOptions& options,
+                            ComputedEdit& computed) {
+  const KeyframeInput& input = keyframe.input;
+  KeyframeEdit& edit = computed.edit;
+  const NodeId id = edit.node.id;
   if (!keyframe.image.empty()) {
     // Panoramas are signed as seen at world heading 0, by the estimate.
     absl::StatusOr<HaarSignature> signature = ComputeHaarSignature(
@@ -183,6 +182,9 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   if (keyframe.features) {
     edit.descriptors.push_back({id, "orb", EncodeFeatures(*keyframe.features)});
   }
+  if (IsCameraKeyframe(keyframe)) {
+    edit.descriptors.push_back({id, "bow", ""});  // Marker: this node is in the BoW index.
+  }
   if (!input.raw_descriptor.empty()) {
     edit.descriptors.push_back({id, "raw", input.raw_descriptor});
   }
@@ -191,134 +193,147 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
         {id, "scan",
          EncodeScan({input.scan_angle_min, input.scan_angle_increment, input.scan_ranges})});
   }
-  edit.version.cause = absl::StrFormat("keyframe %d of robot \"%s\"", input.seq, input.robot_id);
-  // What closes this keyframe, if anything: the map's own detector first,
-  // then the robot's proposals.
-  std::optional<AcceptedCandidate> accepted;
-  std::string detector, reason;
-  double loop_variance = options.detection.closure_position_sigma_m;
-  DetectionQuery query{id, edit.node.T_world_node, edit.node.variance, nullptr, nullptr,
-                       input.panoramic};
+  return absl::OkStatus();
+}
+
+// What closes a keyframe, and how much the constraint is trusted.
+struct ClosureChoice {
+  AcceptedCandidate accepted;
+  std::string detector;
+  std::string reason;
+  double loop_variance = 0.0;
+};
+
+double TranslationSigma(const ClosureEvidence& evidence) {
+  return std::sqrt(std::max(evidence.covariance[0], evidence.covariance[4]));
+}
+
+// The map's own detector for the keyframe's sensor (camera, panorama, then
+// laser), then the robot's proposals; every candidate lands in the audit.
+// NOT_FOUND when a proposal names a node the map does not have.
+absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
+    const MapState& state, const PreparedKeyframe& keyframe,
+    const std::optional<HaarSignature>& signature, const EngineOptions& options,
+    KeyframeEdit& edit) {
+  const KeyframeInput& input = keyframe.input;
+  const NodeId id = edit.node.id;
+  std::optional<ClosureChoice> choice;
+  auto take = [&](Detection& detection, std::string detector, std::string reason,
+                  double loop_variance) {
+    for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
+    if (detection.accepted && !choice) {
+      choice =
+          ClosureChoice{*detection.accepted, std::move(detector), std::move(reason), loop_variance};
+    }
+  };
   // Recent nodes of the same robot are linked by odometry: excluded by the
   // distance travelled since them, not by a count.
-  const double travelled_now =
-      state.robot(input.robot_id) == nullptr
-          ? 0.0
-          : state.travelled(state.robot(input.robot_id)->last_node) +
-                std::hypot(placement->odometry_edge->T_from_to.x,
-                           placement->odometry_edge->T_from_to.y);
+  const RobotTrack* track = state.robot(input.robot_id);
+  const double travelled_now = track == nullptr ? 0.0
+                                                : state.travelled(track->last_node) +
+                                                      std::hypot(edit.odometry_edge->T_from_to.x,
+                                                                 edit.odometry_edge->T_from_to.y);
   auto eligible = [&](NodeId candidate) {
     const NodeRecord& record = state.node(candidate);
     if (record.robot_id != input.robot_id) return true;
     return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
   };
-  const bool camera = !keyframe.image.empty() && !input.panoramic && keyframe.features;
-  if (camera) {
-    edit.descriptors.push_back({id, "bow", ""});  // Marker: this node is in the BoW index.
+  auto features = [&](NodeId candidate) { return state.features(candidate); };
+
+  DetectionQuery query{id,      edit.node.T_world_node, edit.node.variance, nullptr,
+                       nullptr, input.panoramic};
+  if (IsCameraKeyframe(keyframe)) {
     absl::StatusOr<std::vector<BowWordId>> words =
         state.vocabulary().Quantize(keyframe.features->descriptors);
     if (words.ok()) {
       const BowBag bag = MakeBowBag(*words);
-      auto features = [&](NodeId candidate) { return state.features(candidate); };
-      Detection detection = DetectBow(
-          {id, edit.node.T_world_node, edit.node.variance, &bag, &*keyframe.features},
-          {state.bow_index(), state.graph(), features, eligible}, options.camera);
-      edit.audit = std::move(detection.audit);
-      if (detection.accepted) {
-        accepted = detection.accepted;
-        detector = "bow+perspective";
-        reason = "perspective verification accepted";
-        loop_variance = options.camera.closure_position_sigma_m;
-      }
+      Detection detection =
+          DetectBow({id, edit.node.T_world_node, edit.node.variance, &bag, &*keyframe.features},
+                    {state.bow_index(), state.graph(), features, eligible}, options.camera);
+      take(detection, "bow+perspective", "perspective verification accepted",
+           options.camera.closure_position_sigma_m);
     }
-  } else if (computed.signature) {
-    auto features = [&](NodeId candidate) { return state.features(candidate); };
-    query.signature = &*computed.signature;
+  } else if (signature) {
+    query.signature = &*signature;
     query.features = keyframe.features ? &*keyframe.features : nullptr;
     Detection detection = DetectRankBased(query, {state.haar(), state.graph(), features, eligible},
                                           options.detection, options.verifier);
-    edit.audit = std::move(detection.audit);
-    if (detection.accepted) {
-      accepted = detection.accepted;
-      detector = "rank_based/haar+orb";
-      reason = absl::StrFormat("%d inliers >= %d, %.2f m < T_D %.2f m",
-                               accepted->evidence.inliers, options.detection.min_inliers,
-                               accepted->evidence.distance_m,
-                               options.detection.max_selection_distance_m);
-    }
+    const std::string reason =
+        detection.accepted
+            ? absl::StrFormat("%d inliers >= %d, %.2f m < T_D %.2f m",
+                              detection.accepted->evidence.inliers, options.detection.min_inliers,
+                              detection.accepted->evidence.distance_m,
+                              options.detection.max_selection_distance_m)
+            : "";
+    take(detection, "rank_based/haar+orb", reason, options.detection.closure_position_sigma_m);
   }
-  if (!accepted && keyframe.scan_context && keyframe.scan_points) {
-    const LaserQuery laser_query{id, edit.node.T_world_node, edit.node.variance,
-                                 &*keyframe.scan_context, &*keyframe.scan_points};
+  if (!choice && keyframe.scan_context && keyframe.scan_points) {
     auto points = [&](NodeId candidate) { return state.scan_points(candidate); };
-    Detection detection = DetectLaser(laser_query, {state.scan_index(), state.graph(), points,
-                                                    eligible},
-                                      options.laser);
-    for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
-    if (detection.accepted) {
-      accepted = detection.accepted;
-      detector = "scan_context+plicp";
-      reason = "ICP registration accepted";
-      loop_variance = std::sqrt(std::max(accepted->evidence.covariance[0],
-                                         accepted->evidence.covariance[4]));
-    }
+    Detection detection =
+        DetectLaser({id, edit.node.T_world_node, edit.node.variance, &*keyframe.scan_context,
+                     &*keyframe.scan_points},
+                    {state.scan_index(), state.graph(), points, eligible}, options.laser);
+    const double sigma = detection.accepted ? TranslationSigma(detection.accepted->evidence) : 0;
+    take(detection, "scan_context+plicp", "ICP registration accepted", sigma);
   }
-  if (!input.proposed_loops.empty()) {
-    auto node_at_stamp = [&](double stamp) {
-      return state.NodeAtStamp(stamp, options.proposed_loops.stamp_tolerance_s);
-    };
-    absl::StatusOr<ProposedLoopDecision> decision = GateProposedLoops(
-        query, input.proposed_loops, state.graph(), node_at_stamp,
-        options.proposed_loops);
-    if (!decision.ok()) {
-      return absl::Status(decision.status().code(),
-                          absl::StrFormat("keyframe %d of robot \"%s\": %s", input.seq,
-                                          input.robot_id, decision.status().message()));
-    }
-    for (CandidateAudit& audit : decision->audit) {
-      if (accepted && audit.outcome != "rejected") {
-        audit.outcome = "not_selected";
-        audit.reason += "; the map's own detector closed this keyframe";
-      }
-      edit.audit.push_back(std::move(audit));
-    }
-    if (!accepted && decision->accepted) {
-      accepted = decision->accepted;
-      detector = "proposed/" + (decision->source.empty() ? "robot" : decision->source);
-      reason = "robot proposal consistent with the map's estimate";
-      loop_variance = std::sqrt(std::max(accepted->evidence.covariance[0],
-                                         accepted->evidence.covariance[4]));
-    }
-  }
-  if (!accepted) return computed;
+  if (input.proposed_loops.empty()) return choice;
 
+  auto node_at_stamp = [&](double stamp) {
+    return state.NodeAtStamp(stamp, options.proposed_loops.stamp_tolerance_s);
+  };
+  absl::StatusOr<ProposedLoopDecision> decision = GateProposedLoops(
+      query, input.proposed_loops, state.graph(), node_at_stamp, options.proposed_loops);
+  if (!decision.ok()) {
+    return absl::Status(decision.status().code(),
+                        absl::StrFormat("keyframe %d of robot \"%s\": %s", input.seq,
+                                        input.robot_id, decision.status().message()));
+  }
+  for (CandidateAudit& audit : decision->audit) {
+    if (choice && audit.outcome != "rejected") {
+      audit.outcome = "not_selected";
+      audit.reason += "; the map's own detector closed this keyframe";
+    }
+    edit.audit.push_back(std::move(audit));
+  }
+  if (!choice && decision->accepted) {
+    choice = ClosureChoice{*decision->accepted,
+                           "proposed/" + (decision->source.empty() ? "robot" : decision->source),
+                           "robot proposal consistent with the map's estimate",
+                           TranslationSigma(decision->accepted->evidence)};
+  }
+  return choice;
+}
+
+// Records the closure and its loop edge, moves the robot by the constraint
+// and corrects the whole graph; the corrected poses are the edit's updates.
+absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
+                           const EngineOptions& options, KeyframeEdit& edit) {
+  const AcceptedCandidate& accepted = choice.accepted;
   ClosureRecord closure;
   closure.id = state.next_closure_id();
-  closure.query = id;
-  closure.matched = accepted->matched;
+  closure.query = edit.node.id;
+  closure.matched = accepted.matched;
   closure.state = ClosureState::kAccepted;
-  closure.evidence = accepted->evidence;
+  closure.evidence = accepted.evidence;
   closure.created_version = edit.version.id;
-  closure.detector = detector;
-  closure.reason = reason;
+  closure.detector = choice.detector;
+  closure.reason = choice.reason;
   for (CandidateAudit& audit : edit.audit) {
-    if (audit.candidate == accepted->matched && audit.outcome == "accepted") {
+    if (audit.candidate == accepted.matched && audit.outcome == "accepted") {
       audit.closure = closure.id;
     }
   }
-
   GraphEdge loop;
-  loop.from = accepted->matched;
-  loop.to = id;
+  loop.from = accepted.matched;
+  loop.to = edit.node.id;
   loop.kind = EdgeKind::kLoop;
-  loop.T_from_to = accepted->evidence.T_matched_query;
-  loop.variance = loop_variance;
-  loop.theta_sigma = accepted->heading_sigma_rad;
+  loop.T_from_to = accepted.evidence.T_matched_query;
+  loop.variance = choice.loop_variance;
+  loop.theta_sigma = accepted.heading_sigma_rad;
   edit.loop_edge = loop;
   edit.closure = closure;
 
-  // Correct the robot pose by the constraint, then relax the whole graph.
-  const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted->matched.value())];
+  const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
   edit.node.T_world_node = Compose(matched.T_world_node, loop.T_from_to);
   absl::StatusOr<Correction> correction = CorrectGraph(state, edit, options);
   if (!correction.ok()) return correction.status();
@@ -326,8 +341,37 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   edit.version.cause += absl::StrFormat(
       ": closure %d accepted (node %d ~ node %d), corrected by %s in %d iterations, max "
       "correction %.2f m",
-      closure.id.value(), id.value(), accepted->matched.value(), correction->backend,
+      closure.id.value(), edit.node.id.value(), accepted.matched.value(), correction->backend,
       correction->iterations, correction->max_correction_m);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
+  const bool camera = IsCameraKeyframe(keyframe);
+  return {std::move(computed.signature), std::move(keyframe.features),
+          std::move(keyframe.scan_context), std::move(keyframe.scan_points), camera};
+}
+
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
+                                                 const PreparedKeyframe& keyframe,
+                                                 const EngineOptions& options, int64_t now_micros) {
+  const KeyframeInput& input = keyframe.input;
+  const NodeId id = state.next_node_id();
+  absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
+  if (!placement.ok()) return placement.status();
+  ComputedEdit computed = NewNodeEdit(state, input, id, *placement, now_micros);
+  if (absl::Status status = AddDescriptors(keyframe, options, computed); !status.ok()) {
+    return status;
+  }
+  absl::StatusOr<std::optional<ClosureChoice>> choice =
+      FindClosure(state, keyframe, computed.signature, options, computed.edit);
+  if (!choice.ok()) return choice.status();
+  if (!*choice) return computed;
+  if (absl::Status status = CommitClosure(state, **choice, options, computed.edit); !status.ok()) {
+    return status;
+  }
   return computed;
 }
 
