@@ -134,7 +134,7 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
   if (!closures.ok()) return;
   absl::flat_hash_map<int64_t, const KeyframeLogRow*> by_seq;
   for (const KeyframeLogRow& row : rows) by_seq[row.seq] = &row;
-  int judged = 0, far = 0;
+  int judged = 0, far = 0, near = 0;
   double worst = 0;
   for (const v1::Closure& closure : *closures) {
     if (closure.state() != v1::CLOSURE_STATE_ACCEPTED) continue;
@@ -151,11 +151,12 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
     ++judged;
     worst = std::max(worst, d);
     if (d > 2.0) ++far;
+    if (d < 1.0) ++near;
   }
   if (judged > 0) {
     std::printf("accepted closures with ground truth: %d, false (> 2 m apart in truth): %d, "
-                "largest true distance %.2f m\n",
-                judged, far, worst);
+                "true (< 1 m): %d, largest true distance %.2f m\n",
+                judged, far, near, worst);
   }
 }
 

@@ -26,9 +26,9 @@ namespace loopmap {
 
 struct LaserDetectorOptions {
   ScanContextOptions descriptor;       // 20 rings x 60 sectors, 20 m.
-  Icp2dOptions icp;                    // Overlap >= 0.8, residual <= 3 cm.
-  int top_k = 5;                       // Candidates retrieved.
-  int verify_candidates = 3;           // ... of which this many are registered.
+  Icp2dOptions icp = ServerIcpOptions();
+  int top_k = 20;                      // Candidates retrieved.
+  int verify_candidates = 10;          // ... of which this many are registered.
   // Candidates farther in Scan Context distance are not registered.
   double max_descriptor_distance = 0.35;
   // Variance gate, as in the image path: max(min radius, scale * variance).
@@ -45,6 +45,19 @@ struct LaserDetectorOptions {
 
   absl::Status Validate() const;
   std::string ThresholdsJson() const;
+
+  // ICP acceptance for the server: looser than the offline evaluation's
+  // (overlap 0.8), because the server also gates each registration against
+  // the robot's estimate, which removes the false fits a loose overlap lets in.
+  // Measured through loopmapd (top 20, verify 10), closures accepted on
+  // intel / aces / freiburg-079: overlap 0.8: 107/1/119, 0.7: 153/7/169,
+  // 0.65: 170/13/183, 0.6: 181/19/193, all with no false closure; 0.5 let 12
+  // false closures through on freiburg-079. 0.65 keeps a margin.
+  static Icp2dOptions ServerIcpOptions() {
+    Icp2dOptions options;
+    options.min_overlap = 0.65;
+    return options;
+  }
 };
 
 struct LaserQuery {
