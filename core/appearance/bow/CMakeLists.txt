@@ -17,7 +17,7 @@ loopmap_test(bow_bag_test SOURCES bow_bag_test.cc LIBS loopmap::bow LABELS unit)
 loopmap_test(bow_index_test SOURCES bow_index_test.cc LIBS loopmap::bow LABELS unit)
 
 # bench/bow_bench.cc: query latency and memory at 1k/10k/100k nodes (JSON).
-if(EXISTS ${CMAKE_SOURCE_DIR}/bench/bow_bench.cc)
+if(LOOPMAP_BUILD_BENCH AND EXISTS ${CMAKE_SOURCE_DIR}/bench/bow_bench.cc)
   add_executable(bow_bench ${CMAKE_SOURCE_DIR}/bench/bow_bench.cc)
   target_link_libraries(bow_bench PRIVATE loopmap::bow loopmap::verification opencv_imgcodecs
                         benchmark::benchmark)
