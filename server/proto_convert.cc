@@ -23,6 +23,11 @@ KeyframeInput FromProto(const v1::Keyframe& keyframe) {
   input.frontier_headings.assign(keyframe.frontier_headings().begin(),
                                  keyframe.frontier_headings().end());
   input.raw_descriptor = keyframe.raw_descriptor();
+  if (keyframe.has_position_prior()) {
+    input.position_prior = PositionPrior{keyframe.position_prior().x(),
+                                         keyframe.position_prior().y(),
+                                         keyframe.position_prior().sigma_m()};
+  }
   for (const v1::ProposedLoop& proposed : keyframe.proposed_loops()) {
     ProposedLoop loop;
     if (proposed.target_case() == v1::ProposedLoop::kMatchedNode) {

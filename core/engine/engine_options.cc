@@ -22,6 +22,9 @@ absl::Status EngineOptions::Validate() const {
     return absl::InvalidArgumentError("engine.backend is not a known backend");
   }
   if (!(max_step_m > 0)) return absl::InvalidArgumentError("engine.max_step_m must be > 0");
+  if (!(position_prior_sigmas > 0)) {
+    return absl::InvalidArgumentError("engine.position_prior_sigmas must be > 0");
+  }
   return absl::OkStatus();
 }
 

@@ -48,6 +48,9 @@ struct EngineOptions {
   GraphBackend backend = GraphBackend::kCeres;
   RelaxationOptions relaxation;       // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
+  // Context gating (survey): with a position prior, candidates farther from
+  // it than this many prior sigmas (plus their own variance) are not searched.
+  double position_prior_sigmas = 3.0;
   // Odometry jumps longer than this between two keyframes are refused as bad
   // input: they are a reset or a unit error, not motion.
   double max_step_m = 100.0;

@@ -22,6 +22,13 @@
 
 namespace loopmap {
 
+// An absolute position (GPS or similar) in the map frame, with its 1-sigma.
+struct PositionPrior {
+  double x = 0.0;
+  double y = 0.0;
+  double sigma_m = 0.0;
+};
+
 struct KeyframeInput {
   std::string map;
   std::string robot_id;
@@ -38,6 +45,7 @@ struct KeyframeInput {
   std::vector<double> frontier_headings;
   std::string raw_descriptor;              // Stored as is.
   std::vector<ProposedLoop> proposed_loops;
+  std::optional<PositionPrior> position_prior;
 };
 
 // What a node is recognised and verified by, for MapState::Apply.

@@ -234,6 +234,16 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                                                       std::hypot(edit.odometry_edge->T_from_to.x,
                                                                  edit.odometry_edge->T_from_to.y);
   auto eligible = [&](NodeId candidate) {
+    if (input.position_prior) {
+      // Context gating: only places consistent with the absolute position.
+      const GraphNode& node = state.graph().nodes[static_cast<size_t>(candidate.value())];
+      const double reach = options.position_prior_sigmas * input.position_prior->sigma_m +
+                           node.variance;
+      if (std::hypot(node.T_world_node.x - input.position_prior->x,
+                     node.T_world_node.y - input.position_prior->y) > reach) {
+        return false;
+      }
+    }
     const NodeRecord& record = state.node(candidate);
     if (record.robot_id != input.robot_id) return true;
     return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;

@@ -15,8 +15,10 @@ namespace {
 // edit, then apply it.
 class Driver {
  public:
-  absl::StatusOr<KeyframeEdit> Step(Pose2 odom, int place = -1, double true_heading = 0) {
+  absl::StatusOr<KeyframeEdit> Step(Pose2 odom, int place = -1, double true_heading = 0,
+                                    std::optional<PositionPrior> prior = std::nullopt) {
     KeyframeInput input;
+    input.position_prior = prior;
     input.map = "m";
     input.robot_id = "r";
     input.seq = ++seq_;
@@ -114,6 +116,32 @@ TEST(KeyframeProcessorTest, ClosureRecoversHeadingFromTheColumnShift) {
   EXPECT_GT(edit->closure->evidence.covariance[0], 0.1);       // ... and it says so.
   ASSERT_TRUE(edit->loop_edge.has_value());
   EXPECT_FALSE(edit->pose_updates.empty());
+}
+
+// The same revisit as above, with an absolute position prior (e.g. GPS).
+void DriveOutAndBack(Driver& driver) {
+  ASSERT_TRUE(driver.Step({0, 0, 0}, 0, 0).ok());
+  for (int i = 1; i <= 6; ++i) ASSERT_TRUE(driver.Step({double(i), 0, 0}, 10 + i, 0).ok());
+  ASSERT_TRUE(driver.Step({6, 0, std::numbers::pi}, 17, std::numbers::pi).ok());
+  for (int i = 5; i >= 1; --i) {
+    ASSERT_TRUE(driver.Step({double(i), 0, std::numbers::pi}, 20 + i, std::numbers::pi).ok());
+  }
+}
+
+TEST(KeyframeProcessorTest, PositionPriorRestrictsTheSearchToConsistentPlaces) {
+  Driver near, far;
+  DriveOutAndBack(near);
+  DriveOutAndBack(far);
+  auto consistent = near.Step({0.3, 0, std::numbers::pi + 0.05}, 0, std::numbers::pi,
+                              PositionPrior{0.1, 0.0, 1.0});
+  ASSERT_TRUE(consistent.ok());
+  EXPECT_TRUE(consistent->closure.has_value());
+  // A prior 40 m away: node 0 is not even a candidate.
+  auto contradicted = far.Step({0.3, 0, std::numbers::pi + 0.05}, 0, std::numbers::pi,
+                               PositionPrior{40.0, 0.0, 1.0});
+  ASSERT_TRUE(contradicted.ok());
+  EXPECT_FALSE(contradicted->closure.has_value());
+  for (const CandidateAudit& audit : contradicted->audit) EXPECT_NE(audit.candidate, NodeId(0));
 }
 
 }  // namespace

@@ -100,6 +100,13 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
     }
     if (!std::isfinite(loop.score)) return FieldError(input, field + ".score is not finite");
   }
+  if (input.position_prior) {
+    LM_RETURN_IF_ERROR(CheckFinite(input, "position_prior.x", input.position_prior->x));
+    LM_RETURN_IF_ERROR(CheckFinite(input, "position_prior.y", input.position_prior->y));
+    if (!(input.position_prior->sigma_m > 0) || !std::isfinite(input.position_prior->sigma_m)) {
+      return FieldError(input, "position_prior.sigma_m must be finite and > 0");
+    }
+  }
   for (size_t i = 0; i < input.frontier_headings.size(); ++i) {
     if (!std::isfinite(input.frontier_headings[i])) {
       return FieldError(input, absl::StrFormat("frontier_headings[%d] is not finite", i));

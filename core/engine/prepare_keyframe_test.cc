@@ -105,6 +105,14 @@ TEST(PrepareKeyframeTest, DepthMustMatchTheImageColumns) {
   ExpectInvalid(input, "depth[7]");
 }
 
+TEST(PrepareKeyframeTest, BadPositionPriorIsRefused) {
+  KeyframeInput input = Valid();
+  input.position_prior = PositionPrior{1.0, 2.0, 0.0};
+  ExpectInvalid(input, "position_prior.sigma_m");
+  input.position_prior = PositionPrior{std::nan(""), 2.0, 1.0};
+  ExpectInvalid(input, "position_prior.x");
+}
+
 TEST(PrepareKeyframeTest, MissingIdentityIsRefused) {
   KeyframeInput input = Valid();
   input.map.clear();
