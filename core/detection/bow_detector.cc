@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
+#include "core/detection/candidate_audit.h"
 
 namespace loopmap {
 
@@ -18,10 +19,10 @@ absl::Status BowDetectorOptions::Validate() const {
 }
 
 std::string BowDetectorOptions::ThresholdsJson() const {
-  return absl::StrFormat(
-      R"({"top_k":%d,"min_score":%g,"min_inliers":%d,"ransac_threshold_px":%g,)"
-      R"("gate_min_radius_m":%g})",
-      top_k, min_score, verifier.min_inliers, verifier.ransac_threshold_px, gate_min_radius_m);
+  return absl::StrFormat(R"({"top_k":%d,"min_score":%g,"min_inliers":%d,"ransac_threshold_px":%g,)"
+                         R"("gate_min_radius_m":%g})",
+                         top_k, min_score, verifier.min_inliers, verifier.ransac_threshold_px,
+                         gate_min_radius_m);
 }
 
 Detection DetectBow(const BowQuery& query, const BowMapView& map,
@@ -31,22 +32,16 @@ Detection DetectBow(const BowQuery& query, const BowMapView& map,
     return detection;
   }
   const std::string thresholds = options.ThresholdsJson();
-  const auto ranked =
-      map.index.Query(*query.bag, static_cast<size_t>(options.top_k), map.eligible);
+  const auto ranked = map.index.Query(*query.bag, static_cast<size_t>(options.top_k), map.eligible);
   const double gate_radius =
       std::max(options.gate_min_radius_m, options.gate_variance_scale * query.variance);
   std::optional<size_t> best;
   double best_rank = 0.0;
   for (const auto& scored : ranked) {
-    CandidateAudit audit;
-    audit.query = query.id;
-    audit.candidate = scored.id;
-    audit.appearance_score = scored.score;
-    audit.variance_m = query.variance;
-    audit.thresholds = thresholds;
+    CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance,
+                                      map.graph.nodes[static_cast<size_t>(scored.id.value())],
+                                      scored.score, thresholds);
     audit.outcome = "rejected";
-    const GraphNode& node = map.graph.nodes[static_cast<size_t>(scored.id.value())];
-    audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
     const ImageFeatures* candidate = map.features(scored.id);
     if (scored.score < options.min_score) {
       audit.stage = "retrieval";
@@ -84,18 +79,14 @@ Detection DetectBow(const BowQuery& query, const BowMapView& map,
   detection.retrieved = static_cast<int>(ranked.size());
   if (!best) return detection;
   CandidateAudit& chosen = detection.audit[*best];
-  chosen.outcome = "accepted";
-  chosen.reason = absl::StrFormat("BoW %.3f x %d inliers, %.2f m from the estimate",
-                                  chosen.appearance_score, chosen.inliers, chosen.distance_m);
   AcceptedCandidate accepted;
   accepted.matched = chosen.candidate;
-  accepted.evidence.appearance_score = chosen.appearance_score;
-  accepted.evidence.distance_m = chosen.distance_m;
-  accepted.evidence.matches = chosen.matches;
-  accepted.evidence.inliers = chosen.inliers;
+  accepted.evidence = AcceptAudited(
+      chosen, absl::StrFormat("BoW %.3f x %d inliers, %.2f m from the estimate",
+                              chosen.appearance_score, chosen.inliers, chosen.distance_m));
   const double s2 = options.closure_position_sigma_m * options.closure_position_sigma_m;
-  accepted.evidence.covariance = {s2, 0, 0, 0, s2, 0, 0, 0,
-                                  options.heading_sigma_rad * options.heading_sigma_rad};
+  accepted.evidence.covariance = {
+      s2, 0, 0, 0, s2, 0, 0, 0, options.heading_sigma_rad * options.heading_sigma_rad};
   accepted.evidence.method = "position_only+bow+perspective";
   accepted.heading_sigma_rad = options.heading_sigma_rad;
   detection.accepted = accepted;

@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
+#include "core/detection/candidate_audit.h"
 #include "core/detection/pose_consistency.h"
 
 namespace loopmap {
@@ -21,11 +22,10 @@ absl::Status LaserDetectorOptions::Validate() const {
 }
 
 std::string LaserDetectorOptions::ThresholdsJson() const {
-  return absl::StrFormat(
-      R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
-      R"("gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g})",
-      top_k, verify_candidates, max_descriptor_distance, gate_min_radius_m, icp.min_overlap,
-      icp.max_mean_residual_m);
+  return absl::StrFormat(R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
+                         R"("gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g})",
+                         top_k, verify_candidates, max_descriptor_distance, gate_min_radius_m,
+                         icp.min_overlap, icp.max_mean_residual_m);
 }
 
 Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
@@ -44,15 +44,10 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
   double best_overlap = 0.0;
   Icp2dResult best_result;
   for (const ScanContextIndex::Match& match : matches) {
-    CandidateAudit audit;
-    audit.query = query.id;
-    audit.candidate = match.id;
-    audit.appearance_score = match.distance;
-    audit.variance_m = query.variance;
-    audit.thresholds = thresholds;
-    audit.outcome = "rejected";
     const GraphNode& node = map.graph.nodes[static_cast<size_t>(match.id.value())];
-    audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
+    CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance, node,
+                                      match.distance, thresholds);
+    audit.outcome = "rejected";
     if (match.distance > options.max_descriptor_distance) {
       audit.stage = "retrieval";
       audit.reason = absl::StrFormat("scan context distance %.3f > %.3f", match.distance,
@@ -109,18 +104,15 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
   detection.retrieved = static_cast<int>(matches.size());
   if (!best) return detection;
   CandidateAudit& chosen = detection.audit[*best];
-  chosen.outcome = "accepted";
-  chosen.reason = absl::StrFormat("ICP overlap %.2f, residual %.3f m", best_result.overlap_ratio,
-                                  best_result.mean_residual_m);
   AcceptedCandidate accepted;
   accepted.matched = chosen.candidate;
-  accepted.evidence.appearance_score = chosen.appearance_score;
-  accepted.evidence.distance_m = chosen.distance_m;
-  accepted.evidence.matches = chosen.matches;
-  accepted.evidence.inliers = chosen.inliers;
+  accepted.evidence = AcceptAudited(
+      chosen, absl::StrFormat("ICP overlap %.2f, residual %.3f m", best_result.overlap_ratio,
+                              best_result.mean_residual_m));
   accepted.evidence.T_matched_query = best_result.T_reference_sensor;
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) accepted.evidence.covariance[3 * r + c] = best_result.covariance(r, c);
+    for (int c = 0; c < 3; ++c)
+      accepted.evidence.covariance[3 * r + c] = best_result.covariance(r, c);
   }
   accepted.evidence.method = "scan_context+plicp";
   accepted.heading_sigma_rad = std::sqrt(std::max(best_result.covariance(2, 2), 1e-8));

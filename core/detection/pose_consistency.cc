@@ -5,8 +5,8 @@
 namespace loopmap {
 
 PoseInnovation PoseInnovationOf(const Pose2& T_predicted, const Pose2& T_measured,
-                                const std::array<double, 9>& measured_covariance,
-                                double sigma_p, double sigma_theta) {
+                                const std::array<double, 9>& measured_covariance, double sigma_p,
+                                double sigma_theta) {
   PoseInnovation innovation;
   innovation.error = Between(T_measured, T_predicted);
   innovation.error.theta = WrapAngle(innovation.error.theta);

@@ -4,14 +4,14 @@
 #include <limits>
 
 #include "absl/strings/str_format.h"
+#include "core/detection/candidate_audit.h"
 #include "core/detection/pose_consistency.h"
 
 namespace loopmap {
 
 absl::Status ProposedLoopOptions::Validate() const {
-  if (!(max_mahalanobis_sq > 0) || !(min_position_sigma_m > 0) ||
-      !(heading_sigma_per_metre >= 0) || !(min_heading_sigma_rad > 0) ||
-      !(stamp_tolerance_s >= 0)) {
+  if (!(max_mahalanobis_sq > 0) || !(min_position_sigma_m > 0) || !(heading_sigma_per_metre >= 0) ||
+      !(min_heading_sigma_rad > 0) || !(stamp_tolerance_s >= 0)) {
     return absl::InvalidArgumentError(
         "proposed_loops options: thresholds and sigmas must be positive");
   }
@@ -26,8 +26,8 @@ std::string ProposedLoopOptions::ThresholdsJson() const {
 }
 
 absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
-    const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
-    const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
+    const DetectionQuery& query, const std::vector<ProposedLoop>& proposals, const PoseGraph& graph,
+    absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
     const ProposedLoopOptions& options) {
   ProposedLoopDecision decision;
   const std::string thresholds = options.ThresholdsJson();
@@ -61,20 +61,15 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     const Pose2& e = innovation.error;
     const double mahalanobis_sq = innovation.mahalanobis_sq;
 
-    CandidateAudit audit;
-    audit.query = query.id;
-    audit.candidate = *matched;
+    CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance, node,
+                                      proposal.score, thresholds);
     audit.stage = "proposed_gate";
-    audit.appearance_score = proposal.score;
-    audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
-    audit.variance_m = query.variance;
-    audit.thresholds = thresholds;
     if (!(mahalanobis_sq <= options.max_mahalanobis_sq)) {
       audit.outcome = "rejected";
-      audit.reason = absl::StrFormat(
-          "proposed by %s: Mahalanobis^2 %.2f > %.2f (innovation %.2f m, %.2f rad)",
-          proposal.source.empty() ? "the robot" : proposal.source, mahalanobis_sq,
-          options.max_mahalanobis_sq, std::hypot(e.x, e.y), WrapAngle(e.theta));
+      audit.reason =
+          absl::StrFormat("proposed by %s: Mahalanobis^2 %.2f > %.2f (innovation %.2f m, %.2f rad)",
+                          proposal.source.empty() ? "the robot" : proposal.source, mahalanobis_sq,
+                          options.max_mahalanobis_sq, std::hypot(e.x, e.y), WrapAngle(e.theta));
       decision.audit.push_back(std::move(audit));
       continue;
     }
@@ -90,7 +85,8 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
       accepted.evidence.distance_m = audit.distance_m;
       accepted.evidence.T_matched_query = proposal.T_matched_query;
       accepted.evidence.covariance = proposal.covariance;
-      accepted.evidence.method = "proposed:" + (proposal.source.empty() ? "robot" : proposal.source);
+      accepted.evidence.method =
+          "proposed:" + (proposal.source.empty() ? "robot" : proposal.source);
       accepted.heading_sigma_rad = std::sqrt(proposal.covariance[8]);
       decision.accepted = accepted;
       decision.source = proposal.source;

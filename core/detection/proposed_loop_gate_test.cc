@@ -67,8 +67,8 @@ TEST(ProposedLoopGateTest, TheMostConsistentOfSeveralIsChosen) {
 
 TEST(ProposedLoopGateTest, UnknownNodeOrStampIsNotFound) {
   const PoseGraph graph = Line(5);
-  auto unknown = GateProposedLoops(Query(NodeId(5), {}, 0.1), {Proposal(42, {})}, graph,
-                                   NoStamps, {});
+  auto unknown =
+      GateProposedLoops(Query(NodeId(5), {}, 0.1), {Proposal(42, {})}, graph, NoStamps, {});
   EXPECT_EQ(unknown.status().code(), absl::StatusCode::kNotFound);
   EXPECT_NE(unknown.status().message().find("matched_node 42"), std::string::npos);
   ProposedLoop by_stamp = Proposal(0, {});

@@ -5,20 +5,10 @@
 #include <cmath>
 
 #include "absl/strings/str_format.h"
+#include "core/detection/candidate_audit.h"
 
 namespace loopmap {
 namespace {
-
-CandidateAudit MakeAudit(const DetectionQuery& query, NodeId candidate, double score,
-                         const std::string& thresholds) {
-  CandidateAudit audit;
-  audit.query = query.id;
-  audit.candidate = candidate;
-  audit.appearance_score = score;
-  audit.variance_m = query.variance;
-  audit.thresholds = thresholds;
-  return audit;
-}
 
 void Reject(CandidateAudit& audit, const char* stage, std::string reason) {
   audit.stage = stage;
@@ -28,14 +18,9 @@ void Reject(CandidateAudit& audit, const char* stage, std::string reason) {
 
 // Position-only constraint: the robot is near the matched node, at the heading
 // the column shift says; the covariance states how little is known about x, y.
-ClosureEvidence PositionOnlyEvidence(const DetectionQuery& query, const CandidateAudit& audit,
+ClosureEvidence PositionOnlyEvidence(const DetectionQuery& query, ClosureEvidence evidence,
                                      double heading_change, double heading_sigma,
                                      const RankBasedOptions& options) {
-  ClosureEvidence evidence;
-  evidence.appearance_score = audit.appearance_score;
-  evidence.distance_m = audit.distance_m;
-  evidence.matches = audit.matches;
-  evidence.inliers = audit.inliers;
   evidence.T_matched_query = {0.0, 0.0, WrapAngle(heading_change)};
   const double s2 = options.closure_position_sigma_m * options.closure_position_sigma_m;
   evidence.covariance = {s2, 0, 0, 0, s2, 0, 0, 0, heading_sigma * heading_sigma};
@@ -65,9 +50,9 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
       std::max(options.gate_min_radius_m, options.gate_variance_scale * query.variance);
 
   for (const HaarIndex::ScoredNode& scored : ranked) {
-    CandidateAudit audit = MakeAudit(query, scored.id, scored.score, thresholds);
-    const GraphNode& node = map.graph.nodes[static_cast<size_t>(scored.id.value())];
-    audit.distance_m = Distance(node.T_world_node, query.T_world_estimate);
+    CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance,
+                                      map.graph.nodes[static_cast<size_t>(scored.id.value())],
+                                      scored.score, thresholds);
     if (!(scored.score < options.max_appearance_score)) {
       Reject(audit, "retrieval",
              absl::StrFormat("appearance score %.2f >= T_S %.2f", scored.score,
@@ -77,9 +62,9 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     }
     ++detection.retrieved;
     if (audit.distance_m > gate_radius) {
-      Reject(audit, "gate",
-             absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m,
-                             gate_radius));
+      Reject(
+          audit, "gate",
+          absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m, gate_radius));
       detection.audit.push_back(std::move(audit));
       continue;
     }
@@ -101,25 +86,24 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     }
     audit.stage = "selection";
     audit.outcome = "not_selected";
-    survivors.push_back(
-        {detection.audit.size(),
-         query.panoramic ? verification.heading_change_rad : 0.0,
-         query.panoramic ? std::max(verification.heading_sigma_rad, 1e-3)
-                         : options.non_panoramic_heading_sigma_rad});
+    survivors.push_back({detection.audit.size(),
+                         query.panoramic ? verification.heading_change_rad : 0.0,
+                         query.panoramic ? std::max(verification.heading_sigma_rad, 1e-3)
+                                         : options.non_panoramic_heading_sigma_rad});
     detection.audit.push_back(std::move(audit));
   }
   if (survivors.empty()) return detection;
 
-  const Survivor& best = *std::min_element(
-      survivors.begin(), survivors.end(), [&](const Survivor& a, const Survivor& b) {
-        return detection.audit[a.audit_index].distance_m <
-               detection.audit[b.audit_index].distance_m;
-      });
+  const Survivor& best = *std::min_element(survivors.begin(), survivors.end(),
+                                           [&](const Survivor& a, const Survivor& b) {
+                                             return detection.audit[a.audit_index].distance_m <
+                                                    detection.audit[b.audit_index].distance_m;
+                                           });
   CandidateAudit& chosen = detection.audit[best.audit_index];
   for (const Survivor& s : survivors) {
     if (&s != &best) {
-      detection.audit[s.audit_index].reason = absl::StrFormat(
-          "a closer candidate was selected (node %d)", chosen.candidate.value());
+      detection.audit[s.audit_index].reason =
+          absl::StrFormat("a closer candidate was selected (node %d)", chosen.candidate.value());
     }
   }
   if (!(chosen.distance_m < options.max_selection_distance_m)) {
@@ -128,13 +112,14 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
                            options.max_selection_distance_m));
     return detection;
   }
-  chosen.outcome = "accepted";
-  chosen.reason = absl::StrFormat("%d inliers, %.2f m from the estimate", chosen.inliers,
-                                  chosen.distance_m);
-  detection.accepted = AcceptedCandidate{
-      chosen.candidate,
-      PositionOnlyEvidence(query, chosen, best.heading_change, best.heading_sigma, options),
-      best.heading_sigma};
+  ClosureEvidence evidence = AcceptAudited(
+      chosen,
+      absl::StrFormat("%d inliers, %.2f m from the estimate", chosen.inliers, chosen.distance_m));
+  detection.accepted =
+      AcceptedCandidate{chosen.candidate,
+                        PositionOnlyEvidence(query, std::move(evidence), best.heading_change,
+                                             best.heading_sigma, options),
+                        best.heading_sigma};
   return detection;
 }
 

@@ -29,12 +29,11 @@ absl::Status RankBasedOptions::Validate() const {
 }
 
 std::string RankBasedOptions::ThresholdsJson() const {
-  return absl::StrFormat(
-      R"({"top_s":%d,"max_appearance_score":%g,"recent_exclusion_m":%g,)"
-      R"("gate_variance_scale":%g,"gate_min_radius_m":%g,"min_inliers":%d,)"
-      R"("max_selection_distance_m":%g})",
-      top_s, max_appearance_score, recent_exclusion_m, gate_variance_scale, gate_min_radius_m,
-      min_inliers, max_selection_distance_m);
+  return absl::StrFormat(R"({"top_s":%d,"max_appearance_score":%g,"recent_exclusion_m":%g,)"
+                         R"("gate_variance_scale":%g,"gate_min_radius_m":%g,"min_inliers":%d,)"
+                         R"("max_selection_distance_m":%g})",
+                         top_s, max_appearance_score, recent_exclusion_m, gate_variance_scale,
+                         gate_min_radius_m, min_inliers, max_selection_distance_m);
 }
 
 }  // namespace loopmap
