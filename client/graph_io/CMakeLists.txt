@@ -1,6 +1,6 @@
 # Pose-graph file formats: g2o (2-D and 3-D) and TORO readers and writers, and
 # the real-data checks that the optimiser reaches each benchmark's optimum.
-add_library(loopmap_graph_io se2_graph_io.cc se3_graph_io.cc)
+add_library(loopmap_graph_io graph_file_parsing.cc se2_graph_io.cc se3_graph_io.cc)
 add_library(loopmap::graph_io ALIAS loopmap_graph_io)
 target_link_libraries(loopmap_graph_io
   PUBLIC loopmap::optimizer absl::status absl::statusor

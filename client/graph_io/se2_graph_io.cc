@@ -9,10 +9,17 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "client/graph_io/graph_file_parsing.h"
 #include "core/graph/optimizer/se2_initialization.h"
 
 namespace loopmap {
 namespace {
+
+using graph_io_internal::DenseIds;
+using graph_io_internal::LineError;
+using graph_io_internal::MakeDenseIds;
+using graph_io_internal::ParseFields;
+using graph_io_internal::ParseFixLine;
 
 struct RawVertex {
   int64_t id;
@@ -23,39 +30,6 @@ struct RawEdge {
   Pose2 T_from_to;
   Eigen::Matrix3d information;
 };
-
-absl::Status LineError(absl::string_view source, int line, absl::string_view what) {
-  return absl::InvalidArgumentError(absl::StrCat(source, ":", line, ": ", what));
-}
-
-// Parses tokens[1..] as `ints` integers then `doubles` doubles.
-absl::Status ParseFields(const std::vector<absl::string_view>& tokens, int ints, int doubles,
-                         std::vector<int64_t>& i_out, std::vector<double>& d_out,
-                         absl::string_view source, int line) {
-  const int want = ints + doubles;
-  if (static_cast<int>(tokens.size()) - 1 != want) {
-    return LineError(source, line,
-                     absl::StrFormat("%s expects %d fields, got %d", tokens[0], want,
-                                     static_cast<int>(tokens.size()) - 1));
-  }
-  i_out.resize(ints);
-  d_out.resize(doubles);
-  for (int k = 0; k < ints; ++k) {
-    if (!absl::SimpleAtoi(tokens[1 + k], &i_out[k]) || i_out[k] < 0) {
-      return LineError(source, line,
-                       absl::StrFormat("%s field %d \"%s\" is not a non-negative id", tokens[0],
-                                       k + 1, tokens[1 + k]));
-    }
-  }
-  for (int k = 0; k < doubles; ++k) {
-    if (!absl::SimpleAtod(tokens[1 + ints + k], &d_out[k]) || !std::isfinite(d_out[k])) {
-      return LineError(source, line,
-                       absl::StrFormat("%s field %d \"%s\" is not a finite number", tokens[0],
-                                       ints + k + 1, tokens[1 + ints + k]));
-    }
-  }
-  return absl::OkStatus();
-}
 
 Eigen::Matrix3d Symmetric(double xx, double xy, double xt, double yy, double yt, double tt) {
   Eigen::Matrix3d m;
@@ -108,14 +82,8 @@ absl::StatusOr<Se2GraphFile> ParseSe2Graph(std::string_view text_std, std::strin
       }
       edges.push_back(e);
     } else if (tag == "FIX") {
-      if (tokens.size() < 2) return LineError(source, line_number, "FIX names no vertex");
-      for (size_t k = 1; k < tokens.size(); ++k) {
-        int64_t id;
-        if (!absl::SimpleAtoi(tokens[k], &id)) {
-          return LineError(source, line_number,
-                           absl::StrFormat("FIX field \"%s\" is not an id", tokens[k]));
-        }
-        fixed_ids.push_back(id);
+      if (absl::Status st = ParseFixLine(tokens, source, line_number, fixed_ids); !st.ok()) {
+        return st;
       }
     } else {
       return LineError(source, line_number,
@@ -123,17 +91,14 @@ absl::StatusOr<Se2GraphFile> ParseSe2Graph(std::string_view text_std, std::strin
     }
   }
 
+  std::vector<int64_t> vertex_ids;
+  for (const RawVertex& v : vertices) vertex_ids.push_back(v.id);
+  std::vector<std::pair<int64_t, int64_t>> edge_ends;
+  for (const RawEdge& e : edges) edge_ends.push_back({e.from, e.to});
+  DenseIds ids = MakeDenseIds(vertex_ids, edge_ends);
   Se2GraphFile out;
-  for (const RawVertex& v : vertices) out.file_ids.push_back(v.id);
-  for (const RawEdge& e : edges) {
-    out.file_ids.push_back(e.from);
-    out.file_ids.push_back(e.to);
-  }
-  std::sort(out.file_ids.begin(), out.file_ids.end());
-  out.file_ids.erase(std::unique(out.file_ids.begin(), out.file_ids.end()), out.file_ids.end());
-  absl::flat_hash_map<int64_t, int64_t> dense;
-  dense.reserve(out.file_ids.size());
-  for (size_t k = 0; k < out.file_ids.size(); ++k) dense[out.file_ids[k]] = k;
+  out.file_ids = std::move(ids.file_ids);
+  absl::flat_hash_map<int64_t, int64_t>& dense = ids.dense;
 
   Se2Problem& problem = out.problem;
   problem.poses.assign(out.file_ids.size(), Pose2{});

@@ -8,41 +8,17 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "client/graph_io/graph_file_parsing.h"
 #include "client/graph_io/se2_graph_io.h"
 
 namespace loopmap {
 namespace {
 
-absl::Status LineError(absl::string_view source, int line, absl::string_view what) {
-  return absl::InvalidArgumentError(absl::StrCat(source, ":", line, ": ", what));
-}
-
-absl::Status ParseNumbers(const std::vector<absl::string_view>& tokens, size_t ints, size_t doubles,
-                          std::vector<int64_t>& i_out, std::vector<double>& d_out,
-                          absl::string_view source, int line) {
-  if (tokens.size() - 1 != ints + doubles) {
-    return LineError(source, line,
-                     absl::StrFormat("%s expects %d fields, got %d", tokens[0], ints + doubles,
-                                     tokens.size() - 1));
-  }
-  i_out.resize(ints);
-  d_out.resize(doubles);
-  for (size_t k = 0; k < ints; ++k) {
-    if (!absl::SimpleAtoi(tokens[1 + k], &i_out[k]) || i_out[k] < 0) {
-      return LineError(
-          source, line,
-          absl::StrFormat("%s field %d \"%s\" is not an id", tokens[0], k + 1, tokens[1 + k]));
-    }
-  }
-  for (size_t k = 0; k < doubles; ++k) {
-    if (!absl::SimpleAtod(tokens[1 + ints + k], &d_out[k]) || !std::isfinite(d_out[k])) {
-      return LineError(source, line,
-                       absl::StrFormat("%s field %d \"%s\" is not a finite number", tokens[0],
-                                       ints + k + 1, tokens[1 + ints + k]));
-    }
-  }
-  return absl::OkStatus();
-}
+using graph_io_internal::DenseIds;
+using graph_io_internal::LineError;
+using graph_io_internal::MakeDenseIds;
+using graph_io_internal::ParseFields;
+using graph_io_internal::ParseFixLine;
 
 Pose3 PoseFrom(const double* d) {
   return {Eigen::Vector3d(d[0], d[1], d[2]), Eigen::Quaterniond(d[6], d[3], d[4], d[5])};
@@ -74,13 +50,13 @@ absl::StatusOr<Se3GraphFile> ParseSe3Graph(std::string_view text_std, std::strin
     if (tokens.empty() || tokens[0].front() == '#') continue;
     const absl::string_view tag = tokens[0];
     if (tag == "VERTEX_SE3:QUAT") {
-      if (auto s = ParseNumbers(tokens, 1, 7, ints, d, source, line_number); !s.ok()) return s;
+      if (auto s = ParseFields(tokens, 1, 7, ints, d, source, line_number); !s.ok()) return s;
       Pose3 pose = PoseFrom(d.data());
       if (pose.q.norm() < 1e-9) return LineError(source, line_number, "zero quaternion");
       pose.q.normalize();
       vertices.push_back({ints[0], pose});
     } else if (tag == "EDGE_SE3:QUAT") {
-      if (auto s = ParseNumbers(tokens, 2, 7 + 21, ints, d, source, line_number); !s.ok()) {
+      if (auto s = ParseFields(tokens, 2, 7 + 21, ints, d, source, line_number); !s.ok()) {
         return s;
       }
       RawEdge e{ints[0], ints[1], PoseFrom(d.data()), {}};
@@ -98,28 +74,22 @@ absl::StatusOr<Se3GraphFile> ParseSe3Graph(std::string_view text_std, std::strin
       }
       edges.push_back(e);
     } else if (tag == "FIX") {
-      for (size_t k = 1; k < tokens.size(); ++k) {
-        int64_t id;
-        if (!absl::SimpleAtoi(tokens[k], &id)) {
-          return LineError(source, line_number, "FIX field is not an id");
-        }
-        fixed_ids.push_back(id);
+      if (absl::Status st = ParseFixLine(tokens, source, line_number, fixed_ids); !st.ok()) {
+        return st;
       }
     } else {
       return LineError(source, line_number,
                        absl::StrFormat("unknown tag \"%s\" in a 3-D graph file", tag));
     }
   }
+  std::vector<int64_t> vertex_ids;
+  for (const RawVertex& v : vertices) vertex_ids.push_back(v.id);
+  std::vector<std::pair<int64_t, int64_t>> edge_ends;
+  for (const RawEdge& e : edges) edge_ends.push_back({e.from, e.to});
+  DenseIds ids = MakeDenseIds(vertex_ids, edge_ends);
   Se3GraphFile out;
-  for (const RawVertex& v : vertices) out.file_ids.push_back(v.id);
-  for (const RawEdge& e : edges) {
-    out.file_ids.push_back(e.from);
-    out.file_ids.push_back(e.to);
-  }
-  std::sort(out.file_ids.begin(), out.file_ids.end());
-  out.file_ids.erase(std::unique(out.file_ids.begin(), out.file_ids.end()), out.file_ids.end());
-  absl::flat_hash_map<int64_t, int64_t> dense;
-  for (size_t k = 0; k < out.file_ids.size(); ++k) dense[out.file_ids[k]] = k;
+  out.file_ids = std::move(ids.file_ids);
+  absl::flat_hash_map<int64_t, int64_t>& dense = ids.dense;
   Se3Problem& problem = out.problem;
   problem.poses.assign(out.file_ids.size(), Pose3{});
   std::vector<bool> seen(out.file_ids.size(), false);
