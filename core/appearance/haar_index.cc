@@ -248,6 +248,31 @@ void HaarIndex::Add(NodeId id, const HaarSignature& signature) {
   if (n >= kMinDenseNodes && (n & (n - 1)) == 0) Rebalance();
 }
 
+void HaarIndex::Truncate(size_t size) {
+  if (size >= ids_.size()) return;
+  for (size_t slot = ids_.size(); slot-- > size;) {
+    const uint32_t begin = slot == 0 ? 0 : coefficient_end_[3 * slot - 1];
+    size_t c = 0;
+    for (uint32_t i = begin; i < coefficient_end_[3 * slot + 2]; ++i) {
+      while (i >= coefficient_end_[3 * slot + c]) ++c;
+      const size_t list = ListOf(static_cast<int>(c), coefficients_[i]);
+      if (const int32_t dense = dense_of_list_[list]; dense >= 0) {
+        dense_bits_[dense][slot / 8] &= static_cast<uint8_t>(~(uint8_t{1} << (slot % 8)));
+      } else {
+        postings_[list].pop_back();  // Slots are ascending: this one is last.
+      }
+    }
+    id_set_.erase(ids_[slot]);
+  }
+  coefficients_.resize(size == 0 ? 0 : coefficient_end_[3 * size - 1]);
+  coefficient_end_.resize(3 * size);
+  ids_.resize(size);
+  average_y_.resize(size);
+  average_i_.resize(size);
+  average_q_.resize(size);
+  for (std::vector<uint8_t>& bits : dense_bits_) bits.resize(BitmapBytes(size), 0);
+}
+
 std::vector<ScoredNode> HaarIndex::Query(const HaarSignature& query, size_t k,
                                          absl::FunctionRef<bool(NodeId)> keep) const {
   CheckQuery(query);

@@ -66,6 +66,13 @@ class HaarIndex {
   size_t size() const { return ids_.size(); }
   HaarWeightSet weight_set() const { return weight_set_; }
 
+  // Removes the nodes added after the first `size` (a restoration rewinds the
+  // map, and replayed panoramas may sign differently: their signature depends
+  // on the estimated heading). O(removed nodes * 3m): every removed posting is
+  // at the back of its list, because slots are appended in order. Afterwards
+  // the index answers exactly as if those nodes had never been added.
+  void Truncate(size_t size);
+
   // The min(k, #kept) nodes with the lowest HaarScore(query, node) among those
   // for which keep(id) is true, ascending by score then id. `keep` must be a
   // pure predicate: it is called at most once per node, only for nodes that

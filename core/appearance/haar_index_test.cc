@@ -164,6 +164,33 @@ TEST(HaarIndexTest, QueryMatchesBruteForceWhenPopularListsBecomeBitmaps) {
   ExpectQueriesMatchReference(corpus, index, rng, 60, 3);
 }
 
+TEST(HaarIndexTest, TruncateAnswersAsIfTheRemovedNodesHadNeverBeenAdded) {
+  // 5000 nodes: past 4096 the coarse lists are bitmaps, so both
+  // representations lose their tails.
+  std::mt19937_64 rng(23);
+  Corpus corpus = RandomCorpus(rng, 5000, 60);
+  HaarIndex index = BuildIndex(corpus, HaarWeightSet::kScanned);
+  ASSERT_GT(index.DenseListCount(), 0u);
+  index.Truncate(4321);
+  const std::vector<NodeId> removed(corpus.ids.begin() + 4321, corpus.ids.end());
+  corpus.ids.resize(4321);
+  corpus.signatures.resize(4321);
+  EXPECT_EQ(index.size(), 4321u);
+  ExpectQueriesMatchReference(corpus, index, rng, 60, 4);
+  // The removed ids may be added again, with other signatures (a replay).
+  Corpus more = RandomCorpus(rng, 700, 60);
+  for (size_t i = 0; i < more.ids.size(); ++i) {
+    const NodeId id = i < 300 ? removed[i] : NodeId(1000000 + static_cast<int64_t>(i));
+    corpus.ids.push_back(id);
+    corpus.signatures.push_back(more.signatures[i]);
+    index.Add(id, more.signatures[i]);
+  }
+  ExpectQueriesMatchReference(corpus, index, rng, 60, 4);
+  index.Truncate(0);
+  EXPECT_EQ(index.size(), 0u);
+  EXPECT_TRUE(index.Query(corpus.signatures[0], 5, [](NodeId) { return true; }).empty());
+}
+
 TEST(HaarIndexTest, ASelfQueryFindsTheNodeWithTheBestPossibleScore) {
   std::mt19937_64 rng(10);
   HaarIndex index;
