@@ -7,12 +7,13 @@ add_library(loopmap_tools
   optimize_command.cc
   read_commands.cc
   replay_command.cc
+  sim_command.cc
   trajectory_error.cc
   write_commands.cc)
 add_library(loopmap::tools ALIAS loopmap_tools)
 target_link_libraries(loopmap_tools
   PUBLIC loopmap::client loopmap::keyframe_log loopmap::tuc loopmap_datasets nlohmann_json::nlohmann_json
-  PRIVATE loopmap::sim opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
+  PRIVATE loopmap::sim loopmap::sim_robot opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
 
 target_link_libraries(loopmap_tools PRIVATE loopmap::graph_io loopmap::optimizer)
 

@@ -18,6 +18,8 @@ absl::Status RunVersions(MapClient& client, const CliArgs& args);
 absl::Status RunClosures(MapClient& client, const CliArgs& args);
 absl::Status RunClosureShow(MapClient& client, const CliArgs& args);
 absl::Status RunNavigation(MapClient& client, const CliArgs& args);
+// The closed-loop simulated robot against the server (tools/sim_command.cc).
+absl::Status RunSim(MapClient& client, const CliArgs& args);
 // Needs no server.
 absl::Status RunSimulate(const CliArgs& args);
 // Offline: optimise a g2o/TORO pose-graph file. Needs no server.

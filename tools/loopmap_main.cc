@@ -31,6 +31,8 @@ constexpr char kUsage[] =
     "  closures --map NAME [--json]\n"
     "  closure show --map NAME ID [--json]\n"
     "  navigation --map NAME --robot ID [--json]   where the robot should go next\n"
+    "  sim --map NAME [--world loop|aliased] [--seed N] [--steps K] [--out DIR] [--robot ID]\n"
+    "                                      closed-loop simulated robot obeying the server\n"
     "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n"
     "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]\n"
     "                                      optimise a g2o/TORO file (no server needed)\n";
@@ -58,7 +60,7 @@ int main(int argc, char** argv) {
   }
   absl::Status known = args.OnlyKnown({"server", "json", "g2o", "map", "version", "out", "gt",
                                        "robot", "no-panoramic", "world", "seed", "help", "format",
-                                       "min-score", "quiet",
+                                       "min-score", "quiet", "steps",
                                        "init"});
   if (!known.ok()) return Fail(known);
 
@@ -95,6 +97,8 @@ int main(int argc, char** argv) {
     status = loopmap::RunClosures(*client, rest(1));
   } else if (command == "navigation") {
     status = loopmap::RunNavigation(*client, rest(1));
+  } else if (command == "sim") {
+    status = loopmap::RunSim(*client, rest(1));
   } else if (command == "closure" && sub == "show") {
     status = loopmap::RunClosureShow(*client, rest(2));
   } else {

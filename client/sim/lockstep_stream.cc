@@ -1,0 +1,72 @@
+#include "client/sim/lockstep_stream.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace loopmap::sim {
+
+LockstepStream::LockstepStream(MapClient& client, std::chrono::milliseconds ack_timeout)
+    : ack_timeout_(ack_timeout), thread_([this, &client] { Run(client); }) {}
+
+LockstepStream::~LockstepStream() { Close().IgnoreError(); }
+
+void LockstepStream::Run(MapClient& client) {
+  const StreamSummary summary = client.StreamKeyframes(
+      // Called on the stream's sender thread: blocks until the robot has the
+      // next keyframe ready (or is done).
+      [this](v1::Keyframe* keyframe) {
+        std::unique_lock<std::mutex> lock(mu_);
+        cv_.wait(lock, [this] { return outgoing_.has_value() || closing_; });
+        if (!outgoing_) return false;
+        *keyframe = *std::move(outgoing_);
+        outgoing_.reset();
+        return true;
+      },
+      [this](const v1::KeyframeResult& ack) {
+        std::lock_guard<std::mutex> lock(mu_);
+        acks_.push_back(ack);
+        cv_.notify_all();
+      },
+      /*max_in_flight=*/1);
+  std::lock_guard<std::mutex> lock(mu_);
+  finished_ = true;
+  stream_status_ = summary.status;
+  cv_.notify_all();
+}
+
+absl::StatusOr<v1::KeyframeResult> LockstepStream::Exchange(const v1::Keyframe& keyframe) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (finished_ || closing_) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("keyframe stream already ended: ", stream_status_.ToString()));
+  }
+  outgoing_ = keyframe;
+  cv_.notify_all();
+  if (!cv_.wait_for(lock, ack_timeout_, [this] { return !acks_.empty() || finished_; })) {
+    closing_ = true;  // Releases the sender, which ends the stream.
+    cv_.notify_all();
+    return absl::DeadlineExceededError(absl::StrCat("no ack for keyframe seq ", keyframe.seq(),
+                                                    " within ", ack_timeout_.count(), " ms"));
+  }
+  if (acks_.empty()) {
+    return absl::UnavailableError(absl::StrCat("keyframe stream ended before the ack of seq ",
+                                               keyframe.seq(), ": ", stream_status_.ToString()));
+  }
+  v1::KeyframeResult ack = std::move(acks_.front());
+  acks_.pop_front();
+  return ack;
+}
+
+absl::Status LockstepStream::Close() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    closing_ = true;
+    cv_.notify_all();
+  }
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard<std::mutex> lock(mu_);
+  return stream_status_;
+}
+
+}  // namespace loopmap::sim

@@ -1,0 +1,256 @@
+// `loopmap sim --map M [--world W] [--seed N] [--steps K] [--out DIR]`: the
+// closed-loop simulated robot (issue 5, item 6) against a live server. It
+// drives RunClosedLoop() through a LockstepStream, then reads the final map
+// back and measures it against the ground truth only the simulator knows:
+// truth.csv, estimate.csv, closures.csv and run.png in DIR, and a one-line
+// JSON summary on stdout.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "base/status_macros.h"
+#include "client/sim/closed_loop_run.h"
+#include "client/sim/lockstep_stream.h"
+#include "client/sim/run_picture.h"
+#include "nlohmann/json.hpp"
+#include "opencv2/imgcodecs.hpp"
+#include "tools/commands.h"
+#include "tools/json_convert.h"
+#include "tools/trajectory_error.h"
+
+namespace loopmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Paper §5.1: detection radius / drift rate = 1.5 m / 6 %.
+constexpr double kDmaxM = 25.0;
+// A closure whose nodes are further apart than this in truth is false.
+constexpr double kFalseClosureM = 2.0;
+
+Pose2 FromProto(const v1::Pose2D& p) { return {p.x(), p.y(), p.theta()}; }
+
+// The map must be empty: node ids, seqs and the map frame all assume this
+// robot is its only one and starts it.
+absl::Status PrepareMap(MapClient& client, const std::string& map) {
+  absl::StatusOr<v1::MapInfo> created = client.CreateMap(map);
+  if (created.ok()) return absl::OkStatus();
+  if (!absl::IsAlreadyExists(created.status())) return created.status();
+  LM_ASSIGN_OR_RETURN(std::vector<v1::MapInfo> maps, client.ListMaps());
+  for (const v1::MapInfo& info : maps) {
+    if (info.name() == map && info.node_count() > 0) {
+      return absl::FailedPreconditionError(
+          absl::StrFormat("map \"%s\" already has %d nodes; sim needs an empty or new map", map,
+                          info.node_count()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+sim::RunClosureState PictureState(v1::ClosureState state) {
+  switch (state) {
+    case v1::CLOSURE_STATE_ACCEPTED:
+      return sim::RunClosureState::kAccepted;
+    case v1::CLOSURE_STATE_PENDING:
+      return sim::RunClosureState::kPending;
+    case v1::CLOSURE_STATE_REVOKED:
+      return sim::RunClosureState::kRevoked;
+    default:
+      return sim::RunClosureState::kOther;
+  }
+}
+
+// The final map measured against truth.
+struct SimReport {
+  std::vector<KeyframeLogRow> rows;  // Per keyframe: odometry and truth.
+  std::map<int64_t, const v1::GraphNode*> node_by_id;
+  std::map<int64_t, const sim::ClosedLoopStep*> step_by_node;
+  std::vector<sim::RunClosure> picture_closures;
+  int accepted = 0, pending = 0, revoked = 0, false_left = 0;
+  std::vector<double> stretches_m;
+};
+
+absl::Status WriteText(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out) return absl::UnavailableError(absl::StrCat("write ", path.string(), " failed"));
+  return absl::OkStatus();
+}
+
+std::string PoseCsv(const std::vector<std::pair<int64_t, Pose2>>& poses) {
+  std::string csv = "seq,x,y,theta\n";
+  for (const auto& [seq, p] : poses)
+    absl::StrAppendFormat(&csv, "%d,%.6f,%.6f,%.6f\n", seq, p.x, p.y, p.theta);
+  return csv;
+}
+
+// Closures: states, truth distances, closures.csv; stretches between
+// accepted closures (start to the first, between them, the last to the end).
+std::string JudgeClosures(const sim::ClosedLoopRecord& record,
+                          const std::vector<v1::Closure>& closures, SimReport& report) {
+  std::string csv = "closure_id,query_node,matched_node,state,true_distance_m,false\n";
+  std::vector<double> closed_at_m;
+  for (const v1::Closure& c : closures) {
+    auto q = report.step_by_node.find(c.query_node());
+    auto m = report.step_by_node.find(c.matched_node());
+    if (q == report.step_by_node.end() || m == report.step_by_node.end()) continue;
+    const double d = Distance(q->second->T_world_robot, m->second->T_world_robot);
+    const bool is_false = d > kFalseClosureM;
+    absl::StrAppendFormat(&csv, "%d,%d,%d,%s,%.3f,%s\n", c.id(), c.query_node(), c.matched_node(),
+                          StateName(c.state()), d, is_false ? "true" : "false");
+    const bool live =
+        c.state() == v1::CLOSURE_STATE_ACCEPTED || c.state() == v1::CLOSURE_STATE_PENDING;
+    report.accepted += c.state() == v1::CLOSURE_STATE_ACCEPTED;
+    report.pending += c.state() == v1::CLOSURE_STATE_PENDING;
+    report.revoked += c.state() == v1::CLOSURE_STATE_REVOKED;
+    report.false_left += live && is_false;
+    if (c.state() == v1::CLOSURE_STATE_ACCEPTED) closed_at_m.push_back(q->second->distance_m);
+    if (PictureState(c.state()) != sim::RunClosureState::kOther) {
+      report.picture_closures.push_back(
+          {q->second->T_world_robot, m->second->T_world_robot, PictureState(c.state()), is_false});
+    }
+  }
+  std::sort(closed_at_m.begin(), closed_at_m.end());
+  double last = 0.0;
+  for (double at : closed_at_m) report.stretches_m.push_back(at - last), last = at;
+  report.stretches_m.push_back(record.steps.back().distance_m - last);
+  return csv;
+}
+
+absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
+                          const sim::ClosedLoopRecord& record, const FullGraph& graph,
+                          const std::vector<v1::Closure>& closures, SimReport& report) {
+  std::vector<std::pair<int64_t, Pose2>> truth, estimate;
+  for (const sim::ClosedLoopStep& step : record.steps)
+    truth.push_back({step.seq, step.T_world_robot});
+  for (const v1::GraphNode& node : graph.nodes)
+    estimate.push_back({node.seq(), FromProto(node.pose())});
+  std::sort(estimate.begin(), estimate.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  LM_RETURN_IF_ERROR(WriteText(out / "truth.csv", PoseCsv(truth)));
+  LM_RETURN_IF_ERROR(WriteText(out / "estimate.csv", PoseCsv(estimate)));
+  LM_RETURN_IF_ERROR(WriteText(out / "closures.csv", JudgeClosures(record, closures, report)));
+
+  sim::RunPictureInput picture;
+  for (const auto& [seq, pose] : truth) picture.truth.push_back(pose);
+  for (const auto& [seq, pose] : estimate) picture.estimate.push_back(pose);
+  for (const sim::ClosedLoopStep& step : record.steps) {
+    picture.validating.push_back(step.ack.navigation().mode() ==
+                                 v1::NAVIGATION_MODE_ACTIVE_VALIDATION);
+  }
+  picture.closures = report.picture_closures;
+  const cv::Mat image = sim::RenderRunPicture(world, picture);
+  const fs::path png = out / "run.png";
+  try {
+    if (!cv::imwrite(png.string(), image)) {
+      return absl::UnavailableError(absl::StrCat(png.string(), ": cv::imwrite failed"));
+    }
+  } catch (const cv::Exception& e) {
+    return absl::UnavailableError(absl::StrCat(png.string(), ": ", e.what()));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<sim::ClosedLoopOptions> OptionsFromArgs(const CliArgs& args) {
+  sim::ClosedLoopOptions options;
+  LM_ASSIGN_OR_RETURN(options.map, args.required("map"));
+  options.robot_id = args.get("robot").value_or(options.robot_id);
+  LM_ASSIGN_OR_RETURN(int64_t seed, args.integer("seed", 1));
+  if (seed < 0) return absl::InvalidArgumentError("--seed must be >= 0");
+  options.seed = static_cast<uint64_t>(seed);
+  LM_ASSIGN_OR_RETURN(int64_t steps, args.integer("steps", options.steps));
+  if (steps < 1 || steps > 100000)
+    return absl::InvalidArgumentError("--steps must be in [1, 100000]");
+  options.steps = static_cast<int>(steps);
+  LM_RETURN_IF_ERROR(options.Validate());
+  return options;
+}
+
+}  // namespace
+
+absl::Status RunSim(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(const sim::ClosedLoopOptions options, OptionsFromArgs(args));
+  const std::string world_name = args.get("world").value_or("loop");
+  LM_ASSIGN_OR_RETURN(const sim::World world, sim::MakeWorld(world_name));
+  const fs::path out = args.get("out").value_or("sim-run");
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) return absl::UnavailableError(absl::StrCat("create ", out.string(), ": ", ec.message()));
+  LM_RETURN_IF_ERROR(PrepareMap(client, options.map));
+
+  const bool quiet = args.has("quiet");
+  int restorations = 0, closures_seen = 0;
+  sim::LockstepStream stream(client);
+  absl::StatusOr<sim::ClosedLoopRecord> run =
+      sim::RunClosedLoop(options, world, stream, [&](const sim::ClosedLoopStep& step) {
+        restorations += step.ack.has_revocation();
+        closures_seen += step.ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_ACCEPTED ||
+                         step.ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_PENDING;
+        if (quiet || ((step.seq + 1) % 10 != 0 && step.seq + 1 != options.steps)) return;
+        std::fprintf(stderr, "  step %lld/%d: %.0f m, mode %s, closures %d, restorations %d\n",
+                     static_cast<long long>(step.seq + 1), options.steps, step.distance_m,
+                     v1::NavigationMode_Name(step.ack.navigation().mode()).c_str(), closures_seen,
+                     restorations);
+      });
+  const absl::Status closed = stream.Close();
+  if (!run.ok()) return run.status();
+  LM_RETURN_IF_ERROR(closed);
+  const sim::ClosedLoopRecord& record = *run;
+
+  LM_ASSIGN_OR_RETURN(const FullGraph graph, client.GetGraph(options.map));
+  LM_ASSIGN_OR_RETURN(const std::vector<v1::Closure> closures, client.ListClosures(options.map));
+  SimReport report;
+  std::map<int64_t, const sim::ClosedLoopStep*> step_by_seq;
+  for (const sim::ClosedLoopStep& step : record.steps) {
+    step_by_seq[step.seq] = &step;
+    report.rows.push_back({step.seq, static_cast<double>(step.seq) * options.seconds_per_step,
+                           step.T_odom_robot, "", "", "", step.T_world_robot});
+  }
+  for (const v1::GraphNode& node : graph.nodes) {
+    auto it = step_by_seq.find(node.seq());
+    if (node.robot_id() == options.robot_id && it != step_by_seq.end()) {
+      report.step_by_node[node.id()] = it->second;
+    }
+  }
+  LM_RETURN_IF_ERROR(WriteOutputs(out, world, record, graph, closures, report));
+
+  const TrajectoryError error = ComputeTrajectoryError(report.rows, graph);
+  const double max_stretch =
+      *std::max_element(report.stretches_m.begin(), report.stretches_m.end());
+  const auto under = std::count_if(report.stretches_m.begin(), report.stretches_m.end(),
+                                   [](double s) { return s < kDmaxM; });
+  int validation_keyframes = 0;
+  for (const sim::ClosedLoopStep& step : record.steps) {
+    validation_keyframes += step.ack.navigation().mode() == v1::NAVIGATION_MODE_ACTIVE_VALIDATION;
+  }
+  const nlohmann::json summary = {
+      {"world", world_name},
+      {"seed", options.seed},
+      {"keyframes", record.steps.size()},
+      {"distance_m", record.steps.back().distance_m},
+      {"closures_accepted", report.accepted},
+      {"closures_pending", report.pending},
+      {"closures_revoked", report.revoked},
+      {"false_closures_left", report.false_left},
+      {"odometry_rmse_m", error.odometry_rmse_m},
+      {"map_rmse_m", error.map_rmse_m},
+      {"max_stretch_m", max_stretch},
+      {"stretches", report.stretches_m.size()},
+      {"stretches_under_dmax", static_cast<double>(under) / report.stretches_m.size()},
+      {"dmax_m", kDmaxM},
+      {"restorations", record.revocations},
+      {"validation_keyframes", validation_keyframes},
+      {"out", out.string()},
+  };
+  std::printf("%s\n", summary.dump().c_str());
+  return absl::OkStatus();
+}
+
+}  // namespace loopmap
