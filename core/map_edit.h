@@ -90,6 +90,37 @@ struct VersionRecord {
   VersionId parent;  // Invalid for the first version.
   std::string cause;
   int64_t created_micros = 0;
+  // Set by a restoration (paper §5.3): the version is kept for audit but is
+  // no longer part of the map's history.
+  bool abandoned = false;
+  std::string abandoned_reason;
+};
+
+// A change of an existing closure's state (pending -> accepted by the
+// validator, pending/accepted -> revoked by a restoration or an operator).
+struct ClosureStateChange {
+  ClosureId closure;
+  ClosureState to = ClosureState::kAccepted;
+  std::string actor;   // "validator", "restoration", "operator:<id>".
+  std::string reason;  // Recorded as the closure's reason and in its transition.
+};
+
+// A restoration (paper §5.3): every version after `restored_version` is
+// abandoned, the input that made `closure` is forced to "no loop closure",
+// and the inputs after the restoration point are replayed (the replayed edits
+// follow in the same batch). Stored in the restorations table, which is also
+// how the forced inputs are known again after a restart.
+struct RestorationRecord {
+  ClosureId closure;           // The invalidated closure.
+  VersionId restored_version;  // The restoration point.
+  std::string forced_robot_id;  // The input forced to "no loop closure".
+  int64_t forced_seq = 0;
+  std::vector<ClosureStateChange> revocations;  // `closure` first.
+  std::string actor;
+  std::string reason;
+  int replayed_inputs = 0;
+  VersionId new_head;  // The head after the replay (in the same batch).
+  int64_t at_micros = 0;
 };
 
 // Everything one processed keyframe changes. Applied atomically or not at all.
@@ -102,6 +133,8 @@ struct KeyframeEdit {
   std::optional<ClosureRecord> closure;
   std::optional<GraphEdge> loop_edge;
   std::vector<PoseUpdate> pose_updates;  // From relaxation; includes the new node if corrected.
+  // State changes of earlier closures this input caused (validation).
+  std::vector<ClosureStateChange> closure_changes;
 };
 
 }  // namespace loopmap

@@ -45,6 +45,13 @@ struct JournalEntry {
 struct JournaledEdit {
   JournalEntry journal;
   KeyframeEdit edit;
+  // Applied before `edit`, in the same transaction: abandons every version
+  // after the restoration point, records the revocations (closure state
+  // changes with their transitions) and the restorations row.
+  std::optional<RestorationRecord> restoration;
+  // A replay of an input already in the journal (after a restoration): the
+  // journal row keeps its input and gets this response; nothing is inserted.
+  bool replay = false;
 };
 
 // A node as read back at some version.
@@ -68,6 +75,9 @@ struct LoadedMap {
   std::vector<ClosureRecord> closures;
   // Highest acked sequence number per robot.
   std::vector<std::pair<std::string, int64_t>> last_seq;
+  // The highest version ever written, abandoned ones included: new versions
+  // are numbered after it. Invalid when the map has no versions.
+  VersionId last_version;
 };
 
 struct GraphPageRequest {
@@ -116,6 +126,9 @@ class MapStore {
   virtual absl::StatusOr<std::vector<ClosureRecord>> ListClosures(MapId map) = 0;
   // NOT_FOUND names the closure.
   virtual absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) = 0;
+  // Every restoration of the map, oldest first; revocations carry the closure
+  // ids and reasons (from closure_transitions is fine).
+  virtual absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) = 0;
 };
 
 }  // namespace loopmap

@@ -55,7 +55,8 @@ JournaledEdit Keyframe(int64_t n, const std::string& robot = "r1") {
   JournaledEdit item;
   item.journal = {robot, n, 0.5 * n, absl::StrCat("input ", n), absl::StrCat("ack ", n)};
   KeyframeEdit& edit = item.edit;
-  edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", 1000 + n};
+  edit.version = {
+      VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", 1000 + n, false, ""};
   edit.node.id = NodeId(n);
   edit.node.robot_id = robot;
   edit.node.seq = n;
@@ -216,7 +217,7 @@ TYPED_TEST(MapStoreContractTest, CommittedEditsAreReturnedByLoadMap) {
   std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
   batch.push_back(Keyframe(0, "r2"));
   // r2's node is node 3 at version 3; give it no odometry edge (its first node).
-  batch[3].edit.version = {VersionId(3), VersionId(2), "keyframe", 2000};
+  batch[3].edit.version = {VersionId(3), VersionId(2), "keyframe", 2000, false, ""};
   batch[3].edit.node.id = NodeId(3);
   batch[3].edit.node.created_version = VersionId(3);
   batch[3].edit.descriptors = {{NodeId(3), "orb", "orbdata"}};
@@ -554,6 +555,431 @@ TYPED_TEST(MapStoreContractTest, CommitsToDifferentMapsRunConcurrently) {
     EXPECT_THAT(loaded->nodes, SizeIs(kPerMap));
     EXPECT_EQ(loaded->head, VersionId(kPerMap - 1));
   }
+}
+
+// --- Restorations (paper §5.3) ----------------------------------------------
+//
+// The scenario: keyframes 0..5 (versions 0..5). Closure 0 (accepted, query
+// node 3) is made by version 3, closure 1 (pending, query node 5) by version 5,
+// which also moves node 1 (a relaxation). Restoring to version 2 abandons
+// versions 3..5 and revokes both closures; inputs 3 and 4 are replayed as
+// versions 6 and 7, re-creating nodes 3 and 4 with other poses.
+
+constexpr char kRestorationReason[] = "closure 0 invalidated by operator";
+
+void CommitRestorationBase(MapStore& store, MapId map) {
+  std::vector<JournaledEdit> batch;
+  for (int n = 0; n < 6; ++n) batch.push_back(Keyframe(n));
+  batch[3].edit.closure = Closure(0, 3, 0, ClosureState::kAccepted);
+  batch[3].edit.loop_edge =
+      GraphEdge{NodeId(0), NodeId(3), EdgeKind::kLoop, Pose2{0.1, 0.0, 0.0}, 0.2, 0.05};
+  batch[5].edit.closure = Closure(1, 5, 1, ClosureState::kPending);
+  batch[5].edit.pose_updates = {{NodeId(1), Pose2{9.0, 9.0, 0.5}, 0.9}};
+  absl::Status status = store.Commit(map, batch);
+  ASSERT_TRUE(status.ok()) << status;
+}
+
+RestorationRecord Restoration(VersionId new_head = VersionId(7), int replayed = 2) {
+  RestorationRecord restoration;
+  restoration.closure = ClosureId(0);
+  restoration.restored_version = VersionId(2);
+  restoration.forced_robot_id = "r1";
+  restoration.forced_seq = 3;
+  restoration.revocations = {
+      {ClosureId(0), ClosureState::kRevoked, "operator:alice", "false closure"},
+      {ClosureId(1), ClosureState::kRevoked, "restoration", "made after a false closure"}};
+  restoration.actor = "operator:alice";
+  restoration.reason = kRestorationReason;
+  restoration.replayed_inputs = replayed;
+  restoration.new_head = new_head;
+  restoration.at_micros = 5000;
+  return restoration;
+}
+
+// Input `seq` of r1 replayed as `version` (parent `parent`): its node is
+// re-created with another pose, descriptor and ack.
+JournaledEdit Replayed(int64_t seq, int64_t version, int64_t parent) {
+  JournaledEdit item = Keyframe(seq);
+  item.replay = true;
+  item.journal.response = absl::StrCat("re-ack ", seq);
+  item.edit.version = {VersionId(version), VersionId(parent), "replay", 6000 + version, false, ""};
+  item.edit.node.created_version = VersionId(version);
+  item.edit.node.T_world_node = {seq + 0.5, 1.0, 0.0};
+  item.edit.node.variance = 0.01 * seq;
+  item.edit.descriptors = {{NodeId(seq), "haar", absl::StrCat("replayed ", seq)}};
+  return item;
+}
+
+std::vector<JournaledEdit> RestorationBatch() {
+  std::vector<JournaledEdit> batch = {Replayed(3, 6, 2), Replayed(4, 7, 6)};
+  batch[0].restoration = Restoration();
+  return batch;
+}
+
+TYPED_TEST(MapStoreContractTest, RestorationAbandonsLaterVersionsAndRevokesClosures) {
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk(RestorationBatch());
+
+  auto versions = this->store_->ListVersions(this->map_);
+  ASSERT_TRUE(versions.ok()) << versions.status();
+  ASSERT_THAT(*versions, SizeIs(8));
+  for (const VersionRecord& version : *versions) {
+    const int64_t v = version.id.value();
+    const bool abandoned = v >= 3 && v <= 5;
+    EXPECT_EQ(version.abandoned, abandoned) << "version " << v;
+    EXPECT_EQ(version.abandoned_reason, abandoned ? kRestorationReason : "") << "version " << v;
+  }
+  EXPECT_EQ((*versions)[6].parent, VersionId(2));
+  EXPECT_EQ((*versions)[6].cause, "replay");
+
+  auto closures = this->store_->ListClosures(this->map_);
+  ASSERT_TRUE(closures.ok()) << closures.status();
+  ASSERT_THAT(*closures, SizeIs(2));
+  EXPECT_EQ((*closures)[0].state, ClosureState::kRevoked);
+  EXPECT_EQ((*closures)[0].reason, "false closure");
+  EXPECT_EQ((*closures)[1].state, ClosureState::kRevoked);
+  EXPECT_EQ((*closures)[1].reason, "made after a false closure");
+  // The evidence is untouched.
+  EXPECT_EQ((*closures)[0].evidence.inliers, 31);
+
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  ASSERT_THAT(loaded->closures, SizeIs(2));
+  EXPECT_EQ(loaded->closures[0].state, ClosureState::kRevoked);
+  EXPECT_EQ(loaded->closures[1].state, ClosureState::kRevoked);
+}
+
+TYPED_TEST(MapStoreContractTest, RestorationAbandonsOnlyActiveVersionsKeepingEarlierReasons) {
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk(RestorationBatch());
+  // A second restoration to version 1: versions 2, 6 and 7 are abandoned now;
+  // 3..5 keep the first restoration's reason.
+  JournaledEdit second;
+  second.restoration = Restoration(VersionId(), 0);
+  second.restoration->restored_version = VersionId(1);
+  second.restoration->revocations.clear();
+  second.restoration->reason = "second thoughts";
+  this->CommitOk({second});
+  auto versions = this->store_->ListVersions(this->map_);
+  ASSERT_TRUE(versions.ok()) << versions.status();
+  ASSERT_THAT(*versions, SizeIs(8));
+  EXPECT_FALSE((*versions)[1].abandoned);
+  EXPECT_EQ((*versions)[2].abandoned_reason, "second thoughts");
+  EXPECT_EQ((*versions)[4].abandoned_reason, kRestorationReason);
+  EXPECT_EQ((*versions)[7].abandoned_reason, "second thoughts");
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(1));
+  EXPECT_EQ(loaded->last_version, VersionId(7));
+  EXPECT_THAT(loaded->nodes, SizeIs(2));
+}
+
+TYPED_TEST(MapStoreContractTest, ReplayUpdatesTheJournalResponseOnly) {
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk(RestorationBatch());
+  for (int64_t seq : {3, 4}) {
+    auto entry = this->store_->FindJournal(this->map_, "r1", seq);
+    ASSERT_TRUE(entry.ok()) << entry.status();
+    ASSERT_TRUE(entry->has_value());
+    EXPECT_EQ((*entry)->response, absl::StrCat("re-ack ", seq));
+    EXPECT_EQ((*entry)->input, absl::StrCat("input ", seq));  // Kept.
+  }
+  auto untouched = this->store_->FindJournal(this->map_, "r1", 5);
+  ASSERT_TRUE(untouched.ok()) << untouched.status();
+  ASSERT_TRUE(untouched->has_value());
+  EXPECT_EQ((*untouched)->response, "ack 5");
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_THAT(loaded->last_seq, ElementsAre(std::pair<std::string, int64_t>("r1", 5)));
+}
+
+TYPED_TEST(MapStoreContractTest, ReplayOfMissingJournalRowIsNotFoundAndChangesNothing) {
+  CommitRestorationBase(*this->store_, this->map_);
+  std::vector<JournaledEdit> batch = RestorationBatch();
+  batch[1].journal.seq = 42;
+  absl::Status status = this->store_->Commit(this->map_, batch);
+  EXPECT_EQ(status.code(), absl::StatusCode::kNotFound) << status;
+  EXPECT_THAT(status.message(), HasSubstr("seq 42"));
+  EXPECT_THAT(status.message(), HasSubstr("journal"));
+
+  auto versions = this->store_->ListVersions(this->map_);
+  ASSERT_TRUE(versions.ok()) << versions.status();
+  ASSERT_THAT(*versions, SizeIs(6));
+  for (const VersionRecord& version : *versions) EXPECT_FALSE(version.abandoned);
+  auto entry = this->store_->FindJournal(this->map_, "r1", 3);
+  ASSERT_TRUE(entry.ok() && entry->has_value());
+  EXPECT_EQ((*entry)->response, "ack 3");
+  auto missing = this->store_->FindJournal(this->map_, "r1", 42);
+  ASSERT_TRUE(missing.ok());
+  EXPECT_FALSE(missing->has_value());
+  auto restorations = this->store_->ListRestorations(this->map_);
+  ASSERT_TRUE(restorations.ok()) << restorations.status();
+  EXPECT_TRUE(restorations->empty());
+}
+
+TYPED_TEST(MapStoreContractTest, HeadAndLastVersionAfterRestoration) {
+  auto empty = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(empty.ok()) << empty.status();
+  EXPECT_FALSE(empty->last_version.valid());
+
+  CommitRestorationBase(*this->store_, this->map_);
+  auto before = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(before.ok()) << before.status();
+  EXPECT_EQ(before->head, VersionId(5));
+  EXPECT_EQ(before->last_version, VersionId(5));
+
+  // A pure restoration: no input, no edit, nothing replayed yet.
+  JournaledEdit pure;
+  pure.restoration = Restoration(VersionId(), 0);
+  this->CommitOk({pure});
+  auto restored = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(restored.ok()) << restored.status();
+  EXPECT_EQ(restored->head, VersionId(2));
+  EXPECT_EQ(restored->last_version, VersionId(5));
+  EXPECT_THAT(restored->nodes, SizeIs(3));
+  EXPECT_THAT(restored->edges, SizeIs(2));
+  EXPECT_THAT(restored->descriptors, SizeIs(3));
+  EXPECT_EQ(restored->nodes[1].T_world_node, (Pose2{1.0, 0.0, 0.0}));
+  EXPECT_THAT(restored->last_seq, ElementsAre(std::pair<std::string, int64_t>("r1", 5)));
+
+  std::vector<JournaledEdit> replay = {Replayed(3, 6, 2), Replayed(4, 7, 6)};
+  this->CommitOk(replay);
+  auto after = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_EQ(after->head, VersionId(7));
+  EXPECT_EQ(after->last_version, VersionId(7));
+}
+
+TYPED_TEST(MapStoreContractTest, NewBranchHidesTheAbandonedRowsWhichStayReadable) {
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk(RestorationBatch());
+
+  auto expect_new_branch = [](const std::vector<NodeRecord>& nodes,
+                              const std::vector<StoredEdge>& edges, const std::string& what) {
+    SCOPED_TRACE(what);
+    ASSERT_THAT(nodes, SizeIs(5));
+    for (int64_t n = 0; n < 5; ++n) EXPECT_EQ(nodes[n].id, NodeId(n));
+    EXPECT_EQ(nodes[2].created_version, VersionId(2));
+    EXPECT_EQ(nodes[3].created_version, VersionId(6));
+    EXPECT_EQ(nodes[4].created_version, VersionId(7));
+    EXPECT_EQ(nodes[3].T_world_node, (Pose2{3.5, 1.0, 0.0}));
+    EXPECT_EQ(nodes[4].T_world_node, (Pose2{4.5, 1.0, 0.0}));
+    EXPECT_DOUBLE_EQ(nodes[4].variance, 0.04);
+    // The pose update of abandoned version 5 does not leak.
+    EXPECT_EQ(nodes[1].T_world_node, (Pose2{1.0, 0.0, 0.0}));
+    EXPECT_DOUBLE_EQ(nodes[1].variance, 0.1);
+    // Edges 0, 1 (versions 1, 2), then the replay's new dense ids after the
+    // abandoned 2..5 (versions 3 with its loop edge, 4, 5).
+    ASSERT_THAT(edges, SizeIs(4));
+    EXPECT_EQ(edges[0].edge_id, 0);
+    EXPECT_EQ(edges[1].edge_id, 1);
+    EXPECT_EQ(edges[2].edge_id, 6);
+    EXPECT_EQ(edges[2].created_version, VersionId(6));
+    EXPECT_EQ(edges[3].edge_id, 7);
+    EXPECT_EQ(edges[3].edge.to, NodeId(4));
+    for (const StoredEdge& edge : edges) EXPECT_EQ(edge.edge.kind, EdgeKind::kOdometry);
+  };
+
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(7));
+  expect_new_branch(loaded->nodes, loaded->edges, "LoadMap");
+  ASSERT_THAT(loaded->descriptors, SizeIs(5));
+  EXPECT_EQ(loaded->descriptors[3].data, "replayed 3");
+  EXPECT_EQ(loaded->descriptors[4].data, "replayed 4");
+
+  for (VersionId version : {VersionId(), VersionId(7)}) {
+    auto page = this->store_->ReadGraph(this->map_, Page(version));
+    ASSERT_TRUE(page.ok()) << page.status();
+    EXPECT_EQ(page->version, VersionId(7));
+    expect_new_branch(page->nodes, page->edges,
+                      absl::StrCat("ReadGraph at ", version.valid() ? "7" : "head"));
+  }
+  // Version 6 shows node 3 of the new branch and not node 4 of either.
+  auto six = this->store_->ReadGraph(this->map_, Page(VersionId(6)));
+  ASSERT_TRUE(six.ok()) << six.status();
+  ASSERT_THAT(six->nodes, SizeIs(4));
+  EXPECT_EQ(six->nodes[3].created_version, VersionId(6));
+
+  // Abandoned version 4 still reads as it was: the old nodes 3 and 4, its
+  // edges, node 1 not yet moved.
+  auto old = this->store_->ReadGraph(this->map_, Page(VersionId(4)));
+  ASSERT_TRUE(old.ok()) << old.status();
+  EXPECT_EQ(old->version, VersionId(4));
+  ASSERT_THAT(old->nodes, SizeIs(5));
+  EXPECT_EQ(old->nodes[3].created_version, VersionId(3));
+  EXPECT_EQ(old->nodes[3].T_world_node, (Pose2{3.0, 0.0, 0.0}));
+  EXPECT_EQ(old->nodes[4].created_version, VersionId(4));
+  EXPECT_EQ(old->nodes[1].T_world_node, (Pose2{1.0, 0.0, 0.0}));
+  ASSERT_THAT(old->edges, SizeIs(5));  // Odometry 0..3 and the loop edge of v3.
+  EXPECT_EQ(old->edges[3].edge.kind, EdgeKind::kLoop);
+  auto five = this->store_->ReadGraph(this->map_, Page(VersionId(5)));
+  ASSERT_TRUE(five.ok()) << five.status();
+  ASSERT_THAT(five->nodes, SizeIs(6));
+  EXPECT_EQ(five->nodes[1].T_world_node, (Pose2{9.0, 9.0, 0.5}));
+}
+
+TYPED_TEST(MapStoreContractTest, ListRestorationsRoundTripsOldestFirst) {
+  auto none = this->store_->ListRestorations(this->map_);
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_TRUE(none->empty());
+  EXPECT_EQ(this->store_->ListRestorations(MapId(999)).status().code(),
+            absl::StatusCode::kNotFound);
+
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk(RestorationBatch());
+  JournaledEdit second;
+  second.restoration = Restoration(VersionId(), 0);
+  second.restoration->closure = ClosureId(1);
+  second.restoration->restored_version = VersionId(6);
+  second.restoration->forced_robot_id = "r2";
+  second.restoration->forced_seq = 11;
+  second.restoration->revocations = {
+      {ClosureId(1), ClosureState::kRevoked, "operator:bob", "still wrong"}};
+  second.restoration->actor = "operator:bob";
+  second.restoration->reason = "undo replay";
+  second.restoration->at_micros = 7000;
+  this->CommitOk({second});
+
+  auto listed = this->store_->ListRestorations(this->map_);
+  ASSERT_TRUE(listed.ok()) << listed.status();
+  ASSERT_THAT(*listed, SizeIs(2));
+  const RestorationRecord expected = Restoration();
+  const RestorationRecord& first = (*listed)[0];
+  EXPECT_EQ(first.closure, ClosureId(0));
+  EXPECT_EQ(first.restored_version, VersionId(2));
+  EXPECT_EQ(first.forced_robot_id, "r1");
+  EXPECT_EQ(first.forced_seq, 3);
+  EXPECT_EQ(first.actor, "operator:alice");
+  EXPECT_EQ(first.reason, kRestorationReason);
+  EXPECT_EQ(first.replayed_inputs, 2);
+  EXPECT_EQ(first.new_head, VersionId(7));
+  EXPECT_EQ(first.at_micros, 5000);
+  ASSERT_THAT(first.revocations, SizeIs(2));
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(first.revocations[i].closure, expected.revocations[i].closure);
+    EXPECT_EQ(first.revocations[i].to, ClosureState::kRevoked);
+    EXPECT_EQ(first.revocations[i].actor, expected.revocations[i].actor);
+    EXPECT_EQ(first.revocations[i].reason, expected.revocations[i].reason);
+  }
+  const RestorationRecord& later = (*listed)[1];
+  EXPECT_EQ(later.closure, ClosureId(1));
+  EXPECT_EQ(later.restored_version, VersionId(6));
+  EXPECT_EQ(later.forced_robot_id, "r2");
+  EXPECT_EQ(later.forced_seq, 11);
+  EXPECT_FALSE(later.new_head.valid());
+  EXPECT_EQ(later.replayed_inputs, 0);
+  EXPECT_EQ(later.at_micros, 7000);
+  ASSERT_THAT(later.revocations, SizeIs(1));
+  EXPECT_EQ(later.revocations[0].actor, "operator:bob");
+  EXPECT_EQ(later.revocations[0].reason, "still wrong");
+
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(6));
+  EXPECT_EQ(loaded->last_version, VersionId(7));
+}
+
+TYPED_TEST(MapStoreContractTest, FailedRestorationBatchLeavesEverythingAsBefore) {
+  CommitRestorationBase(*this->store_, this->map_);
+  std::vector<JournaledEdit> batch = RestorationBatch();
+  // The last item revokes a closure that does not exist.
+  JournaledEdit bad = Replayed(5, 8, 7);
+  bad.edit.closure_changes = {{ClosureId(99), ClosureState::kRevoked, "validator", "gone"}};
+  batch.push_back(bad);
+  absl::Status status = this->store_->Commit(this->map_, batch);
+  EXPECT_EQ(status.code(), absl::StatusCode::kNotFound) << status;
+  EXPECT_THAT(status.message(), HasSubstr("closure 99"));
+  EXPECT_THAT(status.message(), HasSubstr("input 2"));
+
+  auto versions = this->store_->ListVersions(this->map_);
+  ASSERT_TRUE(versions.ok()) << versions.status();
+  ASSERT_THAT(*versions, SizeIs(6));
+  for (const VersionRecord& version : *versions) {
+    EXPECT_FALSE(version.abandoned) << version.id.value();
+    EXPECT_EQ(version.abandoned_reason, "");
+  }
+  auto closures = this->store_->ListClosures(this->map_);
+  ASSERT_TRUE(closures.ok()) << closures.status();
+  ASSERT_THAT(*closures, SizeIs(2));
+  EXPECT_EQ((*closures)[0].state, ClosureState::kAccepted);
+  EXPECT_EQ((*closures)[0].reason, "31 inliers >= 20");
+  EXPECT_EQ((*closures)[1].state, ClosureState::kPending);
+  auto entry = this->store_->FindJournal(this->map_, "r1", 3);
+  ASSERT_TRUE(entry.ok() && entry->has_value());
+  EXPECT_EQ((*entry)->response, "ack 3");
+  auto restorations = this->store_->ListRestorations(this->map_);
+  ASSERT_TRUE(restorations.ok()) << restorations.status();
+  EXPECT_TRUE(restorations->empty());
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(5));
+  EXPECT_EQ(loaded->last_version, VersionId(5));
+  EXPECT_THAT(loaded->nodes, SizeIs(6));
+  EXPECT_THAT(loaded->edges, SizeIs(6));
+
+  // Without the bad item the batch commits, with edge ids continuing densely.
+  this->CommitOk(RestorationBatch());
+  auto after = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(after.ok()) << after.status();
+  ASSERT_THAT(after->edges, SizeIs(4));
+  EXPECT_EQ(after->edges[2].edge_id, 6);
+}
+
+TYPED_TEST(MapStoreContractTest, RestorationOfUnknownClosureOrVersionIsNotFound) {
+  CommitRestorationBase(*this->store_, this->map_);
+  std::vector<JournaledEdit> batch = RestorationBatch();
+  batch[0].restoration->revocations.push_back(
+      {ClosureId(42), ClosureState::kRevoked, "restoration", "x"});
+  absl::Status status = this->store_->Commit(this->map_, batch);
+  EXPECT_EQ(status.code(), absl::StatusCode::kNotFound) << status;
+  EXPECT_THAT(status.message(), HasSubstr("closure 42"));
+
+  batch = RestorationBatch();
+  batch[0].restoration->restored_version = VersionId(30);
+  status = this->store_->Commit(this->map_, batch);
+  EXPECT_EQ(status.code(), absl::StatusCode::kNotFound) << status;
+  EXPECT_THAT(status.message(), HasSubstr("version 30"));
+
+  auto closures = this->store_->ListClosures(this->map_);
+  ASSERT_TRUE(closures.ok());
+  EXPECT_EQ((*closures)[0].state, ClosureState::kAccepted);
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok());
+  EXPECT_EQ(loaded->head, VersionId(5));
+}
+
+TYPED_TEST(MapStoreContractTest, MisshapenRestorationIsInvalidArgument) {
+  CommitRestorationBase(*this->store_, this->map_);
+  std::vector<JournaledEdit> batch = RestorationBatch();
+  batch[0].restoration->restored_version = VersionId();
+  absl::Status status = this->store_->Commit(this->map_, batch);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+  EXPECT_THAT(status.message(), HasSubstr("restored_version"));
+  batch = RestorationBatch();
+  batch[1].edit.closure_changes = {{ClosureId(), ClosureState::kAccepted, "validator", ""}};
+  EXPECT_EQ(this->store_->Commit(this->map_, batch).code(), absl::StatusCode::kInvalidArgument);
+}
+
+TYPED_TEST(MapStoreContractTest, ClosureChangesOfAnEditSetStateAndReason) {
+  CommitRestorationBase(*this->store_, this->map_);
+  JournaledEdit validated = Keyframe(6);
+  validated.edit.closure_changes = {
+      {ClosureId(1), ClosureState::kAccepted, "validator", "revisit agrees"}};
+  this->CommitOk({validated});
+  auto detail = this->store_->GetClosure(this->map_, ClosureId(1));
+  ASSERT_TRUE(detail.ok()) << detail.status();
+  EXPECT_EQ(detail->closure.state, ClosureState::kAccepted);
+  EXPECT_EQ(detail->closure.reason, "revisit agrees");
+  EXPECT_EQ(detail->closure.created_version, VersionId(5));  // Untouched.
+  auto other = this->store_->GetClosure(this->map_, ClosureId(0));
+  ASSERT_TRUE(other.ok());
+  EXPECT_EQ(other->closure.state, ClosureState::kAccepted);
+  EXPECT_EQ(other->closure.reason, "31 inliers >= 20");
+  // Edits' own changes are not restorations.
+  auto restorations = this->store_->ListRestorations(this->map_);
+  ASSERT_TRUE(restorations.ok());
+  EXPECT_TRUE(restorations->empty());
 }
 
 }  // namespace

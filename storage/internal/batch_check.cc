@@ -55,6 +55,7 @@ std::string FirstMisshapen(const KeyframeEdit& edit) {
     if (!edit.descriptors.empty()) return "descriptors without a version";
     if (!edit.pose_updates.empty()) return "pose updates without a version";
     if (edit.closure) return "a closure without a version";
+    if (!edit.closure_changes.empty()) return "closure changes without a version";
   }
   if (edit.node.id.valid() && !edit.node.created_version.valid()) {
     return absl::StrCat("node ", edit.node.id.value(), " without a created_version");
@@ -71,7 +72,25 @@ std::string FirstMisshapen(const KeyframeEdit& edit) {
       return absl::StrCat("closure ", edit.closure->id.value(), " without a created_version");
     }
   }
+  for (const ClosureStateChange& change : edit.closure_changes) {
+    if (!change.closure.valid()) return "a closure change without a closure";
+  }
   return {};
+}
+
+std::string FirstMisshapen(const JournaledEdit& item) {
+  if (item.restoration) {
+    const RestorationRecord& restoration = *item.restoration;
+    if (!restoration.restored_version.valid()) return "a restoration without a restored_version";
+    if (!restoration.closure.valid()) return "a restoration without a closure";
+    if (restoration.replayed_inputs < 0) {
+      return absl::StrCat("a restoration with replayed_inputs ", restoration.replayed_inputs);
+    }
+    for (const ClosureStateChange& change : restoration.revocations) {
+      if (!change.closure.valid()) return "a restoration revoking an invalid closure";
+    }
+  }
+  return FirstMisshapen(item.edit);
 }
 
 }  // namespace
@@ -84,7 +103,7 @@ std::string DescribeItem(MapId map, size_t index, const JournalEntry& journal) {
 absl::Status CheckBatch(MapId map, std::span<const JournaledEdit> batch) {
   if (!map.valid()) return absl::InvalidArgumentError("commit to an invalid map id");
   for (size_t i = 0; i < batch.size(); ++i) {
-    if (std::string problem = FirstMisshapen(batch[i].edit); !problem.empty()) {
+    if (std::string problem = FirstMisshapen(batch[i]); !problem.empty()) {
       return absl::InvalidArgumentError(
           absl::StrCat(DescribeItem(map, i, batch[i].journal), " has ", problem));
     }

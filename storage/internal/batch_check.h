@@ -5,7 +5,10 @@
 // Rules: graph rows (node, edges, descriptors, pose updates, closure) need the
 // edit's version; a node needs a created_version and a closure an id and a
 // created_version; no number is NaN (SQLite would store NULL). An edit with an
-// invalid version id and nothing else is a journal-only entry.
+// invalid version id and nothing else is a journal-only entry. Closure changes
+// need the edit's version and a closure id; a restoration needs a
+// restored_version, a closure, valid revoked closure ids and replayed_inputs
+// >= 0 (an item with a restoration and an empty edit is a pure restoration).
 #ifndef LOOPMAP_STORAGE_INTERNAL_BATCH_CHECK_H_
 #define LOOPMAP_STORAGE_INTERNAL_BATCH_CHECK_H_
 

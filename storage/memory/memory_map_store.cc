@@ -21,11 +21,6 @@ struct View {
 }  // namespace
 
 struct MemoryMapStore::MapData {
-  struct Version {
-    VersionRecord record;
-    bool abandoned = false;
-    std::string abandoned_reason;
-  };
   struct Pose {
     Pose2 T_world_node;
     double variance = 0.0;
@@ -36,15 +31,16 @@ struct MemoryMapStore::MapData {
   };
 
   MapRecord record;
-  std::map<int64_t, Version> versions;
-  std::map<NodeKey, NodeRecord> nodes;  // (id, created_version) -> record as created.
-  std::map<NodeKey, Pose> poses;        // (id, version) -> pose from that version on.
+  std::map<int64_t, VersionRecord> versions;  // With their abandoned state and reason.
+  std::map<NodeKey, NodeRecord> nodes;        // (id, created_version) -> record as created.
+  std::map<NodeKey, Pose> poses;              // (id, version) -> pose from that version on.
   std::map<int64_t, StoredEdge> edges;
   std::vector<Descriptor> descriptors;  // In commit order.
   std::map<int64_t, ClosureRecord> closures;
   std::vector<Transition> transitions;
   std::vector<CandidateAudit> audit;  // In commit order.
   std::map<std::pair<std::string, int64_t>, JournalEntry> journal;
+  std::vector<RestorationRecord> restorations;  // Oldest first.
 
   bool Visible(int64_t version, const View& view) const {
     if (!view.version.valid() || version > view.version.value()) return false;
@@ -58,7 +54,7 @@ struct MemoryMapStore::MapData {
     if (!requested.valid()) {
       for (auto it = versions.rbegin(); it != versions.rend(); ++it) {
         if (!it->second.abandoned) {
-          view.version = it->second.record.id;
+          view.version = it->second.id;
           break;
         }
       }
@@ -166,46 +162,98 @@ absl::StatusOr<MapRecord> MemoryMapStore::GetMap(const std::string& name) {
   return absl::NotFoundError(absl::StrCat("map \"", name, "\" not found"));
 }
 
-// The constraint failures SQLite's schema would raise, as INTERNAL.
+// The constraint failures SQLite's schema would raise, as INTERNAL, and the
+// NOT_FOUND errors of restorations, replays and closure changes that name
+// what is missing, checked against the map as the batch would leave it.
 absl::Status MemoryMapStore::ConflictsLocked(const MapData& data,
                                              std::span<const JournaledEdit> batch) const {
   std::set<std::pair<std::string, int64_t>> journal;
   std::set<int64_t> versions;
   std::set<NodeKey> nodes;
+  std::set<int64_t> closures;
   auto version_exists = [&](VersionId v) {
     return data.versions.contains(v.value()) || versions.contains(v.value());
+  };
+  auto closure_exists = [&](ClosureId c) {
+    return data.closures.contains(c.value()) || closures.contains(c.value());
+  };
+  const int64_t map = data.record.id.value();
+  auto closure_not_found = [&](ClosureId c) {
+    return absl::StrCat("closure ", c.value(), " of map ", map, " not found");
   };
   for (size_t i = 0; i < batch.size(); ++i) {
     const JournaledEdit& item = batch[i];
     const KeyframeEdit& edit = item.edit;
-    auto fail = [&](absl::string_view what) {
-      return absl::InternalError(absl::StrCat(
-          storage_internal::DescribeItem(data.record.id, i, item.journal), ": ", what));
+    auto fail = [&](absl::StatusCode code, absl::string_view what) {
+      return absl::Status(
+          code, absl::StrCat(storage_internal::DescribeItem(data.record.id, i, item.journal), ": ",
+                             what));
     };
-    const std::pair<std::string, int64_t> key(item.journal.robot_id, item.journal.seq);
-    if (data.journal.contains(key) || !journal.insert(key).second) {
-      return fail("journal: duplicate entry (UNIQUE map_id, robot_id, seq)");
+    if (item.restoration) {
+      const RestorationRecord& restoration = *item.restoration;
+      const std::string context =
+          absl::StrCat("restoration to version ", restoration.restored_version.value(), ": ");
+      if (!version_exists(restoration.restored_version)) {
+        return fail(absl::StatusCode::kNotFound,
+                    absl::StrCat(context, "version ", restoration.restored_version.value(),
+                                 " of map ", map, " not found"));
+      }
+      for (const ClosureStateChange& change : restoration.revocations) {
+        if (!closure_exists(change.closure)) {
+          return fail(absl::StatusCode::kNotFound,
+                      absl::StrCat(context, "revocation of closure ", change.closure.value(), ": ",
+                                   closure_not_found(change.closure)));
+        }
+      }
+    }
+    if (!item.restoration || !item.journal.robot_id.empty()) {
+      const std::pair<std::string, int64_t> key(item.journal.robot_id, item.journal.seq);
+      if (item.replay) {
+        if (!data.journal.contains(key) && !journal.contains(key)) {
+          return fail(
+              absl::StatusCode::kNotFound,
+              absl::StrCat("journal replay: no journal entry for robot \"", item.journal.robot_id,
+                           "\" seq ", item.journal.seq, " to replay"));
+        }
+      } else if (data.journal.contains(key) || !journal.insert(key).second) {
+        return fail(absl::StatusCode::kInternal,
+                    "journal: duplicate entry (UNIQUE map_id, robot_id, seq)");
+      }
     }
     if (edit.version.id.valid()) {
       if (version_exists(edit.version.id)) {
-        return fail(absl::StrCat("version ", edit.version.id.value(), ": already exists"));
+        return fail(absl::StatusCode::kInternal,
+                    absl::StrCat("version ", edit.version.id.value(), ": already exists"));
       }
       versions.insert(edit.version.id.value());
     }
     if (edit.node.id.valid()) {
       const NodeKey node_key(edit.node.id.value(), edit.node.created_version.value());
       if (data.nodes.contains(node_key) || !nodes.insert(node_key).second) {
-        return fail(absl::StrCat("node ", edit.node.id.value(), ": already exists at version ",
+        return fail(absl::StatusCode::kInternal,
+                    absl::StrCat("node ", edit.node.id.value(), ": already exists at version ",
                                  edit.node.created_version.value()));
       }
       if (!version_exists(edit.node.created_version)) {
-        return fail(absl::StrCat("node ", edit.node.id.value(), ": created_version ",
+        return fail(absl::StatusCode::kInternal,
+                    absl::StrCat("node ", edit.node.id.value(), ": created_version ",
                                  edit.node.created_version.value(), " does not exist"));
       }
     }
-    if (edit.closure && !version_exists(edit.closure->created_version)) {
-      return fail(absl::StrCat("closure ", edit.closure->id.value(), ": created_version ",
-                               edit.closure->created_version.value(), " does not exist"));
+    if (edit.closure) {
+      if (!version_exists(edit.closure->created_version)) {
+        return fail(absl::StatusCode::kInternal,
+                    absl::StrCat("closure ", edit.closure->id.value(), ": created_version ",
+                                 edit.closure->created_version.value(), " does not exist"));
+      }
+      closures.insert(edit.closure->id.value());
+    }
+    for (const ClosureStateChange& change : edit.closure_changes) {
+      if (!closure_exists(change.closure)) {
+        return fail(absl::StatusCode::kNotFound,
+                    absl::StrCat("state change of closure ", change.closure.value(), ": ",
+                                 closure_not_found(change.closure)));
+      }
     }
   }
   return absl::OkStatus();
@@ -213,11 +261,47 @@ absl::Status MemoryMapStore::ConflictsLocked(const MapData& data,
 
 void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> batch) {
   int64_t next_edge_id = data.edges.empty() ? 0 : data.edges.rbegin()->first + 1;
+  // Sets the closure's state and reason and records the transition (always,
+  // as SQLite does).
+  auto change_closure = [&](const ClosureStateChange& change, VersionId version,
+                            int64_t at_micros) {
+    ClosureRecord& closure = data.closures.at(change.closure.value());
+    data.transitions.push_back({change.closure, closure.state, change.to, version, change.actor,
+                                change.reason, at_micros});
+    closure.state = change.to;
+    closure.reason = change.reason;
+  };
   for (const JournaledEdit& item : batch) {
     const KeyframeEdit& edit = item.edit;
     const int64_t version = edit.version.id.value();
-    data.journal[{item.journal.robot_id, item.journal.seq}] = item.journal;
-    if (edit.version.id.valid()) data.versions[version].record = edit.version;
+    if (item.restoration) {
+      const RestorationRecord& restoration = *item.restoration;
+      for (auto it = data.versions.upper_bound(restoration.restored_version.value());
+           it != data.versions.end(); ++it) {
+        if (it->second.abandoned) continue;
+        it->second.abandoned = true;
+        it->second.abandoned_reason = restoration.reason;
+      }
+      data.restorations.push_back(restoration);
+      const VersionId at =
+          restoration.new_head.valid() ? restoration.new_head : restoration.restored_version;
+      for (const ClosureStateChange& change : restoration.revocations) {
+        change_closure(change, at, restoration.at_micros);
+      }
+    }
+    if (!item.restoration || !item.journal.robot_id.empty()) {
+      if (item.replay) {
+        data.journal.at({item.journal.robot_id, item.journal.seq}).response = item.journal.response;
+      } else {
+        data.journal[{item.journal.robot_id, item.journal.seq}] = item.journal;
+      }
+    }
+    if (edit.version.id.valid()) {
+      VersionRecord& record = data.versions[version];
+      record = edit.version;
+      record.abandoned = false;  // Written active, as SQLite's default.
+      record.abandoned_reason.clear();
+    }
     if (edit.node.id.valid()) {
       const NodeRecord& node = edit.node;
       data.nodes[{node.id.value(), node.created_version.value()}] = node;
@@ -244,6 +328,9 @@ void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> b
         data.transitions.push_back({closure.id, old_state, closure.state, edit.version.id,
                                     closure.detector, closure.reason, edit.version.created_micros});
       }
+    }
+    for (const ClosureStateChange& change : edit.closure_changes) {
+      change_closure(change, edit.version.id, edit.version.created_micros);
     }
     for (const PoseUpdate& update : edit.pose_updates) {
       data.poses[{update.node.value(), version}] = {update.T_world_node, update.variance};
@@ -289,6 +376,7 @@ absl::StatusOr<LoadedMap> MemoryMapStore::LoadMap(MapId map) {
   loaded.map = data->record;
   LM_ASSIGN_OR_RETURN(const View view, data->Resolve(VersionId()));
   loaded.head = view.version;
+  if (!data->versions.empty()) loaded.last_version = VersionId(data->versions.rbegin()->first);
   LM_RETURN_IF_ERROR(data->Nodes(view, -1, -1, &loaded.nodes));
   data->Edges(view, -1, -1, &loaded.edges);
   std::vector<MapData::Descriptor> descriptors;
@@ -347,7 +435,7 @@ absl::StatusOr<std::vector<VersionRecord>> MemoryMapStore::ListVersions(MapId ma
   const MapData* data = FindLocked(map);
   if (data == nullptr) return absl::NotFoundError(absl::StrCat("map ", map.value(), " not found"));
   std::vector<VersionRecord> versions;
-  for (const auto& [id, version] : data->versions) versions.push_back(version.record);
+  for (const auto& [id, version] : data->versions) versions.push_back(version);
   return versions;
 }
 
@@ -405,6 +493,13 @@ absl::Status MemoryMapStore::MarkAbandoned(MapId map, VersionId version,
   it->second.abandoned = true;
   it->second.abandoned_reason = reason;
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<RestorationRecord>> MemoryMapStore::ListRestorations(MapId map) {
+  absl::MutexLock lock(&mu_);
+  const MapData* data = FindLocked(map);
+  if (data == nullptr) return absl::NotFoundError(absl::StrCat("map ", map.value(), " not found"));
+  return data->restorations;
 }
 
 absl::StatusOr<std::vector<MemoryMapStore::Transition>> MemoryMapStore::ClosureTransitions(

@@ -3,8 +3,9 @@
 // contract test runs against both), for tests of the server.
 //
 // It can be told to fail commits (FailCommitAfter) so tests can check that the
-// server latches a map read-only after a failed commit, and to mark versions
-// abandoned (MarkAbandoned) as a rollback will.
+// server latches a map read-only after a failed commit (a failed batch,
+// restorations included, leaves nothing visible), and to mark versions
+// abandoned directly (MarkAbandoned).
 //
 // Nothing is durable. Thread-safety: every method takes one mutex; safe to call
 // from any thread.
@@ -47,6 +48,7 @@ class MemoryMapStore final : public MapStore {
   absl::StatusOr<std::vector<VersionRecord>> ListVersions(MapId map) override;
   absl::StatusOr<std::vector<ClosureRecord>> ListClosures(MapId map) override;
   absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) override;
+  absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) override;
 
   // Fault injection: the next `n` Commit() calls that would succeed do; the one
   // after fails with `status` and stores nothing. With `sticky`, every later
@@ -58,8 +60,9 @@ class MemoryMapStore final : public MapStore {
   // Commits that succeeded so far (empty batches included).
   int successful_commits() const;
 
-  // Marks `version` abandoned with `reason`, as a rollback does. NOT_FOUND for
-  // an unknown map or version.
+  // Marks `version` abandoned with `reason` without a restoration record (for
+  // tests; Commit() with a JournaledEdit::restoration is the real path).
+  // NOT_FOUND for an unknown map or version.
   absl::Status MarkAbandoned(MapId map, VersionId version, const std::string& reason);
 
   // Every closure state change recorded, oldest first (the store keeps them like

@@ -23,7 +23,8 @@ GraphEdge OdometryEdge(int64_t from, int64_t to) {
 JournaledEdit Keyframe(int64_t n) {
   JournaledEdit item;
   item.journal = {"r1", n, 0.1 * n, "in", "ack"};
-  item.edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n};
+  item.edit.version = {
+      VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n, false, ""};
   item.edit.node.id = NodeId(n);
   item.edit.node.created_version = VersionId(n);
   if (n > 0) item.edit.odometry_edge = OdometryEdge(n - 1, n);
@@ -122,6 +123,75 @@ TEST_F(MemoryMapStoreTest, ClosureTransitionsAreRecorded) {
   EXPECT_EQ((*transitions)[1].from, ClosureState::kPending);
   EXPECT_EQ((*transitions)[1].to, ClosureState::kAccepted);
   EXPECT_EQ((*transitions)[1].version, VersionId(2));
+}
+
+// A restoration to version 1 of keyframes 0..3 that revokes closure 0 (made
+// by version 2) and replays input 2 as version 4.
+std::vector<JournaledEdit> RestorationBatch() {
+  JournaledEdit replay = Keyframe(2);
+  replay.replay = true;
+  replay.journal.response = "new ack";
+  replay.edit.version = {VersionId(4), VersionId(1), "replay", 44, false, ""};
+  replay.edit.node.created_version = VersionId(4);
+  replay.restoration.emplace();
+  replay.restoration->closure = ClosureId(0);
+  replay.restoration->restored_version = VersionId(1);
+  replay.restoration->revocations = {
+      {ClosureId(0), ClosureState::kRevoked, "operator:a", "false closure"}};
+  replay.restoration->reason = "bad";
+  replay.restoration->new_head = VersionId(4);
+  replay.restoration->at_micros = 77;
+  return {replay};
+}
+
+class MemoryRestorationTest : public MemoryMapStoreTest {
+ protected:
+  void SetUp() override {
+    MemoryMapStoreTest::SetUp();
+    std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2), Keyframe(3)};
+    ClosureRecord closure;
+    closure.id = ClosureId(0);
+    closure.query = NodeId(2);
+    closure.matched = NodeId(0);
+    closure.created_version = VersionId(2);
+    closure.detector = "rank_based/haar";
+    batch[2].edit.closure = closure;
+    ASSERT_TRUE(store_.Commit(map_, batch).ok());
+  }
+};
+
+TEST_F(MemoryRestorationTest, InjectedFailureOfARestorationBatchLeavesNothing) {
+  store_.FailCommitAfter(0);
+  EXPECT_EQ(store_.Commit(map_, RestorationBatch()).code(), absl::StatusCode::kUnavailable);
+  auto versions = store_.ListVersions(map_);
+  ASSERT_TRUE(versions.ok());
+  ASSERT_THAT(*versions, SizeIs(4));
+  for (const VersionRecord& version : *versions) EXPECT_FALSE(version.abandoned);
+  auto closures = store_.ListClosures(map_);
+  ASSERT_TRUE(closures.ok());
+  EXPECT_EQ((*closures)[0].state, ClosureState::kAccepted);
+  EXPECT_THAT(*store_.ClosureTransitions(map_, ClosureId(0)), SizeIs(1));
+  EXPECT_EQ((**store_.FindJournal(map_, "r1", 2)).response, "ack");
+  EXPECT_TRUE(store_.ListRestorations(map_)->empty());
+  EXPECT_EQ(store_.LoadMap(map_)->head, VersionId(3));
+
+  ASSERT_TRUE(store_.Commit(map_, RestorationBatch()).ok());
+  EXPECT_EQ(store_.LoadMap(map_)->head, VersionId(4));
+  EXPECT_THAT(*store_.ListRestorations(map_), SizeIs(1));
+}
+
+TEST_F(MemoryRestorationTest, RevocationsAreTransitionsAtTheNewHead) {
+  ASSERT_TRUE(store_.Commit(map_, RestorationBatch()).ok());
+  auto transitions = store_.ClosureTransitions(map_, ClosureId(0));
+  ASSERT_TRUE(transitions.ok());
+  ASSERT_THAT(*transitions, SizeIs(2));
+  const MemoryMapStore::Transition& revoked = (*transitions)[1];
+  EXPECT_EQ(revoked.from, ClosureState::kAccepted);
+  EXPECT_EQ(revoked.to, ClosureState::kRevoked);
+  EXPECT_EQ(revoked.version, VersionId(4));
+  EXPECT_EQ(revoked.actor, "operator:a");
+  EXPECT_EQ(revoked.reason, "false closure");
+  EXPECT_EQ(revoked.at_micros, 77);
 }
 
 }  // namespace

@@ -49,7 +49,19 @@ constexpr char kUpdateClosure[] =
     "WHERE map_id = ?1 AND closure_id = ?2";
 constexpr char kInsertTransition[] =
     "INSERT INTO closure_transitions (map_id, closure_id, from_state, to_state, version, actor, "
-    "reason, at_micros) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)";
+    "reason, at_micros, restoration_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)";
+constexpr char kReplayJournal[] =
+    "UPDATE journal SET response = ?4 WHERE map_id = ?1 AND robot_id = ?2 AND seq = ?3";
+constexpr char kVersionExists[] = "SELECT 1 FROM map_versions WHERE map_id = ?1 AND version = ?2";
+constexpr char kAbandonAfter[] =
+    "UPDATE map_versions SET state = 'abandoned', abandoned_reason = ?3 "
+    "WHERE map_id = ?1 AND version > ?2 AND state = 'active'";
+constexpr char kInsertRestoration[] =
+    "INSERT INTO restorations (map_id, closure_id, restored_version, forced_robot_id, forced_seq, "
+    "actor, reason, replayed_inputs, new_head, at_micros) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)";
+constexpr char kChangeClosureState[] =
+    "UPDATE closures SET state = ?3, reason = ?4 WHERE map_id = ?1 AND closure_id = ?2";
 
 absl::Status Annotate(const absl::Status& status, absl::string_view context) {
   if (status.ok()) return status;
@@ -77,7 +89,19 @@ class BatchWriter {
 
   absl::Status Write(const JournaledEdit& item) {
     const KeyframeEdit& edit = item.edit;
-    LM_RETURN_IF_ERROR(Annotate(WriteJournal(item.journal), "journal"));
+    if (item.restoration) {
+      LM_RETURN_IF_ERROR(Annotate(
+          WriteRestoration(*item.restoration),
+          absl::StrCat("restoration to version ", item.restoration->restored_version.value())));
+    }
+    // A pure restoration (no input behind it) has no journal row.
+    if (!item.restoration || !item.journal.robot_id.empty()) {
+      if (item.replay) {
+        LM_RETURN_IF_ERROR(Annotate(ReplayJournal(item.journal), "journal replay"));
+      } else {
+        LM_RETURN_IF_ERROR(Annotate(WriteJournal(item.journal), "journal"));
+      }
+    }
     if (edit.version.id.valid()) {
       LM_RETURN_IF_ERROR(
           Annotate(WriteVersion(edit.version), absl::StrCat("version ", edit.version.id.value())));
@@ -105,6 +129,11 @@ class BatchWriter {
       LM_RETURN_IF_ERROR(Annotate(WriteClosure(*edit.closure, edit.version),
                                   absl::StrCat("closure ", edit.closure->id.value())));
     }
+    for (const ClosureStateChange& change : edit.closure_changes) {
+      LM_RETURN_IF_ERROR(Annotate(
+          ChangeClosure(change, edit.version.id, edit.version.created_micros, std::nullopt),
+          absl::StrCat("state change of closure ", change.closure.value())));
+    }
     for (const PoseUpdate& update : edit.pose_updates) {
       LM_RETURN_IF_ERROR(
           Annotate(WritePose(update.node, version, update.T_world_node, update.variance),
@@ -114,6 +143,106 @@ class BatchWriter {
   }
 
  private:
+  absl::Status WriteRestoration(const RestorationRecord& restoration) {
+    {
+      LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kVersionExists));
+      s->BindInt64(1, map_);
+      s->BindInt64(2, restoration.restored_version.value());
+      LM_ASSIGN_OR_RETURN(const bool found, s->Step());
+      if (!found) {
+        return absl::NotFoundError(absl::StrCat("version ", restoration.restored_version.value(),
+                                                " of map ", map_, " not found"));
+      }
+    }
+    {
+      LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kAbandonAfter));
+      s->BindInt64(1, map_);
+      s->BindInt64(2, restoration.restored_version.value());
+      s->BindText(3, restoration.reason);
+      LM_RETURN_IF_ERROR(s->Run());
+    }
+    int64_t restoration_id = 0;
+    {
+      LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kInsertRestoration));
+      s->BindInt64(1, map_);
+      s->BindInt64(2, restoration.closure.value());
+      s->BindInt64(3, restoration.restored_version.value());
+      s->BindText(4, restoration.forced_robot_id);
+      s->BindInt64(5, restoration.forced_seq);
+      s->BindText(6, restoration.actor);
+      s->BindText(7, restoration.reason);
+      s->BindInt64(8, restoration.replayed_inputs);
+      s->BindOptionalInt64(9, restoration.new_head.valid()
+                                  ? std::optional(restoration.new_head.value())
+                                  : std::nullopt);
+      s->BindInt64(10, restoration.at_micros);
+      LM_RETURN_IF_ERROR(s->Run());
+      restoration_id = sqlite3_last_insert_rowid(db_.raw());
+    }
+    const VersionId version =
+        restoration.new_head.valid() ? restoration.new_head : restoration.restored_version;
+    for (const ClosureStateChange& change : restoration.revocations) {
+      LM_RETURN_IF_ERROR(
+          Annotate(ChangeClosure(change, version, restoration.at_micros, restoration_id),
+                   absl::StrCat("revocation of closure ", change.closure.value())));
+    }
+    return absl::OkStatus();
+  }
+
+  // Sets the closure's state and reason and records the transition (always,
+  // even when the state does not change: the change was asked for).
+  absl::Status ChangeClosure(const ClosureStateChange& change, VersionId version, int64_t at_micros,
+                             std::optional<int64_t> restoration_id) {
+    std::string old_state;
+    {
+      LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kClosureState));
+      s->BindInt64(1, map_);
+      s->BindInt64(2, change.closure.value());
+      LM_ASSIGN_OR_RETURN(const bool found, s->Step());
+      if (!found) {
+        return absl::NotFoundError(
+            absl::StrCat("closure ", change.closure.value(), " of map ", map_, " not found"));
+      }
+      old_state = s->Text(0);
+      LM_RETURN_IF_ERROR(s->column_status());
+    }
+    const std::string new_state = ClosureStateName(change.to);
+    {
+      LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kChangeClosureState));
+      s->BindInt64(1, map_);
+      s->BindInt64(2, change.closure.value());
+      s->BindText(3, new_state);
+      s->BindText(4, change.reason);
+      LM_RETURN_IF_ERROR(s->Run());
+    }
+    LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kInsertTransition));
+    s->BindInt64(1, map_);
+    s->BindInt64(2, change.closure.value());
+    s->BindText(3, old_state);
+    s->BindText(4, new_state);
+    s->BindOptionalInt64(5, version.valid() ? std::optional(version.value()) : std::nullopt);
+    s->BindText(6, change.actor);
+    s->BindText(7, change.reason);
+    s->BindInt64(8, at_micros);
+    s->BindOptionalInt64(9, restoration_id);
+    return s->Run();
+  }
+
+  // The journal row keeps its input; only the response is replaced.
+  absl::Status ReplayJournal(const JournalEntry& journal) {
+    LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kReplayJournal));
+    s->BindInt64(1, map_);
+    s->BindText(2, journal.robot_id);
+    s->BindInt64(3, journal.seq);
+    s->BindBlob(4, journal.response);
+    LM_RETURN_IF_ERROR(s->Run());
+    if (sqlite3_changes(db_.raw()) == 0) {
+      return absl::NotFoundError(absl::StrCat("no journal entry for robot \"", journal.robot_id,
+                                              "\" seq ", journal.seq, " to replay"));
+    }
+    return absl::OkStatus();
+  }
+
   absl::Status WriteJournal(const JournalEntry& journal) {
     LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kInsertJournal));
     s->BindInt64(1, map_);
@@ -263,6 +392,7 @@ class BatchWriter {
     s->BindText(6, closure.detector);
     s->BindText(7, closure.reason);
     s->BindInt64(8, version.created_micros);
+    s->BindNull(9);
     return s->Run();
   }
 

@@ -66,8 +66,16 @@ constexpr char kSelectAudit[] =
     "variance_m, matches, inliers, thresholds, closure_id FROM candidate_audit "
     "WHERE map_id = ?1 AND query_node = ?2 ORDER BY audit_id";
 constexpr char kSelectVersions[] =
-    "SELECT version, parent, cause, created_micros FROM map_versions WHERE map_id = ?1 "
-    "ORDER BY version";
+    "SELECT version, parent, cause, created_micros, state, abandoned_reason FROM map_versions "
+    "WHERE map_id = ?1 ORDER BY version";
+constexpr char kSelectLastVersion[] = "SELECT MAX(version) FROM map_versions WHERE map_id = ?1";
+constexpr char kSelectRestorations[] =
+    "SELECT restoration_id, closure_id, restored_version, forced_robot_id, forced_seq, actor, "
+    "reason, replayed_inputs, new_head, at_micros FROM restorations WHERE map_id = ?1 "
+    "ORDER BY restoration_id";
+constexpr char kSelectRevocations[] =
+    "SELECT closure_id, to_state, actor, reason FROM closure_transitions "
+    "WHERE map_id = ?1 AND restoration_id = ?2 ORDER BY transition_id";
 constexpr char kSelectJournal[] =
     "SELECT robot_id, seq, stamp, input, response FROM journal "
     "WHERE map_id = ?1 AND robot_id = ?2 AND seq = ?3";
@@ -333,12 +341,82 @@ absl::StatusOr<std::vector<VersionRecord>> ReadVersions(Connection& db, MapId ma
     version.parent = OptionalVersion(*s, 1);
     version.cause = s->Text(2);
     version.created_micros = s->Int64(3);
-    if (!s->column_status().ok()) {
-      return RowError(s->column_status(), map, absl::StrCat("version ", version.id.value()));
+    const std::string state = s->Text(4);
+    if (!s->IsNull(5)) version.abandoned_reason = s->Text(5);
+    const std::string row_name = absl::StrCat("version ", version.id.value());
+    if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+    if (state != "active" && state != "abandoned") {
+      return RowError(absl::DataLossError(absl::StrCat("unknown state \"", state, "\"")), map,
+                      row_name);
     }
+    version.abandoned = state == "abandoned";
     versions.push_back(std::move(version));
   }
   return versions;
+}
+
+absl::StatusOr<VersionId> ReadLastVersion(Connection& db, MapId map) {
+  LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectLastVersion));
+  s->BindInt64(1, map.value());
+  LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+  if (!row) return VersionId();
+  const VersionId last = OptionalVersion(*s, 0);
+  if (!s->column_status().ok()) return RowError(s->column_status(), map, "last version");
+  return last;
+}
+
+absl::StatusOr<std::vector<RestorationRecord>> ReadRestorations(Connection& db, MapId map) {
+  std::vector<RestorationRecord> restorations;
+  std::vector<int64_t> ids;
+  {
+    LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectRestorations));
+    s->BindInt64(1, map.value());
+    while (true) {
+      LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+      if (!row) break;
+      RestorationRecord restoration;
+      const int64_t id = s->Int64(0);
+      restoration.closure = ClosureId(s->Int64(1));
+      restoration.restored_version = VersionId(s->Int64(2));
+      restoration.forced_robot_id = s->Text(3);
+      restoration.forced_seq = s->Int64(4);
+      restoration.actor = s->Text(5);
+      restoration.reason = s->Text(6);
+      restoration.replayed_inputs = static_cast<int>(s->Int64(7));
+      restoration.new_head = OptionalVersion(*s, 8);
+      restoration.at_micros = s->Int64(9);
+      if (!s->column_status().ok()) {
+        return RowError(s->column_status(), map, absl::StrCat("restoration ", id));
+      }
+      ids.push_back(id);
+      restorations.push_back(std::move(restoration));
+    }
+  }
+  for (size_t i = 0; i < ids.size(); ++i) {
+    LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectRevocations));
+    s->BindInt64(1, map.value());
+    s->BindInt64(2, ids[i]);
+    while (true) {
+      LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+      if (!row) break;
+      ClosureStateChange change;
+      change.closure = ClosureId(s->Int64(0));
+      const std::string state = s->Text(1);
+      change.actor = s->Text(2);
+      change.reason = s->Text(3);
+      const std::string row_name =
+          absl::StrCat("restoration ", ids[i], " revocation of closure ", change.closure.value());
+      if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+      std::optional<ClosureState> parsed = ParseClosureState(state);
+      if (!parsed) {
+        return RowError(absl::DataLossError(absl::StrCat("unknown state \"", state, "\"")), map,
+                        row_name);
+      }
+      change.to = *parsed;
+      restorations[i].revocations.push_back(std::move(change));
+    }
+  }
+  return restorations;
 }
 
 absl::StatusOr<std::optional<JournalEntry>> ReadJournal(Connection& db, MapId map,

@@ -47,7 +47,12 @@ absl::StatusOr<std::vector<ClosureRecord>> ReadClosures(Connection& db, MapId ma
                                                         std::optional<ClosureId> only);
 // Every audit row for `query`, in the order recorded.
 absl::StatusOr<std::vector<CandidateAudit>> ReadAudit(Connection& db, MapId map, NodeId query);
+// By version, abandoned ones included (with their state and reason).
 absl::StatusOr<std::vector<VersionRecord>> ReadVersions(Connection& db, MapId map);
+// The highest version of the map, abandoned or not; invalid when none.
+absl::StatusOr<VersionId> ReadLastVersion(Connection& db, MapId map);
+// Oldest first; revocations from the closure_transitions rows linked to each.
+absl::StatusOr<std::vector<RestorationRecord>> ReadRestorations(Connection& db, MapId map);
 absl::StatusOr<std::optional<JournalEntry>> ReadJournal(Connection& db, MapId map,
                                                         const std::string& robot_id, int64_t seq);
 absl::StatusOr<std::vector<std::pair<std::string, int64_t>>> ReadLastSeq(Connection& db, MapId map);

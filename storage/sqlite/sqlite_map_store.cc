@@ -147,6 +147,7 @@ absl::StatusOr<LoadedMap> SqliteMapStore::LoadMap(MapId map) {
     LM_ASSIGN_OR_RETURN(const VersionView view,
                         sqlite_internal::ResolveVersion(db, map, VersionId()));
     loaded.head = view.version;
+    LM_ASSIGN_OR_RETURN(loaded.last_version, sqlite_internal::ReadLastVersion(db, map));
     LM_RETURN_IF_ERROR(sqlite_internal::ReadNodes(db, map, view, -1, -1, &loaded.nodes));
     LM_RETURN_IF_ERROR(sqlite_internal::ReadEdges(db, map, view, -1, -1, &loaded.edges));
     LM_RETURN_IF_ERROR(sqlite_internal::ReadDescriptors(db, map, view, &loaded.descriptors));
@@ -247,6 +248,19 @@ absl::StatusOr<ClosureDetail> SqliteMapStore::GetClosure(MapId map, ClosureId id
     return absl::OkStatus();
   }));
   return detail;
+}
+
+absl::StatusOr<std::vector<RestorationRecord>> SqliteMapStore::ListRestorations(MapId map) {
+  Guarded& g = reads();
+  absl::MutexLock lock(&g.mu);
+  Connection& db = *g.db;
+  std::vector<RestorationRecord> restorations;
+  LM_RETURN_IF_ERROR(db.Transaction(TransactionMode::kDeferred, [&]() -> absl::Status {
+    LM_RETURN_IF_ERROR(sqlite_internal::ReadMap(db, map).status());
+    LM_ASSIGN_OR_RETURN(restorations, sqlite_internal::ReadRestorations(db, map));
+    return absl::OkStatus();
+  }));
+  return restorations;
 }
 
 absl::Status SqliteMapStore::CheckIntegrity() {

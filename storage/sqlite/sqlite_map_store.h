@@ -15,6 +15,10 @@
 // abandoned branches). A node's pose at V is its latest such node_poses row.
 // The head is the highest non-abandoned version. See migrations/0001_initial.sql.
 //
+// Restorations (migrations/0002_restorations.sql): a batch item's restoration
+// is applied before its journal row and edit, in the batch's transaction; see
+// sqlite_edit_writer.h for the rows it writes.
+//
 // Schema: migrations compiled into the binary are applied at Open(); a database
 // from a newer loopmapd is refused with FAILED_PRECONDITION.
 //
@@ -91,6 +95,7 @@ class SqliteMapStore final : public MapStore {
   absl::StatusOr<std::vector<VersionRecord>> ListVersions(MapId map) override;
   absl::StatusOr<std::vector<ClosureRecord>> ListClosures(MapId map) override;
   absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) override;
+  absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) override;
 
   // PRAGMA integrity_check and foreign_key_check; DATA_LOSS listing the
   // problems found. For operators ("is this file sound?") and tests.

@@ -91,7 +91,8 @@ GraphPageRequest Page(VersionId version, int64_t after_edge = -1) {
 JournaledEdit Keyframe(int64_t n) {
   JournaledEdit item;
   item.journal = {"r1", n, 0.1 * n, "in", "ack"};
-  item.edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n};
+  item.edit.version = {
+      VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n, false, ""};
   item.edit.node.id = NodeId(n);
   item.edit.node.robot_id = "r1";
   item.edit.node.seq = n;
@@ -298,7 +299,7 @@ TEST_F(SqliteMapStoreTest, HeadSkipsAbandonedVersions) {
   // A replay re-creates node 2 on a new branch, at version 3.
   JournaledEdit replayed = Keyframe(2);
   replayed.journal.seq = 3;
-  replayed.edit.version = {VersionId(3), VersionId(1), "replay", 3};
+  replayed.edit.version = {VersionId(3), VersionId(1), "replay", 3, false, ""};
   replayed.edit.node.created_version = VersionId(3);
   replayed.edit.node.T_world_node = {2.5, 0.0, 0.0};
   ASSERT_TRUE(store->Commit(map, {&replayed, 1}).ok());
@@ -349,6 +350,145 @@ TEST_F(SqliteMapStoreTest, ReadsSeeCommitsImmediately) {
     EXPECT_EQ(page->version, VersionId(n));
     EXPECT_THAT(page->nodes, SizeIs(n + 1));
   }
+}
+
+TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
+  {
+    // A database as a v1 loopmapd left it: the 0001 schema and some rows.
+    auto db =
+        sqlite_internal::Connection::Open(path_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 1000);
+    ASSERT_TRUE(db.ok()) << db.status();
+    ASSERT_TRUE(
+        sqlite_internal::MigrateSchema(**db, sqlite_internal::EmbeddedMigrations().first(1)).ok());
+    ASSERT_EQ(*(*db)->QueryInt64("PRAGMA user_version"), 1);
+    ASSERT_TRUE(
+        (*db)
+            ->Exec("INSERT INTO maps (map_id, name, created_micros) VALUES (1, 'lab', 10);"
+                   "INSERT INTO map_versions (map_id, version, cause, created_micros) "
+                   "VALUES (1, 0, 'keyframe', 11);"
+                   "INSERT INTO map_versions (map_id, version, parent, cause, created_micros, "
+                   "state, abandoned_reason) VALUES (1, 1, 0, 'keyframe', 12, 'abandoned', 'old');"
+                   "INSERT INTO closures VALUES (1, 3, 1, 0, 'accepted', 1, 1, 1, 1, 0, 0, 0, "
+                   "zeroblob(72), 'm', 0, 'rank_based/haar', 'ok');"
+                   "INSERT INTO closure_transitions (map_id, closure_id, from_state, to_state, "
+                   "version, actor, reason, at_micros) "
+                   "VALUES (1, 3, NULL, 'accepted', 0, 'rank_based/haar', 'ok', 11);")
+            .ok());
+  }
+  EXPECT_EQ(RawDb(path_).Text("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'restorations'"),
+            "0");
+  auto store = OpenOrDie();
+  ASSERT_NE(store, nullptr);
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Text("PRAGMA user_version"), "2");
+  EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'restorations'"), "1");
+  EXPECT_EQ(raw.Text("SELECT IFNULL(restoration_id, 'NULL') FROM closure_transitions"), "NULL");
+
+  const MapId map(1);
+  auto versions = store->ListVersions(map);
+  ASSERT_TRUE(versions.ok()) << versions.status();
+  ASSERT_THAT(*versions, SizeIs(2));
+  EXPECT_FALSE((*versions)[0].abandoned);
+  EXPECT_TRUE((*versions)[1].abandoned);
+  EXPECT_EQ((*versions)[1].abandoned_reason, "old");
+  auto loaded = store->LoadMap(map);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(0));
+  EXPECT_EQ(loaded->last_version, VersionId(1));
+
+  // The migrated file takes restorations.
+  JournaledEdit pure;
+  pure.restoration.emplace();
+  pure.restoration->closure = ClosureId(3);
+  pure.restoration->restored_version = VersionId(0);
+  pure.restoration->revocations = {{ClosureId(3), ClosureState::kRevoked, "operator:x", "no"}};
+  pure.restoration->at_micros = 99;
+  ASSERT_TRUE(store->Commit(map, {&pure, 1}).ok());
+  auto restorations = store->ListRestorations(map);
+  ASSERT_TRUE(restorations.ok()) << restorations.status();
+  ASSERT_THAT(*restorations, SizeIs(1));
+  ASSERT_THAT((*restorations)[0].revocations, SizeIs(1));
+  EXPECT_EQ((*restorations)[0].revocations[0].closure, ClosureId(3));
+  EXPECT_EQ((*restorations)[0].revocations[0].reason, "no");
+  EXPECT_TRUE(store->CheckIntegrity().ok()) << store->CheckIntegrity();
+}
+
+TEST_F(SqliteMapStoreTest, RestorationRowsAndTransitionsAreLinked) {
+  auto store = OpenOrDie();
+  auto created = store->CreateMap("lab", "");
+  ASSERT_TRUE(created.ok());
+  const MapId map = created->id;
+  std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2), Keyframe(3)};
+  batch[2].edit.closure = Closure(4, 2, ClosureState::kAccepted);
+  batch[3].edit.closure = Closure(5, 3, ClosureState::kPending);
+  ASSERT_TRUE(store->Commit(map, batch).ok());
+
+  JournaledEdit replay = Keyframe(2);
+  replay.replay = true;
+  replay.journal.response = "new ack";
+  replay.edit.version = {VersionId(4), VersionId(1), "replay", 444, false, ""};
+  replay.edit.node.created_version = VersionId(4);
+  replay.restoration.emplace();
+  RestorationRecord& restoration = *replay.restoration;
+  restoration.closure = ClosureId(4);
+  restoration.restored_version = VersionId(1);
+  restoration.forced_robot_id = "r1";
+  restoration.forced_seq = 2;
+  restoration.revocations = {{ClosureId(4), ClosureState::kRevoked, "operator:a", "false"},
+                             {ClosureId(5), ClosureState::kRevoked, "restoration", "after"}};
+  restoration.actor = "operator:a";
+  restoration.reason = "bad closure";
+  restoration.replayed_inputs = 1;
+  restoration.new_head = VersionId(4);
+  restoration.at_micros = 777;
+  JournaledEdit validate = Keyframe(5);
+  validate.edit.version.created_micros = 555;
+  validate.edit.node.created_version = VersionId(5);
+  validate.edit.version.parent = VersionId(4);
+  validate.edit.odometry_edge = OdometryEdge(2, 5);
+  validate.edit.closure_changes = {{ClosureId(5), ClosureState::kAccepted, "validator", "ok"}};
+  std::vector<JournaledEdit> restore = {replay, validate};
+  ASSERT_TRUE(store->Commit(map, restore).ok());
+
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Text("SELECT group_concat(version || ':' || state || ':' || "
+                     "IFNULL(abandoned_reason, '-'), ' ') FROM map_versions"),
+            "0:active:- 1:active:- 2:abandoned:bad closure 3:abandoned:bad closure "
+            "4:active:- 5:active:-");
+  EXPECT_EQ(raw.Text("SELECT restoration_id || '/' || closure_id || '/' || restored_version || "
+                     "'/' || forced_robot_id || '/' || forced_seq || '/' || actor || '/' || "
+                     "reason || '/' || replayed_inputs || '/' || new_head || '/' || at_micros "
+                     "FROM restorations"),
+            "1/4/1/r1/2/operator:a/bad closure/1/4/777");
+  // Revocations: at the restoration's new head and time, linked to it; the
+  // validation: at its edit's version and time, unlinked.
+  EXPECT_EQ(raw.Text("SELECT group_concat(closure_id || ':' || from_state || '>' || to_state || "
+                     "'@' || version || '/' || actor || '/' || reason || '/' || at_micros || "
+                     "'/' || IFNULL(restoration_id, 'NULL'), ' ') FROM (SELECT * FROM "
+                     "closure_transitions WHERE from_state IS NOT NULL ORDER BY transition_id)"),
+            "4:accepted>revoked@4/operator:a/false/777/1 "
+            "5:pending>revoked@4/restoration/after/777/1 "
+            "5:revoked>accepted@5/validator/ok/555/NULL");
+  EXPECT_EQ(raw.Text("SELECT state || '/' || reason FROM closures WHERE closure_id = 5"),
+            "accepted/ok");
+  EXPECT_EQ(raw.Text("SELECT response FROM journal WHERE seq = 2"), "new ack");
+  EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM journal"), "5");
+  EXPECT_TRUE(store->CheckIntegrity().ok()) << store->CheckIntegrity();
+
+  // A restoration without a new head records its revocations at the
+  // restoration point.
+  JournaledEdit pure;
+  pure.restoration = restoration;
+  pure.restoration->restored_version = VersionId(0);
+  pure.restoration->new_head = VersionId();
+  pure.restoration->revocations = {{ClosureId(5), ClosureState::kRevoked, "operator:b", "no"}};
+  ASSERT_TRUE(store->Commit(map, {&pure, 1}).ok());
+  EXPECT_EQ(raw.Text("SELECT version || '/' || restoration_id FROM closure_transitions "
+                     "ORDER BY transition_id DESC LIMIT 1"),
+            "0/2");
+  EXPECT_EQ(raw.Text("SELECT IFNULL(new_head, 'NULL') FROM restorations WHERE restoration_id = 2"),
+            "NULL");
+  EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM journal"), "5");  // No journal row for it.
 }
 
 }  // namespace
