@@ -48,9 +48,17 @@ struct JournaledEdit {
   // Applied before `edit`, in the same transaction: abandons every version
   // after the restoration point, records the revocations (closure state
   // changes with their transitions) and the restorations row.
+  // Semantics shared by every store: only versions still active are abandoned
+  // (earlier abandoned ones keep their reason); restored_version must exist
+  // and every revoked closure too (NOT_FOUND naming it); each revocation sets
+  // the closure's state and reason and records a transition (even when the
+  // state does not change) at version new_head, or restored_version when
+  // new_head is invalid, at at_micros. With an empty journal.robot_id the item
+  // writes no journal row (a pure restoration; its edit may be empty).
   std::optional<RestorationRecord> restoration;
   // A replay of an input already in the journal (after a restoration): the
   // journal row keeps its input and gets this response; nothing is inserted.
+  // NOT_FOUND (and nothing of the batch stored) when there is no such row.
   bool replay = false;
 };
 
@@ -127,7 +135,9 @@ class MapStore {
   // NOT_FOUND names the closure.
   virtual absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) = 0;
   // Every restoration of the map, oldest first; revocations carry the closure
-  // ids and reasons (from closure_transitions is fine).
+  // ids and reasons (from closure_transitions is fine). Revocations come back
+  // in the order committed, with closure, to, actor and reason as given.
+  // KeyframeEdit::closure_changes are not restorations and are not listed.
   virtual absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) = 0;
 };
 
