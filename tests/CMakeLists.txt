@@ -18,6 +18,21 @@ foreach(test durability_test bad_input_test cli_test)
   add_dependencies(${test} loopmapd loopmap)
 endforeach()
 
+# The closed-loop simulated robot (`loopmap sim`) against the real server.
+loopmap_test(sim_test
+  SOURCES integration/sim_test.cc
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
+       absl::strings
+  LABELS integration)
+add_dependencies(sim_test loopmapd loopmap)
+
+# ... over 20 seeds of the aliased world: `make eval`.
+loopmap_test(sim_eval_test
+  SOURCES eval/sim_eval_test.cc
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::strings absl::str_format
+  LABELS eval)
+add_dependencies(sim_eval_test loopmapd loopmap)
+
 # Real-data evaluations through the real server: `make eval`.
 foreach(test tuc_eval_test carmen_eval_test)
   loopmap_test(${test}

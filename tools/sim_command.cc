@@ -124,6 +124,27 @@ std::string JudgeClosures(const sim::ClosedLoopRecord& record,
   return csv;
 }
 
+// Per keyframe: what the server answered and what the robot did with it.
+std::string StepsCsv(const sim::ClosedLoopRecord& record) {
+  std::string csv =
+      "seq,distance_m,node,mode,target_node,heading,validation_node,loop_outcome,closure_id,"
+      "revocation,free_headings,steering\n";
+  for (const sim::ClosedLoopStep& step : record.steps) {
+    const v1::NavigationTarget& nav = step.ack.navigation();
+    absl::StrAppendFormat(
+        &csv, "%d,%.2f,%d,%s,%s,%s,%s,%s,%s,%d,%d,%s\n", step.seq, step.distance_m,
+        step.ack.node_id(), v1::NavigationMode_Name(nav.mode()),
+        nav.has_target() ? absl::StrCat(nav.target_node()) : "",
+        nav.has_heading() ? absl::StrFormat("%.3f", nav.heading()) : "",
+        nav.has_validation_node() ? absl::StrCat(nav.validation_node()) : "",
+        v1::LoopOutcome_Name(step.ack.loop_outcome()),
+        step.ack.has_closure() ? absl::StrCat(step.ack.closure().closure_id()) : "",
+        step.ack.has_revocation() ? 1 : 0, step.free_relative.size(),
+        sim::SteeringReasonName(step.steering.reason));
+  }
+  return csv;
+}
+
 absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
                           const sim::ClosedLoopRecord& record, const FullGraph& graph,
                           const std::vector<v1::Closure>& closures, SimReport& report) {
@@ -137,6 +158,7 @@ absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
   LM_RETURN_IF_ERROR(WriteText(out / "truth.csv", PoseCsv(truth)));
   LM_RETURN_IF_ERROR(WriteText(out / "estimate.csv", PoseCsv(estimate)));
   LM_RETURN_IF_ERROR(WriteText(out / "closures.csv", JudgeClosures(record, closures, report)));
+  LM_RETURN_IF_ERROR(WriteText(out / "steps.csv", StepsCsv(record)));
 
   sim::RunPictureInput picture;
   for (const auto& [seq, pose] : truth) picture.truth.push_back(pose);

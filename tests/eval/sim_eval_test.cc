@@ -1,0 +1,92 @@
+// The closed-loop simulated robot over 20 seeds of world "aliased" (two
+// identical modules side by side, so false closures can be proposed), against
+// one real loopmapd: the issue 5 "done when" table. Prints it and writes it
+// as markdown to <build>/sim_eval_aliased.md. `make eval` only.
+//
+// Asserted now (what holds with the current server): every run completes all
+// its keyframes, closes loops, ends with a map more accurate than its raw
+// odometry and no false closure left, and mostly keeps the distance between
+// closures under Dmax. When validation and restoration land, tighten this
+// with: false closures proposed in some seeds, caught (revoked) and restored.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "gtest/gtest.h"
+#include "nlohmann/json.hpp"
+#include "tests/testing/cli_runner.h"
+#include "tests/testing/loopmapd_process.h"
+#include "tests/testing/temp_dir.h"
+
+namespace loopmap {
+namespace {
+
+using ::loopmap::testing::CommandResult;
+using ::loopmap::testing::LoopmapdOptions;
+using ::loopmap::testing::LoopmapdProcess;
+using ::loopmap::testing::TempDir;
+
+constexpr int kSeeds = 20;
+
+TEST(SimEvalTest, AliasedWorldTwentySeeds) {
+  TempDir dir("loopmap-sim-eval");
+  LoopmapdOptions options;
+  options.db = dir / "loopmap.db";
+  absl::StatusOr<std::unique_ptr<LoopmapdProcess>> server = LoopmapdProcess::Start(options);
+  ASSERT_TRUE(server.ok()) << server.status();
+
+  std::string table =
+      "| seed | keyframes | distance m | accepted | pending | revoked | restorations | false left "
+      "| odom RMSE m | map RMSE m | max stretch m | stretches < Dmax |\n"
+      "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  int runs_with_revocations = 0;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const std::string map = absl::StrCat("aliased-", seed);
+    absl::StatusOr<CommandResult> r =
+        testing::RunLoopmap((*server)->address(),
+                            {"sim", "--map", map, "--world", "aliased", "--seed",
+                             absl::StrCat(seed), "--quiet", "--out", (dir / map).string()},
+                            dir.path(), std::chrono::minutes(10));
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_TRUE(r->status.success()) << "seed " << seed << ": " << r->err;
+    const std::vector<std::string> lines = absl::StrSplit(r->out, '\n', absl::SkipEmpty());
+    ASSERT_FALSE(lines.empty());
+    const nlohmann::json s = nlohmann::json::parse(lines.back(), nullptr, false);
+    ASSERT_TRUE(s.is_object()) << lines.back();
+    absl::StrAppendFormat(
+        &table, "| %d | %d | %.0f | %d | %d | %d | %d | %d | %.2f | %.2f | %.0f | %.2f |\n", seed,
+        s.value("keyframes", 0), s.value("distance_m", 0.0), s.value("closures_accepted", 0),
+        s.value("closures_pending", 0), s.value("closures_revoked", 0), s.value("restorations", 0),
+        s.value("false_closures_left", 0), s.value("odometry_rmse_m", 0.0),
+        s.value("map_rmse_m", 0.0), s.value("max_stretch_m", 0.0),
+        s.value("stretches_under_dmax", 0.0));
+    runs_with_revocations += s.value("restorations", 0) > 0;
+
+    EXPECT_EQ(s.value("keyframes", 0), 150) << "seed " << seed;
+    EXPECT_GE(s.value("closures_accepted", 0), 1) << "seed " << seed;
+    EXPECT_EQ(s.value("false_closures_left", -1), 0) << "seed " << seed << ": " << s.dump();
+    EXPECT_LT(s.value("map_rmse_m", 1e9), s.value("odometry_rmse_m", 0.0)) << "seed " << seed;
+    EXPECT_GE(s.value("stretches_under_dmax", 0.0), 0.5) << "seed " << seed;
+  }
+  std::printf(
+      "closed-loop sim, world aliased, %d seeds, 150 keyframes each (%d with restorations)\n%s",
+      kSeeds, runs_with_revocations, table.c_str());
+  const std::filesystem::path bin = testing::BinaryPath("loopmap").parent_path();
+  std::ofstream md(bin.parent_path() / "sim_eval_aliased.md", std::ios::trunc);
+  md << "# loopmap sim: world aliased, seeds 1-" << kSeeds << "\n\n"
+     << "One loopmapd, one fresh map per seed, `loopmap sim --world aliased --seed N` "
+        "(150 keyframes, 1 m apart). A false closure joins nodes more than 2 m apart in truth; "
+        "stretches are the distances driven between accepted closures (start and end "
+        "included), Dmax = 25 m.\n\n"
+     << table;
+  EXPECT_TRUE(md.good());
+}
+
+}  // namespace
+}  // namespace loopmap
