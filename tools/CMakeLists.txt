@@ -8,12 +8,13 @@ add_library(loopmap_tools
   read_commands.cc
   replay_command.cc
   sim_command.cc
+  sim_report.cc
   trajectory_error.cc
   write_commands.cc)
 add_library(loopmap::tools ALIAS loopmap_tools)
 target_link_libraries(loopmap_tools
-  PUBLIC loopmap::client loopmap::keyframe_log loopmap::tuc loopmap_datasets nlohmann_json::nlohmann_json
-  PRIVATE loopmap::sim loopmap::sim_robot opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
+  PUBLIC loopmap::client loopmap::sim_robot loopmap::keyframe_log loopmap::tuc loopmap_datasets nlohmann_json::nlohmann_json
+  PRIVATE loopmap::sim opencv_core opencv_imgproc opencv_imgcodecs absl::flat_hash_map)
 
 target_link_libraries(loopmap_tools PRIVATE loopmap::graph_io loopmap::optimizer)
 
@@ -21,3 +22,4 @@ add_executable(loopmap loopmap_main.cc)
 target_link_libraries(loopmap PRIVATE loopmap::tools)
 
 loopmap_test(cli_args_test SOURCES cli_args_test.cc LIBS loopmap::tools LABELS unit)
+loopmap_test(sim_report_test SOURCES sim_report_test.cc LIBS loopmap::tools LABELS unit)

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -22,7 +21,7 @@
 #include "opencv2/imgcodecs.hpp"
 #include "tools/commands.h"
 #include "tools/json_convert.h"
-#include "tools/trajectory_error.h"
+#include "tools/sim_report.h"
 
 namespace loopmap {
 namespace {
@@ -66,16 +65,6 @@ sim::RunClosureState PictureState(v1::ClosureState state) {
   }
 }
 
-// The final map measured against truth.
-struct SimReport {
-  std::vector<KeyframeLogRow> rows;  // Per keyframe: odometry and truth.
-  std::map<int64_t, const v1::GraphNode*> node_by_id;
-  std::map<int64_t, const sim::ClosedLoopStep*> step_by_node;
-  std::vector<sim::RunClosure> picture_closures;
-  int accepted = 0, pending = 0, revoked = 0, false_left = 0;
-  std::vector<double> stretches_m;
-};
-
 absl::Status WriteText(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << text;
@@ -91,36 +80,13 @@ std::string PoseCsv(const std::vector<std::pair<int64_t, Pose2>>& poses) {
   return csv;
 }
 
-// Closures: states, truth distances, closures.csv; stretches between
-// accepted closures (start to the first, between them, the last to the end).
-std::string JudgeClosures(const sim::ClosedLoopRecord& record,
-                          const std::vector<v1::Closure>& closures, SimReport& report) {
+std::string ClosuresCsv(const SimRunReport& report) {
   std::string csv = "closure_id,query_node,matched_node,state,true_distance_m,false\n";
-  std::vector<double> closed_at_m;
-  for (const v1::Closure& c : closures) {
-    auto q = report.step_by_node.find(c.query_node());
-    auto m = report.step_by_node.find(c.matched_node());
-    if (q == report.step_by_node.end() || m == report.step_by_node.end()) continue;
-    const double d = Distance(q->second->T_world_robot, m->second->T_world_robot);
-    const bool is_false = d > kFalseClosureM;
-    absl::StrAppendFormat(&csv, "%d,%d,%d,%s,%.3f,%s\n", c.id(), c.query_node(), c.matched_node(),
-                          StateName(c.state()), d, is_false ? "true" : "false");
-    const bool live =
-        c.state() == v1::CLOSURE_STATE_ACCEPTED || c.state() == v1::CLOSURE_STATE_PENDING;
-    report.accepted += c.state() == v1::CLOSURE_STATE_ACCEPTED;
-    report.pending += c.state() == v1::CLOSURE_STATE_PENDING;
-    report.revoked += c.state() == v1::CLOSURE_STATE_REVOKED;
-    report.false_left += live && is_false;
-    if (c.state() == v1::CLOSURE_STATE_ACCEPTED) closed_at_m.push_back(q->second->distance_m);
-    if (PictureState(c.state()) != sim::RunClosureState::kOther) {
-      report.picture_closures.push_back(
-          {q->second->T_world_robot, m->second->T_world_robot, PictureState(c.state()), is_false});
-    }
+  for (const JudgedClosure& j : report.closures) {
+    absl::StrAppendFormat(&csv, "%d,%d,%d,%s,%.3f,%s\n", j.closure.id(), j.closure.query_node(),
+                          j.closure.matched_node(), StateName(j.closure.state()), j.true_distance_m,
+                          j.false_closure ? "true" : "false");
   }
-  std::sort(closed_at_m.begin(), closed_at_m.end());
-  double last = 0.0;
-  for (double at : closed_at_m) report.stretches_m.push_back(at - last), last = at;
-  report.stretches_m.push_back(record.steps.back().distance_m - last);
   return csv;
 }
 
@@ -147,7 +113,7 @@ std::string StepsCsv(const sim::ClosedLoopRecord& record) {
 
 absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
                           const sim::ClosedLoopRecord& record, const FullGraph& graph,
-                          const std::vector<v1::Closure>& closures, SimReport& report) {
+                          const SimRunReport& report) {
   std::vector<std::pair<int64_t, Pose2>> truth, estimate;
   for (const sim::ClosedLoopStep& step : record.steps)
     truth.push_back({step.seq, step.T_world_robot});
@@ -157,7 +123,7 @@ absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
             [](const auto& a, const auto& b) { return a.first < b.first; });
   LM_RETURN_IF_ERROR(WriteText(out / "truth.csv", PoseCsv(truth)));
   LM_RETURN_IF_ERROR(WriteText(out / "estimate.csv", PoseCsv(estimate)));
-  LM_RETURN_IF_ERROR(WriteText(out / "closures.csv", JudgeClosures(record, closures, report)));
+  LM_RETURN_IF_ERROR(WriteText(out / "closures.csv", ClosuresCsv(report)));
   LM_RETURN_IF_ERROR(WriteText(out / "steps.csv", StepsCsv(record)));
 
   sim::RunPictureInput picture;
@@ -167,7 +133,11 @@ absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
     picture.validating.push_back(step.ack.navigation().mode() ==
                                  v1::NAVIGATION_MODE_ACTIVE_VALIDATION);
   }
-  picture.closures = report.picture_closures;
+  for (const JudgedClosure& j : report.closures) {
+    const sim::RunClosureState state = PictureState(j.closure.state());
+    if (state == sim::RunClosureState::kOther) continue;
+    picture.closures.push_back({j.T_world_query, j.T_world_matched, state, j.false_closure});
+  }
   const cv::Mat image = sim::RenderRunPicture(world, picture);
   const fs::path png = out / "run.png";
   try {
@@ -228,30 +198,13 @@ absl::Status RunSim(MapClient& client, const CliArgs& args) {
 
   LM_ASSIGN_OR_RETURN(const FullGraph graph, client.GetGraph(options.map));
   LM_ASSIGN_OR_RETURN(const std::vector<v1::Closure> closures, client.ListClosures(options.map));
-  SimReport report;
-  std::map<int64_t, const sim::ClosedLoopStep*> step_by_seq;
-  for (const sim::ClosedLoopStep& step : record.steps) {
-    step_by_seq[step.seq] = &step;
-    report.rows.push_back({step.seq, static_cast<double>(step.seq) * options.seconds_per_step,
-                           step.T_odom_robot, "", "", "", step.T_world_robot});
-  }
-  for (const v1::GraphNode& node : graph.nodes) {
-    auto it = step_by_seq.find(node.seq());
-    if (node.robot_id() == options.robot_id && it != step_by_seq.end()) {
-      report.step_by_node[node.id()] = it->second;
-    }
-  }
-  LM_RETURN_IF_ERROR(WriteOutputs(out, world, record, graph, closures, report));
+  SimReportOptions report_options;
+  report_options.false_closure_m = kFalseClosureM;
+  report_options.max_travel_m = kDmaxM;
+  const SimRunReport report =
+      JudgeSimRun(record, graph, closures, options.robot_id, report_options);
+  LM_RETURN_IF_ERROR(WriteOutputs(out, world, record, graph, report));
 
-  const TrajectoryError error = ComputeTrajectoryError(report.rows, graph);
-  const double max_stretch =
-      *std::max_element(report.stretches_m.begin(), report.stretches_m.end());
-  const auto under = std::count_if(report.stretches_m.begin(), report.stretches_m.end(),
-                                   [](double s) { return s < kDmaxM; });
-  int validation_keyframes = 0;
-  for (const sim::ClosedLoopStep& step : record.steps) {
-    validation_keyframes += step.ack.navigation().mode() == v1::NAVIGATION_MODE_ACTIVE_VALIDATION;
-  }
   const nlohmann::json summary = {
       {"world", world_name},
       {"seed", options.seed},
@@ -260,15 +213,18 @@ absl::Status RunSim(MapClient& client, const CliArgs& args) {
       {"closures_accepted", report.accepted},
       {"closures_pending", report.pending},
       {"closures_revoked", report.revoked},
+      {"false_closures_proposed", report.false_proposed},
+      {"false_closures_revoked", report.false_revoked},
+      {"true_closures_revoked", report.true_revoked},
       {"false_closures_left", report.false_left},
-      {"odometry_rmse_m", error.odometry_rmse_m},
-      {"map_rmse_m", error.map_rmse_m},
-      {"max_stretch_m", max_stretch},
+      {"odometry_rmse_m", report.error.odometry_rmse_m},
+      {"map_rmse_m", report.error.map_rmse_m},
+      {"max_stretch_m", report.max_stretch_m},
       {"stretches", report.stretches_m.size()},
-      {"stretches_under_dmax", static_cast<double>(under) / report.stretches_m.size()},
+      {"stretches_under_dmax", report.stretches_under_max_travel},
       {"dmax_m", kDmaxM},
-      {"restorations", record.revocations},
-      {"validation_keyframes", validation_keyframes},
+      {"restorations", report.restorations},
+      {"validation_keyframes", report.validation_keyframes},
       {"out", out.string()},
   };
   std::printf("%s\n", summary.dump().c_str());

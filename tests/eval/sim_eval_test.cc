@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,6 +35,29 @@ using ::loopmap::testing::TempDir;
 
 constexpr int kSeeds = 20;
 
+// Table columns: summary fields of `loopmap sim`.
+struct Column {
+  const char* header;
+  const char* key;
+  int decimals;
+};
+constexpr Column kColumns[] = {
+    {"keyframes", "keyframes", 0},
+    {"accepted", "closures_accepted", 0},
+    {"pending", "closures_pending", 0},
+    {"revoked", "closures_revoked", 0},
+    {"false proposed", "false_closures_proposed", 0},
+    {"false revoked", "false_closures_revoked", 0},
+    {"true revoked", "true_closures_revoked", 0},
+    {"restorations", "restorations", 0},
+    {"validation kf", "validation_keyframes", 0},
+    {"false left", "false_closures_left", 0},
+    {"odom RMSE m", "odometry_rmse_m", 2},
+    {"map RMSE m", "map_rmse_m", 2},
+    {"max stretch m", "max_stretch_m", 0},
+    {"stretches < Dmax", "stretches_under_dmax", 2},
+};
+
 TEST(SimEvalTest, AliasedWorldTwentySeeds) {
   TempDir dir("loopmap-sim-eval");
   LoopmapdOptions options;
@@ -41,11 +65,12 @@ TEST(SimEvalTest, AliasedWorldTwentySeeds) {
   absl::StatusOr<std::unique_ptr<LoopmapdProcess>> server = LoopmapdProcess::Start(options);
   ASSERT_TRUE(server.ok()) << server.status();
 
-  std::string table =
-      "| seed | keyframes | distance m | accepted | pending | revoked | restorations | false left "
-      "| odom RMSE m | map RMSE m | max stretch m | stretches < Dmax |\n"
-      "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  int runs_with_revocations = 0;
+  std::string table = "| seed |";
+  for (const Column& c : kColumns) absl::StrAppend(&table, " ", c.header, " |");
+  absl::StrAppend(&table, "\n|---:|");
+  for (size_t i = 0; i < std::size(kColumns); ++i) absl::StrAppend(&table, "---:|");
+  absl::StrAppend(&table, "\n");
+  int runs_with_revocations = 0, false_proposed = 0;
   for (int seed = 1; seed <= kSeeds; ++seed) {
     const std::string map = absl::StrCat("aliased-", seed);
     absl::StatusOr<CommandResult> r =
@@ -59,13 +84,12 @@ TEST(SimEvalTest, AliasedWorldTwentySeeds) {
     ASSERT_FALSE(lines.empty());
     const nlohmann::json s = nlohmann::json::parse(lines.back(), nullptr, false);
     ASSERT_TRUE(s.is_object()) << lines.back();
-    absl::StrAppendFormat(
-        &table, "| %d | %d | %.0f | %d | %d | %d | %d | %d | %.2f | %.2f | %.0f | %.2f |\n", seed,
-        s.value("keyframes", 0), s.value("distance_m", 0.0), s.value("closures_accepted", 0),
-        s.value("closures_pending", 0), s.value("closures_revoked", 0), s.value("restorations", 0),
-        s.value("false_closures_left", 0), s.value("odometry_rmse_m", 0.0),
-        s.value("map_rmse_m", 0.0), s.value("max_stretch_m", 0.0),
-        s.value("stretches_under_dmax", 0.0));
+    absl::StrAppend(&table, "| ", seed, " |");
+    for (const Column& c : kColumns) {
+      absl::StrAppendFormat(&table, " %.*f |", c.decimals, s.value(c.key, -1.0));
+    }
+    absl::StrAppend(&table, "\n");
+    false_proposed += s.value("false_closures_proposed", 0);
     runs_with_revocations += s.value("restorations", 0) > 0;
 
     EXPECT_EQ(s.value("keyframes", 0), 150) << "seed " << seed;
@@ -75,8 +99,9 @@ TEST(SimEvalTest, AliasedWorldTwentySeeds) {
     EXPECT_GE(s.value("stretches_under_dmax", 0.0), 0.5) << "seed " << seed;
   }
   std::printf(
-      "closed-loop sim, world aliased, %d seeds, 150 keyframes each (%d with restorations)\n%s",
-      kSeeds, runs_with_revocations, table.c_str());
+      "closed-loop sim, world aliased, %d seeds, 150 keyframes each: %d runs with restorations, "
+      "%d false closures proposed in all\n%s",
+      kSeeds, runs_with_revocations, false_proposed, table.c_str());
   const std::filesystem::path bin = testing::BinaryPath("loopmap").parent_path();
   std::ofstream md(bin.parent_path() / "sim_eval_aliased.md", std::ios::trunc);
   md << "# loopmap sim: world aliased, seeds 1-" << kSeeds << "\n\n"
