@@ -2,9 +2,11 @@
 add_library(loopmap_server
   map_registry.cc
   map_service.cc
+  keyframe_step.cc
   map_session.cc
   ordered_acks.cc
-  proto_convert.cc)
+  proto_convert.cc
+  restoration.cc)
 add_library(loopmap::server ALIAS loopmap_server)
 target_link_libraries(loopmap_server
   PUBLIC loopmap::engine loopmap::storage loopmap::proto loopmap::base Threads::Threads)
@@ -19,4 +21,8 @@ loopmap_test(map_session_test
 loopmap_test(map_service_test
   SOURCES map_service_test.cc
   LIBS loopmap::server loopmap::client
+  LABELS unit)
+loopmap_test(restoration_test
+  SOURCES restoration_test.cc
+  LIBS loopmap::server
   LABELS unit)

@@ -1,6 +1,9 @@
 #include "server/map_session.h"
 
+#include <csignal>
+#include <cstdlib>
 #include <cmath>
+#include <future>
 #include <utility>
 
 #include "absl/strings/str_format.h"
@@ -10,6 +13,7 @@
 #include "core/engine/scan_codec.h"
 #include "core/verification/feature_codec.h"
 #include "server/proto_convert.h"
+#include "server/restoration.h"
 
 namespace loopmap {
 namespace {
@@ -50,7 +54,7 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
   }
   for (const StoredEdge& edge : loaded.edges) state->RestoreEdge(edge.edge);
   for (const ClosureRecord& closure : loaded.closures) state->RestoreClosure(closure);
-  state->RestoreHead(loaded.head);
+  state->RestoreHead(loaded.head, loaded.last_version);
   return state;
 }
 
@@ -82,8 +86,30 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store,
     state->SetPlannerState(robot_id, PlannerStateFromProto(last.navigation()));
     navigation[robot_id] = last.navigation();
   }
+  // Inputs that restorations forced to "no loop closure" stay forced in
+  // every later replay.
+  ForcedInputs forced;
+  LM_ASSIGN_OR_RETURN(std::vector<RestorationRecord> restorations, store->ListRestorations(map.id));
+  for (const RestorationRecord& restoration : restorations) {
+    forced.Insert(restoration.forced_robot_id, restoration.forced_seq,
+                  absl::StrFormat("closure %d was invalidated (%s)", restoration.closure.value(),
+                                  restoration.reason));
+  }
+  // A closure pending at the last stop gets its restoration point back.
+  RestorationPoints points;
+  for (const std::string& robot_id : state->robot_ids()) {
+    PlannerState planner = state->robot(robot_id)->planner;
+    if (!planner.validation) continue;
+    LM_ASSIGN_OR_RETURN(RestorationPoint point,
+                        LoadRestorationPoint(*store, map, *state, planner.validation->restore_to));
+    planner.validation->pre_commit_edges = point.edge_count;
+    state->SetPlannerState(robot_id, planner);
+    points[planner.validation->closure] = std::move(point);
+  }
   auto session = std::unique_ptr<MapSession>(
       new MapSession(store, map, options, clock, std::move(state)));
+  session->forced_ = std::move(forced);
+  session->restoration_points_ = std::move(points);
   {
     std::lock_guard<std::mutex> lock(session->mu_);
     session->navigation_ = std::move(navigation);
@@ -145,26 +171,18 @@ void MapSession::Run() {
         queue_.pop_front();
       }
     }
-    ProcessBatch(items);
+    // Operator actions run between keyframe batches, in queue order.
+    size_t begin = 0;
+    for (size_t i = 0; i <= items.size(); ++i) {
+      if (i < items.size() && !items[i].action) continue;
+      std::vector<Item> keyframes(std::make_move_iterator(items.begin() + begin),
+                                  std::make_move_iterator(items.begin() + i));
+      if (!keyframes.empty()) ProcessBatch(keyframes);
+      if (i < items.size()) items[i].action();
+      begin = i + 1;
+    }
     items.clear();
   }
-}
-
-v1::NavigationTarget MapSession::Plan(const KeyframeEdit& edit, const KeyframeInput& input) {
-  const PlannerInput planner_input{
-      state_->graph(), edit.node.id,
-      edit.odometry_edge ? std::hypot(edit.odometry_edge->T_from_to.x, edit.odometry_edge->T_from_to.y)
-                         : 0.0,
-      edit.closure && edit.closure->state == ClosureState::kAccepted
-          ? std::optional<NodeId>(edit.closure->matched)
-          : std::nullopt,
-      input.frontier_headings};
-  const PlannerDecision decision =
-      PlanNextStep(state_->robot(input.robot_id)->planner, planner_input, options_.engine.planner);
-  state_->SetPlannerState(input.robot_id, decision.state);
-  v1::NavigationTarget navigation = ToProto(decision);
-  pending_navigation_[input.robot_id] = navigation;
-  return navigation;
 }
 
 absl::StatusOr<v1::NavigationTarget> MapSession::navigation(const std::string& robot_id) const {
@@ -205,6 +223,63 @@ absl::StatusOr<v1::KeyframeResult> MapSession::AnswerRepeat(
   return result;
 }
 
+void MapSession::CommitBatch(std::vector<JournaledEdit>& batch,
+                             std::vector<absl::StatusOr<v1::KeyframeResult>>& results,
+                             std::vector<size_t>& depends_on_commit) {
+  if (!batch.empty() && latched_.ok()) {
+    const absl::Status status = store_->Commit(map_.id, batch);
+    if (!status.ok()) {
+      latched_ = absl::UnavailableError(absl::StrFormat(
+          "map \"%s\" is read-only after a failed commit (%s); restart loopmapd to reopen it",
+          map_.name, status.ToString()));
+    }
+  }
+  if (!latched_.ok()) {
+    for (size_t i : depends_on_commit) results[i] = latched_;
+  }
+  batch.clear();
+  depends_on_commit.clear();
+}
+
+void MapSession::PublishSummary() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (latched_.ok()) {
+    for (auto& [robot_id, navigation] : pending_navigation_) navigation_[robot_id] = navigation;
+    summary_.node_count = static_cast<int64_t>(state_->node_count());
+    summary_.head_version = state_->head().valid() ? state_->head().value() : 0;
+    summary_.closure_count = static_cast<int64_t>(state_->closures().size());
+  } else {
+    summary_.latched = true;
+  }
+  pending_navigation_.clear();
+}
+
+absl::StatusOr<std::optional<v1::KeyframeResult>> MapSession::Restore(
+    ClosureId closure, const std::string& actor, const std::string& reason,
+    const PreparedKeyframe* trigger, std::string trigger_bytes) {
+  const RestorationContext context{store_, &map_, &options_.engine, clock_->NowMicros()};
+  const RestorationRequest request{closure, actor, reason, trigger, std::move(trigger_bytes)};
+  absl::StatusOr<RestorationOutcome> outcome =
+      RestoreAndReplay(*state_, restoration_points_, forced_, context, request);
+  if (outcome.ok() && std::getenv("LOOPMAP_TEST_KILL_IN_RESTORATION") != nullptr) {
+    // Tests: die with the replay computed and nothing committed.
+    std::raise(SIGKILL);
+  }
+  absl::Status status = outcome.ok() ? store_->Commit(map_.id, outcome->batch) : outcome.status();
+  if (!status.ok()) {
+    // Memory is rewound and replayed but the disk is not: refuse writes.
+    latched_ = absl::UnavailableError(absl::StrFormat(
+        "map \"%s\" is read-only after a failed restoration (%s); restart loopmapd to reopen it",
+        map_.name, status.ToString()));
+    return latched_;
+  }
+  for (const v1::KeyframeResult& result : outcome->results) {
+    const NodeRecord& node = state_->node(NodeId(result.node_id()));
+    pending_navigation_[node.robot_id] = result.navigation();
+  }
+  return std::move(outcome->trigger_result);
+}
+
 void MapSession::ProcessBatch(std::vector<Item>& items) {
   std::vector<absl::StatusOr<v1::KeyframeResult>> results;
   results.reserve(items.size());
@@ -227,47 +302,136 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
       continue;
     }
     absl::StatusOr<ComputedEdit> computed =
-        ComputeKeyframeEdit(*state_, keyframe, options_.engine, clock_->NowMicros());
+        ComputeKeyframeEdit(*state_, keyframe, options_.engine, clock_->NowMicros(),
+                            forced_.Find(input.robot_id, input.seq));
     if (!computed.ok()) {
       results.push_back(computed.status());
       continue;
     }
-    KeyframeEdit* edit = &computed->edit;
-    // Applied before the commit so the next keyframe of the batch sees it;
-    // nothing is acked or published until the commit succeeds.
-    state_->Apply(*edit, TakeDescriptors(*computed, keyframe));
-    v1::KeyframeResult result = MakeKeyframeResult(*edit, *state_);
-    *result.mutable_navigation() = Plan(*edit, input);
+    if (computed->invalidation) {
+      // The restoration replays from the journal: what came before this
+      // keyframe is committed first, then restoration + replay + this
+      // keyframe commit as one transaction.
+      CommitBatch(batch, results, depends_on_commit);
+      if (!latched_.ok()) {
+        results.push_back(latched_);
+        continue;
+      }
+      absl::StatusOr<std::optional<v1::KeyframeResult>> restored =
+          Restore(computed->invalidation->closure, "validator", computed->invalidation->reason,
+                  &keyframe, std::move(items[i].input_bytes));
+      if (!restored.ok()) {
+        results.push_back(restored.status());
+      } else {
+        results.push_back(**std::move(restored));
+      }
+      continue;
+    }
+    v1::KeyframeResult result =
+        ApplyComputedKeyframe(*state_, *computed, keyframe, options_.engine, restoration_points_);
+    if (auto it = pending_revocations_.find(input.robot_id); it != pending_revocations_.end()) {
+      *result.mutable_revocation() = std::move(it->second);
+      pending_revocations_.erase(it);
+    }
+    pending_navigation_[input.robot_id] = result.navigation();
     JournaledEdit journaled;
     journaled.journal = {input.robot_id, input.seq, input.stamp, std::move(items[i].input_bytes),
                          result.SerializeAsString()};
-    journaled.edit = *std::move(edit);
+    journaled.edit = std::move(computed->edit);
     batch.push_back(std::move(journaled));
     depends_on_commit.push_back(i);
     results.push_back(std::move(result));
   }
-
-  if (!batch.empty()) {
-    const absl::Status status = store_->Commit(map_.id, batch);
-    if (!status.ok()) {
-      latched_ = absl::UnavailableError(absl::StrFormat(
-          "map \"%s\" is read-only after a failed commit (%s); restart loopmapd to reopen it",
-          map_.name, status.ToString()));
-      for (size_t i : depends_on_commit) results[i] = latched_;
-    }
-  }
-  if (latched_.ok()) {
-    std::lock_guard<std::mutex> lock(mu_);
-    for (auto& [robot_id, navigation] : pending_navigation_) navigation_[robot_id] = navigation;
-    summary_.node_count = static_cast<int64_t>(state_->node_count());
-    summary_.head_version = state_->head().valid() ? state_->head().value() : 0;
-    summary_.closure_count = static_cast<int64_t>(state_->closures().size());
-  } else {
-    std::lock_guard<std::mutex> lock(mu_);
-    summary_.latched = true;
-  }
-  pending_navigation_.clear();
+  CommitBatch(batch, results, depends_on_commit);
+  PublishSummary();
   for (size_t i = 0; i < items.size(); ++i) items[i].done(std::move(results[i]));
+}
+
+absl::StatusOr<RollbackReport> MapSession::Rollback(ClosureId closure, bool dry_run,
+                                                    const std::string& operator_id,
+                                                    const std::string& reason) {
+  auto promise = std::make_shared<std::promise<absl::StatusOr<RollbackReport>>>();
+  std::future<absl::StatusOr<RollbackReport>> future = promise->get_future();
+  Item item;
+  item.action = [this, promise, closure, dry_run, operator_id, reason] {
+    promise->set_value(RollbackOnWriter(closure, dry_run, operator_id, reason));
+  };
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closing_) return absl::UnavailableError(absl::StrFormat("map \"%s\" is closing", map_.name));
+    queue_.push_back(std::move(item));
+  }
+  cv_.notify_one();
+  return future.get();
+}
+
+absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, bool dry_run,
+                                                            const std::string& operator_id,
+                                                            const std::string& reason) {
+  if (!latched_.ok()) return latched_;
+  const ClosureRecord* record = state_->closure(closure);
+  if (record == nullptr) {
+    return absl::NotFoundError(
+        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), map_.name));
+  }
+  if (record->state != ClosureState::kAccepted && record->state != ClosureState::kPending) {
+    return absl::FailedPreconditionError(
+        absl::StrFormat("closure %d of map \"%s\" is %s: only a pending or accepted closure can "
+                        "be rolled back",
+                        closure.value(), map_.name, ClosureStateName(record->state)));
+  }
+  RestorationPoints points = restoration_points_;  // Cheap: pending closures only.
+  if (!points.contains(closure)) {
+    // An accepted closure: its restoration point is the version before it.
+    LM_ASSIGN_OR_RETURN(std::vector<VersionRecord> versions, store_->ListVersions(map_.id));
+    VersionId parent;
+    for (const VersionRecord& version : versions) {
+      if (version.id == record->created_version) parent = version.parent;
+    }
+    if (!parent.valid()) {
+      return absl::FailedPreconditionError(absl::StrFormat(
+          "closure %d of map \"%s\" was made by the map's first version", closure.value(),
+          map_.name));
+    }
+    LM_ASSIGN_OR_RETURN(points[closure], LoadRestorationPoint(*store_, map_, *state_, parent));
+  }
+  const std::vector<GraphNode> before = state_->graph().nodes;
+  const std::string actor = "operator:" + (operator_id.empty() ? "unknown" : operator_id);
+  const std::string why = reason.empty() ? "operator rollback" : reason;
+  RollbackReport report;
+  report.dry_run = dry_run;
+  const RestorationContext context{store_, &map_, &options_.engine, clock_->NowMicros()};
+  const RestorationRequest request{closure, actor, why, nullptr, ""};
+  if (dry_run) {
+    // The same work on copies: exactly what would change, and nothing does.
+    MapState copy = *state_;
+    ForcedInputs forced = forced_;
+    LM_ASSIGN_OR_RETURN(RestorationOutcome outcome,
+                        RestoreAndReplay(copy, points, forced, context, request));
+    report.restoration = std::move(outcome.record);
+    report.moved = DiffNodePoses(before, copy.graph().nodes, 1e-3);
+    return report;
+  }
+  restoration_points_ = std::move(points);
+  absl::StatusOr<std::optional<v1::KeyframeResult>> restored =
+      Restore(closure, actor, why, nullptr, "");
+  if (!restored.ok()) return restored.status();
+  LM_ASSIGN_OR_RETURN(std::vector<RestorationRecord> restorations,
+                      store_->ListRestorations(map_.id));
+  if (!restorations.empty()) report.restoration = restorations.back();
+  report.moved = DiffNodePoses(before, state_->graph().nodes, 1e-3);
+  // Each robot learns of it with its next ack.
+  v1::Revocation revocation;
+  for (const ClosureStateChange& change : report.restoration.revocations) {
+    revocation.add_revoked_closures(change.closure.value());
+  }
+  revocation.set_restored_version(report.restoration.restored_version.value());
+  revocation.set_new_head(report.restoration.new_head.value());
+  revocation.set_replayed_inputs(report.restoration.replayed_inputs);
+  revocation.set_reason(why);
+  for (const std::string& robot_id : state_->robot_ids()) pending_revocations_[robot_id] = revocation;
+  PublishSummary();
+  return report;
 }
 
 }  // namespace loopmap

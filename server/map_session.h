@@ -29,7 +29,9 @@
 #include "core/engine/engine_options.h"
 #include "core/engine/keyframe_input.h"
 #include "core/engine/map_state.h"
+#include "core/graph/node_diff.h"
 #include "loopmap/v1/map_service.pb.h"
+#include "server/keyframe_step.h"
 #include "storage/map_store.h"
 
 namespace loopmap {
@@ -50,6 +52,13 @@ struct MapSummary {
   int64_t head_version = 0;
   int64_t closure_count = 0;
   bool latched = false;
+};
+
+// What an operator rollback did, or would do (dry run).
+struct RollbackReport {
+  bool dry_run = false;
+  RestorationRecord restoration;  // Revocations, restoration point, new head.
+  NodeDiff moved;                 // Head before vs head after.
 };
 
 class MapSession {
@@ -75,6 +84,15 @@ class MapSession {
   // that has sent no keyframe to this map.
   absl::StatusOr<v1::NavigationTarget> navigation(const std::string& robot_id) const;
 
+  // Revokes `closure` (pending or accepted): restores the version before it
+  // and replays every later input without it (paper §5.3). With `dry_run`
+  // the same work runs on a copy of the map and nothing changes. Runs on the
+  // writer, after the keyframes queued before it. NOT_FOUND for an unknown
+  // closure; FAILED_PRECONDITION for one that is not pending or accepted.
+  absl::StatusOr<RollbackReport> Rollback(ClosureId closure, bool dry_run,
+                                          const std::string& operator_id,
+                                          const std::string& reason);
+
   // Finishes every queued keyframe (commits included), then stops the writer.
   // Later Submit()s are refused with UNAVAILABLE.
   void Close();
@@ -84,15 +102,30 @@ class MapSession {
     PreparedKeyframe keyframe;
     std::string input_bytes;
     Done done;
+    // An operator action to run on the writer instead of a keyframe.
+    std::function<void()> action;
   };
 
   MapSession(MapStore* store, MapRecord map, MapSessionOptions options, const Clock* clock,
              std::unique_ptr<MapState> state);
   void Run();
   void ProcessBatch(std::vector<Item>& items);
-  // Runs the planner for the keyframe just applied; the decision is
-  // published with the batch's commit.
-  v1::NavigationTarget Plan(const KeyframeEdit& edit, const KeyframeInput& input);
+  // Commits `batch` (if any); on failure latches the session and answers
+  // every result in `depends_on_commit` with the latch.
+  void CommitBatch(std::vector<JournaledEdit>& batch,
+                   std::vector<absl::StatusOr<v1::KeyframeResult>>& results,
+                   std::vector<size_t>& depends_on_commit);
+  // Restores `closure` and replays (the keyframe `trigger`, if given, last)
+  // and commits it all in one transaction. Returns the trigger's ack.
+  absl::StatusOr<std::optional<v1::KeyframeResult>> Restore(ClosureId closure,
+                                                             const std::string& actor,
+                                                             const std::string& reason,
+                                                             const PreparedKeyframe* trigger,
+                                                             std::string trigger_bytes);
+  absl::StatusOr<RollbackReport> RollbackOnWriter(ClosureId closure, bool dry_run,
+                                                  const std::string& operator_id,
+                                                  const std::string& reason);
+  void PublishSummary();
   // The stored ack for a repeated (robot, seq), or the out-of-order error.
   absl::StatusOr<v1::KeyframeResult> AnswerRepeat(const KeyframeInput& input,
                                                   const std::vector<JournaledEdit>& batch);
@@ -106,6 +139,10 @@ class MapSession {
   std::unique_ptr<MapState> state_;
   absl::Status latched_;
   absl::flat_hash_map<std::string, v1::NavigationTarget> pending_navigation_;
+  RestorationPoints restoration_points_;
+  ForcedInputs forced_;
+  // Revocations by an operator, delivered with each robot's next ack.
+  absl::flat_hash_map<std::string, v1::Revocation> pending_revocations_;
 
   mutable std::mutex mu_;
   std::condition_variable cv_;

@@ -137,6 +137,21 @@ v1::NavigationTarget ToProto(const PlannerDecision& decision) {
   }
   out.set_distance_since_closure_m(decision.state.distance_since_closure_m);
   out.set_reason(decision.reason);
+  if (const std::optional<PendingValidation>& v = decision.state.validation) {
+    out.set_pending_closure(v->closure.value());
+    out.set_validation_attempt(v->attempt + 1);
+    out.set_restoration_version(v->restore_to.value());
+    if (v->visit) {
+      out.set_has_validation_node(true);
+      out.set_validation_node(v->visit->value());
+      *out.mutable_validation_pose() = ToProto(decision.visit_pose);
+    }
+  }
+  // The loop-closing target the robot resumes after validation.
+  if (decision.state.target) {
+    out.set_has_loop_target(true);
+    out.set_loop_target_node(decision.state.target->value());
+  }
   return out;
 }
 
@@ -146,7 +161,23 @@ PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation) {
     state.mode = static_cast<PlannerMode>(static_cast<int>(navigation.mode()));
   }
   state.distance_since_closure_m = navigation.distance_since_closure_m();
-  if (navigation.has_target()) state.target = NodeId(navigation.target_node());
+  if (navigation.has_loop_target()) {
+    state.target = NodeId(navigation.loop_target_node());
+  } else if (navigation.has_target() &&
+             navigation.mode() == v1::NAVIGATION_MODE_LOOP_CLOSING) {  // Acks before has_loop_target.
+    state.target = NodeId(navigation.target_node());
+  }
+  if (navigation.pending_closure() > 0) {
+    // pre_commit_edges is not on the wire: the session sets it from the
+    // restoration point it rebuilds.
+    PendingValidation v;
+    v.closure = ClosureId(navigation.pending_closure());
+    v.matched = NodeId(navigation.target_node());
+    v.restore_to = VersionId(navigation.restoration_version());
+    v.attempt = navigation.validation_attempt() - 1;
+    if (navigation.has_validation_node()) v.visit = NodeId(navigation.validation_node());
+    state.validation = v;
+  }
   return state;
 }
 

@@ -4,6 +4,17 @@
 
 namespace loopmap {
 
+absl::Status ValidationOptions::Validate() const {
+  if (uncertain_below_inliers < 0) {
+    return absl::InvalidArgumentError("validation.uncertain_below_inliers must be >= 0");
+  }
+  if (max_attempts < 1) return absl::InvalidArgumentError("validation.max_attempts must be >= 1");
+  if (!(radius_per_attempt > 0)) {
+    return absl::InvalidArgumentError("validation.radius_per_attempt must be > 0");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(haar.Validate());
   LM_RETURN_IF_ERROR(decode.Validate());
@@ -15,6 +26,7 @@ absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(laser.Validate());
   LM_RETURN_IF_ERROR(camera.Validate());
   LM_RETURN_IF_ERROR(planner.Validate());
+  LM_RETURN_IF_ERROR(validation.Validate());
   LM_RETURN_IF_ERROR(variance.Validate());
   LM_RETURN_IF_ERROR(relaxation.Validate());
   LM_RETURN_IF_ERROR(optimizer.Validate());

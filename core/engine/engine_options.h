@@ -28,6 +28,26 @@ enum class GraphBackend {
   kCeres = 2,
 };
 
+// Active validation (paper §5.2): how doubtful a closure must be to be held
+// pending while the robot is sent to look again, and how later matches judge
+// it. Only image closures can be pending: a laser log or a robot's proposals
+// come from runs that cannot be sent anywhere, so a pending closure there
+// could only ever time out.
+struct ValidationOptions {
+  // Image closures (panorama rank-based, camera BoW) verified by fewer
+  // inliers than this are pending: the paper's uncertain band is 20-35 SURF
+  // correspondences, and 20 is the detectors' own minimum. 0 disables.
+  int uncertain_below_inliers = 35;
+  // Keyframes after the closure in which a match is looked for; no match by
+  // then restores (paper: n up to 3).
+  int max_attempts = 3;
+  // At attempt n a match within radius_per_attempt * n * node spacing of the
+  // closure's matched node validates; a match elsewhere invalidates (1.25 n x).
+  double radius_per_attempt = 1.25;
+
+  absl::Status Validate() const;
+};
+
 struct EngineOptions {
   ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
   HaarOptions haar;                   // m = 60 coefficients, scanned weights.
@@ -41,6 +61,7 @@ struct EngineOptions {
   LaserDetectorOptions laser;         // Scan Context + point-to-line ICP for scans.
   BowDetectorOptions camera;          // ORB bag of words + perspective RANSAC.
   PlannerOptions planner;             // Active loop closing: D_max 25 m, D_I 7 m.
+  ValidationOptions validation;       // Pending below 35 inliers, 3 attempts, 1.25 n x.
   VarianceModelOptions variance;      // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
   // see the same closures; Ceres converges where 20 relaxation sweeps leave

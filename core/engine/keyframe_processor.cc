@@ -1,6 +1,7 @@
 #include "core/engine/keyframe_processor.h"
 
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "absl/strings/str_format.h"
@@ -234,6 +235,9 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                                                       std::hypot(edit.odometry_edge->T_from_to.x,
                                                                  edit.odometry_edge->T_from_to.y);
   auto eligible = [&](NodeId candidate) {
+    // After a restoration the scan and BoW indexes still hold the nodes being
+    // replayed; a keyframe never matches itself or a later node.
+    if (candidate.value() >= id.value()) return false;
     if (input.position_prior) {
       // Context gating: only places consistent with the absolute position.
       const GraphNode& node = state.graph().nodes[static_cast<size_t>(candidate.value())];
@@ -317,13 +321,14 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
 // Records the closure and its loop edge, moves the robot by the constraint
 // and corrects the whole graph; the corrected poses are the edit's updates.
 absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
-                           const EngineOptions& options, KeyframeEdit& edit) {
+                           ClosureState closure_state, const EngineOptions& options,
+                           KeyframeEdit& edit) {
   const AcceptedCandidate& accepted = choice.accepted;
   ClosureRecord closure;
   closure.id = state.next_closure_id();
   closure.query = edit.node.id;
   closure.matched = accepted.matched;
-  closure.state = ClosureState::kAccepted;
+  closure.state = closure_state;
   closure.evidence = accepted.evidence;
   closure.created_version = edit.version.id;
   closure.detector = choice.detector;
@@ -331,6 +336,7 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   for (CandidateAudit& audit : edit.audit) {
     if (audit.candidate == accepted.matched && audit.outcome == "accepted") {
       audit.closure = closure.id;
+      if (closure_state == ClosureState::kPending) audit.outcome = "pending";
     }
   }
   GraphEdge loop;
@@ -349,10 +355,89 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   if (!correction.ok()) return correction.status();
   edit.pose_updates = std::move(correction->updates);
   edit.version.cause += absl::StrFormat(
-      ": closure %d accepted (node %d ~ node %d), corrected by %s in %d iterations, max "
+      ": closure %d %s (node %d ~ node %d), corrected by %s in %d iterations, max "
       "correction %.2f m",
-      closure.id.value(), edit.node.id.value(), accepted.matched.value(), correction->backend,
-      correction->iterations, correction->max_correction_m);
+      closure.id.value(), ClosureStateName(closure_state), edit.node.id.value(),
+      accepted.matched.value(), correction->backend, correction->iterations,
+      correction->max_correction_m);
+  return absl::OkStatus();
+}
+
+bool IsUncertain(const ClosureChoice& choice, const ValidationOptions& options) {
+  const bool image = choice.detector.starts_with("rank_based") || choice.detector.starts_with("bow");
+  return image && choice.accepted.evidence.inliers < options.uncertain_below_inliers;
+}
+
+// Detection with the pose gates off, so that a match contradicting the
+// pending closure can show: with the closure applied the robot's estimate
+// sits at the matched place, and gates around it would only admit agreement.
+EngineOptions LookEverywhere(const EngineOptions& options) {
+  EngineOptions relaxed = options;
+  constexpr double kEverywhere = std::numeric_limits<double>::infinity();
+  relaxed.detection.gate_min_radius_m = kEverywhere;
+  relaxed.detection.max_selection_distance_m = kEverywhere;
+  relaxed.camera.gate_min_radius_m = kEverywhere;
+  return relaxed;
+}
+
+// One keyframe of a robot whose closure is pending (paper §5.2): the
+// strongest verified match (most inliers) within 1.25 n x of the matched
+// node validates, one elsewhere invalidates, none for max_attempts
+// keyframes invalidates too.
+absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyframe,
+                          const EngineOptions& options, PendingValidation pending,
+                          ComputedEdit& computed) {
+  KeyframeEdit& edit = computed.edit;
+  const int attempt = pending.attempt + 1;
+  const EngineOptions relaxed = LookEverywhere(options);
+  absl::StatusOr<std::optional<ClosureChoice>> choice =
+      FindClosure(state, keyframe, computed.signature, relaxed, edit);
+  if (!choice.ok()) return choice.status();
+  const CandidateAudit* best = nullptr;
+  for (const CandidateAudit& audit : edit.audit) {
+    if (audit.stage != "selection" || audit.outcome == "rejected") continue;
+    if (best == nullptr || audit.inliers > best->inliers) best = &audit;
+  }
+  const double radius =
+      options.validation.radius_per_attempt * attempt * options.planner.node_spacing_m;
+  const Pose2& k = state.graph().nodes[static_cast<size_t>(pending.matched.value())].T_world_node;
+  if (best != nullptr) {
+    const NodeId match = best->candidate;
+    const double d =
+        Distance(state.graph().nodes[static_cast<size_t>(match.value())].T_world_node, k);
+    if (d > radius) {
+      computed.invalidation = Invalidation{
+          pending.closure,
+          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d "
+                          "> %.2f m",
+                          attempt, edit.node.id.value(), match.value(), best->inliers, d,
+                          pending.matched.value(), radius)};
+      return absl::OkStatus();
+    }
+    const std::string reason = absl::StrFormat(
+        "validated at attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d <= "
+        "%.2f m",
+        attempt, edit.node.id.value(), match.value(), best->inliers, d, pending.matched.value(),
+        radius);
+    edit.closure_changes.push_back(
+        {pending.closure, ClosureState::kAccepted, "validator", reason});
+    edit.version.cause += absl::StrFormat(": closure %d %s", pending.closure.value(), reason);
+    computed.validation.reset();
+    if (*choice && (*choice)->accepted.matched == match) {
+      // The validating match validates itself too (paper §5.2).
+      (*choice)->reason = absl::StrFormat("validates closure %d; needs no validation of its own",
+                                          pending.closure.value());
+      return CommitClosure(state, **choice, ClosureState::kAccepted, options, edit);
+    }
+    return absl::OkStatus();
+  }
+  if (attempt >= options.validation.max_attempts) {
+    computed.invalidation = Invalidation{
+        pending.closure, absl::StrFormat("no match in %d attempts", options.validation.max_attempts)};
+    return absl::OkStatus();
+  }
+  pending.attempt = attempt;
+  computed.validation = pending;
   return absl::OkStatus();
 }
 
@@ -364,9 +449,9 @@ NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyfra
           std::move(keyframe.scan_context), std::move(keyframe.scan_points), camera};
 }
 
-absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
-                                                 const PreparedKeyframe& keyframe,
-                                                 const EngineOptions& options, int64_t now_micros) {
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
+    const MapState& state, const PreparedKeyframe& keyframe, const EngineOptions& options,
+    int64_t now_micros, const std::optional<std::string>& force_no_closure) {
   const KeyframeInput& input = keyframe.input;
   const NodeId id = state.next_node_id();
   absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
@@ -375,12 +460,40 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
   if (absl::Status status = AddDescriptors(keyframe, options, computed); !status.ok()) {
     return status;
   }
+  const RobotTrack* track = state.robot(input.robot_id);
+  if (track != nullptr && track->planner.validation && !force_no_closure) {
+    if (absl::Status status =
+            ValidateStep(state, keyframe, options, *track->planner.validation, computed);
+        !status.ok()) {
+      return status;
+    }
+    return computed;
+  }
   absl::StatusOr<std::optional<ClosureChoice>> choice =
       FindClosure(state, keyframe, computed.signature, options, computed.edit);
   if (!choice.ok()) return choice.status();
   if (!*choice) return computed;
-  if (absl::Status status = CommitClosure(state, **choice, options, computed.edit); !status.ok()) {
+  if (force_no_closure) {
+    for (CandidateAudit& audit : computed.edit.audit) {
+      if (audit.outcome != "accepted") continue;
+      audit.outcome = "rejected";
+      audit.reason = *force_no_closure;
+    }
+    computed.edit.version.cause += ": forced to no loop closure (" + *force_no_closure + ")";
+    return computed;
+  }
+  const bool uncertain = IsUncertain(**choice, options.validation);
+  if (absl::Status status =
+          CommitClosure(state, **choice, uncertain ? ClosureState::kPending : ClosureState::kAccepted,
+                        options, computed.edit);
+      !status.ok()) {
     return status;
+  }
+  if (uncertain) {
+    // The restoration point is the state before this edit (paper §5.3).
+    computed.validation = PendingValidation{computed.edit.closure->id, (*choice)->accepted.matched,
+                                            state.head(), state.graph().edges.size(), 0,
+                                            std::nullopt};
   }
   return computed;
 }

@@ -13,6 +13,8 @@
 #define LOOPMAP_CORE_ENGINE_KEYFRAME_PROCESSOR_H_
 
 #include <cstdint>
+#include <optional>
+#include <string>
 
 #include "absl/status/statusor.h"
 #include "core/engine/engine_options.h"
@@ -22,11 +24,24 @@
 
 namespace loopmap {
 
+// A pending closure the keyframe contradicted (paper §5.2, case 2 or 3).
+struct Invalidation {
+  ClosureId closure;
+  std::string reason;
+};
+
 struct ComputedEdit {
   KeyframeEdit edit;
   // The keyframe's signature, for MapState::Apply (it is also encoded in the
   // edit's descriptors, for storage).
   std::optional<HaarSignature> signature;
+  // The robot's validation after this keyframe: set while a closure of its
+  // is pending (a new pending closure starts one).
+  std::optional<PendingValidation> validation;
+  // Set when the keyframe invalidated the robot's pending closure: the edit
+  // must NOT be applied; the caller restores the closure's restoration point
+  // and replays the later inputs, this one included (paper §5.3).
+  std::optional<Invalidation> invalidation;
 };
 
 // What MapState::Apply needs of a computed keyframe, moved out of it.
@@ -34,10 +49,12 @@ NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyfra
 
 // INVALID_ARGUMENT for a sequence number at or below the robot's last one
 // (the caller answers duplicates before calling) or an impossible jump.
-absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
-                                                 const PreparedKeyframe& keyframe,
-                                                 const EngineOptions& options,
-                                                 int64_t now_micros);
+// With `force_no_closure` (a replay of the input whose closure was
+// invalidated), detection runs for the audit but closes nothing; the reason
+// is recorded.
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
+    const MapState& state, const PreparedKeyframe& keyframe, const EngineOptions& options,
+    int64_t now_micros, const std::optional<std::string>& force_no_closure = std::nullopt);
 
 }  // namespace loopmap
 

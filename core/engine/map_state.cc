@@ -1,5 +1,6 @@
 #include "core/engine/map_state.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -61,7 +62,11 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
   nodes_.push_back(record);
   travelled_.push_back(travelled);
   graph_.nodes.push_back({record.id, record.T_world_node, record.variance});
-  if (descriptors.bag_of_words && descriptors.features &&
+  // A replayed node's scan and BoW entries survived the rewind (same input,
+  // same descriptors); adding them again would count the node twice.
+  const bool indexed = record.id.value() < indexed_until_;
+  indexed_until_ = std::max(indexed_until_, record.id.value() + 1);
+  if (!indexed && descriptors.bag_of_words && descriptors.features &&
       descriptors.features->kind == DescriptorKind::kOrb) {
     absl::StatusOr<std::vector<BowWordId>> words =
         vocabulary_.QuantizeAndGrow(descriptors.features->descriptors);
@@ -72,11 +77,14 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
                           ? std::make_shared<const ImageFeatures>(*std::move(descriptors.features))
                           : nullptr);
   if (descriptors.signature) haar_.Add(record.id, *descriptors.signature);
+  haar_after_.push_back(static_cast<uint32_t>(haar_.size()));
   scan_points_.push_back(
       descriptors.scan_points
           ? std::make_shared<const LaserPoints>(*std::move(descriptors.scan_points))
           : nullptr);
-  if (descriptors.scan_context) scan_index_.Add(record.id, *std::move(descriptors.scan_context));
+  if (!indexed && descriptors.scan_context) {
+    scan_index_.Add(record.id, *std::move(descriptors.scan_context));
+  }
 }
 
 void MapState::Apply(const KeyframeEdit& edit, NodeDescriptors descriptors) {
@@ -84,12 +92,48 @@ void MapState::Apply(const KeyframeEdit& edit, NodeDescriptors descriptors) {
   if (edit.odometry_edge) graph_.edges.push_back(*edit.odometry_edge);
   if (edit.loop_edge) graph_.edges.push_back(*edit.loop_edge);
   if (edit.closure) closures_.push_back(*edit.closure);
+  for (const ClosureStateChange& change : edit.closure_changes) ApplyClosureChange(change);
   for (const PoseUpdate& update : edit.pose_updates) {
     GraphNode& node = graph_.nodes[static_cast<size_t>(update.node.value())];
     node.T_world_node = update.T_world_node;
     node.variance = update.variance;
   }
   head_ = edit.version.id;
+  last_version_ = edit.version.id;
+}
+
+const ClosureRecord* MapState::closure(ClosureId id) const {
+  if (!id.valid() || id.value() < 1 || static_cast<size_t>(id.value()) > closures_.size()) {
+    return nullptr;
+  }
+  return &closures_[static_cast<size_t>(id.value() - 1)];
+}
+
+void MapState::ApplyClosureChange(const ClosureStateChange& change) {
+  if (const ClosureRecord* found = closure(change.closure); found != nullptr) {
+    ClosureRecord& record = closures_[static_cast<size_t>(change.closure.value() - 1)];
+    record.state = change.to;
+    record.reason = change.reason;
+  }
+}
+
+RestorationPoint MapState::MakeRestorationPoint() const {
+  return {head_,           nodes_.size(), graph_.edges.size(), closures_.size(),
+          haar_.size(),    graph_.nodes,  robots_};
+}
+
+void MapState::Rewind(const RestorationPoint& point, bool drop_later_closures) {
+  nodes_.resize(point.node_count);
+  travelled_.resize(point.node_count);
+  features_.resize(point.node_count);
+  scan_points_.resize(point.node_count);
+  graph_.nodes = point.poses;
+  graph_.edges.resize(point.edge_count);
+  haar_.Truncate(point.haar_count);
+  haar_after_.resize(point.node_count);
+  robots_ = point.robots;
+  if (drop_later_closures) closures_.resize(point.closure_count);
+  head_ = point.version;
 }
 
 void MapState::RestoreNode(const NodeRecord& record, NodeDescriptors descriptors) {

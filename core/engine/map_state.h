@@ -35,6 +35,19 @@ struct RobotTrack {
   PlannerState planner;  // Where active loop closing stands for this robot.
 };
 
+// The in-memory map as it was at `version`, kept while a closure is pending
+// so that invalidating it (paper §5.3) rewinds memory without reloading the
+// map: O(nodes) to take (the poses are copied) and to rewind, with no I/O.
+struct RestorationPoint {
+  VersionId version;
+  size_t node_count = 0;
+  size_t edge_count = 0;
+  size_t closure_count = 0;
+  size_t haar_count = 0;
+  std::vector<GraphNode> poses;  // graph().nodes at `version`.
+  absl::flat_hash_map<std::string, RobotTrack> robots;
+};
+
 class MapState {
  public:
   MapState(MapId id, std::string name, HaarWeightSet weight_set = HaarWeightSet::kScanned);
@@ -60,7 +73,30 @@ class MapState {
   std::optional<NodeId> NodeAtStamp(double stamp, double tolerance) const;
   NodeId next_node_id() const { return NodeId(static_cast<int64_t>(nodes_.size())); }
   ClosureId next_closure_id() const { return ClosureId(static_cast<int64_t>(closures_.size()) + 1); }
-  VersionId next_version() const { return VersionId(head_.valid() ? head_.value() + 1 : 1); }
+  // Versions are numbered after every version ever written, abandoned ones
+  // included, so a replay never reuses a number.
+  VersionId next_version() const {
+    return VersionId(last_version_.valid() ? last_version_.value() + 1 : 1);
+  }
+  // NOT_FOUND-free lookup: nullptr for an unknown id.
+  const ClosureRecord* closure(ClosureId id) const;
+
+  // The state at the head, for a later Rewind().
+  RestorationPoint MakeRestorationPoint() const;
+  // Back to `point` (which must be an ancestor of the head). Closure records
+  // are history and stay (their states change by ClosureStateChange), unless
+  // `drop_later_closures`: for closures that were never persisted. The scan
+  // and bag-of-words indexes keep the later nodes' entries: a replay re-creates
+  // the same nodes from the same inputs, whose scans and features (unlike
+  // panorama signatures) do not depend on the map, and detection never
+  // considers a node at or after the query.
+  void Rewind(const RestorationPoint& point, bool drop_later_closures);
+  void ApplyClosureChange(const ClosureStateChange& change);
+  // Panorama signatures held by the first `node_count` nodes (their slots in
+  // the Haar index), for a restoration point built from storage.
+  size_t haar_count_at(size_t node_count) const {
+    return node_count == 0 ? 0 : haar_after_[node_count - 1];
+  }
 
   const ScanContextIndex& scan_index() const { return scan_index_; }
   const BowVocabulary& vocabulary() const { return vocabulary_; }
@@ -75,7 +111,10 @@ class MapState {
   void RestoreNode(const NodeRecord& record, NodeDescriptors descriptors);
   void RestoreEdge(const GraphEdge& edge) { graph_.edges.push_back(edge); }
   void RestoreClosure(const ClosureRecord& closure) { closures_.push_back(closure); }
-  void RestoreHead(VersionId head) { head_ = head; }
+  void RestoreHead(VersionId head, VersionId last_version) {
+    head_ = head;
+    last_version_ = last_version.valid() ? last_version : head;
+  }
 
  private:
   void AddNode(const NodeRecord& record, NodeDescriptors descriptors);
@@ -83,12 +122,16 @@ class MapState {
   MapId id_;
   std::string name_;
   VersionId head_;
+  VersionId last_version_;
   PoseGraph graph_;
+  // Nodes below this id are in the scan and BoW indexes (see Rewind).
+  int64_t indexed_until_ = 0;
   std::vector<NodeRecord> nodes_;
   std::vector<double> travelled_;
   // Shared so copies of features handed to verification stay cheap.
   std::vector<std::shared_ptr<const ImageFeatures>> features_;
   HaarIndex haar_;
+  std::vector<uint32_t> haar_after_;  // haar_.size() once node i was added.
   ScanContextIndex scan_index_;
   BowVocabulary vocabulary_;
   BowIndex bow_index_;

@@ -1,7 +1,9 @@
 #include "core/planning/loop_closing_planner.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "absl/strings/str_format.h"
 
@@ -56,6 +58,43 @@ std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robo
   return best;
 }
 
+// The node to visit to validate `v`: among the nodes `v.attempt` hops from k
+// over the pre-commit edges (immediate neighbours at the first attempt), the
+// one needing the least change of heading.
+std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2& robot,
+                                            const PendingValidation& v) {
+  const size_t edges = std::min(v.pre_commit_edges, graph.edges.size());
+  std::vector<int> hops(graph.nodes.size(), -1);
+  std::vector<NodeId> frontier = {v.matched};
+  hops[static_cast<size_t>(v.matched.value())] = 0;
+  const int ring = std::max(1, v.attempt);
+  for (int depth = 1; depth <= ring && !frontier.empty(); ++depth) {
+    std::vector<NodeId> next;
+    for (size_t e = 0; e < edges; ++e) {
+      const GraphEdge& edge = graph.edges[e];
+      for (NodeId node : frontier) {
+        const NodeId other = edge.from == node ? edge.to : edge.to == node ? edge.from : NodeId();
+        if (!other.valid() || hops[static_cast<size_t>(other.value())] >= 0) continue;
+        hops[static_cast<size_t>(other.value())] = depth;
+        next.push_back(other);
+      }
+    }
+    frontier = std::move(next);
+  }
+  std::optional<NodeId> best;
+  double best_turn = std::numeric_limits<double>::infinity();
+  for (NodeId node : frontier) {
+    const Pose2& p = graph.nodes[static_cast<size_t>(node.value())].T_world_node;
+    const double turn =
+        std::abs(WrapAngle(std::atan2(p.y - robot.y, p.x - robot.x) - robot.theta));
+    if (turn < best_turn) {
+      best_turn = turn;
+      best = node;
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 const char* PlannerModeName(PlannerMode mode) {
@@ -99,11 +138,23 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
     decision.reason = absl::StrFormat("closed at target node %d: D_F reset",
                                       previous.target->value());
   }
-  if (state.mode == PlannerMode::kActiveValidation) {
-    decision.target = state.target;
-    decision.reason = "active validation in progress";
+  if (state.validation) {
+    PendingValidation& v = *state.validation;
+    state.mode = PlannerMode::kActiveValidation;
+    decision.target = v.matched;
+    decision.target_pose = input.graph.nodes[static_cast<size_t>(v.matched.value())].T_world_node;
+    v.visit = ChooseValidationVisit(input.graph, robot.T_world_node, v);
+    if (v.visit) {
+      decision.visit_pose = input.graph.nodes[static_cast<size_t>(v.visit->value())].T_world_node;
+      decision.heading = ChooseHeading(input, robot.T_world_node, decision.visit_pose, options);
+    }
+    decision.reason = absl::StrFormat(
+        "validating closure %d (node %d): attempt %d, visit node %d", v.closure.value(),
+        v.matched.value(), v.attempt + 1, v.visit ? v.visit->value() : -1);
     return decision;
   }
+  // Validation over (validated or restored): the plan resumes.
+  if (state.mode == PlannerMode::kActiveValidation) state.mode = PlannerMode::kPureExploration;
   if (state.mode == PlannerMode::kPureExploration &&
       state.distance_since_closure_m > options.loop_closing_after_m()) {
     state.mode = PlannerMode::kLoopClosing;

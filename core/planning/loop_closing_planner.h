@@ -3,8 +3,11 @@
 //
 // Modes: the robot starts in pure exploration; once it has travelled D_I
 // since its last valid closure it switches to loop closing + exploration and
-// is given a target node. Active validation (§5.2) is entered by the closure
-// lifecycle (a later issue) and is carried through unchanged here.
+// is given a target node. Active validation (§5.2) holds while the robot has
+// a pending closure (the engine decides when it starts and ends): the target
+// is the closure's matched node k and the robot is sent to the most convenient
+// pre-commit neighbour of k (least change of heading), one hop further at
+// each attempt; the plan it left resumes afterwards.
 //
 //   D_max = detection radius / drift rate   (1.5 m / 6 % = 25 m)
 //   D_I   = ceil(0.25 * D_max)              (7 m)
@@ -29,6 +32,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "base/strong_id.h"
 #include "core/graph/pose_graph.h"
 
 namespace loopmap {
@@ -62,11 +66,22 @@ struct PlannerOptions {
   absl::Status Validate() const;
 };
 
+// A pending closure being validated (paper §5.2), carried with the robot.
+struct PendingValidation {
+  ClosureId closure;
+  NodeId matched;            // k, the node the closure matched.
+  VersionId restore_to;      // The restoration point: the version before it.
+  size_t pre_commit_edges = 0;  // Edges of the graph at the restoration point.
+  int attempt = 0;           // Keyframes taken since the closure.
+  std::optional<NodeId> visit;  // Where the robot was last sent.
+};
+
 struct PlannerState {
   PlannerMode mode = PlannerMode::kPureExploration;
   double distance_since_closure_m = 0.0;  // D_F
   std::optional<NodeId> target;
   double since_target_chosen_m = 0.0;
+  std::optional<PendingValidation> validation;
 };
 
 struct PlannerInput {
@@ -83,6 +98,7 @@ struct PlannerDecision {
   std::optional<NodeId> target;
   Pose2 target_pose;
   std::optional<double> heading;  // Recommended world heading, if any was offered.
+  Pose2 visit_pose;               // Of state.validation->visit, when set.
   std::string reason;
 };
 

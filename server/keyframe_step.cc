@@ -1,0 +1,60 @@
+#include "server/keyframe_step.h"
+
+#include <cmath>
+#include <utility>
+
+#include "server/proto_convert.h"
+
+namespace loopmap {
+
+void ForcedInputs::Insert(const std::string& robot_id, int64_t seq, std::string reason) {
+  reasons_[{robot_id, seq}] = std::move(reason);
+}
+
+std::optional<std::string> ForcedInputs::Find(const std::string& robot_id, int64_t seq) const {
+  auto it = reasons_.find(std::make_pair(robot_id, seq));
+  if (it == reasons_.end()) return std::nullopt;
+  return it->second;
+}
+
+v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed,
+                                         PreparedKeyframe& keyframe, const EngineOptions& options,
+                                         RestorationPoints& points) {
+  const KeyframeEdit& edit = computed.edit;
+  const KeyframeInput& input = keyframe.input;
+  if (edit.closure && edit.closure->state == ClosureState::kPending) {
+    points[edit.closure->id] = state.MakeRestorationPoint();
+  }
+  // Applied before the commit so the next keyframe of the batch sees it;
+  // nothing is acked or published until the commit succeeds.
+  state.Apply(edit, TakeDescriptors(computed, keyframe));
+  std::optional<NodeId> closed_with;
+  if (edit.closure && edit.closure->state == ClosureState::kAccepted) {
+    closed_with = edit.closure->matched;
+  }
+  for (const ClosureStateChange& change : edit.closure_changes) {
+    if (change.to != ClosureState::kAccepted) continue;
+    points.erase(change.closure);
+    // A validated closure is a valid closure at its matched node.
+    if (const ClosureRecord* validated = state.closure(change.closure); validated != nullptr) {
+      closed_with = validated->matched;
+    }
+  }
+
+  PlannerState previous = state.robot(input.robot_id)->planner;
+  previous.validation = computed.validation;
+  const PlannerInput planner_input{
+      state.graph(), edit.node.id,
+      edit.odometry_edge
+          ? std::hypot(edit.odometry_edge->T_from_to.x, edit.odometry_edge->T_from_to.y)
+          : 0.0,
+      closed_with, input.frontier_headings};
+  const PlannerDecision decision = PlanNextStep(previous, planner_input, options.planner);
+  state.SetPlannerState(input.robot_id, decision.state);
+
+  v1::KeyframeResult result = MakeKeyframeResult(edit, state);
+  *result.mutable_navigation() = ToProto(decision);
+  return result;
+}
+
+}  // namespace loopmap
