@@ -1,5 +1,6 @@
 #include "client/sim/closed_loop_run.h"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,11 @@ absl::Status ClosedLoopOptions::Validate() const {
         absl::StrCat("ClosedLoopOptions.move_m ", move_m,
                      " must be in (0, frontier.clear_m = ", frontier.clear_m, ")"));
   }
+  if (!(min_validation_move_m > 0.0 && min_validation_move_m <= move_m)) {
+    return absl::InvalidArgumentError(absl::StrCat("ClosedLoopOptions.min_validation_move_m ",
+                                                   min_validation_move_m,
+                                                   " must be in (0, move_m = ", move_m, "]"));
+  }
   if (!(seconds_per_step > 0.0)) {
     return absl::InvalidArgumentError("ClosedLoopOptions.seconds_per_step must be positive");
   }
@@ -111,7 +117,12 @@ absl::StatusOr<ClosedLoopRecord> RunClosedLoop(const ClosedLoopOptions& options,
     T_odom_at_ack = robot.T_odom_robot();
     if (k + 1 < options.steps) {
       step.steering = Steer(step.free_relative, command);
-      robot.Move(step.steering.relative_heading, step.steering.drive ? options.move_m : 0.0);
+      double drive_m = step.steering.drive ? options.move_m : 0.0;
+      if (step.steering.goal_distance_m) {
+        drive_m = std::clamp(*step.steering.goal_distance_m, options.min_validation_move_m,
+                             options.move_m);
+      }
+      robot.Move(step.steering.relative_heading, drive_m);
     }
     record.steps.push_back(std::move(step));
     if (progress) progress(record.steps.back());

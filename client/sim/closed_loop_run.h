@@ -3,7 +3,8 @@
 // pose, stops for a keyframe (panorama PNG, per-column depth, raw odometry,
 // the headings in the world frame of its ESTIMATE), waits for the server's
 // ack, adopts the ack's pose as its estimate and obeys the ack's navigation
-// target (Steer()), then turns and drives about one metre.
+// target (Steer()), then turns and drives about one metre (less when that
+// would pass the validation goal).
 //
 // The robot only knows its estimate: frontier headings go out as estimated
 // heading + relative angle, and a validation goal's bearing is taken from the
@@ -35,9 +36,13 @@ namespace loopmap::sim {
 struct ClosedLoopOptions {
   std::string map;  // Required.
   std::string robot_id = "sim-1";
-  uint64_t seed = 1;              // Odometry noise.
-  int steps = 150;                // Keyframes sent; the run's hard cap.
-  double move_m = 1.0;            // Drive per step (the keyframe spacing).
+  uint64_t seed = 1;    // Odometry noise.
+  int steps = 150;      // Keyframes sent; the run's hard cap.
+  double move_m = 1.0;  // Drive per step (the keyframe spacing).
+  // Towards a validation goal the robot drives only as far as the goal (its
+  // estimate of it), but at least this much, so it stops where the server
+  // looks for the validating match instead of up to move_m past it.
+  double min_validation_move_m = 0.3;
   double seconds_per_step = 2.0;  // Keyframe stamps: seq * this.
   SimRobotOptions robot;
   FrontierOptions frontier;

@@ -114,6 +114,23 @@ TEST(RunClosedLoopTest, HeadsForTheValidationNodeAndAdoptsTheAckPose) {
   EXPECT_NEAR(Distance(s1.T_world_estimate_sent, expected), 0.0, 1e-9);
 }
 
+TEST(RunClosedLoopTest, StopsAtANearbyValidationGoalInsteadOfDrivingPast) {
+  absl::StatusOr<World> world = MakeWorld("loop");
+  ASSERT_TRUE(world.ok());
+  // Perfect odometry, so the estimate is the truth; the goal is 0.6 m ahead.
+  FakeExchange server([](const v1::Keyframe& k, v1::KeyframeResult& ack) {
+    if (k.seq() != 0) return;
+    ack.mutable_navigation()->set_has_validation_node(true);
+    ack.mutable_navigation()->mutable_validation_pose()->set_x(0.6);
+  });
+  ClosedLoopOptions options = SmallRun(3);
+  options.robot.drift_fraction = 0.0;
+  absl::StatusOr<ClosedLoopRecord> record = RunClosedLoop(options, *world, server);
+  ASSERT_TRUE(record.ok()) << record.status();
+  EXPECT_NEAR(record->steps[1].T_world_robot.x, 0.6, 1e-9);
+  EXPECT_NEAR(record->steps[2].T_world_robot.x, 1.6, 1e-9);  // Then 1 m steps again.
+}
+
 TEST(RunClosedLoopTest, CountsRevocations) {
   absl::StatusOr<World> world = MakeWorld("loop");
   ASSERT_TRUE(world.ok());

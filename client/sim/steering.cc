@@ -30,20 +30,23 @@ double ClosestHeading(const std::vector<double>& free_relative, double relative)
 }
 
 SteeringDecision Steer(const std::vector<double>& free_relative, const SteeringCommand& command) {
-  if (free_relative.empty()) return {std::numbers::pi, false, SteeringReason::kTurnAround};
+  if (free_relative.empty())
+    return {std::numbers::pi, false, SteeringReason::kTurnAround, std::nullopt};
   const Pose2& now = command.T_world_estimate;
   if (command.validation_goal) {
     const double dx = command.validation_goal->x - now.x, dy = command.validation_goal->y - now.y;
     if (std::hypot(dx, dy) > command.arrival_radius_m) {
       const double bearing = WrapAngle(std::atan2(dy, dx) - now.theta);
-      return {ClosestHeading(free_relative, bearing), true, SteeringReason::kValidationGoal};
+      return {ClosestHeading(free_relative, bearing), true, SteeringReason::kValidationGoal,
+              std::hypot(dx, dy)};
     }
   }
   if (command.heading_world) {
     const double relative = WrapAngle(*command.heading_world - command.T_world_estimate_sent.theta);
-    return {ClosestHeading(free_relative, relative), true, SteeringReason::kRecommendedHeading};
+    return {ClosestHeading(free_relative, relative), true, SteeringReason::kRecommendedHeading,
+            std::nullopt};
   }
-  return {ClosestHeading(free_relative, 0.0), true, SteeringReason::kLeastChange};
+  return {ClosestHeading(free_relative, 0.0), true, SteeringReason::kLeastChange, std::nullopt};
 }
 
 }  // namespace loopmap::sim

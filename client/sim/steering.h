@@ -4,8 +4,9 @@
 // Priority (issue 5, paper §5.1-5.2):
 //   1. a validation goal (the neighbour of a pending closure to revisit): the
 //      free heading closest to the bearing from the robot's current estimate
-//      to the goal; skipped when the robot is already within arrival_radius_m
-//      of it, where the bearing means nothing;
+//      to the goal, and its distance (the robot drives no further); skipped
+//      when the robot is already within arrival_radius_m of it, where the
+//      bearing means nothing;
 //   2. a recommended world heading (one of the headings the robot sent): the
 //      free heading closest to it, read in the frame the headings were sent
 //      in (the estimate at sending time), so a correction of the estimate in
@@ -42,6 +43,10 @@ struct SteeringDecision {
   double relative_heading = 0.0;  // Robot frame: the turn before driving.
   bool drive = true;              // False when turning around in place.
   SteeringReason reason = SteeringReason::kLeastChange;
+  // With kValidationGoal: how far the goal is from the estimate, so the robot
+  // can stop at it instead of driving past (a validating match is looked for
+  // within 1.25 n node spacings of the pending closure's matched node).
+  std::optional<double> goal_distance_m;
 };
 
 // `free_relative`: the free headings in the robot frame (FreeFrontierHeadings).

@@ -1,5 +1,6 @@
 #include "client/sim/steering.h"
 
+#include <cmath>
 #include <numbers>
 
 #include "gtest/gtest.h"
@@ -17,6 +18,8 @@ TEST(SteerTest, ValidationGoalBeatsTheRecommendedHeading) {
   EXPECT_DOUBLE_EQ(d.relative_heading, kPi / 2);
   EXPECT_EQ(d.reason, SteeringReason::kValidationGoal);
   EXPECT_TRUE(d.drive);
+  ASSERT_TRUE(d.goal_distance_m.has_value());
+  EXPECT_NEAR(*d.goal_distance_m, std::hypot(0.2, 5.0), 1e-12);
 }
 
 TEST(SteerTest, ValidationBearingIsTakenFromTheCorrectedEstimate) {
