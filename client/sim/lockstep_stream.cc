@@ -6,13 +6,13 @@
 
 namespace loopmap::sim {
 
-LockstepStream::LockstepStream(MapClient& client, std::chrono::milliseconds ack_timeout)
-    : ack_timeout_(ack_timeout), thread_([this, &client] { Run(client); }) {}
+LockstepStream::LockstepStream(MapClient& client, LockstepStreamOptions options)
+    : client_(client), options_(options), thread_([this] { Run(); }) {}
 
 LockstepStream::~LockstepStream() { Close().IgnoreError(); }
 
-void LockstepStream::Run(MapClient& client) {
-  const StreamSummary summary = client.StreamKeyframes(
+void LockstepStream::Run() {
+  const StreamSummary summary = client_.StreamKeyframes(
       // Called on the stream's sender thread: blocks until the robot has the
       // next keyframe ready (or is done).
       [this](v1::Keyframe* keyframe) {
@@ -43,11 +43,37 @@ absl::StatusOr<v1::KeyframeResult> LockstepStream::Exchange(const v1::Keyframe& 
   }
   outgoing_ = keyframe;
   cv_.notify_all();
-  if (!cv_.wait_for(lock, ack_timeout_, [this] { return !acks_.empty() || finished_; })) {
-    closing_ = true;  // Releases the sender, which ends the stream.
-    cv_.notify_all();
-    return absl::DeadlineExceededError(absl::StrCat("no ack for keyframe seq ", keyframe.seq(),
-                                                    " within ", ack_timeout_.count(), " ms"));
+  return AwaitAck(keyframe, lock);
+}
+
+absl::StatusOr<v1::KeyframeResult> LockstepStream::AwaitAck(const v1::Keyframe& keyframe,
+                                                            std::unique_lock<std::mutex>& lock) {
+  const auto deadline = std::chrono::steady_clock::now() + options_.ack_timeout;
+  auto arrived = [this]()
+                     ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return !acks_.empty() || finished_; };
+  while (!cv_.wait_for(lock, options_.probe_every, arrived)) {
+    absl::Status failure;
+    if (std::chrono::steady_clock::now() >= deadline) {
+      failure = absl::DeadlineExceededError(absl::StrCat("no ack for keyframe seq ", keyframe.seq(),
+                                                         " within ", options_.ack_timeout.count(),
+                                                         " ms"));
+    } else {
+      lock.unlock();
+      const absl::Status probe =
+          client_.GetNavigationTarget(keyframe.map(), keyframe.robot_id()).status();
+      lock.lock();
+      if (arrived()) break;
+      if (absl::IsUnavailable(probe)) {
+        failure =
+            absl::UnavailableError(absl::StrCat("no ack for keyframe seq ", keyframe.seq(),
+                                                ": server unavailable (", probe.message(), ")"));
+      }
+    }
+    if (!failure.ok()) {
+      closing_ = true;  // Releases the sender, which ends the stream.
+      cv_.notify_all();
+      return failure;
+    }
   }
   if (acks_.empty()) {
     return absl::UnavailableError(absl::StrCat("keyframe stream ended before the ack of seq ",

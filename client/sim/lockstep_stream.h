@@ -29,13 +29,21 @@ class KeyframeExchange {
   virtual absl::StatusOr<v1::KeyframeResult> Exchange(const v1::Keyframe& keyframe) = 0;
 };
 
+struct LockstepStreamOptions {
+  // An ack slower than this ends the stream with DEADLINE_EXCEEDED.
+  std::chrono::milliseconds ack_timeout{120'000};
+  // While an ack is awaited longer than this, the server is probed with a
+  // unary call (GetNavigationTarget) at this interval: a stream whose server
+  // died is otherwise only noticed when the next keyframe is written, and the
+  // robot writes nothing until it has the ack. An UNAVAILABLE probe ends the
+  // stream at once.
+  std::chrono::milliseconds probe_every{1'000};
+};
+
 class LockstepStream final : public KeyframeExchange {
  public:
-  // `client` must outlive the stream. An ack slower than `ack_timeout` ends
-  // the stream with DEADLINE_EXCEEDED (a dead server is otherwise only noticed
-  // when the next keyframe is written).
-  explicit LockstepStream(MapClient& client,
-                          std::chrono::milliseconds ack_timeout = std::chrono::seconds(120));
+  // `client` must outlive the stream.
+  explicit LockstepStream(MapClient& client, LockstepStreamOptions options = {});
   // Closes the stream (see Close()).
   ~LockstepStream() override;
   LockstepStream(const LockstepStream&) = delete;
@@ -47,9 +55,14 @@ class LockstepStream final : public KeyframeExchange {
   absl::Status Close();
 
  private:
-  void Run(MapClient& client);
+  void Run();
+  // Waits for the ack of `keyframe`, probing the server while it is late.
+  absl::StatusOr<v1::KeyframeResult> AwaitAck(const v1::Keyframe& keyframe,
+                                              std::unique_lock<std::mutex>& lock)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  const std::chrono::milliseconds ack_timeout_;
+  MapClient& client_;
+  const LockstepStreamOptions options_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::optional<v1::Keyframe> outgoing_ ABSL_GUARDED_BY(mu_);

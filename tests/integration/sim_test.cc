@@ -1,6 +1,7 @@
 // `loopmap sim` end to end: the closed-loop simulated robot against a real
 // loopmapd on a loopback port, on world "loop" (no aliasing), seed 1, 40
 // keyframes. Checks the JSON summary and the files it writes.
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "nlohmann/json.hpp"
 #include "opencv2/core.hpp"
 #include "opencv2/imgcodecs.hpp"
+#include "tests/testing/child_process.h"
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/loopmapd_process.h"
 #include "tests/testing/temp_dir.h"
@@ -102,6 +104,28 @@ TEST_F(SimTest, RefusesAMapThatAlreadyHasNodes) {
       Sim({"sim", "--map", "lab", "--steps", "3", "--out", (dir_ / "second").string()});
   EXPECT_EQ(again.status.code, 1) << Describe(again);
   EXPECT_NE(again.err.find("already has 3 nodes"), std::string::npos) << again.err;
+}
+
+TEST_F(SimTest, ServerDeathMidRunEndsTheRunWithAnErrorNamingTheKeyframe) {
+  absl::StatusOr<std::unique_ptr<testing::ChildProcess>> sim = testing::ChildProcess::Spawn(
+      {testing::BinaryPath("loopmap").string(), "--server", server_->address(), "sim", "--map",
+       "doomed", "--steps", "100000", "--out", (dir_ / "doomed").string()},
+      dir_ / "doomed.stdout", dir_ / "doomed.stderr");
+  ASSERT_TRUE(sim.ok()) << sim.status();
+  absl::StatusOr<std::string> progress = (*sim)->WaitForOutput(
+      testing::ChildProcess::Stream::kStderr,
+      [](const std::string& err) { return err.find("step 10/") != std::string::npos; },
+      std::chrono::seconds(120));
+  ASSERT_TRUE(progress.ok()) << progress.status();
+  ASSERT_TRUE(server_->Kill().ok());
+  // The robot waits for an ack that never comes; the probe notices within
+  // about a second.
+  absl::StatusOr<testing::ExitStatus> exit = (*sim)->Wait(std::chrono::seconds(30));
+  ASSERT_TRUE(exit.ok()) << exit.status();
+  EXPECT_EQ(exit->code, 1) << exit->ToString();
+  const std::string err = (*sim)->ReadStderr();
+  EXPECT_NE(err.find("keyframe seq"), std::string::npos) << err;
+  EXPECT_EQ((*sim)->ReadStdout(), "");  // No summary for a run that did not finish.
 }
 
 TEST_F(SimTest, UnknownWorldAndMissingMapAreUsageErrors) {
