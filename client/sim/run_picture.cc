@@ -33,9 +33,14 @@ void AddCross(std::vector<MapTrajectory>& out, const Pose2& p, double half_m) {
 
 cv::Mat RenderRunPicture(const World& world, const RunPictureInput& input,
                          const WorldMapOptions& options) {
+  // Bottom to top: closures (each with a dot at its query node), the truth,
+  // the estimate, the validation stretches, the crosses on false closures.
   std::vector<MapTrajectory> layers;
+  for (const RunClosure& c : input.closures) {
+    layers.push_back({{c.T_world_query, c.T_world_matched}, ClosureColour(c.state)});
+  }
   layers.push_back({input.truth, kRunTruthBgr});
-  // Validation stretches, drawn over the truth.
+  layers.push_back({input.estimate, kRunEstimateBgr});
   std::vector<Pose2> stretch;
   for (size_t i = 0; i <= input.truth.size(); ++i) {
     const bool on = i < input.truth.size() && i < input.validating.size() && input.validating[i];
@@ -46,14 +51,12 @@ cv::Mat RenderRunPicture(const World& world, const RunPictureInput& input,
       layers.push_back({std::exchange(stretch, {}), kRunValidationBgr});
     }
   }
-  layers.push_back({input.estimate, kRunEstimateBgr});
   for (const RunClosure& c : input.closures) {
-    layers.push_back({{c.T_world_query, c.T_world_matched}, ClosureColour(c.state)});
-    if (c.false_closure) {
-      const Pose2 mid{(c.T_world_query.x + c.T_world_matched.x) / 2,
-                      (c.T_world_query.y + c.T_world_matched.y) / 2, 0};
-      AddCross(layers, mid, 0.3);
-    }
+    if (!c.false_closure) continue;
+    AddCross(layers,
+             {(c.T_world_query.x + c.T_world_matched.x) / 2,
+              (c.T_world_query.y + c.T_world_matched.y) / 2, 0},
+             0.3);
   }
   cv::Mat image = RenderWorldMap(world, layers, options);
   const std::pair<const char*, cv::Scalar> legend[] = {
