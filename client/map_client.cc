@@ -101,6 +101,17 @@ absl::StatusOr<v1::GetClosureResponse> MapClient::GetClosure(const std::string& 
       *stub_, &v1::MapService::Stub::GetClosure, request);
 }
 
+absl::StatusOr<v1::RollbackResponse> MapClient::Rollback(const v1::RollbackRequest& request) {
+  return Call<v1::RollbackRequest, v1::RollbackResponse>(*stub_, &v1::MapService::Stub::Rollback,
+                                                         request);
+}
+
+absl::StatusOr<v1::DiffVersionsResponse> MapClient::DiffVersions(
+    const v1::DiffVersionsRequest& request) {
+  return Call<v1::DiffVersionsRequest, v1::DiffVersionsResponse>(
+      *stub_, &v1::MapService::Stub::DiffVersions, request);
+}
+
 absl::StatusOr<v1::NavigationTarget> MapClient::GetNavigationTarget(const std::string& map,
                                                                     const std::string& robot_id) {
   v1::GetNavigationTargetRequest request;

@@ -45,6 +45,8 @@ class MapClient {
   absl::StatusOr<std::vector<v1::VersionInfo>> ListVersions(const std::string& map);
   absl::StatusOr<std::vector<v1::Closure>> ListClosures(const std::string& map);
   absl::StatusOr<v1::GetClosureResponse> GetClosure(const std::string& map, int64_t id);
+  absl::StatusOr<v1::RollbackResponse> Rollback(const v1::RollbackRequest& request);
+  absl::StatusOr<v1::DiffVersionsResponse> DiffVersions(const v1::DiffVersionsRequest& request);
   absl::StatusOr<v1::NavigationTarget> GetNavigationTarget(const std::string& map,
                                                            const std::string& robot_id);
 

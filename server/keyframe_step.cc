@@ -43,12 +43,11 @@ v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed
 
   PlannerState previous = state.robot(input.robot_id)->planner;
   previous.validation = computed.validation;
-  const PlannerInput planner_input{
-      state.graph(), edit.node.id,
-      edit.odometry_edge
-          ? std::hypot(edit.odometry_edge->T_from_to.x, edit.odometry_edge->T_from_to.y)
-          : 0.0,
-      closed_with, input.frontier_headings};
+  const PlannerInput planner_input{state.graph(), edit.node.id,
+                                   edit.odometry_edge ? std::hypot(edit.odometry_edge->T_from_to.x,
+                                                                   edit.odometry_edge->T_from_to.y)
+                                                      : 0.0,
+                                   closed_with, input.frontier_headings};
   const PlannerDecision decision = PlanNextStep(previous, planner_input, options.planner);
   state.SetPlannerState(input.robot_id, decision.state);
 

@@ -1,7 +1,7 @@
 // loopmapd: the loopmap map server.
 //
 //   loopmapd --db PATH --listen HOST:PORT [--max-batch N] [--sync full|normal]
-//            [--backend ceres|relaxation]
+//            [--backend ceres|relaxation] [--uncertain-below-inliers N]
 //
 // Opens (creating and migrating) the SQLite map database, serves MapService and
 // the standard gRPC health service, and on SIGTERM/SIGINT stops accepting
@@ -32,12 +32,15 @@ struct Flags {
   int max_batch = 256;
   std::string sync = "full";
   std::string backend = "ceres";
+  int uncertain_below_inliers = loopmap::ValidationOptions{}.uncertain_below_inliers;
 };
 
 [[noreturn]] void Usage(const std::string& error) {
   std::fprintf(stderr,
                "loopmapd: %s\nusage: loopmapd --db PATH --listen HOST:PORT [--max-batch N] "
-               "[--sync full|normal] [--backend ceres|relaxation]\n",
+               "[--sync full|normal] [--backend ceres|relaxation]\n"
+               "                [--uncertain-below-inliers N]  (image closures below N inliers "
+               "are validated; 0 = never)\n",
                error.c_str());
   std::exit(2);
 }
@@ -65,6 +68,11 @@ Flags ParseFlags(int argc, char** argv) {
       flags.backend = value();
       if (flags.backend != "ceres" && flags.backend != "relaxation") {
         Usage("--backend must be ceres or relaxation");
+      }
+    } else if (arg == "--uncertain-below-inliers") {
+      if (!absl::SimpleAtoi(value(), &flags.uncertain_below_inliers) ||
+          flags.uncertain_below_inliers < 0) {
+        Usage("--uncertain-below-inliers must be a non-negative integer");
       }
     } else if (arg == "--help" || arg == "-h") {
       Usage("help");
@@ -106,6 +114,7 @@ int main(int argc, char** argv) {
   session_options.max_batch = flags.max_batch;
   session_options.engine.backend = flags.backend == "ceres" ? loopmap::GraphBackend::kCeres
                                                             : loopmap::GraphBackend::kRelaxation;
+  session_options.engine.validation.uncertain_below_inliers = flags.uncertain_below_inliers;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});
 

@@ -1,6 +1,7 @@
 #include "server/map_service.h"
 
 #include <algorithm>
+#include <limits>
 #include <thread>
 
 #include "absl/strings/str_format.h"
@@ -12,8 +13,7 @@ namespace loopmap {
 
 grpc::Status ToGrpc(const absl::Status& status) {
   if (status.ok()) return grpc::Status::OK;
-  return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
-                      std::string(status.message()));
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
 }
 
 namespace {
@@ -93,8 +93,9 @@ grpc::Status MapServiceImpl::StreamKeyframes(
       acks.Fill(slot, prepared.status());
       break;
     }
-    session->Submit(*std::move(prepared), std::move(input_bytes),
-                    [&acks, slot](OrderedAcks::Result result) { acks.Fill(slot, std::move(result)); });
+    session->Submit(
+        *std::move(prepared), std::move(input_bytes),
+        [&acks, slot](OrderedAcks::Result result) { acks.Fill(slot, std::move(result)); });
   }
   acks.Finish();
   writer.join();
@@ -182,6 +183,91 @@ grpc::Status MapServiceImpl::GetNavigationTarget(grpc::ServerContext*,
   absl::StatusOr<v1::NavigationTarget> navigation = (*session)->navigation(request->robot_id());
   if (!navigation.ok()) return ToGrpc(navigation.status());
   *response->mutable_navigation() = *std::move(navigation);
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::Rollback(grpc::ServerContext*, const v1::RollbackRequest* request,
+                                      v1::RollbackResponse* response) {
+  if (request->closure_id() <= 0) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "closure_id must be > 0");
+  }
+  absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(request->map());
+  if (!session.ok()) return ToGrpc(session.status());
+  absl::StatusOr<RollbackReport> report =
+      (*session)->Rollback(ClosureId(request->closure_id()), request->dry_run(),
+                           request->operator_id(), request->reason());
+  if (!report.ok()) return ToGrpc(report.status());
+  response->set_dry_run(report->dry_run);
+  for (const ClosureStateChange& change : report->restoration.revocations) {
+    response->add_revoked_closures(change.closure.value());
+  }
+  response->set_restored_version(report->restoration.restored_version.value());
+  response->set_new_head(report->restoration.new_head.value());
+  response->set_replayed_inputs(report->restoration.replayed_inputs);
+  response->set_nodes_moved(report->moved.moved);
+  response->set_max_correction_m(report->moved.max_moved_m);
+  response->set_mean_correction_m(report->moved.mean_moved_m);
+  for (size_t i = 0; i < report->moved.moves.size() && i < 100; ++i) {
+    *response->add_moves() = ToProto(report->moved.moves[i]);
+  }
+  return grpc::Status::OK;
+}
+
+namespace {
+
+absl::StatusOr<std::vector<GraphNode>> NodesAt(MapStore& store, MapId map, VersionId version) {
+  GraphPageRequest request;
+  request.version = version;
+  request.limit = 10000;
+  std::vector<GraphNode> nodes;
+  for (;;) {
+    absl::StatusOr<GraphPage> page = store.ReadGraph(map, request);
+    if (!page.ok()) return page.status();
+    for (const NodeRecord& node : page->nodes) {
+      nodes.push_back({node.id, node.T_world_node, node.variance});
+    }
+    if (!page->more_nodes) return nodes;
+    request.after_node = nodes.back().id.value();
+    request.after_edge = std::numeric_limits<int64_t>::max();  // Nodes only.
+  }
+}
+
+}  // namespace
+
+grpc::Status MapServiceImpl::DiffVersions(grpc::ServerContext*,
+                                          const v1::DiffVersionsRequest* request,
+                                          v1::DiffVersionsResponse* response) {
+  if (request->from_version() <= 0) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "from_version must be > 0");
+  }
+  if (request->to_version() < 0) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "to_version is negative");
+  }
+  if (!(request->min_move_m() >= 0)) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "min_move_m must be >= 0");
+  }
+  MapStore& store = *registry_->store();
+  absl::StatusOr<MapRecord> map = store.GetMap(request->map());
+  if (!map.ok()) return ToGrpc(map.status());
+  const VersionId to = request->to_version() == 0 ? VersionId() : VersionId(request->to_version());
+  absl::StatusOr<std::vector<GraphNode>> from_nodes =
+      NodesAt(store, map->id, VersionId(request->from_version()));
+  if (!from_nodes.ok()) return ToGrpc(from_nodes.status());
+  absl::StatusOr<std::vector<GraphNode>> to_nodes = NodesAt(store, map->id, to);
+  if (!to_nodes.ok()) return ToGrpc(to_nodes.status());
+  const NodeDiff diff = DiffNodePoses(*from_nodes, *to_nodes,
+                                      request->min_move_m() > 0 ? request->min_move_m() : 1e-3);
+  response->set_from_version(request->from_version());
+  response->set_to_version(request->to_version());
+  response->set_nodes_compared(diff.compared);
+  response->set_nodes_moved(diff.moved);
+  response->set_nodes_added(diff.added);
+  response->set_nodes_removed(diff.removed);
+  response->set_max_moved_m(diff.max_moved_m);
+  response->set_mean_moved_m(diff.mean_moved_m);
+  for (size_t i = 0; i < diff.moves.size() && i < 1000; ++i) {
+    *response->add_moves() = ToProto(diff.moves[i]);
+  }
   return grpc::Status::OK;
 }
 

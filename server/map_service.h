@@ -41,6 +41,10 @@ class MapServiceImpl final : public v1::MapService::Service {
                           v1::GetClosureResponse*) override;
   grpc::Status GetNavigationTarget(grpc::ServerContext*, const v1::GetNavigationTargetRequest*,
                                    v1::GetNavigationTargetResponse*) override;
+  grpc::Status Rollback(grpc::ServerContext*, const v1::RollbackRequest*,
+                        v1::RollbackResponse*) override;
+  grpc::Status DiffVersions(grpc::ServerContext*, const v1::DiffVersionsRequest*,
+                            v1::DiffVersionsResponse*) override;
 
  private:
   MapRegistry* const registry_;

@@ -1,8 +1,8 @@
 #include "server/map_session.h"
 
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
-#include <cmath>
 #include <future>
 #include <utility>
 
@@ -20,15 +20,14 @@ namespace {
 
 absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
                                                      const EngineOptions& options) {
-  auto state =
-      std::make_unique<MapState>(loaded.map.id, loaded.map.name, options.haar.weight_set);
+  auto state = std::make_unique<MapState>(loaded.map.id, loaded.map.name, options.haar.weight_set);
   // Descriptors arrive grouped by node; index them once.
   std::vector<NodeDescriptors> descriptors(loaded.nodes.size());
   for (const DescriptorRecord& descriptor : loaded.descriptors) {
     const size_t node = static_cast<size_t>(descriptor.node.value());
     if (node >= loaded.nodes.size()) {
-      return absl::DataLossError(absl::StrFormat("map \"%s\": descriptor for unknown node %d",
-                                                 loaded.map.name, node));
+      return absl::DataLossError(
+          absl::StrFormat("map \"%s\": descriptor for unknown node %d", loaded.map.name, node));
     }
     if (descriptor.kind == "haar") {
       LM_ASSIGN_OR_RETURN(descriptors[node].signature, DecodeHaarSignature(descriptor.data));
@@ -47,8 +46,8 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
   }
   for (size_t i = 0; i < loaded.nodes.size(); ++i) {
     if (loaded.nodes[i].id.value() != static_cast<int64_t>(i)) {
-      return absl::DataLossError(absl::StrFormat("map \"%s\": node ids are not dense at %d",
-                                                 loaded.map.name, i));
+      return absl::DataLossError(
+          absl::StrFormat("map \"%s\": node ids are not dense at %d", loaded.map.name, i));
     }
     state->RestoreNode(loaded.nodes[i], std::move(descriptors[i]));
   }
@@ -66,8 +65,7 @@ absl::Status MapSessionOptions::Validate() const {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store,
-                                                             const MapRecord& map,
+absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store, const MapRecord& map,
                                                              const MapSessionOptions& options,
                                                              const Clock* clock) {
   LM_RETURN_IF_ERROR(options.Validate());
@@ -106,8 +104,8 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store,
     state->SetPlannerState(robot_id, planner);
     points[planner.validation->closure] = std::move(point);
   }
-  auto session = std::unique_ptr<MapSession>(
-      new MapSession(store, map, options, clock, std::move(state)));
+  auto session =
+      std::unique_ptr<MapSession>(new MapSession(store, map, options, clock, std::move(state)));
   session->forced_ = std::move(forced);
   session->restoration_points_ = std::move(points);
   {
@@ -189,8 +187,8 @@ absl::StatusOr<v1::NavigationTarget> MapSession::navigation(const std::string& r
   std::lock_guard<std::mutex> lock(mu_);
   auto it = navigation_.find(robot_id);
   if (it == navigation_.end()) {
-    return absl::NotFoundError(absl::StrFormat("robot \"%s\" has sent no keyframe to map \"%s\"",
-                                               robot_id, map_.name));
+    return absl::NotFoundError(
+        absl::StrFormat("robot \"%s\" has sent no keyframe to map \"%s\"", robot_id, map_.name));
   }
   return it->second;
 }
@@ -210,14 +208,14 @@ absl::StatusOr<v1::KeyframeResult> MapSession::AnswerRepeat(
   }
   if (!response) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "keyframe %d of robot \"%s\" in map \"%s\": seq is out of order (last acked %d)",
-        input.seq, input.robot_id, map_.name, state_->robot(input.robot_id)->last_seq));
+        "keyframe %d of robot \"%s\" in map \"%s\": seq is out of order (last acked %d)", input.seq,
+        input.robot_id, map_.name, state_->robot(input.robot_id)->last_seq));
   }
   v1::KeyframeResult result;
   if (!result.ParseFromString(*response)) {
-    return absl::DataLossError(absl::StrFormat(
-        "map \"%s\": stored ack of keyframe %d of robot \"%s\" does not parse", map_.name,
-        input.seq, input.robot_id));
+    return absl::DataLossError(
+        absl::StrFormat("map \"%s\": stored ack of keyframe %d of robot \"%s\" does not parse",
+                        map_.name, input.seq, input.robot_id));
   }
   result.set_duplicate(true);
   return result;
@@ -358,7 +356,8 @@ absl::StatusOr<RollbackReport> MapSession::Rollback(ClosureId closure, bool dry_
   };
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (closing_) return absl::UnavailableError(absl::StrFormat("map \"%s\" is closing", map_.name));
+    if (closing_)
+      return absl::UnavailableError(absl::StrFormat("map \"%s\" is closing", map_.name));
     queue_.push_back(std::move(item));
   }
   cv_.notify_one();
@@ -389,9 +388,9 @@ absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, b
       if (version.id == record->created_version) parent = version.parent;
     }
     if (!parent.valid()) {
-      return absl::FailedPreconditionError(absl::StrFormat(
-          "closure %d of map \"%s\" was made by the map's first version", closure.value(),
-          map_.name));
+      return absl::FailedPreconditionError(
+          absl::StrFormat("closure %d of map \"%s\" was made by the map's first version",
+                          closure.value(), map_.name));
     }
     LM_ASSIGN_OR_RETURN(points[closure], LoadRestorationPoint(*store_, map_, *state_, parent));
   }
@@ -429,7 +428,8 @@ absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, b
   revocation.set_new_head(report.restoration.new_head.value());
   revocation.set_replayed_inputs(report.restoration.replayed_inputs);
   revocation.set_reason(why);
-  for (const std::string& robot_id : state_->robot_ids()) pending_revocations_[robot_id] = revocation;
+  for (const std::string& robot_id : state_->robot_ids())
+    pending_revocations_[robot_id] = revocation;
   PublishSummary();
   return report;
 }

@@ -120,6 +120,18 @@ v1::VersionInfo ToProto(const VersionRecord& version) {
   out.set_parent(version.parent.valid() ? version.parent.value() : 0);
   out.set_cause(version.cause);
   out.set_created_micros(version.created_micros);
+  out.set_state(version.abandoned ? "abandoned" : "active");
+  out.set_abandoned_reason(version.abandoned_reason);
+  return out;
+}
+
+v1::NodeMove ToProto(const NodeMove& move) {
+  v1::NodeMove out;
+  out.set_node(move.node.value());
+  *out.mutable_from() = ToProto(move.from);
+  *out.mutable_to() = ToProto(move.to);
+  out.set_moved_m(move.moved_m);
+  out.set_turned_rad(move.turned_rad);
   return out;
 }
 

@@ -5,6 +5,7 @@
 
 #include "core/engine/keyframe_input.h"
 #include "core/engine/map_state.h"
+#include "core/graph/node_diff.h"
 #include "core/map_edit.h"
 #include "core/planning/loop_closing_planner.h"
 #include "loopmap/v1/map_service.pb.h"
@@ -20,6 +21,7 @@ v1::GraphEdge ToProto(const GraphEdge& edge);
 v1::Closure ToProto(const ClosureRecord& closure);
 v1::CandidateAuditRecord ToProto(const CandidateAudit& audit);
 v1::VersionInfo ToProto(const VersionRecord& version);
+v1::NodeMove ToProto(const NodeMove& move);
 
 v1::NavigationTarget ToProto(const PlannerDecision& decision);
 PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation);

@@ -30,7 +30,8 @@ absl::StatusOr<ReplayInput> ReadJournaledInput(const RestorationContext& context
                         "is missing or corrupt",
                         context.map->name, node.seq, node.robot_id, node.id.value()));
   }
-  absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(FromProto(keyframe), *context.options);
+  absl::StatusOr<PreparedKeyframe> prepared =
+      PrepareKeyframe(FromProto(keyframe), *context.options);
   if (!prepared.ok()) {
     return absl::DataLossError(absl::StrFormat("map \"%s\": replaying node %d: %s",
                                                context.map->name, node.id.value(),
@@ -48,8 +49,8 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
   const ClosureRecord* closure = state.closure(request.closure);
   auto point_it = points.find(request.closure);
   if (closure == nullptr || point_it == points.end()) {
-    return absl::InternalError(absl::StrFormat("closure %d has no restoration point",
-                                               request.closure.value()));
+    return absl::InternalError(
+        absl::StrFormat("closure %d has no restoration point", request.closure.value()));
   }
   const RestorationPoint point = std::move(point_it->second);
   points.erase(point_it);
@@ -78,8 +79,8 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
   }
 
   // The closure, and every closure made after the point, leave the map.
-  record.revocations.push_back({request.closure, ClosureState::kRevoked, request.actor,
-                                "invalidated: " + request.reason});
+  record.revocations.push_back(
+      {request.closure, ClosureState::kRevoked, request.actor, "invalidated: " + request.reason});
   for (const ClosureRecord& later : state.closures()) {
     if (later.id == request.closure || later.created_version.value() <= point.version.value()) {
       continue;
@@ -91,9 +92,9 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
                          point.version.value(), request.closure.value())});
     points.erase(later.id);
   }
-  forced.Insert(record.forced_robot_id, record.forced_seq,
-                absl::StrFormat("closure %d was invalidated (%s)", request.closure.value(),
-                                request.reason));
+  forced.Insert(
+      record.forced_robot_id, record.forced_seq,
+      absl::StrFormat("closure %d was invalidated (%s)", request.closure.value(), request.reason));
 
   state.Rewind(point, /*drop_later_closures=*/false);
   for (const ClosureStateChange& change : record.revocations) state.ApplyClosureChange(change);
@@ -138,9 +139,9 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
       if (!computed.ok()) return computed.status();
     }
     if (!input.trigger) {
-      computed->edit.version.cause = absl::StrFormat("replay after restoring closure %d: %s",
-                                                     request.closure.value(),
-                                                     computed->edit.version.cause);
+      computed->edit.version.cause =
+          absl::StrFormat("replay after restoring closure %d: %s", request.closure.value(),
+                          computed->edit.version.cause);
     }
     v1::KeyframeResult result =
         ApplyComputedKeyframe(state, *computed, keyframe, *context.options, points);
@@ -153,8 +154,7 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
     ++j;
   }
 
-  record.replayed_inputs =
-      static_cast<int>(inputs.size()) - (request.trigger != nullptr ? 1 : 0);
+  record.replayed_inputs = static_cast<int>(inputs.size()) - (request.trigger != nullptr ? 1 : 0);
   record.new_head = state.head();
   v1::Revocation revocation;
   for (const ClosureStateChange& change : record.revocations) {

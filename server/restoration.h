@@ -33,7 +33,7 @@ namespace loopmap {
 
 struct RestorationRequest {
   ClosureId closure;
-  std::string actor;   // "validator" or "operator:<id>".
+  std::string actor;  // "validator" or "operator:<id>".
   std::string reason;
   // The keyframe whose processing invalidated the closure, if any: replayed
   // last, as a new input.

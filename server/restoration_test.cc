@@ -5,11 +5,12 @@
 // closure pending.
 #include "server/restoration.h"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <future>
 #include <numbers>
-#include <unistd.h>
 
 #include "absl/strings/str_format.h"
 #include "core/engine/prepare_keyframe.h"
@@ -80,13 +81,16 @@ class RestorationTest : public ::testing::Test {
     keyframe.set_stamp(static_cast<double>(seq_));
     *keyframe.mutable_odometry() = ToProto(odom_);
     const int shift = static_cast<int>(std::lround(truth_.theta * 320 / (2 * std::numbers::pi)));
-    keyframe.set_image(testing::EncodePng(testing::ShiftColumns(testing::PlaceImage(place), shift)));
+    keyframe.set_image(
+        testing::EncodePng(testing::ShiftColumns(testing::PlaceImage(place), shift)));
     keyframe.set_panoramic(true);
-    absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(FromProto(keyframe), options_.engine);
+    absl::StatusOr<PreparedKeyframe> prepared =
+        PrepareKeyframe(FromProto(keyframe), options_.engine);
     if (!prepared.ok()) return prepared.status();
     std::promise<absl::StatusOr<v1::KeyframeResult>> promise;
-    session_->Submit(*std::move(prepared), keyframe.SerializeAsString(),
-                     [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
+    session_->Submit(
+        *std::move(prepared), keyframe.SerializeAsString(),
+        [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
     ++step_;
     const bool corner = step_ % 4 == 0;
     const Pose2 motion = {1.0, 0.0, corner ? std::numbers::pi / 2 : 0.0};

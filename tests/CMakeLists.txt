@@ -8,7 +8,7 @@ add_subdirectory(testing)
 
 # The integration tests start bin/loopmapd and bin/loopmap; building a test
 # builds them too.
-foreach(test durability_test bad_input_test cli_test)
+foreach(test durability_test bad_input_test cli_test restoration_crash_test)
   loopmap_test(${test}
     SOURCES ${test}.cc
     LIBS loopmap::integration_testing loopmap::client loopmap::keyframe_log

@@ -6,6 +6,7 @@ add_library(loopmap_tools
   map_render.cc
   optimize_command.cc
   read_commands.cc
+  rollback_commands.cc
   replay_command.cc
   sim_command.cc
   sim_report.cc

@@ -18,6 +18,9 @@ absl::Status RunVersions(MapClient& client, const CliArgs& args);
 absl::Status RunClosures(MapClient& client, const CliArgs& args);
 absl::Status RunClosureShow(MapClient& client, const CliArgs& args);
 absl::Status RunNavigation(MapClient& client, const CliArgs& args);
+// Operator rollback and version diffs (tools/rollback_commands.cc).
+absl::Status RunRollback(MapClient& client, const CliArgs& args);
+absl::Status RunDiff(MapClient& client, const CliArgs& args);
 // The closed-loop simulated robot against the server (tools/sim_command.cc).
 absl::Status RunSim(MapClient& client, const CliArgs& args);
 // Needs no server.

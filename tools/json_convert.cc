@@ -86,7 +86,9 @@ nlohmann::json ToJson(const v1::VersionInfo& version) {
   return {{"version", version.version()},
           {"parent", version.parent()},
           {"cause", version.cause()},
-          {"created_micros", version.created_micros()}};
+          {"created_micros", version.created_micros()},
+          {"state", version.state()},
+          {"abandoned_reason", version.abandoned_reason()}};
 }
 
 }  // namespace loopmap

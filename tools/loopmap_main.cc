@@ -27,7 +27,11 @@ constexpr char kUsage[] =
     "                                      stream the TUC SLAM dataset, its loop\n"
     "                                      candidates as robot-proposed loops\n"
     "  graph --map NAME [--version V] [--json|--g2o]\n"
-    "  versions --map NAME [--json]\n"
+    "  versions --map NAME [--json]         every version, active or abandoned\n"
+    "  diff --map NAME V1 [V2] [--json]     nodes moved from V1 to V2 (default head)\n"
+    "  rollback --map NAME --closure ID [--dry-run] [--operator WHO] [--reason TEXT] [--json]\n"
+    "                                      revoke a closure: restore the version before it\n"
+    "                                      and replay later inputs; --dry-run changes nothing\n"
     "  closures --map NAME [--json]\n"
     "  closure show --map NAME ID [--json]\n"
     "  navigation --map NAME --robot ID [--json]   where the robot should go next\n"
@@ -49,8 +53,8 @@ int Fail(const absl::Status& status) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> argv_list(argv + 1, argv + argc);
-  absl::StatusOr<loopmap::CliArgs> parsed =
-      loopmap::CliArgs::Parse(argv_list, {"json", "g2o", "no-panoramic", "help", "quiet"});
+  absl::StatusOr<loopmap::CliArgs> parsed = loopmap::CliArgs::Parse(
+      argv_list, {"json", "g2o", "no-panoramic", "help", "quiet", "dry-run"});
   if (!parsed.ok()) return Fail(parsed.status());
   loopmap::CliArgs args = *std::move(parsed);
   std::vector<std::string> words = args.positional();
@@ -58,10 +62,10 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, words.empty() && !args.has("help") ? stderr : stdout);
     return words.empty() && !args.has("help") ? 2 : 0;
   }
-  absl::Status known = args.OnlyKnown({"server", "json", "g2o", "map", "version", "out", "gt",
-                                       "robot", "no-panoramic", "world", "seed", "help", "format",
-                                       "min-score", "quiet", "steps",
-                                       "init"});
+  absl::Status known = args.OnlyKnown(
+      {"server", "json",         "g2o",     "map",     "version",  "out",    "gt",
+       "robot",  "no-panoramic", "world",   "seed",    "help",     "format", "min-score",
+       "quiet",  "steps",        "closure", "dry-run", "operator", "reason", "init"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.
@@ -95,6 +99,10 @@ int main(int argc, char** argv) {
     status = loopmap::RunVersions(*client, rest(1));
   } else if (command == "closures") {
     status = loopmap::RunClosures(*client, rest(1));
+  } else if (command == "rollback") {
+    status = loopmap::RunRollback(*client, rest(1));
+  } else if (command == "diff") {
+    status = loopmap::RunDiff(*client, rest(1));
   } else if (command == "navigation") {
     status = loopmap::RunNavigation(*client, rest(1));
   } else if (command == "sim") {

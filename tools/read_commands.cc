@@ -94,8 +94,11 @@ absl::Status RunVersions(MapClient& client, const CliArgs& args) {
     return absl::OkStatus();
   }
   for (const v1::VersionInfo& version : versions) {
-    std::printf("%6lld <- %-6lld %s\n", static_cast<long long>(version.version()),
-                static_cast<long long>(version.parent()), version.cause().c_str());
+    const bool abandoned = version.state() == "abandoned";
+    std::printf("%6lld <- %-6lld %-9s %s%s\n", static_cast<long long>(version.version()),
+                static_cast<long long>(version.parent()), abandoned ? "abandoned" : "active",
+                version.cause().c_str(),
+                abandoned ? (" [abandoned: " + version.abandoned_reason() + "]").c_str() : "");
   }
   return absl::OkStatus();
 }

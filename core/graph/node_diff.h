@@ -27,7 +27,7 @@ struct NodeDiff {
   int64_t added = 0;     // Only in `to`.
   int64_t removed = 0;   // Only in `from`.
   double max_moved_m = 0.0;
-  double mean_moved_m = 0.0;  // Over the moved nodes.
+  double mean_moved_m = 0.0;    // Over the moved nodes.
   std::vector<NodeMove> moves;  // The moved nodes, largest move first.
 };
 
