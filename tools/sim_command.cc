@@ -210,6 +210,7 @@ absl::Status RunSim(MapClient& client, const CliArgs& args) {
       {"seed", options.seed},
       {"keyframes", record.steps.size()},
       {"distance_m", record.steps.back().distance_m},
+      {"max_reach_m", report.max_reach_m},
       {"closures_accepted", report.accepted},
       {"closures_pending", report.pending},
       {"closures_revoked", report.revoked},

@@ -27,6 +27,8 @@ SimRunReport JudgeSimRun(const sim::ClosedLoopRecord& record, const FullGraph& g
     step_by_seq[step.seq] = &step;
     rows.push_back({step.seq, 0.0, step.T_odom_robot, "", "", "", step.T_world_robot});
     report.restorations += step.ack.has_revocation();
+    report.max_reach_m = std::max(report.max_reach_m,
+                                  Distance(step.T_world_robot, record.steps.front().T_world_robot));
     report.validation_keyframes +=
         step.ack.navigation().mode() == v1::NAVIGATION_MODE_ACTIVE_VALIDATION;
   }

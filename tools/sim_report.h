@@ -53,8 +53,11 @@ struct SimRunReport {
   std::vector<double> stretches_m;
   double max_stretch_m = 0.0;
   double stretches_under_max_travel = 0.0;  // Fraction in [0, 1].
-  int restorations = 0;                     // Acks carrying a revocation.
-  int validation_keyframes = 0;             // Acked in ACTIVE_VALIDATION mode.
+  // The furthest the robot got from its start, in truth: how much of the
+  // world the run explored (aliasing only shows once it reaches a repeat).
+  double max_reach_m = 0.0;
+  int restorations = 0;          // Acks carrying a revocation.
+  int validation_keyframes = 0;  // Acked in ACTIVE_VALIDATION mode.
   TrajectoryError error;
 };
 

@@ -74,6 +74,7 @@ TEST(JudgeSimRunTest, ClassifiesClosuresByTruthDistanceAndState) {
   EXPECT_EQ(report.true_revoked, 1);
   EXPECT_EQ(report.restorations, 1);
   EXPECT_EQ(report.validation_keyframes, 1);
+  EXPECT_DOUBLE_EQ(report.max_reach_m, 39);
   // Accepted at 10 m and 36 m of a 39 m run.
   EXPECT_THAT(report.stretches_m, ElementsAre(10, 26, 3));
   EXPECT_DOUBLE_EQ(report.max_stretch_m, 26);

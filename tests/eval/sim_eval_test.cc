@@ -43,6 +43,7 @@ struct Column {
 };
 constexpr Column kColumns[] = {
     {"keyframes", "keyframes", 0},
+    {"reach m", "max_reach_m", 1},
     {"accepted", "closures_accepted", 0},
     {"pending", "closures_pending", 0},
     {"revoked", "closures_revoked", 0},
