@@ -32,3 +32,12 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/robust_bench.cc)
   add_executable(robust_bench robust_bench.cc)
   target_link_libraries(robust_bench PRIVATE loopmap::graph_io loopmap::optimizer)
 endif()
+
+# Restoration (rollback + replay of 10 inputs) at 1k/10k/100k nodes through a
+# real session on SQLite, beside reloading the map and re-optimising it.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rollback_bench.cc)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(rollback_bench rollback_bench.cc)
+  target_link_libraries(rollback_bench PRIVATE loopmap::server loopmap::optimizer
+                        nlohmann_json::nlohmann_json absl::strings)
+endif()

@@ -19,7 +19,7 @@ std::optional<std::string> ForcedInputs::Find(const std::string& robot_id, int64
 
 v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed,
                                          PreparedKeyframe& keyframe, const EngineOptions& options,
-                                         RestorationPoints& points) {
+                                         RestorationPoints& points, bool decide_navigation) {
   const KeyframeEdit& edit = computed.edit;
   const KeyframeInput& input = keyframe.input;
   if (edit.closure && edit.closure->state == ClosureState::kPending) {
@@ -43,11 +43,14 @@ v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed
 
   PlannerState previous = state.robot(input.robot_id)->planner;
   previous.validation = computed.validation;
-  const PlannerInput planner_input{state.graph(), edit.node.id,
+  const PlannerInput planner_input{state.graph(),
+                                   edit.node.id,
                                    edit.odometry_edge ? std::hypot(edit.odometry_edge->T_from_to.x,
                                                                    edit.odometry_edge->T_from_to.y)
                                                       : 0.0,
-                                   closed_with, input.frontier_headings};
+                                   closed_with,
+                                   input.frontier_headings,
+                                   decide_navigation};
   const PlannerDecision decision = PlanNextStep(previous, planner_input, options.planner);
   state.SetPlannerState(input.robot_id, decision.state);
 

@@ -32,9 +32,10 @@ class ForcedInputs {
 };
 
 // `computed` must not carry an invalidation (the caller restores instead).
+// `decide_navigation`: see PlannerInput::decide.
 v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed,
                                          PreparedKeyframe& keyframe, const EngineOptions& options,
-                                         RestorationPoints& points);
+                                         RestorationPoints& points, bool decide_navigation = true);
 
 }  // namespace loopmap
 

@@ -112,8 +112,8 @@ int main(int argc, char** argv) {
 
   loopmap::MapSessionOptions session_options;
   session_options.max_batch = flags.max_batch;
-  session_options.engine.backend = flags.backend == "ceres" ? loopmap::GraphBackend::kCeres
-                                                            : loopmap::GraphBackend::kRelaxation;
+  session_options.engine.backend =
+      flags.backend == "ceres" ? loopmap::GraphBackend::kCeres : loopmap::GraphBackend::kRelaxation;
   session_options.engine.validation.uncertain_below_inliers = flags.uncertain_below_inliers;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});

@@ -5,8 +5,8 @@
 #include <thread>
 
 #include "client/map_client.h"
-#include "gtest/gtest.h"
 #include "grpcpp/grpcpp.h"
+#include "gtest/gtest.h"
 #include "storage/sqlite/sqlite_map_store.h"
 
 namespace loopmap {
@@ -147,12 +147,10 @@ TEST_F(MapServiceTest, NavigationTargetIsAnsweredForARobotThatAsks) {
   EXPECT_EQ(navigation->mode(), v1::NAVIGATION_MODE_LOOP_CLOSING);
   EXPECT_TRUE(navigation->has_target());
   EXPECT_EQ(navigation->target_node(), acks.back().navigation().target_node());
-  EXPECT_EQ(client_->GetNavigationTarget("a", "r9").status().code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->GetNavigationTarget("a", "r9").status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(client_->GetNavigationTarget("a", "").status().code(),
             absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(client_->GetNavigationTarget("zz", "r1").status().code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->GetNavigationTarget("zz", "r1").status().code(), absl::StatusCode::kNotFound);
 }
 
 }  // namespace

@@ -7,9 +7,9 @@
 #include <iterator>
 #include <numbers>
 
+#include "core/appearance/laser/testing/synthetic_scans.h"
 #include "core/engine/prepare_keyframe.h"
 #include "gtest/gtest.h"
-#include "core/appearance/laser/testing/synthetic_scans.h"
 #include "server/testing/test_images.h"
 #include "storage/memory/memory_map_store.h"
 
@@ -48,8 +48,9 @@ class MapSessionTest : public ::testing::Test {
     absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options_.engine);
     if (!prepared.ok()) return prepared.status();
     std::promise<absl::StatusOr<v1::KeyframeResult>> promise;
-    session_->Submit(*std::move(prepared), "input-bytes",
-                     [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
+    session_->Submit(
+        *std::move(prepared), "input-bytes",
+        [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
     return promise.get_future().get();
   }
 
@@ -326,8 +327,8 @@ TEST_P(MapSessionBackendTest, RevisitingAPlaceClosesTheLoopAndCorrectsTheGraph) 
   for (int step = 0; step <= 16; ++step) {
     const uint32_t place = static_cast<uint32_t>(step % 16);
     const int shift = static_cast<int>(std::lround(truth.theta * 320 / (2 * std::numbers::pi)));
-    auto result = Send(Input(++seq, odom, testing::EncodePng(testing::ShiftColumns(
-                                              testing::PlaceImage(place), shift))));
+    auto result = Send(Input(
+        ++seq, odom, testing::EncodePng(testing::ShiftColumns(testing::PlaceImage(place), shift))));
     ASSERT_TRUE(result.ok()) << result.status();
     results.push_back(*result);
     const bool corner = (step + 1) % 4 == 0;
@@ -336,8 +337,7 @@ TEST_P(MapSessionBackendTest, RevisitingAPlaceClosesTheLoopAndCorrectsTheGraph) 
     odom = Compose(odom, {1.0, 0.0, motion.theta + 0.01});  // 0.01 rad/m bias.
   }
   const v1::KeyframeResult& last = results.back();
-  ASSERT_EQ(last.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED)
-      << last.DebugString();
+  ASSERT_EQ(last.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << last.DebugString();
   EXPECT_EQ(last.closure().matched_node(), 0);
   // Without the closure, odometry puts the last node about 0.4 m off; after
   // relaxation it sits near the start.

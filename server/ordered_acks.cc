@@ -34,8 +34,7 @@ bool OrderedAcks::failed() const {
 std::optional<OrderedAcks::Result> OrderedAcks::Next() {
   std::unique_lock<std::mutex> lock(mu_);
   cv_.wait(lock, [&] {
-    return failed_ || (!slots_.empty() && slots_.front()->result) ||
-           (finished_ && slots_.empty());
+    return failed_ || (!slots_.empty() && slots_.front()->result) || (finished_ && slots_.empty());
   });
   if (failed_ || slots_.empty()) return std::nullopt;
   Result result = std::move(*slots_.front()->result);

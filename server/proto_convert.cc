@@ -24,9 +24,9 @@ KeyframeInput FromProto(const v1::Keyframe& keyframe) {
                                  keyframe.frontier_headings().end());
   input.raw_descriptor = keyframe.raw_descriptor();
   if (keyframe.has_position_prior()) {
-    input.position_prior = PositionPrior{keyframe.position_prior().x(),
-                                         keyframe.position_prior().y(),
-                                         keyframe.position_prior().sigma_m()};
+    input.position_prior =
+        PositionPrior{keyframe.position_prior().x(), keyframe.position_prior().y(),
+                      keyframe.position_prior().sigma_m()};
   }
   for (const v1::ProposedLoop& proposed : keyframe.proposed_loops()) {
     ProposedLoop loop;
@@ -176,7 +176,8 @@ PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation) {
   if (navigation.has_loop_target()) {
     state.target = NodeId(navigation.loop_target_node());
   } else if (navigation.has_target() &&
-             navigation.mode() == v1::NAVIGATION_MODE_LOOP_CLOSING) {  // Acks before has_loop_target.
+             navigation.mode() ==
+                 v1::NAVIGATION_MODE_LOOP_CLOSING) {  // Acks before has_loop_target.
     state.target = NodeId(navigation.target_node());
   }
   if (navigation.pending_closure() > 0) {

@@ -52,7 +52,7 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
     return absl::InternalError(
         absl::StrFormat("closure %d has no restoration point", request.closure.value()));
   }
-  const RestorationPoint point = std::move(point_it->second);
+  RestorationPoint point = std::move(point_it->second);
   points.erase(point_it);
 
   RestorationOutcome out;
@@ -96,7 +96,8 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
       record.forced_robot_id, record.forced_seq,
       absl::StrFormat("closure %d was invalidated (%s)", request.closure.value(), request.reason));
 
-  state.Rewind(point, /*drop_later_closures=*/false);
+  const size_t point_nodes = point.node_count;
+  state.Rewind(std::move(point), /*drop_later_closures=*/false);
   for (const ClosureStateChange& change : record.revocations) state.ApplyClosureChange(change);
 
   out.batch.emplace_back();  // Carries the record; filled in at the end.
@@ -113,16 +114,16 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
       const ClosureRecord* nested_closure = state.closure(nested);
       auto nested_point = points.find(nested);
       if (nested_closure != nullptr && nested_point != points.end() &&
-          nested_closure->query.value() >= static_cast<int64_t>(point.node_count)) {
+          nested_closure->query.value() >= static_cast<int64_t>(point_nodes)) {
         // A closure made pending by this very replay was invalidated by a
         // later replayed input: restore it too. It was never persisted, so
         // it simply never happened; its input is forced like the first.
-        const size_t p = static_cast<size_t>(nested_closure->query.value()) - point.node_count;
+        const size_t p = static_cast<size_t>(nested_closure->query.value()) - point_nodes;
         forced.Insert(inputs[p].robot_id, inputs[p].seq,
                       absl::StrFormat("a closure it made during the replay of closure %d's "
                                       "restoration was invalidated (%s)",
                                       request.closure.value(), computed->invalidation->reason));
-        state.Rewind(nested_point->second, /*drop_later_closures=*/true);
+        state.Rewind(std::move(nested_point->second), /*drop_later_closures=*/true);
         points.erase(nested_point);
         out.batch.resize(1 + p);
         out.results.resize(p);
@@ -143,8 +144,14 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
           absl::StrFormat("replay after restoring closure %d: %s", request.closure.value(),
                           computed->edit.version.cause);
     }
+    // Only each robot's latest input chooses a target: the others' choices
+    // would be O(nodes) each and answer a robot that has moved on.
+    bool latest = true;
+    for (size_t later = j + 1; later < inputs.size() && latest; ++later) {
+      latest = inputs[later].robot_id != input.robot_id;
+    }
     v1::KeyframeResult result =
-        ApplyComputedKeyframe(state, *computed, keyframe, *context.options, points);
+        ApplyComputedKeyframe(state, *computed, keyframe, *context.options, points, latest);
     JournaledEdit journaled;
     journaled.journal = {input.robot_id, input.seq, input.prepared.input.stamp, input.bytes, ""};
     journaled.edit = std::move(computed->edit);

@@ -30,14 +30,17 @@ enum class GraphBackend {
 
 // Active validation (paper §5.2): how doubtful a closure must be to be held
 // pending while the robot is sent to look again, and how later matches judge
-// it. Only image closures can be pending: a laser log or a robot's proposals
-// come from runs that cannot be sent anywhere, so a pending closure there
-// could only ever time out.
+// it. By default only image closures can be pending: a laser log or a TUC-style
+// proposal stream comes from a run that cannot be sent anywhere, so a pending
+// closure there could only ever time out.
 struct ValidationOptions {
   // Image closures (panorama rank-based, camera BoW) verified by fewer
   // inliers than this are pending: the paper's uncertain band is 20-35 SURF
   // correspondences, and 20 is the detectors' own minimum. 0 disables.
   int uncertain_below_inliers = 35;
+  // Robot proposals whose own score is below this are pending; 0 (default)
+  // never, for the reason above. For a robot that does obey navigation.
+  double proposed_uncertain_below_score = 0.0;
   // Keyframes after the closure in which a match is looked for; no match by
   // then restores (paper: n up to 3).
   int max_attempts = 3;

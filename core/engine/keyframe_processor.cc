@@ -241,8 +241,8 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     if (input.position_prior) {
       // Context gating: only places consistent with the absolute position.
       const GraphNode& node = state.graph().nodes[static_cast<size_t>(candidate.value())];
-      const double reach = options.position_prior_sigmas * input.position_prior->sigma_m +
-                           node.variance;
+      const double reach =
+          options.position_prior_sigmas * input.position_prior->sigma_m + node.variance;
       if (std::hypot(node.T_world_node.x - input.position_prior->x,
                      node.T_world_node.y - input.position_prior->y) > reach) {
         return false;
@@ -364,8 +364,13 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
 }
 
 bool IsUncertain(const ClosureChoice& choice, const ValidationOptions& options) {
-  const bool image = choice.detector.starts_with("rank_based") || choice.detector.starts_with("bow");
-  return image && choice.accepted.evidence.inliers < options.uncertain_below_inliers;
+  const ClosureEvidence& evidence = choice.accepted.evidence;
+  if (choice.detector.starts_with("proposed/")) {
+    return evidence.appearance_score < options.proposed_uncertain_below_score;
+  }
+  const bool image =
+      choice.detector.starts_with("rank_based") || choice.detector.starts_with("bow");
+  return image && evidence.inliers < options.uncertain_below_inliers;
 }
 
 // Detection with the pose gates off, so that a match contradicting the
@@ -381,9 +386,9 @@ EngineOptions LookEverywhere(const EngineOptions& options) {
 }
 
 // One keyframe of a robot whose closure is pending (paper §5.2): the
-// strongest verified match (most inliers) within 1.25 n x of the matched
-// node validates, one elsewhere invalidates, none for max_attempts
-// keyframes invalidates too.
+// strongest verified match (most inliers) within 1.25 n x of where the
+// closure puts the robot validates, one elsewhere invalidates, none for
+// max_attempts keyframes invalidates too.
 absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyframe,
                           const EngineOptions& options, PendingValidation pending,
                           ComputedEdit& computed) {
@@ -398,29 +403,33 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
     if (audit.stage != "selection" || audit.outcome == "rejected") continue;
     if (best == nullptr || audit.inliers > best->inliers) best = &audit;
   }
+  // Where the closure, if true, says the robot is: its estimate, corrected
+  // by the closure and carried on by odometry. The robot has moved about
+  // n x since, hence the radius 1.25 n x (paper §5.2). Measured from this
+  // estimate rather than from node k, so that a match with another pass
+  // through the same place (nodes of a much-revisited spot lie metres from k
+  // but centimetres from the robot) validates too.
   const double radius =
       options.validation.radius_per_attempt * attempt * options.planner.node_spacing_m;
-  const Pose2& k = state.graph().nodes[static_cast<size_t>(pending.matched.value())].T_world_node;
+  const Pose2& expected = edit.node.T_world_node;
   if (best != nullptr) {
     const NodeId match = best->candidate;
     const double d =
-        Distance(state.graph().nodes[static_cast<size_t>(match.value())].T_world_node, k);
+        Distance(state.graph().nodes[static_cast<size_t>(match.value())].T_world_node, expected);
     if (d > radius) {
       computed.invalidation = Invalidation{
           pending.closure,
-          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d "
-                          "> %.2f m",
+          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %.2f m from where "
+                          "closure %d puts the robot > %.2f m",
                           attempt, edit.node.id.value(), match.value(), best->inliers, d,
-                          pending.matched.value(), radius)};
+                          pending.closure.value(), radius)};
       return absl::OkStatus();
     }
     const std::string reason = absl::StrFormat(
-        "validated at attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d <= "
-        "%.2f m",
-        attempt, edit.node.id.value(), match.value(), best->inliers, d, pending.matched.value(),
-        radius);
-    edit.closure_changes.push_back(
-        {pending.closure, ClosureState::kAccepted, "validator", reason});
+        "validated at attempt %d: node %d matched node %d (%d inliers), %.2f m from where the "
+        "closure puts the robot <= %.2f m",
+        attempt, edit.node.id.value(), match.value(), best->inliers, d, radius);
+    edit.closure_changes.push_back({pending.closure, ClosureState::kAccepted, "validator", reason});
     edit.version.cause += absl::StrFormat(": closure %d %s", pending.closure.value(), reason);
     computed.validation.reset();
     if (*choice && (*choice)->accepted.matched == match) {
@@ -432,8 +441,9 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
     return absl::OkStatus();
   }
   if (attempt >= options.validation.max_attempts) {
-    computed.invalidation = Invalidation{
-        pending.closure, absl::StrFormat("no match in %d attempts", options.validation.max_attempts)};
+    computed.invalidation =
+        Invalidation{pending.closure,
+                     absl::StrFormat("no match in %d attempts", options.validation.max_attempts)};
     return absl::OkStatus();
   }
   pending.attempt = attempt;
@@ -483,16 +493,19 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
     return computed;
   }
   const bool uncertain = IsUncertain(**choice, options.validation);
-  if (absl::Status status =
-          CommitClosure(state, **choice, uncertain ? ClosureState::kPending : ClosureState::kAccepted,
-                        options, computed.edit);
+  if (absl::Status status = CommitClosure(
+          state, **choice, uncertain ? ClosureState::kPending : ClosureState::kAccepted, options,
+          computed.edit);
       !status.ok()) {
     return status;
   }
   if (uncertain) {
     // The restoration point is the state before this edit (paper §5.3).
-    computed.validation = PendingValidation{computed.edit.closure->id, (*choice)->accepted.matched,
-                                            state.head(), state.graph().edges.size(), 0,
+    computed.validation = PendingValidation{computed.edit.closure->id,
+                                            (*choice)->accepted.matched,
+                                            state.head(),
+                                            state.graph().edges.size(),
+                                            0,
                                             std::nullopt};
   }
   return computed;

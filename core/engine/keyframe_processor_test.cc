@@ -24,11 +24,10 @@ class Driver {
     input.seq = ++seq_;
     input.T_odom_robot = odom;
     if (place >= 0) {
-      const int shift =
-          static_cast<int>(std::lround(true_heading * 320 / (2 * std::numbers::pi)));
+      const int shift = static_cast<int>(std::lround(true_heading * 320 / (2 * std::numbers::pi)));
       std::vector<uint8_t> png;
-      cv::imencode(".png",
-                   testing::ShiftColumns(testing::SyntheticPanorama(1000 + place), shift), png);
+      cv::imencode(".png", testing::ShiftColumns(testing::SyntheticPanorama(1000 + place), shift),
+                   png);
       input.image.assign(png.begin(), png.end());
       input.panoramic = true;
     }
@@ -113,7 +112,7 @@ TEST(KeyframeProcessorTest, ClosureRecoversHeadingFromTheColumnShift) {
   EXPECT_EQ(edit->closure->matched, NodeId(0));
   EXPECT_NEAR(std::abs(edit->closure->evidence.T_matched_query.theta), std::numbers::pi, 0.03);
   EXPECT_EQ(edit->closure->evidence.T_matched_query.x, 0.0);  // Position-only constraint.
-  EXPECT_GT(edit->closure->evidence.covariance[0], 0.1);       // ... and it says so.
+  EXPECT_GT(edit->closure->evidence.covariance[0], 0.1);      // ... and it says so.
   ASSERT_TRUE(edit->loop_edge.has_value());
   EXPECT_FALSE(edit->pose_updates.empty());
 }

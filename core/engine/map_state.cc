@@ -78,10 +78,9 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
                           : nullptr);
   if (descriptors.signature) haar_.Add(record.id, *descriptors.signature);
   haar_after_.push_back(static_cast<uint32_t>(haar_.size()));
-  scan_points_.push_back(
-      descriptors.scan_points
-          ? std::make_shared<const LaserPoints>(*std::move(descriptors.scan_points))
-          : nullptr);
+  scan_points_.push_back(descriptors.scan_points ? std::make_shared<const LaserPoints>(
+                                                       *std::move(descriptors.scan_points))
+                                                 : nullptr);
   if (!indexed && descriptors.scan_context) {
     scan_index_.Add(record.id, *std::move(descriptors.scan_context));
   }
@@ -118,20 +117,20 @@ void MapState::ApplyClosureChange(const ClosureStateChange& change) {
 }
 
 RestorationPoint MapState::MakeRestorationPoint() const {
-  return {head_,           nodes_.size(), graph_.edges.size(), closures_.size(),
-          haar_.size(),    graph_.nodes,  robots_};
+  return {head_,        nodes_.size(), graph_.edges.size(), closures_.size(), haar_.size(),
+          graph_.nodes, robots_};
 }
 
-void MapState::Rewind(const RestorationPoint& point, bool drop_later_closures) {
+void MapState::Rewind(RestorationPoint&& point, bool drop_later_closures) {
   nodes_.resize(point.node_count);
   travelled_.resize(point.node_count);
   features_.resize(point.node_count);
   scan_points_.resize(point.node_count);
-  graph_.nodes = point.poses;
+  graph_.nodes = std::move(point.poses);
   graph_.edges.resize(point.edge_count);
   haar_.Truncate(point.haar_count);
   haar_after_.resize(point.node_count);
-  robots_ = point.robots;
+  robots_ = std::move(point.robots);
   if (drop_later_closures) closures_.resize(point.closure_count);
   head_ = point.version;
 }

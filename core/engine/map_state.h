@@ -90,7 +90,8 @@ class MapState {
   // the same nodes from the same inputs, whose scans and features (unlike
   // panorama signatures) do not depend on the map, and detection never
   // considers a node at or after the query.
-  void Rewind(const RestorationPoint& point, bool drop_later_closures);
+  // The point is consumed: its poses are moved in, not copied.
+  void Rewind(RestorationPoint&& point, bool drop_later_closures);
   void ApplyClosureChange(const ClosureStateChange& change);
   // Panorama signatures held by the first `node_count` nodes (their slots in
   // the Haar index), for a restoration point built from storage.

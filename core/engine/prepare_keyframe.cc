@@ -45,8 +45,8 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
         return FieldError(input, absl::StrFormat("odometry_covariance[%d] is not finite", i));
       }
       if (i % 4 == 0 && (c < 0 || c > 1e6)) {
-        return FieldError(input, absl::StrFormat(
-                                     "odometry_covariance[%d] = %g is negative or huge", i, c));
+        return FieldError(
+            input, absl::StrFormat("odometry_covariance[%d] = %g is negative or huge", i, c));
       }
     }
   }
@@ -55,7 +55,8 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
                                              input.image.size(), options.decode.max_bytes));
   }
   for (size_t i = 0; i < input.depth.size(); ++i) {
-    if (std::isnan(input.depth[i])) return FieldError(input, absl::StrFormat("depth[%d] is NaN", i));
+    if (std::isnan(input.depth[i]))
+      return FieldError(input, absl::StrFormat("depth[%d] is NaN", i));
   }
   if (!input.scan_ranges.empty()) {
     LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_min", input.scan_angle_min));
@@ -94,8 +95,8 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
     for (int d = 0; d < 3; ++d) {
       const double c = loop.covariance[4 * d];
       if (!(c > 0) || c > 1e6) {
-        return FieldError(input, absl::StrFormat("%s.covariance[%d] = %g must be in (0, 1e6]",
-                                                 field, 4 * d, c));
+        return FieldError(
+            input, absl::StrFormat("%s.covariance[%d] = %g must be in (0, 1e6]", field, 4 * d, c));
       }
     }
     if (!std::isfinite(loop.score)) return FieldError(input, field + ".score is not finite");
@@ -135,9 +136,9 @@ absl::StatusOr<PreparedKeyframe> PrepareKeyframe(KeyframeInput input,
     prepared.features = *std::move(features);
   }
   if (!input.scan_ranges.empty()) {
-    absl::StatusOr<ScanContext> context = MakeScanContext(
-        input.scan_angle_min, input.scan_angle_increment, input.scan_ranges,
-        options.laser.descriptor);
+    absl::StatusOr<ScanContext> context =
+        MakeScanContext(input.scan_angle_min, input.scan_angle_increment, input.scan_ranges,
+                        options.laser.descriptor);
     if (!context.ok()) return FieldError(input, absl::StrCat("scan: ", context.status().message()));
     prepared.scan_context = *std::move(context);
     prepared.scan_points =

@@ -47,9 +47,9 @@ absl::StatusOr<StoredScan> DecodeScan(std::string_view bytes) {
   scan.angle_increment = Get<double>(bytes.data() + 9);
   const uint32_t n = Get<uint32_t>(bytes.data() + 17);
   if (bytes.size() != kHeaderBytes + 4 * static_cast<size_t>(n)) {
-    return absl::DataLossError(
-        absl::StrFormat("stored scan: %d ranges need %d bytes, have %d", n,
-                        kHeaderBytes + 4 * static_cast<size_t>(n), bytes.size()));
+    return absl::DataLossError(absl::StrFormat("stored scan: %d ranges need %d bytes, have %d", n,
+                                               kHeaderBytes + 4 * static_cast<size_t>(n),
+                                               bytes.size()));
   }
   scan.ranges.resize(n);
   if (n > 0) std::memcpy(scan.ranges.data(), bytes.data() + kHeaderBytes, 4 * n);

@@ -43,8 +43,7 @@ std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robo
   std::optional<double> best;
   double best_cost = std::numeric_limits<double>::infinity();
   for (double heading : input.frontier_headings) {
-    const double aim =
-        target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
+    const double aim = target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
     double cost = std::abs(WrapAngle(heading - aim));
     if (LeadsOntoExplored(input.graph, robot, heading, options, input.robot_node, target)) {
       // Exploring: unexplored first, whatever the turn. Closing: a trade-off.
@@ -85,8 +84,7 @@ std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2&
   double best_turn = std::numeric_limits<double>::infinity();
   for (NodeId node : frontier) {
     const Pose2& p = graph.nodes[static_cast<size_t>(node.value())].T_world_node;
-    const double turn =
-        std::abs(WrapAngle(std::atan2(p.y - robot.y, p.x - robot.x) - robot.theta));
+    const double turn = std::abs(WrapAngle(std::atan2(p.y - robot.y, p.x - robot.x) - robot.theta));
     if (turn < best_turn) {
       best_turn = turn;
       best = node;
@@ -135,12 +133,13 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
     state.distance_since_closure_m = 0.0;
     state.target.reset();
     state.mode = PlannerMode::kPureExploration;
-    decision.reason = absl::StrFormat("closed at target node %d: D_F reset",
-                                      previous.target->value());
+    decision.reason =
+        absl::StrFormat("closed at target node %d: D_F reset", previous.target->value());
   }
   if (state.validation) {
     PendingValidation& v = *state.validation;
     state.mode = PlannerMode::kActiveValidation;
+    if (!input.decide) return decision;
     decision.target = v.matched;
     decision.target_pose = input.graph.nodes[static_cast<size_t>(v.matched.value())].T_world_node;
     v.visit = ChooseValidationVisit(input.graph, robot.T_world_node, v);
@@ -148,9 +147,9 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
       decision.visit_pose = input.graph.nodes[static_cast<size_t>(v.visit->value())].T_world_node;
       decision.heading = ChooseHeading(input, robot.T_world_node, decision.visit_pose, options);
     }
-    decision.reason = absl::StrFormat(
-        "validating closure %d (node %d): attempt %d, visit node %d", v.closure.value(),
-        v.matched.value(), v.attempt + 1, v.visit ? v.visit->value() : -1);
+    decision.reason = absl::StrFormat("validating closure %d (node %d): attempt %d, visit node %d",
+                                      v.closure.value(), v.matched.value(), v.attempt + 1,
+                                      v.visit ? v.visit->value() : -1);
     return decision;
   }
   // Validation over (validated or restored): the plan resumes.
@@ -159,12 +158,18 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
       state.distance_since_closure_m > options.loop_closing_after_m()) {
     state.mode = PlannerMode::kLoopClosing;
   }
+  if (!input.decide) {
+    state.since_target_chosen_m += state.mode == PlannerMode::kLoopClosing ? input.step_m : 0.0;
+    decision.target = state.target;
+    decision.reason = "replayed: no decision";
+    return decision;
+  }
   if (state.mode == PlannerMode::kPureExploration) {
     decision.heading = ChooseHeading(input, robot.T_world_node, std::nullopt, options);
     if (decision.reason.empty()) {
-      decision.reason = absl::StrFormat("exploring: D_F %.1f m <= D_I %.0f m",
-                                        state.distance_since_closure_m,
-                                        options.loop_closing_after_m());
+      decision.reason =
+          absl::StrFormat("exploring: D_F %.1f m <= D_I %.0f m", state.distance_since_closure_m,
+                          options.loop_closing_after_m());
     }
     return decision;
   }
@@ -207,8 +212,8 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
     const double d_e0 = Distance(input.graph.nodes[*l0].T_world_node, robot.T_world_node);
     if (d_e0 + d_f < d_max) {
       chosen = l0;
-      decision.reason = absl::StrFormat("D_E[0] %.1f + D_F %.1f < D_max %.0f: lowest variance",
-                                        d_e0, d_f, d_max);
+      decision.reason =
+          absl::StrFormat("D_E[0] %.1f + D_F %.1f < D_max %.0f: lowest variance", d_e0, d_f, d_max);
     }
   }
   if (!chosen && d_f < d_max && h_first_reachable) {
@@ -228,9 +233,9 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
     decision.target = state.target;
     decision.target_pose = input.graph.nodes[*chosen].T_world_node;
   }
-  decision.heading = ChooseHeading(
-      input, robot.T_world_node,
-      chosen ? std::optional<Pose2>(decision.target_pose) : std::nullopt, options);
+  decision.heading =
+      ChooseHeading(input, robot.T_world_node,
+                    chosen ? std::optional<Pose2>(decision.target_pose) : std::nullopt, options);
   return decision;
 }
 

@@ -91,6 +91,10 @@ struct PlannerInput {
   // The node the keyframe was validly closed against, if it was.
   std::optional<NodeId> closed_with;
   std::vector<double> frontier_headings;  // World frame, radians; may be empty.
+  // False for a keyframe replayed after a restoration that is not the
+  // robot's latest: its modes and distances still advance, but no target or
+  // heading is chosen (O(nodes) each) for a robot that has long moved on.
+  bool decide = true;
 };
 
 struct PlannerDecision {
