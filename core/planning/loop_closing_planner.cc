@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_format.h"
 
 namespace loopmap {
@@ -22,33 +23,74 @@ bool IsPreCommitNeighbour(const PoseGraph& graph, NodeId node, NodeId other) {
   return false;
 }
 
-// Is the point one node spacing ahead along `heading` already mapped?
-// Nodes near `exempt` (the target) do not count.
-bool LeadsOntoExplored(const PoseGraph& graph, const Pose2& from, double heading,
-                       const PlannerOptions& options, NodeId self,
-                       const std::optional<Pose2>& exempt) {
-  const Pose2 probe{from.x + options.node_spacing_m * std::cos(heading),
-                    from.y + options.node_spacing_m * std::sin(heading), heading};
-  if (exempt && Distance(probe, *exempt) < 2 * options.detection_radius_m) return false;
-  for (const GraphNode& node : graph.nodes) {
-    if (node.id == self) continue;
-    if (Distance(node.T_world_node, probe) < options.explored_radius_m) return true;
+// The mapped places, hashed by cell, so that probing where a heading leads
+// costs O(1) per probe instead of O(nodes).
+class ExploredCells {
+ public:
+  ExploredCells(const PoseGraph& graph, NodeId self, double radius)
+      : radius_(radius), cell_(std::max(radius, 1e-3)) {
+    for (const GraphNode& node : graph.nodes) {
+      if (node.id != self) cells_[Key(node.T_world_node.x, node.T_world_node.y)].push_back(node);
+    }
   }
-  return false;
+  bool Explored(double x, double y) const {
+    const auto [cx, cy] = Cell(x, y);
+    for (int64_t dx = -1; dx <= 1; ++dx) {
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        auto it = cells_.find({cx + dx, cy + dy});
+        if (it == cells_.end()) continue;
+        for (const GraphNode& node : it->second) {
+          if (std::hypot(node.T_world_node.x - x, node.T_world_node.y - y) < radius_) return true;
+        }
+      }
+    }
+    return false;
+  }
+
+ private:
+  std::pair<int64_t, int64_t> Cell(double x, double y) const {
+    return {static_cast<int64_t>(std::floor(x / cell_)), static_cast<int64_t>(std::floor(y / cell_))};
+  }
+  std::pair<int64_t, int64_t> Key(double x, double y) const { return Cell(x, y); }
+
+  double radius_;
+  double cell_;
+  absl::flat_hash_map<std::pair<int64_t, int64_t>, std::vector<GraphNode>> cells_;
+};
+
+// How much of the way along `heading` is already mapped: the fraction of
+// probes at 1..kProbes node spacings ahead that fall on a mapped place.
+// Nodes near `exempt` (the target) do not count.
+constexpr int kProbes = 4;
+double ExploredAhead(const ExploredCells& explored, const Pose2& from, double heading,
+                     const PlannerOptions& options, const std::optional<Pose2>& exempt) {
+  int hits = 0;
+  for (int k = 1; k <= kProbes; ++k) {
+    const Pose2 probe{from.x + k * options.node_spacing_m * std::cos(heading),
+                      from.y + k * options.node_spacing_m * std::sin(heading), heading};
+    if (exempt && Distance(probe, *exempt) < 2 * options.detection_radius_m) continue;
+    if (explored.Explored(probe.x, probe.y)) ++hits;
+  }
+  return static_cast<double>(hits) / kProbes;
 }
 
+// Exploring: the least turn onto unmapped ground, looking a few metres
+// ahead (a 1 m look-ahead cannot see out of a much-visited area and the
+// robot circles in it). Closing: the heading closest to the target's
+// bearing, with explored ground as a trade-off.
 std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robot,
                                     const std::optional<Pose2>& target,
                                     const PlannerOptions& options) {
+  if (input.frontier_headings.empty()) return std::nullopt;
+  const ExploredCells explored(input.graph, input.robot_node, options.explored_radius_m);
   std::optional<double> best;
   double best_cost = std::numeric_limits<double>::infinity();
   for (double heading : input.frontier_headings) {
-    const double aim = target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
+    const double aim =
+        target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
+    const double ahead = ExploredAhead(explored, robot, heading, options, target);
     double cost = std::abs(WrapAngle(heading - aim));
-    if (LeadsOntoExplored(input.graph, robot, heading, options, input.robot_node, target)) {
-      // Exploring: unexplored first, whatever the turn. Closing: a trade-off.
-      cost += target ? options.explored_heading_penalty_rad : 2 * 3.141592653589793;
-    }
+    cost += target ? options.explored_heading_penalty_rad * ahead : 2 * 3.141592653589793 * ahead;
     if (cost < best_cost) {
       best_cost = cost;
       best = WrapAngle(heading);

@@ -95,6 +95,50 @@ TEST(LoopClosingPlannerTest, ExplorationTakesTheLeastTurnThatIsNotExplored) {
   EXPECT_DOUBLE_EQ(*d.heading, 1.0);
 }
 
+TEST(LoopClosingPlannerTest, ExplorationLooksAFewMetresAheadToLeaveAMappedArea) {
+  PoseGraph graph = Straight(3);
+  // Mapped ground 1-4 m straight ahead and 1-4 m to the left; to the right
+  // only the first metre is mapped, then new ground.
+  auto add = [&](double x, double y) {
+    graph.nodes.push_back({NodeId(static_cast<int64_t>(graph.nodes.size())), {x, y, 0}, 0.5});
+  };
+  for (int k = 1; k <= 4; ++k) {
+    add(2.0 + k, 0.0);
+    add(2.0, 1.0 * k);
+  }
+  add(2.0, -1.0);
+  PlannerState state;
+  const PlannerDecision d = Drive(graph, state, 2, std::nullopt, {0.0, kPi / 2, -kPi / 2});
+  ASSERT_TRUE(d.heading.has_value());
+  // Every heading starts on mapped ground; only the right one leaves it.
+  EXPECT_DOUBLE_EQ(*d.heading, -kPi / 2);
+}
+
+TEST(LoopClosingPlannerTest, ValidationSendsTheRobotToTheMatchedNodesLeastTurnNeighbour) {
+  // A corridor 0..9 along x; the robot (node 9) was closed against node 5
+  // and faces +x: node 6 needs no turn, node 4 a half turn.
+  PoseGraph graph = Straight(10);
+  graph.nodes[9].T_world_node = {5.1, 0.0, 0.0};
+  PlannerState state;
+  state.validation = PendingValidation{ClosureId(1), NodeId(5), VersionId(3), 8, 0, std::nullopt};
+  PlannerDecision d = Drive(graph, state, 9, std::nullopt, {0.0, kPi});
+  EXPECT_EQ(d.state.mode, PlannerMode::kActiveValidation);
+  ASSERT_TRUE(d.state.validation->visit.has_value());
+  EXPECT_EQ(*d.state.validation->visit, NodeId(6));
+  EXPECT_EQ(d.target, NodeId(5));
+  EXPECT_DOUBLE_EQ(*d.heading, 0.0);
+  // Only pre-commit edges count: with the edges of node 5 -> 6 not yet
+  // made, node 4 is the only neighbour.
+  state.validation->pre_commit_edges = 5;
+  d = Drive(graph, state, 9, std::nullopt, {0.0, kPi});
+  EXPECT_EQ(*d.state.validation->visit, NodeId(4));
+  // Validation over: the plan resumes in exploration.
+  state.validation.reset();
+  state.mode = PlannerMode::kActiveValidation;
+  d = Drive(graph, state, 9, std::nullopt, {0.0, kPi});
+  EXPECT_NE(d.state.mode, PlannerMode::kActiveValidation);
+}
+
 TEST(LoopClosingPlannerTest, LoopClosingHeadsTowardTheTarget) {
   const PoseGraph graph = Straight(10);
   PlannerState state{PlannerMode::kLoopClosing, 9.0, std::nullopt};
