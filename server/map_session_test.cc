@@ -223,6 +223,43 @@ TEST_F(MapSessionTest, ConsistentRobotProposalClosesTheLoop) {
   EXPECT_EQ((*closures)[0].detector, "proposed/scan_matcher");
 }
 
+TEST_F(MapSessionTest, AClosureTheSolvedGraphDisagreesWithIsQuarantined) {
+  // Any residual at all counts as disagreement here, to see the mechanism.
+  options_.engine.quarantine.max_loop_chi2 = 1e-12;
+  Reopen();
+  Pose2 odom;
+  for (int step = 0; step < 12; ++step) {
+    ASSERT_TRUE(Send(Input(step + 1, odom)).ok());
+    const bool corner = (step + 1) % 3 == 0;
+    odom = Compose(odom, {1.0, 0.0, (corner ? std::numbers::pi / 2 : 0.0) + 0.02});
+  }
+  KeyframeInput back = Input(13, odom);
+  back.proposed_loops.push_back(Proposal(0, {0.0, 0.0, 0.0}));
+  auto result = Send(back);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->loop_outcome(), v1::LOOP_OUTCOME_CANDIDATES_REJECTED) << result->DebugString();
+  // Placed by odometry alone, about 0.5 m from the start.
+  EXPECT_GT(std::hypot(result->pose().x(), result->pose().y()), 0.2);
+  auto closures = store_.ListClosures(map_.id);
+  ASSERT_EQ(closures->size(), 1u);
+  EXPECT_EQ((*closures)[0].state, ClosureState::kRejected);
+  EXPECT_NE((*closures)[0].reason.find("quarantined after the solve: loop residual chi2"),
+            std::string::npos)
+      << (*closures)[0].reason;
+  auto detail = store_.GetClosure(map_.id, (*closures)[0].id);
+  ASSERT_TRUE(detail.ok());
+  bool audited = false;
+  for (const CandidateAudit& audit : detail->audit) {
+    audited |= audit.stage == "backend" && audit.outcome == "rejected";
+  }
+  EXPECT_TRUE(audited);
+  // The loop left the graph: only odometry edges.
+  GraphPageRequest request;
+  auto page = store_.ReadGraph(map_.id, request);
+  ASSERT_TRUE(page.ok());
+  for (const StoredEdge& edge : page->edges) EXPECT_EQ(edge.edge.kind, EdgeKind::kOdometry);
+}
+
 TEST_F(MapSessionTest, ProposalToAnUnknownNodeIsRefusedAndStoresNothing) {
   ASSERT_TRUE(Send(Input(1, {0, 0, 0})).ok());
   KeyframeInput bad = Input(2, {1, 0, 0});

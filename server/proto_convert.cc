@@ -202,7 +202,9 @@ v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& 
   const GraphNode& node = state.graph().nodes[static_cast<size_t>(edit.node.id.value())];
   *result.mutable_pose() = ToProto(node.T_world_node);
   result.set_variance(node.variance);
-  if (edit.closure) {
+  if (edit.closure && edit.closure->state == ClosureState::kRejected) {
+    result.set_loop_outcome(v1::LOOP_OUTCOME_CANDIDATES_REJECTED);
+  } else if (edit.closure) {
     result.set_loop_outcome(edit.closure->state == ClosureState::kPending
                                 ? v1::LOOP_OUTCOME_CLOSURE_PENDING
                                 : v1::LOOP_OUTCOME_CLOSURE_ACCEPTED);

@@ -15,6 +15,13 @@ absl::Status ValidationOptions::Validate() const {
   return absl::OkStatus();
 }
 
+absl::Status QuarantineOptions::Validate() const {
+  if (!(max_loop_chi2 >= 0)) {
+    return absl::InvalidArgumentError("quarantine.max_loop_chi2 must be >= 0");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(haar.Validate());
   LM_RETURN_IF_ERROR(decode.Validate());
@@ -27,6 +34,7 @@ absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(camera.Validate());
   LM_RETURN_IF_ERROR(planner.Validate());
   LM_RETURN_IF_ERROR(validation.Validate());
+  LM_RETURN_IF_ERROR(quarantine.Validate());
   LM_RETURN_IF_ERROR(variance.Validate());
   LM_RETURN_IF_ERROR(relaxation.Validate());
   LM_RETURN_IF_ERROR(optimizer.Validate());

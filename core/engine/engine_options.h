@@ -51,6 +51,18 @@ struct ValidationOptions {
   absl::Status Validate() const;
 };
 
+// The check after each solve (survey: "optimize and validate"): a new
+// closure the corrected graph cannot agree with is quarantined, i.e. it
+// leaves the graph before it is published, and its record and audit say why.
+struct QuarantineOptions {
+  // e^T Omega e of the new loop edge at the solution, g2o's convention. 0
+  // disables. 16.27 is the 99.9 % quantile of chi-square with 3 degrees of
+  // freedom: a consistent closure exceeds it once in a thousand.
+  double max_loop_chi2 = 16.27;
+
+  absl::Status Validate() const;
+};
+
 struct EngineOptions {
   ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
   HaarOptions haar;                   // m = 60 coefficients, scanned weights.
@@ -65,6 +77,7 @@ struct EngineOptions {
   BowDetectorOptions camera;          // ORB bag of words + perspective RANSAC.
   PlannerOptions planner;             // Active loop closing: D_max 25 m, D_I 7 m.
   ValidationOptions validation;       // Pending below 35 inliers, 3 attempts, 1.25 n x.
+  QuarantineOptions quarantine;       // New loop's residual chi2 <= 16.27 after the solve.
   VarianceModelOptions variance;      // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
   // see the same closures; Ceres converges where 20 relaxation sweeps leave

@@ -74,6 +74,7 @@ struct Correction {
   int iterations = 0;
   double max_correction_m = 0.0;
   std::string backend;
+  double loop_chi2 = 0.0;  // The new loop edge's e^T Omega e at the solution.
 };
 
 // Every node no odometry edge leads into (a robot's first node) holds its
@@ -116,6 +117,11 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
     const RelaxationSummary summary = Relax(graph, options.relaxation);
     correction.iterations = summary.iterations;
     correction.backend = "relaxation";
+  }
+  if (edit.loop_edge) {
+    // Residual of the new loop at the solution, in g2o's convention.
+    const Se2Problem solved = Se2ProblemFromPoseGraph(graph);
+    correction.loop_chi2 = Se2EdgeChi2(solved.edges.back(), solved.poses);
   }
   AssignPathVariances(graph);
   for (size_t i = 0; i < graph.nodes.size(); ++i) {
@@ -350,9 +356,29 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   edit.closure = closure;
 
   const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
+  const Pose2 odometry_estimate = edit.node.T_world_node;
   edit.node.T_world_node = Compose(matched.T_world_node, loop.T_from_to);
   absl::StatusOr<Correction> correction = CorrectGraph(state, edit, options);
   if (!correction.ok()) return correction.status();
+  const double max_chi2 = options.quarantine.max_loop_chi2;
+  if (max_chi2 > 0 && correction->loop_chi2 > max_chi2) {
+    // The graph cannot agree with it: quarantined before it is published.
+    const std::string why = absl::StrFormat(
+        "quarantined after the solve: loop residual chi2 %.2f > %.2f (%s), max correction %.2f m",
+        correction->loop_chi2, max_chi2, correction->backend, correction->max_correction_m);
+    for (CandidateAudit& audit : edit.audit) {
+      if (audit.closure != closure.id) continue;
+      audit.stage = "backend";
+      audit.outcome = "rejected";
+      audit.reason = why;
+    }
+    edit.closure->state = ClosureState::kRejected;
+    edit.closure->reason = why;
+    edit.loop_edge.reset();
+    edit.node.T_world_node = odometry_estimate;
+    edit.version.cause += ": " + why;
+    return absl::OkStatus();
+  }
   edit.pose_updates = std::move(correction->updates);
   edit.version.cause += absl::StrFormat(
       ": closure %d %s (node %d ~ node %d), corrected by %s in %d iterations, max "
@@ -499,7 +525,7 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
       !status.ok()) {
     return status;
   }
-  if (uncertain) {
+  if (uncertain && computed.edit.closure->state == ClosureState::kPending) {
     // The restoration point is the state before this edit (paper §5.3).
     computed.validation = PendingValidation{computed.edit.closure->id,
                                             (*choice)->accepted.matched,
