@@ -1,7 +1,7 @@
 // loopmapd: the loopmap map server.
 //
 //   loopmapd --db PATH --listen HOST:PORT [--max-batch N] [--sync full|normal]
-//            [--backend ceres|relaxation] [--uncertain-below-inliers N]
+//            [--backend ceres|relaxation] [--uncertain-below-inliers N] [--max-loop-chi2 X]
 //
 // Opens (creating and migrating) the SQLite map database, serves MapService and
 // the standard gRPC health service, and on SIGTERM/SIGINT stops accepting
@@ -33,6 +33,7 @@ struct Flags {
   std::string sync = "full";
   std::string backend = "ceres";
   int uncertain_below_inliers = loopmap::ValidationOptions{}.uncertain_below_inliers;
+  double max_loop_chi2 = loopmap::QuarantineOptions{}.max_loop_chi2;
 };
 
 [[noreturn]] void Usage(const std::string& error) {
@@ -40,7 +41,9 @@ struct Flags {
                "loopmapd: %s\nusage: loopmapd --db PATH --listen HOST:PORT [--max-batch N] "
                "[--sync full|normal] [--backend ceres|relaxation]\n"
                "                [--uncertain-below-inliers N]  (image closures below N inliers "
-               "are validated; 0 = never)\n",
+               "are validated; 0 = never)\n"
+               "                [--max-loop-chi2 X]  (quarantine a closure whose residual chi2 "
+               "after the solve exceeds X; 0 = never)\n",
                error.c_str());
   std::exit(2);
 }
@@ -73,6 +76,10 @@ Flags ParseFlags(int argc, char** argv) {
       if (!absl::SimpleAtoi(value(), &flags.uncertain_below_inliers) ||
           flags.uncertain_below_inliers < 0) {
         Usage("--uncertain-below-inliers must be a non-negative integer");
+      }
+    } else if (arg == "--max-loop-chi2") {
+      if (!absl::SimpleAtod(value(), &flags.max_loop_chi2) || !(flags.max_loop_chi2 >= 0)) {
+        Usage("--max-loop-chi2 must be a non-negative number");
       }
     } else if (arg == "--help" || arg == "-h") {
       Usage("help");
@@ -115,6 +122,7 @@ int main(int argc, char** argv) {
   session_options.engine.backend =
       flags.backend == "ceres" ? loopmap::GraphBackend::kCeres : loopmap::GraphBackend::kRelaxation;
   session_options.engine.validation.uncertain_below_inliers = flags.uncertain_below_inliers;
+  session_options.engine.quarantine.max_loop_chi2 = flags.max_loop_chi2;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});
 
