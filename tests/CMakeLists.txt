@@ -26,7 +26,7 @@ loopmap_test(sim_test
   LABELS integration)
 add_dependencies(sim_test loopmapd loopmap)
 
-# ... over 20 seeds of the aliased world: `make eval`.
+# ... over 20 seeds of the aliased-near world: `make eval`.
 loopmap_test(sim_eval_test
   SOURCES eval/sim_eval_test.cc
   LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::strings absl::str_format

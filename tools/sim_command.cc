@@ -30,8 +30,6 @@ namespace fs = std::filesystem;
 
 // Paper §5.1: detection radius / drift rate = 1.5 m / 6 %.
 constexpr double kDmaxM = 25.0;
-// A closure whose nodes are further apart than this in truth is false.
-constexpr double kFalseClosureM = 2.0;
 
 Pose2 FromProto(const v1::Pose2D& p) { return {p.x(), p.y(), p.theta()}; }
 
@@ -199,7 +197,7 @@ absl::Status RunSim(MapClient& client, const CliArgs& args) {
   LM_ASSIGN_OR_RETURN(const FullGraph graph, client.GetGraph(options.map));
   LM_ASSIGN_OR_RETURN(const std::vector<v1::Closure> closures, client.ListClosures(options.map));
   SimReportOptions report_options;
-  report_options.false_closure_m = kFalseClosureM;
+  report_options.false_closure_m = world.false_closure_m();
   report_options.max_travel_m = kDmaxM;
   const SimRunReport report =
       JudgeSimRun(record, graph, closures, options.robot_id, report_options);
@@ -208,6 +206,7 @@ absl::Status RunSim(MapClient& client, const CliArgs& args) {
   const nlohmann::json summary = {
       {"world", world_name},
       {"seed", options.seed},
+      {"false_closure_m", report_options.false_closure_m},
       {"keyframes", record.steps.size()},
       {"distance_m", record.steps.back().distance_m},
       {"max_reach_m", report.max_reach_m},

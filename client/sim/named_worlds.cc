@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <functional>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
@@ -118,15 +119,59 @@ absl::StatusOr<World> MakeAliasedWorld() {
   return world;
 }
 
+// Two parallel corridors 1.5 m wide, A (centre line y = 0, the start) and B
+// (y = 1.6), on either side of a double wall 0.1 m thick that ends 1.5 m
+// before the outer end walls, so the robot goes round it from one corridor
+// into the other. Both corridors carry the same paint in the same places --
+// south walls one texture, north walls another, repeated every 3 m along
+// x -- so (x, 0) looks like (x + 3k, 1.6) and like (x + 3k, 0): twins 1.6 m
+// across and 3 m along. A robot whose
+// estimate has drifted 0.6 m towards the other corridor is closer to the twin
+// there than to any node of its own corridor, which is where T_D = 1 m lets a
+// false closure through and validation has to catch it. The turnaround ends
+// (x beyond +-6) are unique.
+absl::StatusOr<World> MakeAliasedNearWorld() {
+  // 3 m fooled the detector most often of 1.5, 2 and 3 m (10 seeds each:
+  // 45, 29 and 79 false closures proposed).
+  constexpr double kPeriod = 3.0;
+  World world("aliased-near");
+  auto same = [](int id) { return [id](int) { return id; }; };
+  constexpr double kHalf = 6.0;  // The aliased stretch: x in [-6, 6].
+  constexpr double kEnd = 7.5;
+  // Corridor A: y in [-0.75, 0.75]; corridor B: y in [0.85, 2.35].
+  LM_RETURN_IF_ERROR(AddSplitWall(world, {-kHalf, -0.75}, {kHalf, -0.75}, kPeriod, same(301)));
+  LM_RETURN_IF_ERROR(AddSplitWall(world, {-kHalf, 0.75}, {kHalf, 0.75}, kPeriod, same(302)));
+  LM_RETURN_IF_ERROR(AddSplitWall(world, {-kHalf, 0.85}, {kHalf, 0.85}, kPeriod, same(301)));
+  LM_RETURN_IF_ERROR(AddSplitWall(world, {-kHalf, 2.35}, {kHalf, 2.35}, kPeriod, same(302)));
+  LM_RETURN_IF_ERROR(world.AddWall({-kHalf, 0.75}, {-kHalf, 0.85}, 303));
+  LM_RETURN_IF_ERROR(world.AddWall({kHalf, 0.75}, {kHalf, 0.85}, 303));
+  int next_id = 320;
+  auto fresh = [&](int) { return next_id++; };
+  const Point2 east[4] = {{kHalf, -0.75}, {kEnd, -0.75}, {kEnd, 2.35}, {kHalf, 2.35}};
+  const Point2 west[4] = {{-kHalf, 2.35}, {-kEnd, 2.35}, {-kEnd, -0.75}, {-kHalf, -0.75}};
+  for (const Point2* end : {east, west}) {
+    for (int k = 0; k < 3; ++k) {
+      LM_RETURN_IF_ERROR(AddSplitWall(world, end[k], end[k + 1], 1.0, fresh));
+    }
+  }
+  // True revisits in a 1.5 m corridor join nodes within about 1 m of each
+  // other (T_D plus the width); the twins across are 1.6 m away.
+  world.set_false_closure_m(1.2);
+  world.SetRoute({{0, 0}, {6.75, 0}, {6.75, 1.6}, {-6.75, 1.6}, {-6.75, 0}, {0, 0}},
+                 kCornerRadiusM * 0.6);
+  return world;
+}
+
 }  // namespace
 
 absl::StatusOr<World> MakeWorld(std::string_view name) {
   if (name == "loop") return MakeLoopWorld();
   if (name == "aliased") return MakeAliasedWorld();
-  return absl::NotFoundError(
-      absl::StrCat("no simulator world named \"", std::string(name), "\" (known: loop, aliased)"));
+  if (name == "aliased-near") return MakeAliasedNearWorld();
+  return absl::NotFoundError(absl::StrCat("no simulator world named \"", std::string(name),
+                                          "\" (known: loop, aliased, aliased-near)"));
 }
 
-std::vector<std::string> WorldNames() { return {"loop", "aliased"}; }
+std::vector<std::string> WorldNames() { return {"loop", "aliased", "aliased-near"}; }
 
 }  // namespace loopmap::sim

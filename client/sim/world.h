@@ -75,6 +75,12 @@ class World {
   // Axis-aligned bounds of all walls: {min, max}.
   std::pair<Point2, Point2> Bounds() const;
 
+  // How far apart in truth the two nodes of a closure must be for the
+  // closure to count as false when a run is judged: 2 m unless the world's
+  // aliasing is closer than that (a world with twins 1.6 m apart says so).
+  double false_closure_m() const { return false_closure_m_; }
+  void set_false_closure_m(double m) { false_closure_m_ = m; }
+
  private:
   std::string name_;
   double wall_height_m_;
@@ -82,6 +88,7 @@ class World {
   std::map<int, std::shared_ptr<const WallTexture>> textures_;
   std::vector<Point2> route_waypoints_;
   double route_corner_radius_m_ = 0.0;
+  double false_closure_m_ = 2.0;
 };
 
 // The named worlds (defined in named_worlds.cc):
@@ -95,7 +102,13 @@ class World {
 //             wall textures at x and x + 9). Route (~78 m): the outer ring,
 //             then the first module's bottom, the middle corridor and the
 //             second module's top.
-// Both routes start at the origin facing +x and end far from it.
+//   "aliased-near" 15 x 3.1 m: two parallel corridors 1.5 m wide either side
+//             of a thin wall, painted alike (the same textures every 3 m
+//             along both), so each place has twins 1.6 m across and 3 m
+//             along; false closures are those joining nodes > 1.2 m apart.
+//             Route: along A, round the east end, back along B, round the
+//             west end.
+// All routes start at the origin facing +x.
 // NOT_FOUND for any other name.
 absl::StatusOr<World> MakeWorld(std::string_view name);
 std::vector<std::string> WorldNames();

@@ -66,12 +66,12 @@ TEST_P(NamedWorldTest, IsLargeAndRouteStartsAtOriginFacingPlusX) {
   ASSERT_TRUE(world.ok()) << world.status();
   const auto [lo, hi] = world->Bounds();
   EXPECT_GE(hi.x - lo.x, 12.0);
-  EXPECT_GE(hi.y - lo.y, 10.0);
+  EXPECT_GE(hi.y - lo.y, 3.0);  // aliased-near is two 1.5 m corridors.
   absl::StatusOr<Route> route =
       Route::FromWaypoints(world->route_waypoints(), world->route_corner_radius_m());
   ASSERT_TRUE(route.ok()) << route.status();
   EXPECT_EQ(route->PoseAt(0.0), (Pose2{0.0, 0.0, 0.0}));
-  EXPECT_GE(route->length_m(), 60.0);
+  EXPECT_GE(route->length_m(), 25.0);
   EXPECT_LE(route->length_m(), 100.0);
 }
 
@@ -90,7 +90,9 @@ TEST_P(NamedWorldTest, RouteKeepsClearOfWalls) {
       closest = std::min(closest, hit->distance_m);
     }
   }
-  EXPECT_GT(closest, 0.9);  // Corridors are 3 m wide, the route on their centre lines.
+  // Corridors are 3 m wide (1.5 m in aliased-near), the route on their centre
+  // lines.
+  EXPECT_GT(closest, 0.7);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllWorlds, NamedWorldTest, ::testing::ValuesIn(WorldNames()));
