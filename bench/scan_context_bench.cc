@@ -18,6 +18,7 @@
 #include "client/datasets/carmen_reader.h"
 #include "core/appearance/laser/scan_context.h"
 #include "core/appearance/laser/scan_context_index.h"
+#include "core/detection/laser_detector.h"
 #include "core/verification/laser/icp2d.h"
 
 namespace loopmap {
@@ -139,12 +140,46 @@ void BM_DetectAndVerify(benchmark::State& state) {
   }
 }
 
+// The server's detector (DetectLaser with the default LaserDetectorOptions)
+// on one keyframe: retrieval, the nearest-node search over the whole graph,
+// and ICP from several seeds until the registration budget is spent. Node i
+// sits at the corrected pose of intel scan i % 910 with variance 3 m, so the
+// gate lets many candidates through (a worst case for the budget); the query
+// is a real intel scan at its corrected pose.
+void BM_DetectLaser(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Fixture& f = FixtureOf(n);
+  const CarmenLog& log = Intel();
+  PoseGraph graph;
+  for (int i = 0; i < n; ++i) {
+    graph.nodes.push_back({NodeId(i), log.scans[i % log.scans.size()].T_world_robot, 3.0});
+  }
+  const LaserDetectorOptions options;
+  size_t q = 0;
+  int accepted = 0, runs = 0;
+  for (auto _ : state) {
+    const CarmenScan& s = log.scans[(q++ * 37) % log.scans.size()];
+    const ScanContext d =
+        *MakeScanContext(s.scan.angle_min, s.scan.angle_increment, s.scan.ranges, {});
+    const LaserPoints p = ScanToPoints(s.scan.angle_min, s.scan.angle_increment, s.scan.ranges);
+    auto points = [&](NodeId id) { return &f.points[id.value() % log.scans.size()]; };
+    auto eligible = [](NodeId) { return true; };
+    Detection det = DetectLaser({NodeId(n), s.T_world_robot, 3.0, &d, &p},
+                                {f.index, graph, points, eligible}, options);
+    accepted += det.accepted.has_value();
+    ++runs;
+    benchmark::DoNotOptimize(det);
+  }
+  state.counters["accepted_fraction"] = runs > 0 ? static_cast<double>(accepted) / runs : 0.0;
+}
+
 BENCHMARK(BM_IndexedQuery)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RingKeyOnly)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BruteForceQuery)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BruteForceQuery)->Arg(100000)->Iterations(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IcpPair)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectAndVerify)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DetectLaser)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace loopmap

@@ -43,5 +43,5 @@ loopmap_test(laser_loop_eval_real_test SOURCES laser_loop_eval_real_test.cc
 if(LOOPMAP_BUILD_BENCH)
   add_executable(scan_context_bench ${PROJECT_SOURCE_DIR}/bench/scan_context_bench.cc)
   target_link_libraries(scan_context_bench PRIVATE loopmap::datasets loopmap::scan_descriptor
-                        loopmap::icp2d benchmark::benchmark)
+                        loopmap::icp2d loopmap::detection benchmark::benchmark)
 endif()

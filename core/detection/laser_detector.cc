@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
+#include <optional>
+#include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "core/detection/candidate_audit.h"
@@ -15,7 +19,9 @@ absl::Status LaserDetectorOptions::Validate() const {
   LM_RETURN_IF_ERROR(descriptor.Validate());
   LM_RETURN_IF_ERROR(icp.Validate());
   if (top_k < 1 || verify_candidates < 0 || !(max_descriptor_distance > 0) ||
-      !(gate_variance_scale > 0) || !(gate_min_radius_m >= 0)) {
+      !(gate_variance_scale > 0) || !(gate_min_radius_m >= 0) || spatial_candidates < 0 ||
+      spatial_min_spacing < 0 || max_registrations < 0 || max_query_points < 0 ||
+      !(spatial_max_distance_m >= 0) || !(max_registered_distance_m > 0)) {
     return absl::InvalidArgumentError("laser detector options out of range");
   }
   return absl::OkStatus();
@@ -23,10 +29,33 @@ absl::Status LaserDetectorOptions::Validate() const {
 
 std::string LaserDetectorOptions::ThresholdsJson() const {
   return absl::StrFormat(R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
-                         R"("gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g})",
+                         R"("gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g,)"
+                         R"("spatial_candidates":%d,"max_registrations":%d})",
                          top_k, verify_candidates, max_descriptor_distance, gate_min_radius_m,
-                         icp.min_overlap, icp.max_mean_residual_m);
+                         icp.min_overlap, icp.max_mean_residual_m, spatial_candidates,
+                         max_registrations);
 }
+
+namespace {
+
+struct Seeded {
+  Icp2dResult result;
+  std::string seed;
+};
+
+// The query's returns, every k-th when there are more than max_points.
+LaserPoints Decimate(const LaserPoints& in, int max_points) {
+  if (max_points <= 0 || static_cast<int>(in.points.size()) <= max_points) return in;
+  const size_t step = (in.points.size() + max_points - 1) / max_points;
+  LaserPoints out;
+  for (size_t i = 0; i < in.points.size(); i += step) {
+    out.points.push_back(in.points[i]);
+    out.beam.push_back(in.beam[i]);
+  }
+  return out;
+}
+
+}  // namespace
 
 Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
                       const LaserDetectorOptions& options) {
@@ -39,10 +68,16 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
       map.index.Query(*query.descriptor, static_cast<size_t>(options.top_k), map.eligible);
   const double gate_radius =
       std::max(options.gate_min_radius_m, options.gate_variance_scale * query.variance);
-  int verified = 0;
-  std::optional<size_t> best;
-  double best_overlap = 0.0;
-  Icp2dResult best_result;
+
+  // Candidates to register: retrieved ones that pass the distance and the
+  // gate (in retrieval order), then the nodes nearest the estimate.
+  struct Candidate {
+    NodeId id;
+    double score = 0.0;
+    std::optional<double> yaw;  // Scan Context yaw, retrieved candidates only.
+  };
+  std::vector<Candidate> candidates;
+  std::vector<CandidateAudit> audits;
   for (const ScanContextIndex::Match& match : matches) {
     const GraphNode& node = map.graph.nodes[static_cast<size_t>(match.id.value())];
     CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance, node,
@@ -56,51 +91,123 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
       audit.stage = "gate";
       audit.reason =
           absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m, gate_radius);
-    } else if (verified >= options.verify_candidates) {
+    } else if (static_cast<int>(candidates.size()) >= options.verify_candidates) {
       audit.stage = "verification";
       audit.reason = "not registered: verification budget spent on better candidates";
     } else {
-      ++verified;
-      audit.stage = "verification";
-      const LaserPoints* reference = map.points(match.id);
-      if (reference == nullptr) {
-        audit.reason = "no stored scan to register against";
-      } else {
-        Icp2dResult result = RegisterScans(*reference, *query.points,
-                                           {0.0, 0.0, match.yaw_candidate_query_rad}, options.icp);
-        audit.matches = result.correspondences;
-        audit.inliers = static_cast<int>(std::lround(result.overlap_ratio * result.sensor_points));
-        audit.reason = result.reason;
-        std::array<double, 9> covariance;
-        for (int r = 0; r < 3; ++r) {
-          for (int c = 0; c < 3; ++c) covariance[3 * r + c] = result.covariance(r, c);
-        }
-        const double sigma_p = std::max(options.min_position_sigma_m, query.variance);
-        const PoseInnovation innovation = PoseInnovationOf(
-            Between(node.T_world_node, query.T_world_estimate), result.T_reference_sensor,
-            covariance, sigma_p,
-            std::max(options.min_heading_sigma_rad, options.heading_sigma_per_metre * sigma_p));
-        if (result.accepted && !(innovation.mahalanobis_sq <= options.max_mahalanobis_sq)) {
-          result.accepted = false;
-          audit.reason = absl::StrFormat(
-              "registration contradicts the estimate: Mahalanobis^2 %.1f > %.2f (%.2f m, %.2f "
-              "rad off)",
-              innovation.mahalanobis_sq, options.max_mahalanobis_sq,
-              std::hypot(innovation.error.x, innovation.error.y), innovation.error.theta);
-        }
-        if (result.accepted) {
-          audit.stage = "selection";
-          audit.outcome = "not_selected";
-          if (result.overlap_ratio > best_overlap) {
-            best_overlap = result.overlap_ratio;
-            best = detection.audit.size();
-            best_result = result;
-          }
-        }
+      candidates.push_back({match.id, match.distance, match.yaw_candidate_query_rad});
+    }
+    audits.push_back(std::move(audit));
+  }
+  if (options.spatial_candidates > 0) {
+    std::vector<std::pair<double, NodeId>> near;
+    for (const GraphNode& node : map.graph.nodes) {
+      const double d = Distance(node.T_world_node, query.T_world_estimate);
+      if (d <= std::min(gate_radius, options.spatial_max_distance_m) && node.id != query.id) {
+        near.push_back({d, node.id});
       }
     }
-    detection.audit.push_back(std::move(audit));
+    std::sort(near.begin(), near.end());
+    std::vector<NodeId> taken;
+    for (const Candidate& c : candidates) taken.push_back(c.id);
+    int added = 0;
+    for (const auto& [d, id] : near) {
+      if (added >= options.spatial_candidates) break;
+      bool close = false;
+      for (NodeId t : taken) {
+        close = close || std::abs(t.value() - id.value()) < options.spatial_min_spacing;
+      }
+      if (close || !map.eligible(id)) continue;
+      taken.push_back(id);
+      ++added;
+      candidates.push_back({id, 1.0, std::nullopt});
+      const GraphNode& node = map.graph.nodes[static_cast<size_t>(id.value())];
+      CandidateAudit audit =
+          StartAudit(query.id, query.T_world_estimate, query.variance, node, 1.0, thresholds);
+      audit.outcome = "rejected";
+      audits.push_back(std::move(audit));
+    }
   }
+
+  const LaserPoints sensor = Decimate(*query.points, options.max_query_points);
+  const double sector = 2.0 * std::numbers::pi / options.descriptor.num_sectors;
+  int registrations = 0;
+  std::optional<size_t> best;
+  double best_overlap = 0.0;
+  Icp2dResult best_result;
+  // Audit records of retrieved candidates come first, in candidate order for
+  // the registered ones; spatial ones follow.
+  size_t audit_at = 0;
+  for (const Candidate& candidate : candidates) {
+    while (audits[audit_at].candidate != candidate.id || !audits[audit_at].stage.empty()) {
+      ++audit_at;
+    }
+    CandidateAudit& audit = audits[audit_at];
+    audit.stage = "verification";
+    const GraphNode& node = map.graph.nodes[static_cast<size_t>(candidate.id.value())];
+    const LaserPoints* reference = map.points(candidate.id);
+    if (reference == nullptr) {
+      audit.reason = "no stored scan to register against";
+      continue;
+    }
+    const Pose2 predicted = Between(node.T_world_node, query.T_world_estimate);
+    std::vector<std::pair<Pose2, std::string>> seeds;
+    if (candidate.yaw) seeds.push_back({{0.0, 0.0, *candidate.yaw}, "scan context yaw"});
+    if (options.seed_from_prediction || !candidate.yaw) seeds.push_back({predicted, "prediction"});
+    if (candidate.yaw && options.seed_neighbour_sectors) {
+      seeds.push_back({{0.0, 0.0, WrapAngle(*candidate.yaw + sector)}, "yaw + 1 sector"});
+      seeds.push_back({{0.0, 0.0, WrapAngle(*candidate.yaw - sector)}, "yaw - 1 sector"});
+    }
+    const double sigma_p = std::max(options.min_position_sigma_m, query.variance);
+    const double sigma_theta =
+        std::max(options.min_heading_sigma_rad, options.heading_sigma_per_metre * sigma_p);
+    bool tried = false;
+    for (const auto& [seed, seed_name] : seeds) {
+      if (registrations >= options.max_registrations) break;
+      ++registrations;
+      tried = true;
+      Icp2dResult result = RegisterScans(*reference, sensor, seed, options.icp);
+      audit.matches = result.correspondences;
+      audit.inliers = static_cast<int>(std::lround(result.overlap_ratio * result.sensor_points));
+      audit.reason = absl::StrCat(result.reason, " [seed: ", seed_name, "]");
+      std::array<double, 9> covariance;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) covariance[3 * r + c] = result.covariance(r, c);
+      }
+      const PoseInnovation innovation =
+          PoseInnovationOf(predicted, result.T_reference_sensor, covariance, sigma_p, sigma_theta);
+      const double registered_m =
+          std::hypot(result.T_reference_sensor.x, result.T_reference_sensor.y);
+      if (result.accepted && registered_m > options.max_registered_distance_m) {
+        result.accepted = false;
+        audit.reason = absl::StrFormat("registered %.2f m apart > %.2f m [seed: %s]", registered_m,
+                                       options.max_registered_distance_m, seed_name);
+      }
+      if (result.accepted && !(innovation.mahalanobis_sq <= options.max_mahalanobis_sq)) {
+        result.accepted = false;
+        audit.reason = absl::StrFormat(
+            "registration contradicts the estimate: Mahalanobis^2 %.1f > %.2f (%.2f m, %.2f "
+            "rad off) [seed: %s]",
+            innovation.mahalanobis_sq, options.max_mahalanobis_sq,
+            std::hypot(innovation.error.x, innovation.error.y), innovation.error.theta, seed_name);
+      }
+      if (result.accepted) {
+        audit.stage = "selection";
+        audit.outcome = "not_selected";
+        if (result.overlap_ratio > best_overlap) {
+          best_overlap = result.overlap_ratio;
+          best = audit_at;
+          best_result = result;
+        }
+        break;
+      }
+    }
+    if (!tried) audit.reason = "not registered: registration budget spent on better candidates";
+  }
+  for (CandidateAudit& audit : audits) {
+    if (audit.stage.empty()) audit.stage = "verification";
+  }
+  detection.audit = std::move(audits);
   detection.retrieved = static_cast<int>(matches.size());
   if (!best) return detection;
   CandidateAudit& chosen = detection.audit[*best];

@@ -25,10 +25,10 @@
 namespace loopmap {
 
 struct LaserDetectorOptions {
-  ScanContextOptions descriptor;       // 20 rings x 60 sectors, 20 m.
+  ScanContextOptions descriptor;  // 20 rings x 60 sectors, 20 m.
   Icp2dOptions icp = ServerIcpOptions();
-  int top_k = 20;                      // Candidates retrieved.
-  int verify_candidates = 10;          // ... of which this many are registered.
+  int top_k = 20;              // Candidates retrieved.
+  int verify_candidates = 10;  // ... of which this many are registered.
   // Candidates farther in Scan Context distance are not registered.
   double max_descriptor_distance = 0.35;
   // Variance gate, as in the image path: max(min radius, scale * variance).
@@ -42,6 +42,31 @@ struct LaserDetectorOptions {
   double min_position_sigma_m = 0.2;
   double heading_sigma_per_metre = 0.1;
   double min_heading_sigma_rad = 0.05;
+  // Candidates near the map's estimate, beside the retrieved ones: up to
+  // spatial_candidates eligible nodes within the variance gate, nearest
+  // first, at least spatial_min_spacing nodes apart in id (one per earlier
+  // pass), registered from the predicted relative pose. Scan Context misses
+  // a revisit seen from a shifted position; the estimate does not.
+  int spatial_candidates = 3;
+  int spatial_min_spacing = 10;
+  // Spatial candidates lie at most this far from the estimate (and inside
+  // the gate).
+  double spatial_max_distance_m = 1.0;
+  // A registration that puts the two scans farther apart than this is not a
+  // revisit of the same place (the ground-truth rule calls > 2 m false), even
+  // when the fit is right: PLICP registers scans 2-3 m apart in a room.
+  double max_registered_distance_m = 1.5;
+  // Seeds per candidate, tried in order until one registration is accepted
+  // and consistent: the Scan Context yaw with zero translation, the predicted
+  // relative pose, then the yaw one sector either side. At most
+  // max_registrations ICP calls per keyframe.
+  bool seed_from_prediction = true;
+  bool seed_neighbour_sectors = true;
+  int max_registrations = 16;
+  // Query scans with more returns than this are decimated (every k-th
+  // return) before registration: 360-beam scans cost twice as much for the
+  // same fit. 0 keeps every return.
+  int max_query_points = 200;
 
   absl::Status Validate() const;
   std::string ThresholdsJson() const;

@@ -234,14 +234,25 @@ Icp2dResult RegisterScans(const LaserPoints& reference, const LaserPoints& senso
                                  ", sensor ", sensor.points.size(), ")");
     return result;
   }
-  const ReferenceGrid grid(reference.points, o.initial_correspondence_dist_m);
+  // One grid per correspondence level, its cell the level's radius: a 3 x 3
+  // neighbourhood then holds few points at the fine levels, where most
+  // iterations run (one 1.5 m grid for every level cost ~4x more).
+  std::vector<std::pair<double, ReferenceGrid>> grids;
+  auto grid_for = [&](double radius) -> const ReferenceGrid& {
+    for (const auto& [r, g] : grids) {
+      if (r == radius) return g;
+    }
+    grids.emplace_back(radius, ReferenceGrid(reference.points, radius));
+    return grids.back().second;
+  };
+  grids.reserve(8);
   const std::vector<Eigen::Vector2d> normals = FitNormals(reference, o);
   Pose2 T = T_reference_sensor_guess;
   double radius = o.initial_correspondence_dist_m;
   std::vector<Correspondence> corr;
   std::string failure;
   for (result.iterations = 1; result.iterations <= o.max_iterations; ++result.iterations) {
-    corr = Trim(FindCorrespondences(reference, grid, normals, sensor, T, radius, o), o);
+    corr = Trim(FindCorrespondences(reference, grid_for(radius), normals, sensor, T, radius, o), o);
     if (static_cast<int>(corr.size()) < 3) {
       failure = absl::StrCat("only ", corr.size(), " correspondences");
       break;
@@ -291,9 +302,9 @@ Icp2dResult RegisterScans(const LaserPoints& reference, const LaserPoints& senso
   }
 
   // Final statistics at the estimate, at the final correspondence distance.
-  corr = Trim(
-      FindCorrespondences(reference, grid, normals, sensor, T, o.final_correspondence_dist_m, o),
-      o);
+  corr = Trim(FindCorrespondences(reference, grid_for(o.final_correspondence_dist_m), normals,
+                                  sensor, T, o.final_correspondence_dist_m, o),
+              o);
   result.correspondences = static_cast<int>(corr.size());
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
   double sum_abs = 0.0, sum_sq = 0.0;
