@@ -9,6 +9,12 @@ absl::Status ValidationOptions::Validate() const {
     return absl::InvalidArgumentError("validation.uncertain_below_inliers must be >= 0");
   }
   if (max_attempts < 1) return absl::InvalidArgumentError("validation.max_attempts must be >= 1");
+  if (!(ambiguous_alternative_m >= 0)) {
+    return absl::InvalidArgumentError("validation.ambiguous_alternative_m must be >= 0");
+  }
+  if (!(ambiguous_inlier_ratio >= 0 && ambiguous_inlier_ratio <= 1)) {
+    return absl::InvalidArgumentError("validation.ambiguous_inlier_ratio must be in [0, 1]");
+  }
   if (!(radius_per_attempt > 0)) {
     return absl::InvalidArgumentError("validation.radius_per_attempt must be > 0");
   }

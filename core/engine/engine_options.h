@@ -38,6 +38,15 @@ struct ValidationOptions {
   // inliers than this are pending: the paper's uncertain band is 20-35 SURF
   // correspondences, and 20 is the detectors' own minimum. 0 disables.
   int uncertain_below_inliers = 35;
+  // An image closure is doubtful too when another verified candidate, at
+  // least this far from the chosen one and with at least this fraction of
+  // its inliers, looks as good: the place has a look-alike (perceptual
+  // aliasing), whatever the inlier count. 0 (default) disables: on the
+  // aliased-near world (20 seeds) 1.0 m left 84 false closures instead of 83
+  // and revoked about as many true ones, because the first false closure of a
+  // fold has no look-alike candidate yet (its true place is unvisited).
+  double ambiguous_alternative_m = 0.0;
+  double ambiguous_inlier_ratio = 0.7;
   // Robot proposals whose own score is below this are pending; 0 (default)
   // never, for the reason above. For a robot that does obey navigation.
   double proposed_uncertain_below_score = 0.0;

@@ -389,14 +389,36 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   return absl::OkStatus();
 }
 
-bool IsUncertain(const ClosureChoice& choice, const ValidationOptions& options) {
+// Why a closure needs validation, or nullopt when it does not.
+std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& choice,
+                                 const std::vector<CandidateAudit>& audit,
+                                 const ValidationOptions& options) {
   const ClosureEvidence& evidence = choice.accepted.evidence;
   if (choice.detector.starts_with("proposed/")) {
-    return evidence.appearance_score < options.proposed_uncertain_below_score;
+    if (evidence.appearance_score >= options.proposed_uncertain_below_score) return std::nullopt;
+    return absl::StrFormat("robot score %.2f < %.2f", evidence.appearance_score,
+                           options.proposed_uncertain_below_score);
   }
   const bool image =
       choice.detector.starts_with("rank_based") || choice.detector.starts_with("bow");
-  return image && evidence.inliers < options.uncertain_below_inliers;
+  if (!image) return std::nullopt;
+  if (evidence.inliers < options.uncertain_below_inliers) {
+    return absl::StrFormat("%d inliers < %d", evidence.inliers, options.uncertain_below_inliers);
+  }
+  if (options.ambiguous_alternative_m <= 0) return std::nullopt;
+  const Pose2& chosen =
+      state.graph().nodes[static_cast<size_t>(choice.accepted.matched.value())].T_world_node;
+  for (const CandidateAudit& other : audit) {
+    if (other.stage != "selection" || other.outcome != "not_selected") continue;
+    if (other.inliers < options.ambiguous_inlier_ratio * evidence.inliers) continue;
+    const double apart = Distance(
+        state.graph().nodes[static_cast<size_t>(other.candidate.value())].T_world_node, chosen);
+    if (apart > options.ambiguous_alternative_m) {
+      return absl::StrFormat("node %d (%d inliers) looks as good %.2f m away",
+                             other.candidate.value(), other.inliers, apart);
+    }
+  }
+  return std::nullopt;
 }
 
 // Detection with the pose gates off, so that a match contradicting the
@@ -429,32 +451,34 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
     if (audit.stage != "selection" || audit.outcome == "rejected") continue;
     if (best == nullptr || audit.inliers > best->inliers) best = &audit;
   }
-  // Where the closure, if true, says the robot is: its estimate, corrected
-  // by the closure and carried on by odometry. The robot has moved about
-  // n x since, hence the radius 1.25 n x (paper §5.2). Measured from this
-  // estimate rather than from node k, so that a match with another pass
-  // through the same place (nodes of a much-revisited spot lie metres from k
-  // but centimetres from the robot) validates too.
+  // Where the closure, if true, says the robot is: near node k (paper §5.2:
+  // within 1.25 n x of it, the robot having moved about n x since) or near
+  // its own estimate, corrected by the closure and carried on by odometry.
+  // The second admits a match with another pass through the same place
+  // (nodes of a much-revisited spot lie metres from k but centimetres from
+  // the robot); a false closure fails both, its match being at the true place.
   const double radius =
       options.validation.radius_per_attempt * attempt * options.planner.node_spacing_m;
   const Pose2& expected = edit.node.T_world_node;
   if (best != nullptr) {
     const NodeId match = best->candidate;
-    const double d =
-        Distance(state.graph().nodes[static_cast<size_t>(match.value())].T_world_node, expected);
+    const Pose2& at = state.graph().nodes[static_cast<size_t>(match.value())].T_world_node;
+    const Pose2& k = state.graph().nodes[static_cast<size_t>(pending.matched.value())].T_world_node;
+    const double d = std::min(Distance(at, expected), Distance(at, k));
     if (d > radius) {
       computed.invalidation = Invalidation{
           pending.closure,
-          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %.2f m from where "
-                          "closure %d puts the robot > %.2f m",
+          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d "
+                          "and from where closure %d puts the robot > %.2f m",
                           attempt, edit.node.id.value(), match.value(), best->inliers, d,
-                          pending.closure.value(), radius)};
+                          pending.matched.value(), pending.closure.value(), radius)};
       return absl::OkStatus();
     }
     const std::string reason = absl::StrFormat(
-        "validated at attempt %d: node %d matched node %d (%d inliers), %.2f m from where the "
-        "closure puts the robot <= %.2f m",
-        attempt, edit.node.id.value(), match.value(), best->inliers, d, radius);
+        "validated at attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d or "
+        "from where the closure puts the robot <= %.2f m",
+        attempt, edit.node.id.value(), match.value(), best->inliers, d, pending.matched.value(),
+        radius);
     edit.closure_changes.push_back({pending.closure, ClosureState::kAccepted, "validator", reason});
     edit.version.cause += absl::StrFormat(": closure %d %s", pending.closure.value(), reason);
     computed.validation.reset();
@@ -518,7 +542,10 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
     computed.edit.version.cause += ": forced to no loop closure (" + *force_no_closure + ")";
     return computed;
   }
-  const bool uncertain = IsUncertain(**choice, options.validation);
+  const std::optional<std::string> doubt =
+      Doubt(state, **choice, computed.edit.audit, options.validation);
+  const bool uncertain = doubt.has_value();
+  if (uncertain) (*choice)->reason += "; pending validation: " + *doubt;
   if (absl::Status status = CommitClosure(
           state, **choice, uncertain ? ClosureState::kPending : ClosureState::kAccepted, options,
           computed.edit);

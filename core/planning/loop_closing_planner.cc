@@ -49,7 +49,8 @@ class ExploredCells {
 
  private:
   std::pair<int64_t, int64_t> Cell(double x, double y) const {
-    return {static_cast<int64_t>(std::floor(x / cell_)), static_cast<int64_t>(std::floor(y / cell_))};
+    return {static_cast<int64_t>(std::floor(x / cell_)),
+            static_cast<int64_t>(std::floor(y / cell_))};
   }
   std::pair<int64_t, int64_t> Key(double x, double y) const { return Cell(x, y); }
 
@@ -86,8 +87,7 @@ std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robo
   std::optional<double> best;
   double best_cost = std::numeric_limits<double>::infinity();
   for (double heading : input.frontier_headings) {
-    const double aim =
-        target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
+    const double aim = target ? std::atan2(target->y - robot.y, target->x - robot.x) : robot.theta;
     const double ahead = ExploredAhead(explored, robot, heading, options, target);
     double cost = std::abs(WrapAngle(heading - aim));
     cost += target ? options.explored_heading_penalty_rad * ahead : 2 * 3.141592653589793 * ahead;
@@ -101,23 +101,36 @@ std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robo
 
 // The node to visit to validate `v`: among the nodes `v.attempt` hops from k
 // over the pre-commit edges (immediate neighbours at the first attempt), the
-// one needing the least change of heading.
+// one needing the least change of heading. One pass over the edges collects
+// those between nodes near k (keyframes are about a node spacing apart, so a
+// node `ring` hops away lies well within 4 spacings per hop), then the hops
+// are counted in that small subgraph: O(edges) once, not once per hop.
 std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2& robot,
-                                            const PendingValidation& v) {
+                                            const PendingValidation& v,
+                                            const PlannerOptions& options) {
   const size_t edges = std::min(v.pre_commit_edges, graph.edges.size());
-  std::vector<int> hops(graph.nodes.size(), -1);
-  std::vector<NodeId> frontier = {v.matched};
-  hops[static_cast<size_t>(v.matched.value())] = 0;
   const int ring = std::max(1, v.attempt);
+  const Pose2& k = graph.nodes[static_cast<size_t>(v.matched.value())].T_world_node;
+  const double reach = 4.0 * ring * options.node_spacing_m + options.detection_radius_m;
+  absl::flat_hash_map<int64_t, std::vector<NodeId>> adjacent;
+  auto near_k = [&](NodeId node) {
+    return Distance(graph.nodes[static_cast<size_t>(node.value())].T_world_node, k) <= reach;
+  };
+  for (size_t e = 0; e < edges; ++e) {
+    const GraphEdge& edge = graph.edges[e];
+    if (!near_k(edge.from) || !near_k(edge.to)) continue;
+    adjacent[edge.from.value()].push_back(edge.to);
+    adjacent[edge.to.value()].push_back(edge.from);
+  }
+  absl::flat_hash_map<int64_t, int> hops = {{v.matched.value(), 0}};
+  std::vector<NodeId> frontier = {v.matched};
   for (int depth = 1; depth <= ring && !frontier.empty(); ++depth) {
     std::vector<NodeId> next;
-    for (size_t e = 0; e < edges; ++e) {
-      const GraphEdge& edge = graph.edges[e];
-      for (NodeId node : frontier) {
-        const NodeId other = edge.from == node ? edge.to : edge.to == node ? edge.from : NodeId();
-        if (!other.valid() || hops[static_cast<size_t>(other.value())] >= 0) continue;
-        hops[static_cast<size_t>(other.value())] = depth;
-        next.push_back(other);
+    for (NodeId node : frontier) {
+      auto it = adjacent.find(node.value());
+      if (it == adjacent.end()) continue;
+      for (NodeId other : it->second) {
+        if (hops.emplace(other.value(), depth).second) next.push_back(other);
       }
     }
     frontier = std::move(next);
@@ -127,7 +140,7 @@ std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2&
   for (NodeId node : frontier) {
     const Pose2& p = graph.nodes[static_cast<size_t>(node.value())].T_world_node;
     const double turn = std::abs(WrapAngle(std::atan2(p.y - robot.y, p.x - robot.x) - robot.theta));
-    if (turn < best_turn) {
+    if (turn < best_turn || (turn == best_turn && best && node < *best)) {
       best_turn = turn;
       best = node;
     }
@@ -184,7 +197,7 @@ PlannerDecision PlanNextStep(const PlannerState& previous, const PlannerInput& i
     if (!input.decide) return decision;
     decision.target = v.matched;
     decision.target_pose = input.graph.nodes[static_cast<size_t>(v.matched.value())].T_world_node;
-    v.visit = ChooseValidationVisit(input.graph, robot.T_world_node, v);
+    v.visit = ChooseValidationVisit(input.graph, robot.T_world_node, v, options);
     if (v.visit) {
       decision.visit_pose = input.graph.nodes[static_cast<size_t>(v.visit->value())].T_world_node;
       decision.heading = ChooseHeading(input, robot.T_world_node, decision.visit_pose, options);
