@@ -26,6 +26,13 @@ loopmap_test(sim_test
   LABELS integration)
 add_dependencies(sim_test loopmapd loopmap)
 
+# The paper's Experiments 1 and 2, pinned to worlds and seeds.
+loopmap_test(paper_experiments_test
+  SOURCES integration/paper_experiments_test.cc
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::strings
+  LABELS integration)
+add_dependencies(paper_experiments_test loopmapd loopmap)
+
 # ... over 20 seeds of the aliased-near world: `make eval`.
 loopmap_test(sim_eval_test
   SOURCES eval/sim_eval_test.cc

@@ -17,15 +17,13 @@
 #include "tests/testing/child_process.h"
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/loopmapd_process.h"
-#include "tests/testing/temp_dir.h"
+#include "tests/testing/server_test.h"
 
 namespace loopmap {
 namespace {
 
 using ::loopmap::testing::CommandResult;
-using ::loopmap::testing::LoopmapdOptions;
 using ::loopmap::testing::LoopmapdProcess;
-using ::loopmap::testing::TempDir;
 
 constexpr int kSteps = 40;
 
@@ -42,24 +40,10 @@ int CountLines(const std::filesystem::path& path) {
   return lines;
 }
 
-class SimTest : public ::testing::Test {
+class SimTest : public testing::ServerTest {
  protected:
-  void SetUp() override {
-    LoopmapdOptions options;
-    options.db = dir_ / "loopmap.db";
-    absl::StatusOr<std::unique_ptr<LoopmapdProcess>> server = LoopmapdProcess::Start(options);
-    ASSERT_TRUE(server.ok()) << server.status();
-    server_ = *std::move(server);
-  }
-
-  CommandResult Sim(const std::vector<std::string>& args) {
-    absl::StatusOr<CommandResult> r = testing::RunLoopmap(server_->address(), args, dir_.path());
-    EXPECT_TRUE(r.ok()) << r.status();
-    return r.ok() ? *r : CommandResult{};
-  }
-
-  TempDir dir_{"loopmap-sim"};
-  std::unique_ptr<LoopmapdProcess> server_;
+  SimTest() : ServerTest("loopmap-sim") {}
+  CommandResult Sim(const std::vector<std::string>& args) { return Run(args); }
 };
 
 TEST_F(SimTest, ClosedLoopRunOnWorldLoopClosesLoopsAndBeatsOdometry) {
