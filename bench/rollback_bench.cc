@@ -10,7 +10,8 @@
 // proposes a loop to the node one lap back with a score below the validation
 // threshold: the closure is pending. Ten keyframes later, none of them a
 // match, the validation times out and the map is restored: the ack of that
-// tenth keyframe carries the whole rollback + replay.
+// tenth keyframe carries the whole rollback + replay. Three such cycles per
+// size; medians.
 //
 // Prints one JSON object. Usage: rollback_bench [--sizes 1000,10000,100000]
 #include <algorithm>
@@ -131,27 +132,45 @@ nlohmann::json RunSize(int64_t n) {
   for (int i = 0; i < 9; ++i) plain.push_back(sender.Timed(MakeKeyframe(++seq)).second);
   std::sort(plain.begin(), plain.end());
 
-  // The doubtful proposal: pending, with a restoration point.
-  v1::Keyframe proposal = MakeKeyframe(++seq);
-  v1::ProposedLoop* loop = proposal.add_proposed_loops();
-  loop->set_matched_node(seq - 1 - static_cast<int64_t>(kCircumference));
-  loop->mutable_relative_pose();
-  for (double c : {0.01, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.001}) loop->add_covariance(c);
-  loop->set_score(0.5);
-  loop->set_source("bench");
-  auto [pending_ack, pending_ms] = sender.Timed(proposal);
-  if (pending_ack.loop_outcome() != v1::LOOP_OUTCOME_CLOSURE_PENDING) {
-    std::fprintf(stderr, "the proposal did not become pending: %s\n",
-                 pending_ack.DebugString().c_str());
-    std::exit(1);
+  // Three cycles of: a doubtful proposal (pending, with a restoration point),
+  // nine keyframes without a match, and a tenth that times the validation
+  // out and restores. The medians are reported.
+  std::vector<double> pending_times, restore_times, validation_times;
+  int replayed = 0;
+  for (int cycle = 0; cycle < 3; ++cycle) {
+    v1::Keyframe proposal = MakeKeyframe(++seq);
+    v1::ProposedLoop* loop = proposal.add_proposed_loops();
+    loop->set_matched_node(seq - 1 - static_cast<int64_t>(kCircumference));
+    loop->mutable_relative_pose();
+    for (double c : {0.01, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.001}) loop->add_covariance(c);
+    loop->set_score(0.5);
+    loop->set_source("bench");
+    auto [pending_ack, pending_ms] = sender.Timed(proposal);
+    if (pending_ack.loop_outcome() != v1::LOOP_OUTCOME_CLOSURE_PENDING) {
+      std::fprintf(stderr, "the proposal did not become pending: %s\n",
+                   pending_ack.DebugString().c_str());
+      std::exit(1);
+    }
+    pending_times.push_back(pending_ms);
+    for (int i = 0; i < 9; ++i) {
+      const double ms = sender.Timed(MakeKeyframe(++seq)).second;
+      if (i == 8) validation_times.push_back(ms);
+    }
+    auto [restored_ack, restore_ms] = sender.Timed(MakeKeyframe(++seq));
+    if (!restored_ack.has_revocation()) {
+      std::fprintf(stderr, "no restoration: %s\n", restored_ack.DebugString().c_str());
+      std::exit(1);
+    }
+    restore_times.push_back(restore_ms);
+    replayed = restored_ack.revocation().replayed_inputs();
   }
-  // Nine more keyframes without a match; the tenth times the validation out.
-  for (int i = 0; i < 9; ++i) sender.Timed(MakeKeyframe(++seq));
-  auto [restored_ack, restore_ms] = sender.Timed(MakeKeyframe(++seq));
-  if (!restored_ack.has_revocation()) {
-    std::fprintf(stderr, "no restoration: %s\n", restored_ack.DebugString().c_str());
-    std::exit(1);
-  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double pending_ms = median(pending_times);
+  const double restore_ms = median(restore_times);
+  const double validation_ms = median(validation_times);
 
   // Alternative 1: reload the map from the store.
   session->reset();
@@ -211,9 +230,10 @@ nlohmann::json RunSize(int64_t n) {
           {"build_ms", build_ms},
           {"plain_keyframe_ack_ms_p50", plain[plain.size() / 2]},
           {"pending_keyframe_ack_ms", pending_ms},
-          {"replayed_inputs", restored_ack.revocation().replayed_inputs()},
+          {"validation_keyframe_ack_ms", validation_ms},
+          {"replayed_inputs", replayed},
           {"restore_and_replay_ack_ms", restore_ms},
-          {"restore_and_replay_minus_plain_ms", restore_ms - plain[plain.size() / 2]},
+          {"restore_and_replay_minus_validation_keyframe_ms", restore_ms - validation_ms},
           {"baseline_reload_map_ms", reload_ms},
           {"baseline_reoptimise_from_scratch_ms", solve_ms},
           {"reoptimise_ok", solved.ok()},
@@ -246,8 +266,8 @@ int main(int argc, char** argv) {
     runs.push_back(loopmap::RunSize(n));
   }
   nlohmann::json out = {{"benchmark", "rollback_bench"}, {"runs", runs}};
-  const double small = runs.front()["restore_and_replay_minus_plain_ms"];
-  const double large = runs.back()["restore_and_replay_minus_plain_ms"];
+  const double small = runs.front()["restore_and_replay_ack_ms"];
+  const double large = runs.back()["restore_and_replay_ack_ms"];
   out["restore_ratio_largest_to_smallest"] = large / std::max(small, 1e-6);
   std::printf("%s\n", out.dump(2).c_str());
   return 0;

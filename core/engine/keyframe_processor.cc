@@ -554,12 +554,13 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
   }
   if (uncertain && computed.edit.closure->state == ClosureState::kPending) {
     // The restoration point is the state before this edit (paper §5.3).
-    computed.validation = PendingValidation{computed.edit.closure->id,
-                                            (*choice)->accepted.matched,
-                                            state.head(),
-                                            state.graph().edges.size(),
-                                            0,
-                                            std::nullopt};
+    PendingValidation validation;
+    validation.closure = computed.edit.closure->id;
+    validation.matched = (*choice)->accepted.matched;
+    validation.restore_to = state.head();
+    validation.pre_commit_edges = state.graph().edges.size();
+    validation.max_attempts = options.validation.max_attempts;
+    computed.validation = std::move(validation);
   }
   return computed;
 }

@@ -117,10 +117,14 @@ void MapState::ApplyClosureChange(const ClosureStateChange& change) {
 }
 
 RestorationPoint MapState::MakeRestorationPoint() const {
-  return {head_,        nodes_.size(), graph_.edges.size(), closures_.size(), haar_.size(),
-          graph_.nodes, robots_};
+  RestorationPoint point{head_, nodes_.size(), graph_.edges.size(), closures_.size(),
+                         haar_.size(), {}, robots_};
+  // The poses are moved back in by Rewind and the replay appends to them:
+  // room for that now, or the first replayed node copies the whole vector.
+  point.poses.reserve(graph_.nodes.capacity());
+  point.poses.assign(graph_.nodes.begin(), graph_.nodes.end());
+  return point;
 }
-
 void MapState::Rewind(RestorationPoint&& point, bool drop_later_closures) {
   nodes_.resize(point.node_count);
   travelled_.resize(point.node_count);

@@ -99,23 +99,19 @@ std::optional<double> ChooseHeading(const PlannerInput& input, const Pose2& robo
   return best;
 }
 
-// The node to visit to validate `v`: among the nodes `v.attempt` hops from k
-// over the pre-commit edges (immediate neighbours at the first attempt), the
-// one needing the least change of heading. One pass over the edges collects
-// those between nodes near k (keyframes are about a node spacing apart, so a
-// node `ring` hops away lies well within 4 spacings per hop), then the hops
-// are counted in that small subgraph: O(edges) once, not once per hop.
-std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2& robot,
-                                            const PendingValidation& v,
-                                            const PlannerOptions& options) {
+// The nodes 1..depth hops from k over the pre-commit edges, by hop count.
+// One pass over the edges collects those between nodes near k (keyframes are
+// about a node spacing apart, so a node h hops away lies well within 4
+// spacings per hop), then the hops are counted in that small subgraph.
+std::vector<std::vector<NodeId>> RingsAround(const PoseGraph& graph, const PendingValidation& v,
+                                             int depth, const PlannerOptions& options) {
   const size_t edges = std::min(v.pre_commit_edges, graph.edges.size());
-  const int ring = std::max(1, v.attempt);
   const Pose2& k = graph.nodes[static_cast<size_t>(v.matched.value())].T_world_node;
-  const double reach = 4.0 * ring * options.node_spacing_m + options.detection_radius_m;
-  absl::flat_hash_map<int64_t, std::vector<NodeId>> adjacent;
+  const double reach = 4.0 * depth * options.node_spacing_m + options.detection_radius_m;
   auto near_k = [&](NodeId node) {
     return Distance(graph.nodes[static_cast<size_t>(node.value())].T_world_node, k) <= reach;
   };
+  absl::flat_hash_map<int64_t, std::vector<NodeId>> adjacent;
   for (size_t e = 0; e < edges; ++e) {
     const GraphEdge& edge = graph.edges[e];
     if (!near_k(edge.from) || !near_k(edge.to)) continue;
@@ -123,21 +119,35 @@ std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2&
     adjacent[edge.to.value()].push_back(edge.from);
   }
   absl::flat_hash_map<int64_t, int> hops = {{v.matched.value(), 0}};
+  std::vector<std::vector<NodeId>> rings;
   std::vector<NodeId> frontier = {v.matched};
-  for (int depth = 1; depth <= ring && !frontier.empty(); ++depth) {
+  for (int h = 1; h <= depth; ++h) {
     std::vector<NodeId> next;
     for (NodeId node : frontier) {
       auto it = adjacent.find(node.value());
       if (it == adjacent.end()) continue;
       for (NodeId other : it->second) {
-        if (hops.emplace(other.value(), depth).second) next.push_back(other);
+        if (hops.emplace(other.value(), h).second) next.push_back(other);
       }
     }
+    rings.push_back(next);
     frontier = std::move(next);
+  }
+  return rings;
+}
+
+// The node to visit to validate `v`: among the nodes `v.attempt` hops from k
+// (immediate neighbours at the first attempt), the one needing the least
+// change of heading. Fills v.rings the first time.
+std::optional<NodeId> ChooseValidationVisit(const PoseGraph& graph, const Pose2& robot,
+                                            PendingValidation& v, const PlannerOptions& options) {
+  const int ring = std::max(1, v.attempt);
+  if (static_cast<int>(v.rings.size()) < ring) {
+    v.rings = RingsAround(graph, v, std::max(ring, v.max_attempts), options);
   }
   std::optional<NodeId> best;
   double best_turn = std::numeric_limits<double>::infinity();
-  for (NodeId node : frontier) {
+  for (NodeId node : v.rings[static_cast<size_t>(ring - 1)]) {
     const Pose2& p = graph.nodes[static_cast<size_t>(node.value())].T_world_node;
     const double turn = std::abs(WrapAngle(std::atan2(p.y - robot.y, p.x - robot.x) - robot.theta));
     if (turn < best_turn || (turn == best_turn && best && node < *best)) {

@@ -74,6 +74,11 @@ struct PendingValidation {
   size_t pre_commit_edges = 0;  // Edges of the graph at the restoration point.
   int attempt = 0;           // Keyframes taken since the closure.
   std::optional<NodeId> visit;  // Where the robot was last sent.
+  // rings[h - 1]: the nodes h hops from k over the pre-commit edges. Those
+  // edges never change, so the rings are found once (O(edges)) and each
+  // later keyframe only picks among them; empty until first needed.
+  std::vector<std::vector<NodeId>> rings;
+  int max_attempts = 3;  // How many rings will be needed.
 };
 
 struct PlannerState {

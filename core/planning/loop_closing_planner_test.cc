@@ -127,9 +127,12 @@ TEST(LoopClosingPlannerTest, ValidationSendsTheRobotToTheMatchedNodesLeastTurnNe
   EXPECT_EQ(*d.state.validation->visit, NodeId(6));
   EXPECT_EQ(d.target, NodeId(5));
   EXPECT_DOUBLE_EQ(*d.heading, 0.0);
+  ASSERT_GE(d.state.validation->rings.size(), 1u);
+  EXPECT_EQ(d.state.validation->rings[0].size(), 2u);  // Nodes 4 and 6.
   // Only pre-commit edges count: with the edges of node 5 -> 6 not yet
   // made, node 4 is the only neighbour.
   state.validation->pre_commit_edges = 5;
+  state.validation->rings.clear();  // Found once per closure; this is another.
   d = Drive(graph, state, 9, std::nullopt, {0.0, kPi});
   EXPECT_EQ(*d.state.validation->visit, NodeId(4));
   // Validation over: the plan resumes in exploration.
