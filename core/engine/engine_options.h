@@ -47,6 +47,15 @@ struct ValidationOptions {
   // fold has no look-alike candidate yet (its true place is unvisited).
   double ambiguous_alternative_m = 0.0;
   double ambiguous_inlier_ratio = 0.7;
+  // An image closure that would move the robot farther than this from its
+  // estimate is doubtful too. 0 disables. On the aliased-near world every
+  // run's first false closure (the one a fold of the map starts from) moved
+  // the robot 0.64-1.0 m, while 1449 of 1710 true closures moved it less
+  // than 0.25 m and 70 more than 0.5 m. Measured over 20 seeds: false
+  // closures revoked 20 of 103 without, 31 of 119 with, true closures
+  // revoked 45 vs 44; validation still confirms most of them because the
+  // look-alike corridor goes on matching (their true place is unvisited).
+  double doubtful_correction_m = 0.5;
   // Robot proposals whose own score is below this are pending; 0 (default)
   // never, for the reason above. For a robot that does obey navigation.
   double proposed_uncertain_below_score = 0.0;

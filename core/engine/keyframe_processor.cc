@@ -405,6 +405,10 @@ std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& cho
   if (evidence.inliers < options.uncertain_below_inliers) {
     return absl::StrFormat("%d inliers < %d", evidence.inliers, options.uncertain_below_inliers);
   }
+  if (options.doubtful_correction_m > 0 && evidence.distance_m > options.doubtful_correction_m) {
+    return absl::StrFormat("it moves the robot %.2f m > %.2f m", evidence.distance_m,
+                           options.doubtful_correction_m);
+  }
   if (options.ambiguous_alternative_m <= 0) return std::nullopt;
   const Pose2& chosen =
       state.graph().nodes[static_cast<size_t>(choice.accepted.matched.value())].T_world_node;

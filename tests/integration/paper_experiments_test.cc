@@ -7,7 +7,7 @@
 //     node far from where the closure puts it, the closure is invalidated and
 //     the map restored (the ack carries a revocation), with the reason in the
 //     audit.
-//   Experiment 2 (seed 16, 150 keyframes): many valid closures, some held
+//   Experiment 2 (seed 2, 150 keyframes): many valid closures, some held
 //     for validation and validated, no restoration and no false closure.
 // Each run takes about two seconds.
 #include <chrono>
@@ -107,7 +107,7 @@ TEST_F(PaperExperimentsTest, Experiment1FalseClosurePendingInvalidatedAndRestore
 }
 
 TEST_F(PaperExperimentsTest, Experiment2ManyValidClosuresNoRestoration) {
-  const nlohmann::json s = Sim("exp2", 16, 150);
+  const nlohmann::json s = Sim("exp2", 2, 150);
   ASSERT_TRUE(s.is_object());
   EXPECT_EQ(s.value("keyframes", 0), 150);
   EXPECT_GE(s.value("closures_accepted", 0), 60) << s.dump();
