@@ -5,7 +5,8 @@
 add_library(loopmap_image_eval_lib image_eval.cc pr_metrics.cc pr_plot.cc)
 add_library(loopmap::image_eval ALIAS loopmap_image_eval_lib)
 target_link_libraries(loopmap_image_eval_lib
-  PUBLIC loopmap::bow loopmap::perspective_verifier absl::status absl::statusor opencv_core
+  PUBLIC loopmap::bow loopmap::perspective_verifier loopmap::detection absl::status absl::statusor
+         opencv_core
   PRIVATE loopmap::appearance loopmap::verification opencv_imgcodecs opencv_imgproc
           absl::str_format absl::strings)
 

@@ -12,6 +12,7 @@
 #include "core/appearance/bow/bow_bag.h"
 #include "core/appearance/haar_index.h"
 #include "core/appearance/haar_signature.h"
+#include "core/detection/bayes_loop_filter.h"
 #include "core/verification/image_features.h"
 #include "opencv2/imgcodecs.hpp"
 
@@ -191,6 +192,7 @@ absl::Status ImageEvalOptions::Validate() const {
   }
   LM_RETURN_IF_ERROR(vocabulary.Validate());
   LM_RETURN_IF_ERROR(bow_index.Validate());
+  LM_RETURN_IF_ERROR(bayes.Validate());
   return verifier.Validate();
 }
 
@@ -218,6 +220,9 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   MethodRun haar_gated{.name = "haar_gated", .pipeline = true};
   MethodRun bow_gated{.name = "bow_gated", .pipeline = true};
   MethodRun bow_fused{.name = "bow_fused"};
+  MethodRun bow_bayes{.name = "bow_bayes"};
+  MethodRun bow_bayes_gated{.name = "bow_bayes_gated", .pipeline = true};
+  BayesLoopFilter bayes(options.bayes);
 
   HaarIndex haar_index;
   BowVocabulary vocabulary(options.vocabulary);
@@ -267,6 +272,60 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
     haar_retrieval.total_ms += sig_ms + haar_query_ms;
     bow_retrieval.total_ms += feat_ms + bow_query_ms;
 
+    // The probabilistic framework over the same retrieval: the filter's most
+    // probable node, decision score = its posterior; gated = that node only
+    // if perspective verification accepts it.
+    {
+      t = Clock::now();
+      std::vector<ScoredNode> scored;
+      for (const Candidate& c : bow_candidates) {
+        scored.push_back({NodeId(c.image), c.retrieval_score});
+      }
+      const auto eligible_count =
+          std::count_if(ids.begin(), ids.end(), [&](int m) { return m <= newest; });
+      bayes.Step(scored, eligible_count, [&](NodeId node) {
+        // Sequence neighbours: the images before and after it, if eligible.
+        std::vector<NodeId> out;
+        const auto it = std::lower_bound(ids.begin(), ids.end(), static_cast<int>(node.value()));
+        if (it != ids.begin() && *(it - 1) <= newest) out.push_back(NodeId(*(it - 1)));
+        if (it != ids.end() && it + 1 != ids.end() && *(it + 1) <= newest) {
+          out.push_back(NodeId(*(it + 1)));
+        }
+        return out;
+      });
+      const std::optional<LoopHypothesis> best = bayes.Best();
+      QueryDecision d{query, 0, has_loop, false, false, 0.0};
+      QueryDecision g = d;
+      std::vector<bool> ranked, gated_ranked;
+      if (best && best->node.value() <= newest) {
+        const int image = static_cast<int>(best->node.value());
+        d = {query, image, has_loop, true, gt.contains({query, image}), best->posterior};
+        ranked.push_back(d.correct);
+        const auto slot = [&](int id) {
+          return static_cast<size_t>(std::lower_bound(ids.begin(), ids.end(), id) - ids.begin());
+        };
+        LM_ASSIGN_OR_RETURN(
+            PerspectiveVerification v,
+            VerifyPerspective(features[slot(query)], features[slot(image)], options.verifier));
+        (d.correct ? bow_bayes_gated.true_pairs : bow_bayes_gated.false_pairs) += 1;
+        if (v.accepted) {
+          (d.correct ? bow_bayes_gated.true_accepted : bow_bayes_gated.false_accepted) += 1;
+          g = d;
+          gated_ranked.push_back(d.correct);
+          if (has_loop && d.correct) ++bow_bayes_gated.loop_queries_correct_accepted;
+        }
+      }
+      bow_bayes.decisions.push_back(d);
+      bow_bayes.ranked_correct.push_back(ranked);
+      bow_bayes.has_loop.push_back(has_loop);
+      bow_bayes_gated.decisions.push_back(g);
+      bow_bayes_gated.ranked_correct.push_back(gated_ranked);
+      bow_bayes_gated.has_loop.push_back(has_loop);
+      const double bayes_ms = MsSince(t);
+      bow_bayes.total_ms += feat_ms + bow_query_ms + bayes_ms;
+      bow_bayes_gated.total_ms += feat_ms + bow_query_ms + bayes_ms;
+    }
+
     haar_candidates.resize(std::min<size_t>(haar_candidates.size(), options.top_k));
     bow_candidates.resize(std::min<size_t>(bow_candidates.size(), options.top_k));
     t = Clock::now();
@@ -296,7 +355,7 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   report.ms_haar_signature = haar_ms / n;
   report.ms_bow_insert = insert_ms / n;
   for (MethodRun* run : {&haar_retrieval, &bow_retrieval, &haar_pipeline, &bow_pipeline,
-                         &haar_gated, &bow_gated, &bow_fused}) {
+                         &haar_gated, &bow_gated, &bow_fused, &bow_bayes, &bow_bayes_gated}) {
     MethodReport m;
     m.name = run->name;
     m.decisions = run->decisions;

@@ -18,7 +18,13 @@
 //                   RTAB-Map arrangement); no decision if none passes;
 //   bow_fused       the verified candidate with the largest BoW score x
 //                   inliers, decision score = that product (verification
-//                   rates: see bow_pipeline, same pairs).
+//                   rates: see bow_pipeline, same pairs);
+//   bow_bayes       the probabilistic framework (core/detection/
+//                   bayes_loop_filter.h) stepped with the BoW retrieval,
+//                   sequence neighbours as the graph: its most probable node,
+//                   decision score = the posterior;
+//   bow_bayes_gated the same node only if perspective verification accepts
+//                   it (what the framework proposes to the validations).
 // A query "has a loop" if some eligible j is a ground-truth match.
 //
 // Pure with respect to the filesystem it reads; not thread-safe to share
@@ -34,6 +40,7 @@
 #include "client/image_eval/pr_metrics.h"
 #include "core/appearance/bow/bow_index.h"
 #include "core/appearance/bow/bow_vocabulary.h"
+#include "core/detection/bayes_loop_filter.h"
 #include "core/verification/perspective_verifier.h"
 
 namespace loopmap {
@@ -51,6 +58,7 @@ struct ImageEvalOptions {
   BowVocabularyOptions vocabulary;
   BowIndexOptions bow_index;
   PerspectiveVerifierOptions verifier;
+  BayesFilterOptions bayes;  // bow_bayes: Angeli's transition and likelihood.
   // INVALID_ARGUMENT for an empty dir, exclude_recent < 0, top_k < 1,
   // non-ascending ids or invalid nested options.
   absl::Status Validate() const;

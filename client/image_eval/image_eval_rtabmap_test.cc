@@ -19,11 +19,19 @@ TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples)
   auto report = RunImageEval(options);
   ASSERT_TRUE(report.ok()) << report.status();
   EXPECT_EQ(report->images, 84);
-  ASSERT_EQ(report->methods.size(), 7u);
+  ASSERT_EQ(report->methods.size(), 9u);
   for (const MethodReport& m : report->methods) {
     std::printf("%s AP %.4f R@100P %.4f R@1 %.4f R@5 %.4f verif %.4f ms %.2f\n", m.name.c_str(),
                 m.pr.average_precision, m.pr.recall_at_full_precision, m.recall_at_1, m.recall_at_5,
                 m.verification_success_rate, m.ms_per_query);
+    // The probabilistic framework as measured here (AP 0.924, R@100P 0.818;
+    // gated by verification 0.841 / 0.841): below plain BoW retrieval on
+    // this set, but it must not regress.
+    if (m.name == "bow_bayes") {
+      EXPECT_GT(m.pr.average_precision, 0.90);
+      EXPECT_GT(m.pr.recall_at_full_precision, 0.80);
+    }
+    if (m.name == "bow_bayes_gated") EXPECT_GT(m.pr.recall_at_full_precision, 0.82);
   }
 }
 
