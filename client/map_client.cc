@@ -36,8 +36,10 @@ absl::StatusOr<Response> Call(v1::MapService::Stub& stub, Method method, const R
 
 }  // namespace
 
-absl::StatusOr<v1::MapInfo> MapClient::CreateMap(const std::string& name) {
+absl::StatusOr<v1::MapInfo> MapClient::CreateMap(const std::string& name,
+                                                 const v1::MapOptions& options) {
   v1::CreateMapRequest request;
+  *request.mutable_options() = options;
   request.set_name(name);
   absl::StatusOr<v1::CreateMapResponse> response =
       Call<v1::CreateMapRequest, v1::CreateMapResponse>(*stub_, &v1::MapService::Stub::CreateMap,

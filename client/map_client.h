@@ -38,7 +38,8 @@ class MapClient {
   // Connects to "host:port" without TLS.
   static std::unique_ptr<MapClient> Connect(const std::string& address);
 
-  absl::StatusOr<v1::MapInfo> CreateMap(const std::string& name);
+  absl::StatusOr<v1::MapInfo> CreateMap(const std::string& name,
+                                        const v1::MapOptions& options = {});
   absl::StatusOr<std::vector<v1::MapInfo>> ListMaps();
   absl::StatusOr<FullGraph> GetGraph(const std::string& map, int64_t version = 0,
                                      int page_size = 0);

@@ -1,5 +1,6 @@
 # The gRPC adapter, per-map sessions (single writer) and loopmapd.
 add_library(loopmap_server
+  map_options.cc
   map_registry.cc
   map_service.cc
   keyframe_step.cc

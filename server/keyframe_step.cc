@@ -28,6 +28,7 @@ v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed
   // Applied before the commit so the next keyframe of the batch sees it;
   // nothing is acked or published until the commit succeeds.
   state.Apply(edit, TakeDescriptors(computed, keyframe));
+  if (computed.belief) state.SetBelief(input.robot_id, *computed.belief);
   std::optional<NodeId> closed_with;
   if (edit.closure && edit.closure->state == ClosureState::kAccepted) {
     closed_with = edit.closure->matched;

@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
+#include "server/map_options.h"
 
 namespace loopmap {
 
@@ -15,8 +16,10 @@ absl::StatusOr<std::shared_ptr<MapSession>> MapRegistry::Get(const std::string& 
   // Opening loads the map; holding the lock meanwhile keeps two streams from
   // opening the same map twice, at the cost of serialising first opens.
   LM_ASSIGN_OR_RETURN(MapRecord map, store_->GetMap(name));
+  MapSessionOptions options = options_;
+  LM_ASSIGN_OR_RETURN(options.engine, ApplyMapOptions(options_.engine, map.options));
   LM_ASSIGN_OR_RETURN(std::unique_ptr<MapSession> session,
-                      MapSession::Open(store_, map, options_, clock_));
+                      MapSession::Open(store_, map, options, clock_));
   std::shared_ptr<MapSession> shared = std::move(session);
   sessions_.emplace(name, shared);
   return shared;

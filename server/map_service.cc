@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_format.h"
 #include "core/engine/prepare_keyframe.h"
+#include "server/map_options.h"
 #include "server/ordered_acks.h"
 #include "server/proto_convert.h"
 
@@ -25,6 +26,9 @@ v1::MapInfo MakeMapInfo(const MapRecord& map, const MapSummary& summary) {
   info.set_node_count(summary.node_count);
   info.set_head_version(summary.head_version);
   info.set_closure_count(summary.closure_count);
+  if (absl::StatusOr<v1::MapOptions> options = ParseMapOptions(map.options); options.ok()) {
+    *info.mutable_options() = *options;
+  }
   return info;
 }
 
@@ -35,7 +39,9 @@ grpc::Status MapServiceImpl::CreateMap(grpc::ServerContext*, const v1::CreateMap
   if (request->name().empty()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name is empty");
   }
-  absl::StatusOr<MapRecord> map = registry_->store()->CreateMap(request->name(), "");
+  absl::StatusOr<std::string> options = MapOptionsText(request->options());
+  if (!options.ok()) return ToGrpc(options.status());
+  absl::StatusOr<MapRecord> map = registry_->store()->CreateMap(request->name(), *options);
   if (!map.ok()) return ToGrpc(map.status());
   *response->mutable_map() = MakeMapInfo(*map, {});
   return grpc::Status::OK;

@@ -164,6 +164,11 @@ TEST_F(MapSessionTest, CameraRevisitClosesThroughTheBagOfWords) {
   const std::filesystem::path dir =
       std::filesystem::path(data ? data : "") / "images/rtabmap-samples-lcd/images";
   if (!std::filesystem::exists(dir / "41.jpg")) GTEST_SKIP() << "no RTAB-Map images";
+  // The detector alone: no validation (the 0.4 m of drift would make the
+  // closure pending, and this log cannot be sent to look again).
+  options_.engine.validation.uncertain_below_inliers = 0;
+  options_.engine.validation.doubtful_correction_m = 0;
+  Reopen();
   auto read = [&](int k) {
     std::ifstream in(dir / (std::to_string(k) + ".jpg"), std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -385,6 +390,59 @@ TEST_P(MapSessionBackendTest, RevisitingAPlaceClosesTheLoopAndCorrectsTheGraph) 
   auto detail = store_.GetClosure(map_.id, (*closures)[0].id);
   ASSERT_TRUE(detail.ok());
   EXPECT_FALSE(detail->audit.empty());
+}
+
+}  // namespace
+}  // namespace loopmap
+
+namespace loopmap {
+namespace {
+
+// The probabilistic framework on the same 4 x 4 m square: one revisit of
+// the start is not yet belief enough, a few consistent ones are, and the
+// believed node then passes the same validations.
+TEST_F(MapSessionTest, TheBayesFrameworkClosesAfterConsistentRevisits) {
+  options_.engine.framework = LoopFramework::kBayes;
+  Reopen();
+  Pose2 truth;
+  Pose2 odom;
+  int64_t seq = 0;
+  std::vector<v1::KeyframeResult> results;
+  for (int step = 0; step <= 20; ++step) {
+    const uint32_t place = static_cast<uint32_t>(step % 16);
+    const int shift = static_cast<int>(std::lround(truth.theta * 320 / (2 * std::numbers::pi)));
+    auto result = Send(Input(
+        ++seq, odom, testing::EncodePng(testing::ShiftColumns(testing::PlaceImage(place), shift))));
+    ASSERT_TRUE(result.ok()) << result.status();
+    results.push_back(*result);
+    const bool corner = (step + 1) % 4 == 0;
+    const Pose2 motion = {1.0, 0.0, corner ? std::numbers::pi / 2 : 0.0};
+    truth = Compose(truth, motion);
+    odom = Compose(odom, {1.0, 0.0, motion.theta + 0.01});
+  }
+  // Nothing before the revisits, nothing at the first one.
+  for (int step = 0; step <= 16; ++step) {
+    EXPECT_NE(results[step].loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_ACCEPTED) << step;
+  }
+  int closed = 0;
+  for (int step = 17; step <= 20; ++step) {
+    if (results[step].loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_ACCEPTED ||
+        results[step].loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_PENDING) {
+      ++closed;
+      EXPECT_EQ(results[step].closure().matched_node(), step - 16) << step;
+    }
+  }
+  EXPECT_GE(closed, 1);
+  auto closures = store_.ListClosures(map_.id);
+  ASSERT_TRUE(closures.ok());
+  ASSERT_FALSE(closures->empty());
+  auto detail = store_.GetClosure(map_.id, (*closures)[0].id);
+  ASSERT_TRUE(detail.ok());
+  bool believed = false;
+  for (const CandidateAudit& audit : detail->audit) {
+    believed |= audit.stage == "bayes" && audit.outcome == "proposed";
+  }
+  EXPECT_TRUE(believed);
 }
 
 }  // namespace

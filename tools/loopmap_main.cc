@@ -17,7 +17,7 @@ namespace {
 
 constexpr char kUsage[] =
     "usage: loopmap [--server HOST:PORT] COMMAND\n"
-    "  map create NAME                     create an empty map\n"
+    "  map create NAME [--framework rank_based|bayes]   create an empty map\n"
     "  map list [--json]                   maps with node, version and closure counts\n"
     "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
     "  replay --map NAME DIR [--robot ID] [--no-panoramic] [--quiet]\n"
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   absl::Status known = args.OnlyKnown(
       {"server", "json",         "g2o",     "map",     "version",  "out",    "gt",
        "robot",  "no-panoramic", "world",   "seed",    "help",     "format", "min-score",
-       "quiet",  "steps",        "closure", "dry-run", "operator", "reason", "init"});
+       "quiet",  "steps",        "closure", "dry-run", "operator", "reason", "init", "framework"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.

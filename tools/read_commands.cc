@@ -33,8 +33,21 @@ void PrintG2o(const FullGraph& graph) {
 }  // namespace
 
 absl::Status RunMapCreate(MapClient& client, const CliArgs& args) {
-  if (args.positional().size() != 1) return absl::InvalidArgumentError("usage: map create NAME");
-  LM_ASSIGN_OR_RETURN(v1::MapInfo map, client.CreateMap(args.positional()[0]));
+  if (args.positional().size() != 1) {
+    return absl::InvalidArgumentError("usage: map create NAME [--framework rank_based|bayes]");
+  }
+  v1::MapOptions options;
+  if (const std::optional<std::string> framework = args.get("framework")) {
+    if (*framework == "rank_based") {
+      options.set_framework(v1::LOOP_FRAMEWORK_RANK_BASED);
+    } else if (*framework == "bayes") {
+      options.set_framework(v1::LOOP_FRAMEWORK_BAYES);
+    } else {
+      return absl::InvalidArgumentError("--framework must be rank_based or bayes, got \"" +
+                                        *framework + "\"");
+    }
+  }
+  LM_ASSIGN_OR_RETURN(v1::MapInfo map, client.CreateMap(args.positional()[0], options));
   if (args.has("json")) {
     PrintJson(ToJson(map));
   } else {
@@ -53,10 +66,9 @@ absl::Status RunMapList(MapClient& client, const CliArgs& args) {
   }
   std::printf("%-24s %8s %8s %8s\n", "NAME", "NODES", "VERSION", "CLOSURES");
   for (const v1::MapInfo& map : maps) {
-    std::printf("%-24s %8lld %8lld %8lld\n", map.name().c_str(),
-                static_cast<long long>(map.node_count()),
-                static_cast<long long>(map.head_version()),
-                static_cast<long long>(map.closure_count()));
+    std::printf(
+        "%-24s %8lld %8lld %8lld\n", map.name().c_str(), static_cast<long long>(map.node_count()),
+        static_cast<long long>(map.head_version()), static_cast<long long>(map.closure_count()));
   }
   return absl::OkStatus();
 }

@@ -36,7 +36,7 @@ TEST(ImageEvalTest, RevisitsOfTheFirstImagesAreFoundOnASmallSubset) {
   ASSERT_TRUE(report.ok()) << report.status();
   EXPECT_EQ(report->images, 8);
   EXPECT_EQ(report->queries_with_loop, 4);
-  ASSERT_EQ(report->methods.size(), 7u);
+  ASSERT_EQ(report->methods.size(), 9u);
   for (const MethodReport& m : report->methods) {
     EXPECT_EQ(m.pr.positives, 4) << m.name;
     // Every revisit has one of at most 4 older images as its loop.

@@ -21,6 +21,7 @@ void BayesLoopFilter::Reset() {
   somewhere_ = 0.0;
   eligible_ = 0;
   at_.clear();
+  best_.reset();
 }
 
 void BayesLoopFilter::Step(std::span<const ScoredNode> candidates, int64_t eligible,
@@ -51,6 +52,7 @@ void BayesLoopFilter::Step(std::span<const ScoredNode> candidates, int64_t eligi
     new_place_ = 1.0;
     somewhere_ = 0.0;
     at_.clear();
+    best_.reset();
     return;
   }
 
@@ -91,21 +93,21 @@ void BayesLoopFilter::Step(std::span<const ScoredNode> candidates, int64_t eligi
       at_[node] = q;
     }
   }
-}
-
-std::optional<LoopHypothesis> BayesLoopFilter::Best() const {
-  std::optional<LoopHypothesis> best;
+  best_.reset();
   for (const auto& [node, p] : at_) {
-    if (!best || p > best->posterior || (p == best->posterior && node < best->node)) {
-      best = LoopHypothesis{node, p};
+    if (!best_ || p > best_->posterior || (p == best_->posterior && node < best_->node)) {
+      best_ = LoopHypothesis{node, p, p};
     }
   }
-  return best;
+  if (best_) {
+    for (NodeId n : neighbours(best_->node)) best_->neighbourhood += posterior(n);
+  }
 }
 
+std::optional<LoopHypothesis> BayesLoopFilter::Best() const { return best_; }
+
 std::optional<LoopHypothesis> BayesLoopFilter::Proposal() const {
-  std::optional<LoopHypothesis> best = Best();
-  if (best && best->posterior > options_.accept_posterior) return best;
+  if (best_ && best_->neighbourhood > options_.accept_posterior) return best_;
   return std::nullopt;
 }
 

@@ -19,8 +19,8 @@
 // step costs O(candidates + nodes holding mass), not O(map).
 //
 // The filter proposes at most one candidate (the node with the largest
-// posterior, if above accept_posterior); it then passes the same validations
-// as the rank-based framework's candidates. Not thread-safe; a value type
+// posterior, if it and its neighbours hold more than accept_posterior); it
+// then passes the same validations as the rank-based framework's candidates. Not thread-safe; a value type
 // (copied with the robot's state into a restoration point).
 #ifndef LOOPMAP_CORE_DETECTION_BAYES_LOOP_FILTER_H_
 #define LOOPMAP_CORE_DETECTION_BAYES_LOOP_FILTER_H_
@@ -55,6 +55,10 @@ struct ScoredNode {
 struct LoopHypothesis {
   NodeId node;
   double posterior = 0.0;
+  // The posterior of the node and its graph neighbours together: the
+  // transition spreads belief to neighbours, so a place the robot is surely
+  // at holds its belief over a few consecutive nodes (the decision uses this).
+  double neighbourhood = 0.0;
 };
 
 class BayesLoopFilter {
@@ -67,7 +71,8 @@ class BayesLoopFilter {
   void Step(std::span<const ScoredNode> candidates, int64_t eligible,
             absl::FunctionRef<std::vector<NodeId>(NodeId)> neighbours);
 
-  // The most probable known node, if its posterior is above accept_posterior.
+  // The most probable known node, if the belief in it and its neighbours is
+  // above accept_posterior.
   std::optional<LoopHypothesis> Proposal() const;
   // The most probable known node whatever its posterior (for curves).
   std::optional<LoopHypothesis> Best() const;
@@ -85,6 +90,7 @@ class BayesLoopFilter {
   double somewhere_ = 0.0;  // Spread evenly over the eligible nodes.
   int64_t eligible_ = 0;
   absl::flat_hash_map<NodeId, double> at_;  // Mass held by single nodes.
+  std::optional<LoopHypothesis> best_;      // Found at the end of Step.
 };
 
 }  // namespace loopmap

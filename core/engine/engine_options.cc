@@ -4,6 +4,16 @@
 
 namespace loopmap {
 
+const char* LoopFrameworkName(LoopFramework framework) {
+  switch (framework) {
+    case LoopFramework::kRankBased:
+      return "rank_based";
+    case LoopFramework::kBayes:
+      return "bayes";
+  }
+  return "unknown";
+}
+
 absl::Status ValidationOptions::Validate() const {
   if (uncertain_below_inliers < 0) {
     return absl::InvalidArgumentError("validation.uncertain_below_inliers must be >= 0");
@@ -41,6 +51,11 @@ absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(planner.Validate());
   LM_RETURN_IF_ERROR(validation.Validate());
   LM_RETURN_IF_ERROR(quarantine.Validate());
+  LM_RETURN_IF_ERROR(bayes.Validate());
+  if (framework != LoopFramework::kRankBased && framework != LoopFramework::kBayes) {
+    return absl::InvalidArgumentError("engine.framework is not a known framework");
+  }
+  if (bayes_retrieved < 1) return absl::InvalidArgumentError("engine.bayes_retrieved must be >= 1");
   LM_RETURN_IF_ERROR(variance.Validate());
   LM_RETURN_IF_ERROR(relaxation.Validate());
   LM_RETURN_IF_ERROR(optimizer.Validate());

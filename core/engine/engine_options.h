@@ -6,6 +6,7 @@
 #include "absl/status/status.h"
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
+#include "core/detection/bayes_loop_filter.h"
 #include "core/detection/bow_detector.h"
 #include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
@@ -81,6 +82,17 @@ struct QuarantineOptions {
   absl::Status Validate() const;
 };
 
+// How loop candidates are chosen from the appearance retrieval (§5.1).
+enum class LoopFramework {
+  // The top S candidates below T_S, gated, verified; the closest wins.
+  kRankBased = 1,
+  // A Bayes filter per robot over "new place" and the known nodes; the node
+  // it believes in (posterior > 0.8) is the one candidate, then gated and
+  // verified like the rank-based ones. Image keyframes only.
+  kBayes = 2,
+};
+const char* LoopFrameworkName(LoopFramework framework);
+
 struct EngineOptions {
   ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
   HaarOptions haar;                   // m = 60 coefficients, scanned weights.
@@ -90,6 +102,9 @@ struct EngineOptions {
   FeatureOptions camera_features = PerspectiveFeatureOptions();
   PanoramaVerifierOptions verifier;   // Ratio test + column-shift RANSAC.
   RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
+  LoopFramework framework = LoopFramework::kRankBased;  // Per map (server/map_options.h).
+  BayesFilterOptions bayes;           // Angeli's 0.9 / 0.1 transitions, posterior 0.8.
+  int bayes_retrieved = 20;           // Candidates scored per keyframe for the filter.
   ProposedLoopOptions proposed_loops; // Chi-square gate on robots' own candidates.
   LaserDetectorOptions laser;         // Scan Context + point-to-line ICP for scans.
   BowDetectorOptions camera;          // ORB bag of words + perspective RANSAC.

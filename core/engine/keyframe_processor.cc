@@ -218,10 +218,70 @@ double TranslationSigma(const ClosureEvidence& evidence) {
 // The map's own detector for the keyframe's sensor (camera, panorama, then
 // laser), then the robot's proposals; every candidate lands in the audit.
 // NOT_FOUND when a proposal names a node the map does not have.
+// The probabilistic framework (§5.1): the robot's Bayes filter, stepped with
+// this keyframe's retrieval, names at most one candidate; `belief` receives
+// the stepped filter. Scores are made "higher = more similar, 0 = no
+// evidence" as the filter expects: BoW scores as they are, Haar scores by how
+// far they fall below T_S.
+std::optional<NodeId> BayesCandidate(const MapState& state, const PreparedKeyframe& keyframe,
+                                     const std::optional<HaarSignature>& signature,
+                                     const EngineOptions& options,
+                                     absl::FunctionRef<bool(NodeId)> eligible, KeyframeEdit& edit,
+                                     std::optional<BayesLoopFilter>& belief) {
+  const KeyframeInput& input = keyframe.input;
+  const NodeId id = edit.node.id;
+  const RobotTrack* track = state.robot(input.robot_id);
+  BayesLoopFilter filter = track != nullptr ? track->belief : BayesLoopFilter(options.bayes);
+  std::vector<ScoredNode> scored;
+  const size_t k = static_cast<size_t>(options.bayes_retrieved);
+  if (IsCameraKeyframe(keyframe)) {
+    absl::StatusOr<std::vector<BowWordId>> words =
+        state.vocabulary().Quantize(keyframe.features->descriptors);
+    if (words.ok()) {
+      for (const BowIndex::ScoredNode& s :
+           state.bow_index().Query(MakeBowBag(*words), k, eligible)) {
+        scored.push_back({s.id, s.score});
+      }
+    }
+  } else if (signature) {
+    for (const HaarIndex::ScoredNode& s : state.haar().Query(*signature, k, eligible)) {
+      const double below = options.detection.max_appearance_score - s.score;
+      if (below > 0) scored.push_back({s.id, below});
+    }
+  }
+  auto neighbours = [&](NodeId node) {
+    std::vector<NodeId> out;
+    for (NodeId n : {state.previous_of(node), state.next_of(node)}) {
+      if (n.valid() && n.value() < id.value()) out.push_back(n);
+    }
+    return out;
+  };
+  filter.Step(scored, static_cast<int64_t>(state.node_count()), neighbours);
+  const std::optional<LoopHypothesis> best = filter.Best();
+  const std::optional<LoopHypothesis> proposal = filter.Proposal();
+  belief = filter;
+  if (best) {
+    CandidateAudit audit;
+    audit.query = id;
+    audit.candidate = best->node;
+    audit.stage = "bayes";
+    audit.outcome = proposal ? "proposed" : "rejected";
+    audit.reason =
+        absl::StrFormat("posterior %.3f, with its neighbours %.3f %s %.2f (new place %.3f)",
+                        best->posterior, best->neighbourhood,
+                        proposal ? ">" : "<=", options.bayes.accept_posterior, filter.new_place());
+    audit.thresholds =
+        absl::StrFormat("{\"accept_posterior\": %.3f}", options.bayes.accept_posterior);
+    edit.audit.push_back(std::move(audit));
+  }
+  if (!proposal) return std::nullopt;
+  return proposal->node;
+}
+
 absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     const MapState& state, const PreparedKeyframe& keyframe,
-    const std::optional<HaarSignature>& signature, const EngineOptions& options,
-    KeyframeEdit& edit) {
+    const std::optional<HaarSignature>& signature, const EngineOptions& options, KeyframeEdit& edit,
+    std::optional<BayesLoopFilter>& belief) {
   const KeyframeInput& input = keyframe.input;
   const NodeId id = edit.node.id;
   std::optional<ClosureChoice> choice;
@@ -259,6 +319,16 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     return travelled_now - state.travelled(candidate) >= options.detection.recent_exclusion_m;
   };
   auto features = [&](NodeId candidate) { return state.features(candidate); };
+  // With the probabilistic framework the images' candidates are the one node
+  // the filter believes in (or none); the same validations follow.
+  const bool bayes = options.framework == LoopFramework::kBayes &&
+                     (IsCameraKeyframe(keyframe) || signature.has_value());
+  const std::optional<NodeId> believed =
+      bayes ? BayesCandidate(state, keyframe, signature, options, eligible, edit, belief)
+            : std::nullopt;
+  auto image_eligible = [&](NodeId candidate) {
+    return (!bayes || (believed && candidate == *believed)) && eligible(candidate);
+  };
 
   DetectionQuery query{id,      edit.node.T_world_node, edit.node.variance, nullptr,
                        nullptr, input.panoramic};
@@ -269,15 +339,16 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
       const BowBag bag = MakeBowBag(*words);
       Detection detection =
           DetectBow({id, edit.node.T_world_node, edit.node.variance, &bag, &*keyframe.features},
-                    {state.bow_index(), state.graph(), features, eligible}, options.camera);
+                    {state.bow_index(), state.graph(), features, image_eligible}, options.camera);
       take(detection, "bow+perspective", "perspective verification accepted",
            options.camera.closure_position_sigma_m);
     }
   } else if (signature) {
     query.signature = &*signature;
     query.features = keyframe.features ? &*keyframe.features : nullptr;
-    Detection detection = DetectRankBased(query, {state.haar(), state.graph(), features, eligible},
-                                          options.detection, options.verifier);
+    Detection detection =
+        DetectRankBased(query, {state.haar(), state.graph(), features, image_eligible},
+                        options.detection, options.verifier);
     const std::string reason =
         detection.accepted
             ? absl::StrFormat("%d inliers >= %d, %.2f m < T_D %.2f m",
@@ -448,7 +519,7 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
   const int attempt = pending.attempt + 1;
   const EngineOptions relaxed = LookEverywhere(options);
   absl::StatusOr<std::optional<ClosureChoice>> choice =
-      FindClosure(state, keyframe, computed.signature, relaxed, edit);
+      FindClosure(state, keyframe, computed.signature, relaxed, edit, computed.belief);
   if (!choice.ok()) return choice.status();
   const CandidateAudit* best = nullptr;
   for (const CandidateAudit& audit : edit.audit) {
@@ -534,7 +605,7 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
     return computed;
   }
   absl::StatusOr<std::optional<ClosureChoice>> choice =
-      FindClosure(state, keyframe, computed.signature, options, computed.edit);
+      FindClosure(state, keyframe, computed.signature, options, computed.edit, computed.belief);
   if (!choice.ok()) return choice.status();
   if (!*choice) return computed;
   if (force_no_closure) {

@@ -42,6 +42,8 @@ struct ComputedEdit {
   // must NOT be applied; the caller restores the closure's restoration point
   // and replays the later inputs, this one included (paper §5.3).
   std::optional<Invalidation> invalidation;
+  // The robot's Bayes filter after this keyframe (LoopFramework::kBayes).
+  std::optional<BayesLoopFilter> belief;
 };
 
 // What MapState::Apply needs of a computed keyframe, moved out of it.

@@ -33,6 +33,11 @@ std::vector<std::string> MapState::robot_ids() const {
   return ids;
 }
 
+void MapState::SetBelief(const std::string& robot_id, const BayesLoopFilter& belief) {
+  auto it = robots_.find(robot_id);
+  if (it != robots_.end()) it->second.belief = belief;
+}
+
 void MapState::SetPlannerState(const std::string& robot_id, const PlannerState& planner) {
   auto it = robots_.find(robot_id);
   if (it != robots_.end()) it->second.planner = planner;
@@ -55,6 +60,9 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
     travelled = travelled_[static_cast<size_t>(track.last_node.value())] +
                 Distance(track.last_T_odom_robot, record.T_odom_robot);
   }
+  previous_.push_back(track.last_node);
+  next_.push_back(NodeId());
+  if (track.last_node.valid()) next_[static_cast<size_t>(track.last_node.value())] = record.id;
   track.last_seq = record.seq;
   track.last_node = record.id;
   track.last_T_odom_robot = record.T_odom_robot;
@@ -117,8 +125,8 @@ void MapState::ApplyClosureChange(const ClosureStateChange& change) {
 }
 
 RestorationPoint MapState::MakeRestorationPoint() const {
-  RestorationPoint point{head_, nodes_.size(), graph_.edges.size(), closures_.size(),
-                         haar_.size(), {}, robots_};
+  RestorationPoint point{head_, nodes_.size(), graph_.edges.size(), closures_.size(), haar_.size(),
+                         {},    robots_};
   // The poses are moved back in by Rewind and the replay appends to them:
   // room for that now, or the first replayed node copies the whole vector.
   point.poses.reserve(graph_.nodes.capacity());
@@ -126,8 +134,17 @@ RestorationPoint MapState::MakeRestorationPoint() const {
   return point;
 }
 void MapState::Rewind(RestorationPoint&& point, bool drop_later_closures) {
+  for (size_t i = point.node_count; i < nodes_.size(); ++i) {
+    // A kept node whose successor goes is a robot's last node again.
+    const NodeId previous = previous_[i];
+    if (previous.valid() && static_cast<size_t>(previous.value()) < point.node_count) {
+      next_[static_cast<size_t>(previous.value())] = NodeId();
+    }
+  }
   nodes_.resize(point.node_count);
   travelled_.resize(point.node_count);
+  previous_.resize(point.node_count);
+  next_.resize(point.node_count);
   features_.resize(point.node_count);
   scan_points_.resize(point.node_count);
   graph_.nodes = std::move(point.poses);

@@ -19,6 +19,7 @@
 #include "core/appearance/bow/bow_vocabulary.h"
 #include "core/appearance/haar_index.h"
 #include "core/appearance/laser/scan_context_index.h"
+#include "core/detection/bayes_loop_filter.h"
 #include "core/engine/keyframe_input.h"
 #include "core/graph/pose_graph.h"
 #include "core/planning/loop_closing_planner.h"
@@ -33,6 +34,9 @@ struct RobotTrack {
   NodeId last_node;
   Pose2 last_T_odom_robot;
   PlannerState planner;  // Where active loop closing stands for this robot.
+  // The probabilistic framework's belief (LoopFramework::kBayes). Not
+  // persisted: after a restart it starts again from "new place".
+  BayesLoopFilter belief;
 };
 
 // The in-memory map as it was at `version`, kept while a closure is pending
@@ -67,6 +71,11 @@ class MapState {
   // The planner's state is decided after an edit is applied (it depends on
   // the corrected graph) and restored from the last ack at start.
   void SetPlannerState(const std::string& robot_id, const PlannerState& planner);
+  void SetBelief(const std::string& robot_id, const BayesLoopFilter& belief);
+  // The node's odometry neighbours: the robot's keyframes just before and
+  // after it (invalid when there is none).
+  NodeId previous_of(NodeId id) const { return previous_[static_cast<size_t>(id.value())]; }
+  NodeId next_of(NodeId id) const { return next_[static_cast<size_t>(id.value())]; }
   const std::vector<ClosureRecord>& closures() const { return closures_; }
   // The node whose keyframe stamp is nearest `stamp`, within `tolerance`
   // seconds. O(N): proposals by stamp are rare next to keyframes.
@@ -129,6 +138,8 @@ class MapState {
   int64_t indexed_until_ = 0;
   std::vector<NodeRecord> nodes_;
   std::vector<double> travelled_;
+  std::vector<NodeId> previous_;  // Same robot's keyframe before, by node.
+  std::vector<NodeId> next_;      // ... and after.
   // Shared so copies of features handed to verification stay cheap.
   std::vector<std::shared_ptr<const ImageFeatures>> features_;
   HaarIndex haar_;
