@@ -27,3 +27,7 @@ loopmap_test(restoration_test
   SOURCES restoration_test.cc
   LIBS loopmap::server
   LABELS unit)
+loopmap_test(map_options_test
+  SOURCES map_options_test.cc
+  LIBS loopmap::server
+  LABELS unit)
