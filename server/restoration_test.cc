@@ -23,6 +23,24 @@
 namespace loopmap {
 namespace {
 
+// Every edge visible at a version (from, to, kind, measurement, sigmas), in
+// a comparable form; edge ids are left out (a replay writes new rows).
+std::vector<std::array<double, 8>> Edges(MapStore& store, MapId map, VersionId version) {
+  GraphPageRequest request;
+  request.version = version;
+  request.limit = 100000;
+  absl::StatusOr<GraphPage> page = store.ReadGraph(map, request);
+  EXPECT_TRUE(page.ok()) << page.status();
+  std::vector<std::array<double, 8>> out;
+  if (!page.ok()) return out;
+  for (const StoredEdge& e : page->edges) {
+    out.push_back({static_cast<double>(e.edge.from.value()), static_cast<double>(e.edge.to.value()),
+                   static_cast<double>(e.edge.kind), e.edge.T_from_to.x, e.edge.T_from_to.y,
+                   e.edge.T_from_to.theta, e.edge.variance, e.edge.theta_sigma});
+  }
+  return out;
+}
+
 // Poses and variances of every node at a version, in a comparable form.
 std::vector<std::array<double, 5>> Poses(MapStore& store, MapId map, VersionId version) {
   GraphPageRequest request;
@@ -170,6 +188,7 @@ TEST_F(RestorationTest, AMatchElsewhereRestoresTheMapExactlyAndReplaysWithoutThe
   ASSERT_EQ(revisit.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);
   const VersionId restore_to(revisit.navigation().restoration_version());
   const auto poses_at_restoration_point = Poses(*store_, map_.id, restore_to);
+  const auto edges_at_restoration_point = Edges(*store_, map_.id, restore_to);
   // One metre on, the robot sees place 9, across the square: the closure
   // with node 0 was false.
   auto next = Send(9);
@@ -188,6 +207,15 @@ TEST_F(RestorationTest, AMatchElsewhereRestoresTheMapExactlyAndReplaysWithoutThe
   const auto head = Poses(*store_, map_.id, VersionId());
   ASSERT_EQ(head.size(), 18u);
   EXPECT_EQ(std::vector(head.begin(), head.begin() + 16), poses_at_restoration_point);
+  // ... and so are its edges; the replay added the two odometry edges only
+  // (the false loop edge is gone).
+  const auto head_edges = Edges(*store_, map_.id, VersionId());
+  ASSERT_EQ(head_edges.size(), edges_at_restoration_point.size() + 2);
+  EXPECT_EQ(std::vector(head_edges.begin(), head_edges.begin() + edges_at_restoration_point.size()),
+            edges_at_restoration_point);
+  for (size_t i = edges_at_restoration_point.size(); i < head_edges.size(); ++i) {
+    EXPECT_EQ(head_edges[i][2], static_cast<double>(EdgeKind::kOdometry));
+  }
   // The revisit was replayed as "no loop closure": node 16 is where odometry
   // alone puts it, as in memory.
   EXPECT_NEAR(head[16][1], revisit.pose().x(), 10.0);  // sanity: a pose exists
