@@ -7,10 +7,12 @@ find_package(ZLIB REQUIRED)
 add_library(loopmap_datasets
   carmen_reader.cc
   carmen_keyframe_log.cc
-  keyframe_selector.cc)
+  keyframe_selector.cc
+  kitti_reader.cc
+  velodyne_scan.cc)
 add_library(loopmap::datasets ALIAS loopmap_datasets)
 target_link_libraries(loopmap_datasets
-  PUBLIC loopmap::base loopmap::keyframe_log absl::status absl::statusor
+  PUBLIC loopmap::base loopmap::keyframe_log absl::status absl::statusor absl::span
   PRIVATE ZLIB::ZLIB absl::strings absl::str_format)
 
 loopmap_test(carmen_reader_test SOURCES carmen_reader_test.cc
@@ -19,6 +21,12 @@ loopmap_test(keyframe_selector_test SOURCES keyframe_selector_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(carmen_keyframe_log_test SOURCES carmen_keyframe_log_test.cc
   LIBS loopmap::datasets LABELS unit)
+# KITTI poses / times / SSC pairs, and Velodyne clouds as planar scans; the
+# real-data cases (LOOPMAP_DATA/kitti) take ~1 s and skip when it is absent.
+loopmap_test(kitti_reader_test SOURCES kitti_reader_test.cc
+  LIBS loopmap::datasets absl::str_format LABELS unit)
+loopmap_test(velodyne_scan_test SOURCES velodyne_scan_test.cc
+  LIBS loopmap::datasets loopmap::scan_descriptor loopmap::icp2d LABELS unit)
 
 # Loop-closure evaluation of the laser pipeline on CARMEN logs (library for
 # tests, loopmap_laser_eval for the command line).
