@@ -12,6 +12,7 @@
 #include "base/status_macros.h"
 #include "client/datasets/carmen_reader.h"
 #include "client/datasets/keyframe_selector.h"
+#include "client/datasets/kitti_reader.h"
 #include "client/keyframe_log_source.h"
 #include "client/tuc/tuc_run.h"
 #include "tools/commands.h"
@@ -127,6 +128,56 @@ absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& m
   return input;
 }
 
+// A KITTI odometry sequence's ground-truth poses, projected onto the ground
+// plane, as odometry-only keyframes (no scans: the Velodyne clouds are not in
+// LOOPMAP_DATA) every 1 m / 0.35 rad; the same poses serve as ground truth.
+// Stamps come from an optional second path, the sequence's times.txt, or else
+// 0.1 s per frame (10 Hz). (A positional path, not --times: flags are checked
+// against loopmap_main.cc's known list before a command runs.)
+absl::StatusOr<ReplayInput> OpenKitti(const CliArgs& args, const std::string& map,
+                                      const std::string& robot) {
+  LM_ASSIGN_OR_RETURN(KittiPoses poses, ReadKittiPoses(args.positional()[0]));
+  const size_t frames = poses.T_world_robot.size();
+  std::vector<double> stamps(frames);
+  if (args.positional().size() == 2) {
+    const std::string& times_path = args.positional()[1];
+    LM_ASSIGN_OR_RETURN(stamps, ReadKittiTimes(times_path));
+    if (stamps.size() != frames) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "%s has %d times for %d poses", times_path, stamps.size(), frames));
+    }
+  } else {
+    for (size_t i = 0; i < frames; ++i) stamps[i] = 0.1 * static_cast<double>(i);
+  }
+  // At 10 Hz the car moves 0.8 m per frame on average (00, 08; at most
+  // 1.34 m), so the CARMEN 0.5 m would keep almost every frame; 1 m still
+  // leaves no gap a revisit (< 3 m, see KittiRevisitOptions) could fall into.
+  const std::vector<size_t> selected =
+      SelectKeyframes(poses.T_world_robot, {.min_translation_m = 1.0, .min_rotation_rad = 0.35});
+  auto rows = std::make_shared<std::vector<KeyframeLogRow>>();
+  for (size_t k = 0; k < selected.size(); ++k) {
+    const Pose2& pose = poses.T_world_robot[selected[k]];
+    rows->push_back({static_cast<int64_t>(k), stamps[selected[k]], pose, "", "", "", pose});
+  }
+  ReplayInput input;
+  input.size = rows->size();
+  input.rows = *rows;
+  input.fill = [rows, map, robot](size_t k, v1::Keyframe* out) {
+    const KeyframeLogRow& row = (*rows)[k];
+    out->set_map(map);
+    out->set_robot_id(robot);
+    out->set_seq(row.seq);
+    out->set_stamp(row.stamp);
+    out->mutable_odometry()->set_x(row.odom.x);
+    out->mutable_odometry()->set_y(row.odom.y);
+    out->mutable_odometry()->set_theta(row.odom.theta);
+    return absl::OkStatus();
+  };
+  input.description = absl::StrFormat("%s (%d of %d frames as keyframes)", args.positional()[0],
+                                      rows->size(), frames);
+  return input;
+}
+
 // Accepted closures whose two nodes are far apart in ground truth.
 void PrintClosureTruth(MapClient& client, const std::string& map,
                        const std::vector<KeyframeLogRow>& rows, const FullGraph& graph) {
@@ -164,11 +215,14 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
 
 absl::Status RunReplay(MapClient& client, const CliArgs& args) {
   LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  if (args.positional().size() != 1) {
-    return absl::InvalidArgumentError("usage: replay --map NAME [--format log|tuc|carmen] PATH");
+  const std::string format = args.get("format").value_or("log");
+  const size_t max_paths = format == "kitti" ? 2 : 1;  // kitti: POSES.txt [TIMES.txt].
+  if (args.positional().empty() || args.positional().size() > max_paths) {
+    return absl::InvalidArgumentError(
+        "usage: replay --map NAME [--format log|tuc|carmen] PATH, or --format kitti POSES.txt "
+        "[TIMES.txt]");
   }
   const std::string robot = args.get("robot").value_or("robot-1");
-  const std::string format = args.get("format").value_or("log");
   absl::StatusOr<ReplayInput> opened;
   if (format == "log") {
     opened = OpenKeyframeLog(args, map, robot);
@@ -176,9 +230,11 @@ absl::Status RunReplay(MapClient& client, const CliArgs& args) {
     opened = OpenTuc(args, map, robot);
   } else if (format == "carmen") {
     opened = OpenCarmen(args, map, robot);
+  } else if (format == "kitti") {
+    opened = OpenKitti(args, map, robot);
   } else {
     return absl::InvalidArgumentError(
-        absl::StrFormat("--format must be log, tuc or carmen, got \"%s\"", format));
+        absl::StrFormat("--format must be log, tuc, carmen or kitti, got \"%s\"", format));
   }
   if (!opened.ok()) return opened.status();
   ReplayInput& source = *opened;
