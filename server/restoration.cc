@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "core/engine/keyframe_processor.h"
@@ -123,8 +124,13 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
                       absl::StrFormat("a closure it made during the replay of closure %d's "
                                       "restoration was invalidated (%s)",
                                       request.closure.value(), computed->invalidation->reason));
+        const size_t closures_kept = nested_point->second.closure_count;
         state.Rewind(std::move(nested_point->second), /*drop_later_closures=*/true);
         points.erase(nested_point);
+        // Closures made after it never happened: their ids will be reused.
+        absl::erase_if(points, [&](const auto& entry) {
+          return entry.first.value() > static_cast<int64_t>(closures_kept);
+        });
         out.batch.resize(1 + p);
         out.results.resize(p);
         j = p;

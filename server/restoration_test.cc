@@ -218,7 +218,10 @@ TEST_F(RestorationTest, AMatchElsewhereRestoresTheMapExactlyAndReplaysWithoutThe
   }
   // The revisit was replayed as "no loop closure": node 16 is where odometry
   // alone puts it, as in memory.
-  EXPECT_NEAR(head[16][1], revisit.pose().x(), 10.0);  // sanity: a pose exists
+  // The false closure had put it on node 0; replayed, it is where odometry
+  // puts it: one step (1 m) from node 15, away from where the closure said.
+  EXPECT_GT(std::hypot(head[16][1] - revisit.pose().x(), head[16][2] - revisit.pose().y()), 0.1);
+  EXPECT_NEAR(std::hypot(head[16][1] - head[15][1], head[16][2] - head[15][2]), 1.0, 1e-6);
   auto replayed = store_->FindJournal(map_.id, "r1", 17);
   ASSERT_TRUE(replayed.ok() && replayed->has_value());
   v1::KeyframeResult replayed_ack;
@@ -242,7 +245,9 @@ TEST_F(RestorationTest, AMatchElsewhereRestoresTheMapExactlyAndReplaysWithoutThe
       EXPECT_TRUE(version.abandoned) << version.id.value();
       abandoned += version.abandoned ? 1 : 0;
     }
-    if (version.id.value() <= restore_to.value()) EXPECT_FALSE(version.abandoned);
+    if (version.id.value() <= restore_to.value()) {
+      EXPECT_FALSE(version.abandoned) << version.id.value();
+    }
   }
   EXPECT_EQ(abandoned, 1);
   auto restorations = store_->ListRestorations(map_.id);
