@@ -5,6 +5,7 @@
 // truth.csv, estimate.csv, closures.csv and run.png in DIR, and a one-line
 // JSON summary on stdout.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_replace.h"
 #include "base/status_macros.h"
 #include "client/sim/closed_loop_run.h"
 #include "client/sim/lockstep_stream.h"
@@ -79,11 +81,23 @@ std::string PoseCsv(const std::vector<std::pair<int64_t, Pose2>>& poses) {
 }
 
 std::string ClosuresCsv(const SimRunReport& report) {
-  std::string csv = "closure_id,query_node,matched_node,state,true_distance_m,false\n";
+  // measurement_error_m: how far the closure's relative pose puts the query
+  // from where it truly is relative to the matched node.
+  std::string csv =
+      "closure_id,query_node,matched_node,state,true_distance_m,false,inliers,correction_m,"
+      "measurement_error_m,detector,reason\n";
   for (const JudgedClosure& j : report.closures) {
-    absl::StrAppendFormat(&csv, "%d,%d,%d,%s,%.3f,%s\n", j.closure.id(), j.closure.query_node(),
-                          j.closure.matched_node(), StateName(j.closure.state()), j.true_distance_m,
-                          j.false_closure ? "true" : "false");
+    const Pose2 truth = Between(j.T_world_matched, j.T_world_query);
+    const v1::Pose2D& claimed = j.closure.relative_pose();
+    std::string reason = j.closure.reason();
+    absl::StrReplaceAll({{"\"", "'"}}, &reason);
+    absl::StrAppendFormat(&csv, "%d,%d,%d,%s,%.3f,%s,%d,%.3f,%.3f,%s,\"%s\"\n", j.closure.id(),
+                          j.closure.query_node(), j.closure.matched_node(),
+                          StateName(j.closure.state()), j.true_distance_m,
+                          j.false_closure ? "true" : "false", j.closure.inliers(),
+                          j.closure.distance_m(),
+                          std::hypot(claimed.x() - truth.x, claimed.y() - truth.y),
+                          j.closure.detector(), reason);
   }
   return csv;
 }
