@@ -97,14 +97,14 @@ absl::StatusOr<std::vector<KittiPair>> ParseKittiPairs(const std::string& text,
 // planar distance is < max_distance_m and i - j > min_frame_gap (so the
 // neighbours a car passes at 10 Hz are not revisits).
 struct KittiRevisitOptions {
-  // Default 3 m: the SSC lists' positives on seq 00 lie 0.03-3.19 m apart and
-  // their negatives >= 20 m, and a 3 m offset keeps most of a 50 m Velodyne
-  // scan in common. Larger admits revisits from the far side of a junction.
+  // Defaults 3 m and 50 frames (5 s at 10 Hz): the rule the SSC pair lists
+  // follow (measured over all 12 lists: positives <= 3.000 m apart on the
+  // ground plane with gaps >= 51, negatives >= 20 m), so every SSC positive is
+  // a revisit here. A larger distance admits revisits from the far side of a
+  // junction; caveat of any gap: a car standing still for longer than it
+  // counts as revisiting itself.
   double max_distance_m = 3.0;
-  // Default 100 frames (10 s at 10 Hz), far below a real loop's gap (SSC's
-  // seq 00 positives: >= 934). Caveat: a car standing still for longer than
-  // this counts as revisiting itself.
-  int64_t min_frame_gap = 100;
+  int64_t min_frame_gap = 50;
 
   // INVALID_ARGUMENT unless max_distance_m is finite and > 0 and
   // min_frame_gap >= 0.

@@ -204,7 +204,7 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
   EXPECT_GE(min_gap, 934);
   EXPECT_GT(min_negative, 20.0);
 
-  // The revisit rule (3 m, gap > 100) finds a revisit for the later frame of
+  // The revisit rule (3 m, gap > 50) finds a revisit for the later frame of
   // every positive pair (measured 7555 of 7555).
   absl::StatusOr<std::vector<KittiRevisit>> revisits = FindKittiRevisits(track);
   ASSERT_TRUE(revisits.ok()) << revisits.status();
@@ -217,6 +217,59 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
   std::printf("seq 00: %zu revisit frames; %d of %d positives have one\n", revisits->size(),
               covered, positives);
   EXPECT_EQ(covered, positives);
+}
+
+// Every SSC list against the poses: the README's positive counts, every
+// positive inside the default revisit rule (planar < 3 m, gap > 50) and found
+// by FindKittiRevisits, every negative far away.
+TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
+  const std::filesystem::path dir = KittiDir();
+  if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+  const std::vector<std::pair<std::string, int>> readme_positives = {
+      {"00", 7555}, {"02", 1684}, {"05", 4785}, {"06", 1578}, {"07", 1833}, {"08", 1994}};
+  for (const auto& [seq, expected_positives] : readme_positives) {
+    absl::StatusOr<KittiPoses> poses =
+        ReadKittiPoses(dir / "odometry-gt-poses/poses" / (seq + ".txt"));
+    ASSERT_TRUE(poses.ok()) << poses.status();
+    const std::vector<Pose2>& track = poses->T_world_robot;
+    absl::StatusOr<std::vector<KittiRevisit>> revisits = FindKittiRevisits(track);
+    ASSERT_TRUE(revisits.ok()) << revisits.status();
+    std::vector<bool> has_revisit(track.size(), false);
+    for (const KittiRevisit& r : *revisits) has_revisit[r.query] = true;
+    for (const std::string list : {"neg_1", "neg_10"}) {
+      absl::StatusOr<std::vector<KittiPair>> pairs =
+          ReadKittiPairs(dir / "lidar-loop-pairs-ssc/pairs" / list / (seq + ".txt"));
+      ASSERT_TRUE(pairs.ok()) << pairs.status();
+      int positives = 0, negatives = 0, covered = 0;
+      double max_positive = 0, min_negative = 1e9;
+      int64_t min_gap = 1 << 30;
+      for (const KittiPair& pair : *pairs) {
+        const int64_t later = std::max(pair.frame_i, pair.frame_j);
+        ASSERT_LT(later, static_cast<int64_t>(track.size()));
+        const double d = Distance(track[pair.frame_i], track[pair.frame_j]);
+        if (pair.same_place) {
+          ++positives;
+          covered += has_revisit[later];
+          max_positive = std::max(max_positive, d);
+          min_gap = std::min(min_gap, std::abs(pair.frame_i - pair.frame_j));
+        } else {
+          ++negatives;
+          min_negative = std::min(min_negative, d);
+        }
+      }
+      std::printf("%s/%s: %d positives (max %.4f m, min gap %lld, %d with a revisit), "
+                  "%d negatives (min %.2f m)\n",
+                  list.c_str(), seq.c_str(), positives, max_positive,
+                  static_cast<long long>(min_gap), covered, negatives, min_negative);
+      // neg_10/00 lists 6852 positives (measured), not the README's 7555.
+      if (list == "neg_1") EXPECT_EQ(positives, expected_positives) << seq;
+      EXPECT_LT(max_positive, 3.0 + 1e-3) << list << "/" << seq;
+      EXPECT_GT(min_gap, 50) << list << "/" << seq;
+      EXPECT_EQ(covered, positives) << list << "/" << seq;
+      EXPECT_GT(min_negative, 20.0) << list << "/" << seq;
+      EXPECT_EQ(negatives, (list == "neg_1" ? 1 : 10) * positives) << list << "/" << seq;
+    }
+  }
 }
 
 }  // namespace

@@ -137,7 +137,7 @@ TEST_F(KittiLoopPairTest, GroundTruthIsAReverseDirectionRevisit) {
   EXPECT_NEAR(T_720_1500_truth_.y, -2.043, 0.001);
 }
 
-TEST_F(KittiLoopPairTest, ScanContextAndPlicpRecoverTheGroundTruthPose) {
+TEST_F(KittiLoopPairTest, ScanContextAndPlicpRecoverTheGroundTruthPoseWithinHalfAMetre) {
   int returns[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     for (float r : scans_[k].ranges) returns[k] += r > 0.f;
