@@ -219,6 +219,29 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
   EXPECT_EQ(covered, positives);
 }
 
+// Seq 08 drives its loops in reverse; SSC's demo pair 720 / 1500 is one.
+TEST(KittiRealDataTest, Seq08Frame1500RevisitsFrame720) {
+  const std::filesystem::path dir = KittiDir();
+  if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+  absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
+  ASSERT_TRUE(poses.ok()) << poses.status();
+  absl::StatusOr<std::vector<KittiRevisit>> revisits = FindKittiRevisits(poses->T_world_robot);
+  ASSERT_TRUE(revisits.ok()) << revisits.status();
+  const KittiRevisit* found = nullptr;
+  for (const KittiRevisit& r : *revisits) {
+    if (r.query == 1500) found = &r;
+  }
+  ASSERT_NE(found, nullptr);
+  std::printf("seq 08: %zu revisit frames; 1500 revisits %lld at %.3f m\n", revisits->size(),
+              static_cast<long long>(found->match), found->distance_m);
+  // The nearest pass is frame 715 (measured 2.29 m; 720 is 3.45 m away).
+  EXPECT_NEAR(static_cast<double>(found->match), 720.0, 10.0);
+  EXPECT_LT(found->distance_m, 3.0);
+  const double heading_change = std::abs(WrapAngle(poses->T_world_robot[1500].theta -
+                                                   poses->T_world_robot[found->match].theta));
+  EXPECT_GT(heading_change, std::numbers::pi / 2);  // Reverse direction.
+}
+
 // Every SSC list against the poses: the README's positive counts, every
 // positive inside the default revisit rule (planar < 3 m, gap > 50) and found
 // by FindKittiRevisits, every negative far away.
