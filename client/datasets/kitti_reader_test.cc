@@ -220,7 +220,7 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
 }
 
 // Seq 08 drives its loops in reverse; SSC's demo pair 720 / 1500 is one.
-TEST(KittiRealDataTest, Seq08Frame1500RevisitsFrame720) {
+TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
   const std::filesystem::path dir = KittiDir();
   if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
