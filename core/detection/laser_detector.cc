@@ -21,19 +21,22 @@ absl::Status LaserDetectorOptions::Validate() const {
   if (top_k < 1 || verify_candidates < 0 || !(max_descriptor_distance > 0) ||
       !(gate_variance_scale > 0) || !(gate_min_radius_m >= 0) || spatial_candidates < 0 ||
       spatial_min_spacing < 0 || max_registrations < 0 || max_query_points < 0 ||
-      !(spatial_max_distance_m >= 0) || !(max_registered_distance_m > 0)) {
+      !(spatial_max_distance_m >= 0) || !(max_registered_distance_m > 0) ||
+      !(max_free_space_violation >= 0) || !(free_space_tolerance_m > 0)) {
     return absl::InvalidArgumentError("laser detector options out of range");
   }
   return absl::OkStatus();
 }
 
 std::string LaserDetectorOptions::ThresholdsJson() const {
-  return absl::StrFormat(R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
-                         R"("gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g,)"
-                         R"("spatial_candidates":%d,"max_registrations":%d})",
-                         top_k, verify_candidates, max_descriptor_distance, gate_min_radius_m,
-                         icp.min_overlap, icp.max_mean_residual_m, spatial_candidates,
-                         max_registrations);
+  return absl::StrFormat(
+      R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
+      R"("gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g,)"
+      R"("min_information_condition":%g,"spatial_candidates":%d,"max_registrations":%d,)"
+      R"("max_free_space_violation":%g})",
+      top_k, verify_candidates, max_descriptor_distance, gate_min_radius_m, icp.min_overlap,
+      icp.max_mean_residual_m, icp.min_information_condition, spatial_candidates, max_registrations,
+      max_free_space_violation);
 }
 
 namespace {
@@ -190,6 +193,22 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
             "rad off) [seed: %s]",
             innovation.mahalanobis_sq, options.max_mahalanobis_sq,
             std::hypot(innovation.error.x, innovation.error.y), innovation.error.theta, seed_name);
+      }
+      if (result.accepted) {
+        // Both ways: a wrong fit may hide the contradiction on one side.
+        const ScanAgreement seen_by_query = AgreementAlongBeams(
+            sensor, *reference, Inverse(result.T_reference_sensor), options.free_space_tolerance_m);
+        const ScanAgreement seen_by_candidate = AgreementAlongBeams(
+            *reference, sensor, result.T_reference_sensor, options.free_space_tolerance_m);
+        const double violation =
+            std::max(seen_by_query.violation_ratio(), seen_by_candidate.violation_ratio());
+        if (violation > options.max_free_space_violation) {
+          result.accepted = false;
+          audit.reason = absl::StrFormat(
+              "free-space violation %.2f > %.2f: one scan sees through the other's surfaces "
+              "[seed: %s]",
+              violation, options.max_free_space_violation, seed_name);
+        }
       }
       if (result.accepted) {
         audit.stage = "selection";

@@ -2,13 +2,14 @@
 // 2-D scan, retrieve the nearest places by Scan Context (ring-key kd-tree,
 // then the full rotation-searched distance), drop candidates outside the
 // robot's variance gate, verify the best few by point-to-line ICP seeded with
-// the descriptor's yaw, and accept the verified candidate with the largest
-// overlap. Unlike the image path the closure carries the full relative pose
+// the descriptor's yaw (and the prediction), check each fit against the
+// estimate and for free-space consistency, and accept the verified candidate
+// with the largest overlap. Unlike the image path the closure carries the full relative pose
 // and the registration's covariance.
 //
-// Thresholds were tuned offline on the CARMEN logs intel, aces and
-// freiburg-079 with loopmap_laser_eval (zero false closures at these values;
-// numbers in the issue note). Thread-safety: a pure function.
+// Thresholds were tuned on the CARMEN logs intel, aces and freiburg-079
+// streamed through loopmapd (loopmap replay --format carmen; zero false
+// closures at these values, numbers at ServerIcpOptions). Thread-safety: a pure function.
 #ifndef LOOPMAP_CORE_DETECTION_LASER_DETECTOR_H_
 #define LOOPMAP_CORE_DETECTION_LASER_DETECTOR_H_
 
@@ -67,20 +68,50 @@ struct LaserDetectorOptions {
   // return) before registration: 360-beam scans cost twice as much for the
   // same fit. 0 keeps every return.
   int max_query_points = 200;
+  // Free-space consistency of an accepted registration (AgreementAlongBeams,
+  // both ways): reject when more than this fraction of one scan's visible
+  // points lie where the other scan's beams passed beyond them (by more than
+  // free_space_tolerance_m). It is what allows the looser ICP acceptance of
+  // ServerIcpOptions. Measured through loopmapd on every registration that
+  // passed the other checks: true revisits with a correct fit have a
+  // violation p95 of 0.04 (intel, freiburg-079) and 0.17 (aces, its p90
+  // 0.13); the wrong fits that overlap 0.45-0.6 with condition >= 0.05 and
+  // land > 2 m from the truth had 0.15-0.36 on freiburg-079.
+  double max_free_space_violation = 0.15;
+  double free_space_tolerance_m = 0.3;
 
   absl::Status Validate() const;
   std::string ThresholdsJson() const;
 
   // ICP acceptance for the server: looser than the offline evaluation's
   // (overlap 0.8), because the server also gates each registration against
-  // the robot's estimate, which removes the false fits a loose overlap lets in.
-  // Measured through loopmapd (top 20, verify 10), closures accepted on
-  // intel / aces / freiburg-079: overlap 0.8: 107/1/119, 0.7: 153/7/169,
-  // 0.65: 170/13/183, 0.6: 181/19/193, all with no false closure; 0.5 let 12
-  // false closures through on freiburg-079. 0.65 keeps a margin.
+  // the robot's estimate and by free-space consistency, which remove the
+  // false fits a loose overlap lets in. Measured through loopmapd (replay
+  // --format carmen), closures < 1 m in truth / > 2 m on intel / aces /
+  // freiburg-079 (queries with a revisit: 415 / 57 / 267):
+  //  - overlap 0.65, condition 0.1, no free-space check: 188/0, 12/0, 204/0;
+  //  - overlap 0.5, condition 0.05, free-space <= 0.15: 233/0, 26/0, 228/0;
+  //  - overlap 0.45, same: 248/0, 27/0, 240/0; 0.4 (free-space <= 0.12):
+  //    253/0, 24/0, 246/0;
+  //  - overlap 0.45 with the covariance floor below: 259/0, 33/0, 238/0
+  //    (floor 0.03 m / 0.01 rad: 248/0, 29/0, 237/0; 0.05 / 0.015: 253/0,
+  //    31/0, 238/0; 0.12 / 0.03: 260/0, 33/0, 238/0).
+  // Widening the variance gate instead (scale 1.5) let 2 false closures
+  // through on aces and 5 on freiburg-079: past the gate the estimate no
+  // longer protects a fit of a look-alike room.
+  // Covariance floor 0.08 m / 0.02 rad (was 0.01 m / 0.002 rad): accepted
+  // registrations are off by up to 0.07-0.11 m and 1.0-1.3 degrees against
+  // the corrected poses (loopmap_laser_eval, mean 0.02-0.05 m, 0.3-0.4
+  // degrees), so with the old floor correct closures on aces failed the
+  // backend's loop chi2 quarantine (chi2 20-38 > 16.27 at queries 353-356)
+  // and the rest bent the map: map RMSE after alignment intel / aces /
+  // freiburg-079 0.22 / 1.59 / 0.11 m before, 0.19 / 0.17 / 0.09 m now.
   static Icp2dOptions ServerIcpOptions() {
     Icp2dOptions options;
-    options.min_overlap = 0.65;
+    options.min_overlap = 0.45;
+    options.min_information_condition = 0.05;
+    options.min_sigma_xy_m = 0.08;
+    options.min_sigma_theta_rad = 0.02;
     return options;
   }
 };

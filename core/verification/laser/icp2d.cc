@@ -363,4 +363,55 @@ Icp2dResult RegisterScans(const LaserPoints& reference, const LaserPoints& senso
   return result;
 }
 
+ScanAgreement AgreementAlongBeams(const LaserPoints& viewer, const LaserPoints& seen,
+                                  const Pose2& T_viewer_seen, double tolerance_m) {
+  ScanAgreement out;
+  const size_t n = viewer.points.size();
+  if (n < 2 || seen.points.empty()) return out;
+  // The viewer's returns by bearing (beam order is bearing order for a
+  // scanner sweeping one way; sorting makes no assumption about the sign).
+  std::vector<std::pair<double, double>> rays(n);  // (bearing, range)
+  for (size_t i = 0; i < n; ++i) {
+    rays[i] = {std::atan2(viewer.points[i].y(), viewer.points[i].x()), viewer.points[i].norm()};
+  }
+  std::sort(rays.begin(), rays.end());
+  // Spacing of the viewer's returns: the bearing step per beam index times
+  // the smallest index gap (a decimated scan keeps every k-th beam).
+  double per_beam = std::numeric_limits<double>::infinity();
+  int min_gap = std::numeric_limits<int>::max();
+  for (size_t i = 1; i < n; ++i) {
+    const int gap = viewer.beam[i] - viewer.beam[i - 1];
+    const Eigen::Vector2d& a = viewer.points[i - 1];
+    const Eigen::Vector2d& b = viewer.points[i];
+    const double step = std::abs(WrapAngle(std::atan2(b.y(), b.x()) - std::atan2(a.y(), a.x())));
+    if (gap < 1 || step < 1e-6) continue;
+    per_beam = std::min(per_beam, step / gap);
+    min_gap = std::min(min_gap, gap);
+  }
+  const double spacing = per_beam * min_gap;
+  if (!std::isfinite(spacing)) return out;
+  const double window = 1.5 * spacing;
+  for (const Eigen::Vector2d& p : seen.points) {
+    const Eigen::Vector2d q = Apply(T_viewer_seen, p);
+    const double bearing = std::atan2(q.y(), q.x());
+    const double range = q.norm();
+    auto it = std::lower_bound(rays.begin(), rays.end(), std::make_pair(bearing, -1.0));
+    // Nearest ray by bearing (no wrap: a 360-degree scan's seam loses a beam).
+    size_t k = it == rays.end() ? n - 1 : static_cast<size_t>(it - rays.begin());
+    if (k > 0 && std::abs(rays[k - 1].first - bearing) < std::abs(rays[k].first - bearing)) --k;
+    if (std::abs(rays[k].first - bearing) > window) continue;
+    ++out.visible;
+    bool agree = false, beyond = true;
+    for (size_t j = k == 0 ? 0 : k - 1; j <= std::min(n - 1, k + 1); ++j) {
+      if (std::abs(rays[j].first - bearing) > 2.5 * spacing) continue;
+      const double r = rays[j].second;
+      agree = agree || std::abs(r - range) <= tolerance_m;
+      beyond = beyond && r > range + tolerance_m;
+    }
+    out.agree += agree;
+    out.violate += !agree && beyond;
+  }
+  return out;
+}
+
 }  // namespace loopmap

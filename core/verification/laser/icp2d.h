@@ -144,6 +144,30 @@ struct Icp2dResult {
 Icp2dResult RegisterScans(const LaserPoints& reference, const LaserPoints& sensor,
                           const Pose2& T_reference_sensor_guess, const Icp2dOptions& options = {});
 
+// How two registered scans agree along each other's beams (free-space
+// consistency). Each point of `seen` is moved into the frame of `viewer` by
+// T_viewer_seen and compared with the viewer's return at the nearest bearing
+// (within 1.5 beam spacings, that beam and its two neighbours): it `agrees`
+// when one of those returns lies within `tolerance_m` of its range, and
+// `violates` when all of them lie more than tolerance_m beyond it: the viewer
+// saw through the place where `seen` has a surface. Points at bearings the
+// viewer did not measure (outside its field of view, no return) are not
+// `visible`. A correct registration of a revisit has few violations (the
+// world changed little); a wrong one, even with a good one-way ICP overlap
+// (a corridor shifted by a door spacing), has many.
+struct ScanAgreement {
+  int visible = 0;
+  int agree = 0;
+  int violate = 0;
+  double agree_ratio() const { return visible > 0 ? static_cast<double>(agree) / visible : 0.0; }
+  double violation_ratio() const {
+    return visible > 0 ? static_cast<double>(violate) / visible : 0.0;
+  }
+};
+
+ScanAgreement AgreementAlongBeams(const LaserPoints& viewer, const LaserPoints& seen,
+                                  const Pose2& T_viewer_seen, double tolerance_m);
+
 }  // namespace loopmap
 
 #endif  // LOOPMAP_CORE_VERIFICATION_LASER_ICP2D_H_

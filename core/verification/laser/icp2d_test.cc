@@ -1,5 +1,6 @@
 #include "core/verification/laser/icp2d.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -98,6 +99,41 @@ TEST(Icp2dTest, InvalidOptionsAreAReasonNotACrash) {
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.reason.find("invalid Icp2dOptions"), std::string::npos) << r.reason;
   EXPECT_FALSE(RegisterScans(a, LaserPoints{}, {0, 0, 0}).accepted);
+}
+
+// Noise sigma 1 cm, seeds 11 and 12; the two poses 0.6 m and 20 degrees apart.
+TEST(Icp2dTest, CorrectlyRegisteredScansAgreeAlongTheirBeams) {
+  const Pose2 T_world_ref{0.5, -0.5, 0.3};
+  const Pose2 T_ref_sensor{0.5, -0.3, 20 * kDeg};
+  const LaserPoints ref = Points(IrregularRoom(), T_world_ref, 0.01, 11);
+  const LaserPoints sensor = Points(IrregularRoom(), Compose(T_world_ref, T_ref_sensor), 0.01, 12);
+  for (const ScanAgreement& a : {AgreementAlongBeams(ref, sensor, T_ref_sensor, 0.3),
+                                 AgreementAlongBeams(sensor, ref, Inverse(T_ref_sensor), 0.3)}) {
+    EXPECT_GT(a.visible, 100);
+    EXPECT_GT(a.agree_ratio(), 0.8);
+    EXPECT_LT(a.violation_ratio(), 0.05);
+  }
+}
+
+// The same scans registered 1.2 m off: one scan's walls fall where the
+// other's beams passed (the detector takes the worse of the two ways).
+TEST(Icp2dTest, AWrongRegistrationSeesThroughTheOtherScansWalls) {
+  const Pose2 T_world_ref{0.5, -0.5, 0.3};
+  const Pose2 T_ref_sensor{0.5, -0.3, 20 * kDeg};
+  const LaserPoints ref = Points(IrregularRoom(), T_world_ref, 0.01, 11);
+  const LaserPoints sensor = Points(IrregularRoom(), Compose(T_world_ref, T_ref_sensor), 0.01, 12);
+  const Pose2 wrong{T_ref_sensor.x + 1.2, T_ref_sensor.y, T_ref_sensor.theta};
+  const double violation =
+      std::max(AgreementAlongBeams(ref, sensor, wrong, 0.3).violation_ratio(),
+               AgreementAlongBeams(sensor, ref, Inverse(wrong), 0.3).violation_ratio());
+  EXPECT_GT(violation, 0.15);
+}
+
+TEST(Icp2dTest, AgreementOfAnEmptyScanSeesNothing) {
+  const LaserPoints a = Points(IrregularRoom(), {0, 0, 0});
+  EXPECT_EQ(AgreementAlongBeams(a, LaserPoints{}, {0, 0, 0}, 0.3).visible, 0);
+  EXPECT_EQ(AgreementAlongBeams(LaserPoints{}, a, {0, 0, 0}, 0.3).visible, 0);
+  EXPECT_EQ(AgreementAlongBeams(LaserPoints{}, a, {0, 0, 0}, 0.3).violation_ratio(), 0.0);
 }
 
 }  // namespace
