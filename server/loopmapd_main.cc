@@ -1,7 +1,8 @@
 // loopmapd: the loopmap map server.
 //
 //   loopmapd --db PATH --listen HOST:PORT [--max-batch N] [--sync full|normal]
-//            [--backend ceres|relaxation] [--uncertain-below-inliers N] [--max-loop-chi2 X]
+//            [--backend ceres|relaxation] [--uncertain-below-inliers N]
+//            [--validating-min-inliers N] [--max-loop-chi2 X]
 //
 // Opens (creating and migrating) the SQLite map database, serves MapService and
 // the standard gRPC health service, and on SIGTERM/SIGINT stops accepting
@@ -33,6 +34,7 @@ struct Flags {
   std::string sync = "full";
   std::string backend = "ceres";
   int uncertain_below_inliers = loopmap::ValidationOptions{}.uncertain_below_inliers;
+  int validating_min_inliers = loopmap::ValidationOptions{}.validating_min_inliers;
   double max_loop_chi2 = loopmap::QuarantineOptions{}.max_loop_chi2;
 };
 
@@ -42,6 +44,8 @@ struct Flags {
                "[--sync full|normal] [--backend ceres|relaxation]\n"
                "                [--uncertain-below-inliers N]  (image closures below N inliers "
                "are validated; 0 = never)\n"
+               "                [--validating-min-inliers N]  (a match judging a pending "
+               "closure needs N inliers; default: the band's edge)\n"
                "                [--max-loop-chi2 X]  (quarantine a closure whose residual chi2 "
                "after the solve exceeds X; 0 = never)\n",
                error.c_str());
@@ -76,6 +80,11 @@ Flags ParseFlags(int argc, char** argv) {
       if (!absl::SimpleAtoi(value(), &flags.uncertain_below_inliers) ||
           flags.uncertain_below_inliers < 0) {
         Usage("--uncertain-below-inliers must be a non-negative integer");
+      }
+    } else if (arg == "--validating-min-inliers") {
+      if (!absl::SimpleAtoi(value(), &flags.validating_min_inliers) ||
+          flags.validating_min_inliers < 0) {
+        Usage("--validating-min-inliers must be a non-negative integer");
       }
     } else if (arg == "--max-loop-chi2") {
       if (!absl::SimpleAtod(value(), &flags.max_loop_chi2) || !(flags.max_loop_chi2 >= 0)) {
@@ -122,6 +131,7 @@ int main(int argc, char** argv) {
   session_options.engine.backend =
       flags.backend == "ceres" ? loopmap::GraphBackend::kCeres : loopmap::GraphBackend::kRelaxation;
   session_options.engine.validation.uncertain_below_inliers = flags.uncertain_below_inliers;
+  session_options.engine.validation.validating_min_inliers = flags.validating_min_inliers;
   session_options.engine.quarantine.max_loop_chi2 = flags.max_loop_chi2;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});

@@ -72,6 +72,8 @@ class RestorationTest : public ::testing::Test {
     map_ = *map;
     // Every image closure is doubtful, so each one goes through validation.
     options_.engine.validation.uncertain_below_inliers = 100000;
+    // ... and any verified match (the detector's minimum, 20) judges it.
+    options_.engine.validation.validating_min_inliers = 20;
     Reopen();
   }
   void TearDown() override {
@@ -183,6 +185,32 @@ TEST_F(RestorationTest, AMatchNearTheMatchedNodeValidatesBothClosures) {
   EXPECT_TRUE(restorations->empty());
 }
 
+TEST_F(RestorationTest, AMatchTooWeakToJudgeCountsAsNoMatch) {
+  const v1::KeyframeResult revisit = DriveSquareAndRevisitTheStart();
+  ASSERT_EQ(revisit.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);
+  // Matches judge only with more inliers than these renderings give: the
+  // revisit of place 1 that validated the closure above no longer does.
+  options_.engine.validation.validating_min_inliers = 100000;
+  Reopen();
+  auto next = Send(1);
+  ASSERT_TRUE(next.ok()) << next.status();
+  EXPECT_FALSE(next->has_revocation());
+  EXPECT_EQ(next->navigation().mode(), v1::NAVIGATION_MODE_ACTIVE_VALIDATION);
+  EXPECT_EQ(next->navigation().validation_attempt(), 2);
+  EXPECT_EQ(Closures()[0].state, ClosureState::kPending);
+  auto second = Send(2);
+  ASSERT_TRUE(second.ok()) << second.status();
+  auto third = Send(3);
+  ASSERT_TRUE(third.ok()) << third.status();
+  ASSERT_TRUE(third->has_revocation()) << third->DebugString();
+  EXPECT_NE(third->revocation().reason().find("no match of >= 100000 inliers in 3 attempts"),
+            std::string::npos)
+      << third->revocation().reason();
+  // The weak match is named, with its inliers.
+  EXPECT_NE(third->revocation().reason().find("the last attempt's best: node"), std::string::npos)
+      << third->revocation().reason();
+}
+
 TEST_F(RestorationTest, AMatchElsewhereRestoresTheMapExactlyAndReplaysWithoutTheClosure) {
   const v1::KeyframeResult revisit = DriveSquareAndRevisitTheStart();
   ASSERT_EQ(revisit.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);
@@ -276,7 +304,7 @@ TEST_F(RestorationTest, NoMatchInThreeAttemptsRestores) {
   ASSERT_TRUE(third.ok()) << third.status();
   ASSERT_TRUE(third->has_revocation()) << third->DebugString();
   EXPECT_EQ(third->revocation().replayed_inputs(), 3);
-  EXPECT_NE(third->revocation().reason().find("no match in 3 attempts"), std::string::npos);
+  EXPECT_NE(third->revocation().reason().find("in 3 attempts"), std::string::npos);
   EXPECT_EQ(Closures()[0].state, ClosureState::kRevoked);
 }
 

@@ -94,7 +94,8 @@ class RestorationCrashTest : public ::testing::Test {
   absl::StatusOr<std::unique_ptr<LoopmapdProcess>> Start(const std::string& db) {
     LoopmapdOptions options;
     options.db = dir_.path() / db;
-    options.extra_flags = {"--uncertain-below-inliers", "100000"};
+    // Every closure is pending; any verified match (the detector's 20) judges it.
+    options.extra_flags = {"--uncertain-below-inliers", "100000", "--validating-min-inliers", "20"};
     return LoopmapdProcess::Start(options);
   }
   TempDir dir_;

@@ -91,13 +91,12 @@ std::string ClosuresCsv(const SimRunReport& report) {
     const v1::Pose2D& claimed = j.closure.relative_pose();
     std::string reason = j.closure.reason();
     absl::StrReplaceAll({{"\"", "'"}}, &reason);
-    absl::StrAppendFormat(&csv, "%d,%d,%d,%s,%.3f,%s,%d,%.3f,%.3f,%s,\"%s\"\n", j.closure.id(),
-                          j.closure.query_node(), j.closure.matched_node(),
-                          StateName(j.closure.state()), j.true_distance_m,
-                          j.false_closure ? "true" : "false", j.closure.inliers(),
-                          j.closure.distance_m(),
-                          std::hypot(claimed.x() - truth.x, claimed.y() - truth.y),
-                          j.closure.detector(), reason);
+    absl::StrAppendFormat(
+        &csv, "%d,%d,%d,%s,%.3f,%s,%d,%.3f,%.3f,%s,\"%s\"\n", j.closure.id(),
+        j.closure.query_node(), j.closure.matched_node(), StateName(j.closure.state()),
+        j.true_distance_m, j.false_closure ? "true" : "false", j.closure.inliers(),
+        j.closure.distance_m(), std::hypot(claimed.x() - truth.x, claimed.y() - truth.y),
+        j.closure.detector(), reason);
   }
   return csv;
 }

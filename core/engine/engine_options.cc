@@ -18,6 +18,12 @@ absl::Status ValidationOptions::Validate() const {
   if (uncertain_below_inliers < 0) {
     return absl::InvalidArgumentError("validation.uncertain_below_inliers must be >= 0");
   }
+  if (validating_min_inliers < -1) {
+    return absl::InvalidArgumentError("validation.validating_min_inliers must be >= -1");
+  }
+  if (!(expected_radius_m >= 0)) {
+    return absl::InvalidArgumentError("validation.expected_radius_m must be >= 0");
+  }
   if (max_attempts < 1) return absl::InvalidArgumentError("validation.max_attempts must be >= 1");
   if (!(ambiguous_alternative_m >= 0)) {
     return absl::InvalidArgumentError("validation.ambiguous_alternative_m must be >= 0");

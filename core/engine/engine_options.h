@@ -13,8 +13,8 @@
 #include "core/detection/rank_based_options.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/relaxation.h"
-#include "core/planning/loop_closing_planner.h"
 #include "core/graph/variance_model.h"
+#include "core/planning/loop_closing_planner.h"
 #include "core/verification/image_features.h"
 #include "core/verification/panorama_verifier.h"
 
@@ -36,9 +36,15 @@ enum class GraphBackend {
 // closure there could only ever time out.
 struct ValidationOptions {
   // Image closures (panorama rank-based, camera BoW) verified by fewer
-  // inliers than this are pending: the paper's uncertain band is 20-35 SURF
-  // correspondences, and 20 is the detectors' own minimum. 0 disables.
-  int uncertain_below_inliers = 35;
+  // inliers than this are pending; 0 disables. The paper's uncertain band is
+  // 20-35 SURF correspondences; 20 is our detectors' own minimum too, but our
+  // Haar+ORB verifier counts more inliers than the paper's SURF, so the band's
+  // edge is calibrated for it: on the aliased-near world (20 seeds, 1816
+  // closures) every false closure had < 100 inliers (max 95, median 43) while
+  // true ones have a median of 171 (23 % below 100). With the edge at 35,
+  // 88 of 119 false closures stayed in the final maps; at 100 (with
+  // validating_min_inliers below), 1 of 37.
+  int uncertain_below_inliers = 100;
   // An image closure is doubtful too when another verified candidate, at
   // least this far from the chosen one and with at least this fraction of
   // its inliers, looks as good: the place has a look-alike (perceptual
@@ -66,6 +72,26 @@ struct ValidationOptions {
   // At attempt n a match within radius_per_attempt * n * node spacing of the
   // closure's matched node validates; a match elsewhere invalidates (1.25 n x).
   double radius_per_attempt = 1.25;
+  // Only a confident match judges a pending closure: one verified by at least
+  // this many inliers (-1: uncertain_below_inliers, the band's upper edge). A
+  // weaker match counts as no match at that attempt. Evidence from inside
+  // the uncertain band cannot settle a doubt raised by evidence from inside
+  // it: on the aliased-near world 19 of the 30 folds of the map began with a
+  // pending closure "validated" by a 20-33 inlier match to the look-alike
+  // corridor.
+  int validating_min_inliers = -1;
+  // A match also validates when it lies within this of where the closure,
+  // if true, puts the robot (its corrected estimate carried on by odometry):
+  // another pass through the same place has nodes metres from node k but
+  // centimetres from the robot. Measured on aliased-near (20 seeds, band
+  // edge 100): true closures validated this way had their match within
+  // 0.46 m of that place; false ones, made 1.4 m off, 0.28-1.18 m. At
+  // 1.25 m (the attempt-1 radius) 10 false closures were validated, at 0.6 m
+  // 1 (validated by the 1.25 n x rule around node k instead).
+  double expected_radius_m = 0.6;
+  int ValidatingMinInliers() const {
+    return validating_min_inliers >= 0 ? validating_min_inliers : uncertain_below_inliers;
+  }
 
   absl::Status Validate() const;
 };
@@ -94,29 +120,29 @@ enum class LoopFramework {
 const char* LoopFrameworkName(LoopFramework framework);
 
 struct EngineOptions {
-  ImageDecodeOptions decode;          // Size limit for encoded images (16 MiB).
-  HaarOptions haar;                   // m = 60 coefficients, scanned weights.
+  ImageDecodeOptions decode;  // Size limit for encoded images (16 MiB).
+  HaarOptions haar;           // m = 60 coefficients, scanned weights.
   // ORB, extracted once at insert; small-patch settings for 64-row
   // panoramas, OpenCV's stock ORB for ordinary camera images.
   FeatureOptions panorama_features = PanoramaFeatureOptions();
   FeatureOptions camera_features = PerspectiveFeatureOptions();
-  PanoramaVerifierOptions verifier;   // Ratio test + column-shift RANSAC.
-  RankBasedOptions detection;         // S, T_S, gate, correspondences, T_D.
+  PanoramaVerifierOptions verifier;                     // Ratio test + column-shift RANSAC.
+  RankBasedOptions detection;                           // S, T_S, gate, correspondences, T_D.
   LoopFramework framework = LoopFramework::kRankBased;  // Per map (server/map_options.h).
-  BayesFilterOptions bayes;           // Angeli's 0.9 / 0.1 transitions, posterior 0.8.
-  int bayes_retrieved = 20;           // Candidates scored per keyframe for the filter.
-  ProposedLoopOptions proposed_loops; // Chi-square gate on robots' own candidates.
-  LaserDetectorOptions laser;         // Scan Context + point-to-line ICP for scans.
-  BowDetectorOptions camera;          // ORB bag of words + perspective RANSAC.
-  PlannerOptions planner;             // Active loop closing: D_max 25 m, D_I 7 m.
-  ValidationOptions validation;       // Pending below 35 inliers, 3 attempts, 1.25 n x.
-  QuarantineOptions quarantine;       // New loop's residual chi2 <= 16.27 after the solve.
-  VarianceModelOptions variance;      // +6 % of distance travelled.
+  BayesFilterOptions bayes;            // Angeli's 0.9 / 0.1 transitions, posterior 0.8.
+  int bayes_retrieved = 20;            // Candidates scored per keyframe for the filter.
+  ProposedLoopOptions proposed_loops;  // Chi-square gate on robots' own candidates.
+  LaserDetectorOptions laser;          // Scan Context + point-to-line ICP for scans.
+  BowDetectorOptions camera;           // ORB bag of words + perspective RANSAC.
+  PlannerOptions planner;              // Active loop closing: D_max 25 m, D_I 7 m.
+  ValidationOptions validation;        // Pending below 35 inliers, 3 attempts, 1.25 n x.
+  QuarantineOptions quarantine;        // New loop's residual chi2 <= 16.27 after the solve.
+  VarianceModelOptions variance;       // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
   // see the same closures; Ceres converges where 20 relaxation sweeps leave
   // most of a long loop's error in place (numbers in the issue note).
   GraphBackend backend = GraphBackend::kCeres;
-  RelaxationOptions relaxation;       // 20 Duckett iterations after a closure.
+  RelaxationOptions relaxation;  // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
   // Context gating (survey): with a position prior, candidates farther from
   // it than this many prior sigmas (plus their own variance) are not searched.

@@ -522,9 +522,12 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
       FindClosure(state, keyframe, computed.signature, relaxed, edit, computed.belief);
   if (!choice.ok()) return choice.status();
   const CandidateAudit* best = nullptr;
+  const CandidateAudit* weak = nullptr;  // The strongest match too weak to judge.
+  const int min_inliers = options.validation.ValidatingMinInliers();
   for (const CandidateAudit& audit : edit.audit) {
     if (audit.stage != "selection" || audit.outcome == "rejected") continue;
-    if (best == nullptr || audit.inliers > best->inliers) best = &audit;
+    const CandidateAudit*& slot = audit.inliers >= min_inliers ? best : weak;
+    if (slot == nullptr || audit.inliers > slot->inliers) slot = &audit;
   }
   // Where the closure, if true, says the robot is: near node k (paper §5.2:
   // within 1.25 n x of it, the robot having moved about n x since) or near
@@ -539,21 +542,24 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
     const NodeId match = best->candidate;
     const Pose2& at = state.graph().nodes[static_cast<size_t>(match.value())].T_world_node;
     const Pose2& k = state.graph().nodes[static_cast<size_t>(pending.matched.value())].T_world_node;
-    const double d = std::min(Distance(at, expected), Distance(at, k));
-    if (d > radius) {
+    const double from_k = Distance(at, k);
+    const double from_expected = Distance(at, expected);
+    const double expected_radius = options.validation.expected_radius_m;
+    const std::string distances = absl::StrFormat(
+        "%.2f m from node %d (<= %.2f m validates), %.2f m from where closure %d puts the robot "
+        "(<= %.2f m validates)",
+        from_k, pending.matched.value(), radius, from_expected, pending.closure.value(),
+        expected_radius);
+    if (from_k > radius && from_expected > expected_radius) {
       computed.invalidation = Invalidation{
           pending.closure,
-          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d "
-                          "and from where closure %d puts the robot > %.2f m",
-                          attempt, edit.node.id.value(), match.value(), best->inliers, d,
-                          pending.matched.value(), pending.closure.value(), radius)};
+          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %s", attempt,
+                          edit.node.id.value(), match.value(), best->inliers, distances)};
       return absl::OkStatus();
     }
-    const std::string reason = absl::StrFormat(
-        "validated at attempt %d: node %d matched node %d (%d inliers), %.2f m from node %d or "
-        "from where the closure puts the robot <= %.2f m",
-        attempt, edit.node.id.value(), match.value(), best->inliers, d, pending.matched.value(),
-        radius);
+    const std::string reason =
+        absl::StrFormat("validated at attempt %d: node %d matched node %d (%d inliers), %s",
+                        attempt, edit.node.id.value(), match.value(), best->inliers, distances);
     edit.closure_changes.push_back({pending.closure, ClosureState::kAccepted, "validator", reason});
     edit.version.cause += absl::StrFormat(": closure %d %s", pending.closure.value(), reason);
     computed.validation.reset();
@@ -566,9 +572,14 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
     return absl::OkStatus();
   }
   if (attempt >= options.validation.max_attempts) {
-    computed.invalidation =
-        Invalidation{pending.closure,
-                     absl::StrFormat("no match in %d attempts", options.validation.max_attempts)};
+    computed.invalidation = Invalidation{
+        pending.closure,
+        absl::StrFormat("no match of >= %d inliers in %d attempts%s", min_inliers,
+                        options.validation.max_attempts,
+                        weak == nullptr ? ""
+                                        : absl::StrFormat(" (the last attempt's best: node %d, %d "
+                                                          "inliers)",
+                                                          weak->candidate.value(), weak->inliers))};
     return absl::OkStatus();
   }
   pending.attempt = attempt;

@@ -5,12 +5,15 @@
 // markdown to <build>/sim_eval_aliased_near.md. `make eval` only.
 //
 // Asserted (holds): every run completes its keyframes and closes loops; false
-// closures are proposed in many seeds; every revoked closure is traceable
-// (ListClosures says revoked, GetClosure gives the invalidation reason); the
-// map beats raw odometry; stretches mostly under Dmax.
-// Reported, NOT asserted (does not hold): "no false closure left". Most false
-// closures here have >= 35 inliers and are accepted outright, never pending,
-// so validation never sees them; the table's "false left" column counts them.
+// closures are proposed in many seeds; at least 90 % of them are caught
+// (revoked); every revoked closure is traceable (ListClosures says revoked,
+// GetClosure gives the invalidation reason); the map beats raw odometry;
+// stretches mostly under Dmax.
+// Reported, NOT asserted (does not hold in every seed): "no false closure
+// left". With the default validation (pending below 100 inliers, judged by
+// matches of >= 100) one false closure of 37 was left (seed 6): its
+// validating match lay within the paper's 1.25 n x of the matched node at
+// attempt 2, though 1.0 m from where the closure put the robot.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -139,6 +142,8 @@ TEST(SimEvalTest, AliasedNearWorldTwentySeeds) {
   }
   // The world fools the detector: false closures are proposed in many seeds.
   EXPECT_GE(runs_with_false, kSeeds / 4);
+  EXPECT_GE(false_revoked * 10, false_proposed * 9)
+      << false_revoked << " of " << false_proposed << " false closures caught";
   const std::string totals = absl::StrFormat(
       "%d runs with restorations; %d false closures proposed (in %d runs), %d revoked, %d left "
       "(in %d runs); %d true closures revoked; %d revoked closures traced to their "
@@ -150,7 +155,8 @@ TEST(SimEvalTest, AliasedNearWorldTwentySeeds) {
   const std::filesystem::path bin = testing::BinaryPath("loopmap").parent_path();
   std::ofstream md(bin.parent_path() / "sim_eval_aliased_near.md", std::ios::trunc);
   md << "# loopmap sim: world aliased-near, seeds 1-" << kSeeds << "\n\n"
-     << "One loopmapd (validation below 35 inliers), one fresh map per seed, `loopmap sim "
+     << "One loopmapd (default validation: pending below 100 inliers, judged by matches of >= "
+        "100), one fresh map per seed, `loopmap sim "
         "--world aliased-near --seed N` (150 keyframes, 1 m apart). A false closure joins nodes "
         "more than 1.2 m apart in truth (the twins are 1.6 m across); stretches are the "
         "distances driven between accepted closures (start and end included), Dmax = 25 m.\n\n"

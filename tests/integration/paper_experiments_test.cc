@@ -1,13 +1,14 @@
 // The paper's two experiments in spirit (issue 5, item 7), replayed by the
-// closed-loop simulated robot against a real loopmapd (validation below 35
-// inliers, the default) on world "aliased-near":
-//   Experiment 1 (seed 9, 32 keyframes): at keyframe 29 the detector accepts
-//     a false closure (25 inliers, so pending) to a look-alike 1.5 m away in
+// closed-loop simulated robot against a real loopmapd (default validation:
+// image closures below 100 inliers pending, judged by matches of >= 100) on
+// world "aliased-near":
+//   Experiment 1 (seed 3, 32 keyframes): at keyframe 22 the detector accepts
+//     a false closure (38 inliers, so pending) to a look-alike 1.4 m away in
 //     truth; the robot is sent to validate it, the next keyframe matches a
 //     node far from where the closure puts it, the closure is invalidated and
 //     the map restored (the ack carries a revocation), with the reason in the
 //     audit.
-//   Experiment 2 (seed 2, 150 keyframes): many valid closures, some held
+//   Experiment 2 (seed 12, 150 keyframes): many valid closures, some held
 //     for validation and validated, no restoration and no false closure.
 // Each run takes about two seconds.
 #include <chrono>
@@ -57,7 +58,7 @@ class PaperExperimentsTest : public testing::ServerTest {
 };
 
 TEST_F(PaperExperimentsTest, Experiment1FalseClosurePendingInvalidatedAndRestored) {
-  const nlohmann::json s = Sim("exp1", 9, 32);
+  const nlohmann::json s = Sim("exp1", 3, 32);
   ASSERT_TRUE(s.is_object());
   EXPECT_EQ(s.value("keyframes", 0), 32);
   EXPECT_EQ(s.value("restorations", 0), 1) << s.dump();
@@ -67,10 +68,10 @@ TEST_F(PaperExperimentsTest, Experiment1FalseClosurePendingInvalidatedAndRestore
   EXPECT_GE(s.value("validation_keyframes", 0), 1) << s.dump();
 
   // The keyframe that proposed it: pending, and the robot sent to validate.
-  // closures.csv: closure_id,query_node,matched_node,state,true_distance_m,false
+  // closures.csv: closure_id,query_node,matched_node,state,true_distance_m,false,...
   std::string revoked_id;
   for (const CsvRow& c : ReadCsv(dir_ / "exp1" / "closures.csv")) {
-    ASSERT_EQ(c.size(), 6u);
+    ASSERT_GE(c.size(), 6u);
     if (c[3] != "revoked") continue;
     revoked_id = c[0];
     EXPECT_EQ(c[5], "true") << "the revoked closure is a false one";
@@ -89,7 +90,7 @@ TEST_F(PaperExperimentsTest, Experiment1FalseClosurePendingInvalidatedAndRestore
     }
     if (step[9] == "1") revoked_seq = std::stoi(step[0]);
   }
-  EXPECT_EQ(pending_seq, 29);
+  EXPECT_EQ(pending_seq, 22);
   EXPECT_GT(revoked_seq, pending_seq);
   EXPECT_LE(revoked_seq, pending_seq + 3);
 
@@ -107,7 +108,7 @@ TEST_F(PaperExperimentsTest, Experiment1FalseClosurePendingInvalidatedAndRestore
 }
 
 TEST_F(PaperExperimentsTest, Experiment2ManyValidClosuresNoRestoration) {
-  const nlohmann::json s = Sim("exp2", 2, 150);
+  const nlohmann::json s = Sim("exp2", 12, 150);
   ASSERT_TRUE(s.is_object());
   EXPECT_EQ(s.value("keyframes", 0), 150);
   EXPECT_GE(s.value("closures_accepted", 0), 60) << s.dump();

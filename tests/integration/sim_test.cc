@@ -60,7 +60,10 @@ TEST_F(SimTest, ClosedLoopRunOnWorldLoopClosesLoopsAndBeatsOdometry) {
   const nlohmann::json summary = nlohmann::json::parse(lines.back(), nullptr, false);
   ASSERT_TRUE(summary.is_object()) << lines.back();
   EXPECT_EQ(summary.value("keyframes", -1), kSteps);
-  EXPECT_NEAR(summary.value("distance_m", 0.0), kSteps - 1, 1e-6);  // 1 m a step.
+  // At most 1 m a step: a validation detour may end a step short at the
+  // node the robot was sent to look from.
+  EXPECT_LE(summary.value("distance_m", 0.0), kSteps - 1 + 1e-6);
+  EXPECT_GT(summary.value("distance_m", 0.0), 0.9 * (kSteps - 1));
   EXPECT_GE(summary.value("closures_accepted", 0), 1) << summary.dump();
   EXPECT_EQ(summary.value("false_closures_left", -1), 0) << summary.dump();
   const double odometry_rmse = summary.value("odometry_rmse_m", 0.0);
