@@ -26,6 +26,13 @@ loopmap_test(sim_test
   LABELS integration)
 add_dependencies(sim_test loopmapd loopmap)
 
+# `loopmap import` of g2o files into the real server.
+loopmap_test(import_test
+  SOURCES integration/import_test.cc
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::str_format
+  LABELS integration)
+add_dependencies(import_test loopmapd loopmap)
+
 # The paper's Experiments 1 and 2, pinned to worlds and seeds.
 loopmap_test(paper_experiments_test
   SOURCES integration/paper_experiments_test.cc

@@ -13,6 +13,8 @@ absl::Status RunMapCreate(MapClient& client, const CliArgs& args);
 absl::Status RunMapList(MapClient& client, const CliArgs& args);
 absl::Status RunMapRender(MapClient& client, const CliArgs& args);
 absl::Status RunReplay(MapClient& client, const CliArgs& args);
+// A g2o/TORO pose graph into a new map, its loops proposed to the server.
+absl::Status RunImport(MapClient& client, const CliArgs& args);
 absl::Status RunGraph(MapClient& client, const CliArgs& args);
 absl::Status RunVersions(MapClient& client, const CliArgs& args);
 absl::Status RunClosures(MapClient& client, const CliArgs& args);

@@ -26,6 +26,8 @@ constexpr char kUsage[] =
     "  replay --map NAME --format tuc INPUT.txt [--gt GT.txt] [--min-score S]\n"
     "                                      stream the TUC SLAM dataset, its loop\n"
     "                                      candidates as robot-proposed loops\n"
+    "  import --map NAME FILE.g2o          a 2-D g2o/TORO pose graph into a new map: its\n"
+    "                                      odometry streamed, its loops proposed\n"
     "  graph --map NAME [--version V] [--json|--g2o]\n"
     "  versions --map NAME [--json]         every version, active or abandoned\n"
     "  diff --map NAME V1 [V2] [--json]     nodes moved from V1 to V2 (default head)\n"
@@ -63,9 +65,9 @@ int main(int argc, char** argv) {
     return words.empty() && !args.has("help") ? 2 : 0;
   }
   absl::Status known = args.OnlyKnown(
-      {"server", "json",         "g2o",     "map",     "version",  "out",    "gt",
-       "robot",  "no-panoramic", "world",   "seed",    "help",     "format", "min-score",
-       "quiet",  "steps",        "closure", "dry-run", "operator", "reason", "init", "framework"});
+      {"server",       "json",    "g2o",      "map",    "version", "out",       "gt",    "robot",
+       "no-panoramic", "world",   "seed",     "help",   "format",  "min-score", "quiet", "steps",
+       "closure",      "dry-run", "operator", "reason", "init",    "framework"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.
@@ -93,6 +95,8 @@ int main(int argc, char** argv) {
     status = loopmap::RunMapRender(*client, rest(2));
   } else if (command == "replay") {
     status = loopmap::RunReplay(*client, rest(1));
+  } else if (command == "import") {
+    status = loopmap::RunImport(*client, rest(1));
   } else if (command == "graph") {
     status = loopmap::RunGraph(*client, rest(1));
   } else if (command == "versions") {

@@ -13,6 +13,8 @@
 #include "client/datasets/carmen_reader.h"
 #include "client/datasets/keyframe_selector.h"
 #include "client/datasets/kitti_reader.h"
+#include "client/graph_io/graph_file_keyframes.h"
+#include "client/graph_io/se2_graph_io.h"
 #include "client/keyframe_log_source.h"
 #include "client/tuc/tuc_run.h"
 #include "tools/commands.h"
@@ -62,8 +64,8 @@ absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
   ReplayInput input;
   input.size = shared->keyframes.size();
   for (const TucKeyframe& keyframe : shared->keyframes) {
-    input.rows.push_back({keyframe.seq, keyframe.stamp, keyframe.T_odom_robot, "", "", "",
-                          keyframe.ground_truth});
+    input.rows.push_back(
+        {keyframe.seq, keyframe.stamp, keyframe.T_odom_robot, "", "", "", keyframe.ground_truth});
   }
   const double sigma = options.candidate_position_sigma_m;
   input.fill = [shared, map, robot, sigma](size_t i, v1::Keyframe* out) {
@@ -105,8 +107,8 @@ absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& m
   input.size = shared->size();
   for (size_t k = 0; k < shared->size(); ++k) {
     const CarmenScan& scan = (*shared)[k];
-    input.rows.push_back({static_cast<int64_t>(k), scan.stamp, scan.T_odom_robot, "", "", "",
-                          scan.T_world_robot});
+    input.rows.push_back(
+        {static_cast<int64_t>(k), scan.stamp, scan.T_odom_robot, "", "", "", scan.T_world_robot});
   }
   input.fill = [shared, map, robot](size_t k, v1::Keyframe* out) {
     const CarmenScan& scan = (*shared)[k];
@@ -119,8 +121,7 @@ absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& m
     out->mutable_odometry()->set_theta(scan.T_odom_robot.theta);
     out->mutable_scan()->set_angle_min(static_cast<float>(scan.scan.angle_min));
     out->mutable_scan()->set_angle_increment(static_cast<float>(scan.scan.angle_increment));
-    out->mutable_scan()->mutable_ranges()->Assign(scan.scan.ranges.begin(),
-                                                  scan.scan.ranges.end());
+    out->mutable_scan()->mutable_ranges()->Assign(scan.scan.ranges.begin(), scan.scan.ranges.end());
     return absl::OkStatus();
   };
   input.description = absl::StrFormat("%s (%d of %d scans as keyframes)", args.positional()[0],
@@ -143,8 +144,8 @@ absl::StatusOr<ReplayInput> OpenKitti(const CliArgs& args, const std::string& ma
     const std::string& times_path = args.positional()[1];
     LM_ASSIGN_OR_RETURN(stamps, ReadKittiTimes(times_path));
     if (stamps.size() != frames) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "%s has %d times for %d poses", times_path, stamps.size(), frames));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("%s has %d times for %d poses", times_path, stamps.size(), frames));
     }
   } else {
     for (size_t i = 0; i < frames; ++i) stamps[i] = 0.1 * static_cast<double>(i);
@@ -178,6 +179,54 @@ absl::StatusOr<ReplayInput> OpenKitti(const CliArgs& args, const std::string& ma
   return input;
 }
 
+void SetPose(const Pose2& pose, v1::Pose2D* out) {
+  out->set_x(pose.x);
+  out->set_y(pose.y);
+  out->set_theta(pose.theta);
+}
+
+// A 2-D pose-graph file (g2o or TORO) as one robot's keyframes: odometry
+// chained from its odometry edges, its loop edges proposed to the server
+// (graph_file_keyframes.h). Stamps are the node index in seconds, which the
+// proposals name their matched keyframe by. No ground truth.
+absl::StatusOr<ReplayInput> OpenGraphFile(const std::string& path, const std::string& map,
+                                          const std::string& robot) {
+  LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
+  LM_ASSIGN_OR_RETURN(std::vector<GraphFileKeyframe> keyframes, GraphFileKeyframes(graph));
+  auto shared = std::make_shared<std::vector<GraphFileKeyframe>>(std::move(keyframes));
+  ReplayInput input;
+  input.size = shared->size();
+  size_t loops = 0;
+  for (size_t k = 0; k < shared->size(); ++k) {
+    input.rows.push_back({static_cast<int64_t>(k), static_cast<double>(k),
+                          (*shared)[k].T_odom_robot, "", "", "", std::nullopt});
+    loops += (*shared)[k].loops.size();
+  }
+  input.fill = [shared, map, robot](size_t k, v1::Keyframe* out) {
+    const GraphFileKeyframe& keyframe = (*shared)[k];
+    out->set_map(map);
+    out->set_robot_id(robot);
+    out->set_seq(static_cast<int64_t>(k));
+    out->set_stamp(static_cast<double>(k));
+    SetPose(keyframe.T_odom_robot, out->mutable_odometry());
+    if (k > 0) {
+      for (double v : keyframe.odometry_covariance) out->add_odometry_covariance(v);
+    }
+    for (const GraphFileLoop& loop : keyframe.loops) {
+      v1::ProposedLoop* proposed = out->add_proposed_loops();
+      proposed->set_matched_stamp(static_cast<double>(loop.matched));
+      SetPose(loop.T_matched_query, proposed->mutable_relative_pose());
+      for (double v : loop.covariance) proposed->add_covariance(v);
+      proposed->set_score(1.0);
+      proposed->set_source("graph_file");
+    }
+    return absl::OkStatus();
+  };
+  input.description =
+      absl::StrFormat("%s (%d nodes, %d loop edges proposed)", path, shared->size(), loops);
+  return input;
+}
+
 // Accepted closures whose two nodes are far apart in ground truth.
 void PrintClosureTruth(MapClient& client, const std::string& map,
                        const std::vector<KeyframeLogRow>& rows, const FullGraph& graph) {
@@ -205,39 +254,16 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
     if (d < 1.0) ++near;
   }
   if (judged > 0) {
-    std::printf("accepted closures with ground truth: %d, false (> 2 m apart in truth): %d, "
-                "true (< 1 m): %d, largest true distance %.2f m\n",
-                judged, far, near, worst);
+    std::printf(
+        "accepted closures with ground truth: %d, false (> 2 m apart in truth): %d, "
+        "true (< 1 m): %d, largest true distance %.2f m\n",
+        judged, far, near, worst);
   }
 }
 
-}  // namespace
-
-absl::Status RunReplay(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  const std::string format = args.get("format").value_or("log");
-  const size_t max_paths = format == "kitti" ? 2 : 1;  // kitti: POSES.txt [TIMES.txt].
-  if (args.positional().empty() || args.positional().size() > max_paths) {
-    return absl::InvalidArgumentError(
-        "usage: replay --map NAME [--format log|tuc|carmen] PATH, or --format kitti POSES.txt "
-        "[TIMES.txt]");
-  }
-  const std::string robot = args.get("robot").value_or("robot-1");
-  absl::StatusOr<ReplayInput> opened;
-  if (format == "log") {
-    opened = OpenKeyframeLog(args, map, robot);
-  } else if (format == "tuc") {
-    opened = OpenTuc(args, map, robot);
-  } else if (format == "carmen") {
-    opened = OpenCarmen(args, map, robot);
-  } else if (format == "kitti") {
-    opened = OpenKitti(args, map, robot);
-  } else {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("--format must be log, tuc, carmen or kitti, got \"%s\"", format));
-  }
-  if (!opened.ok()) return opened.status();
-  ReplayInput& source = *opened;
+// Streams `source` into `map` with progress, then measures the result.
+absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& map,
+                    ReplayInput& source) {
   const size_t total = source.size;
   std::fprintf(stderr, "replaying %zu keyframes from %s into map \"%s\"\n", total,
                source.description.c_str(), map.c_str());
@@ -278,23 +304,67 @@ absl::Status RunReplay(MapClient& client, const CliArgs& args) {
   LM_RETURN_IF_ERROR(read_error);
   LM_RETURN_IF_ERROR(summary.status);
   if (summary.acked != static_cast<int64_t>(total)) {
-    return absl::DataLossError(absl::StrFormat("only %d of %d keyframes were acked",
-                                               summary.acked, total));
+    return absl::DataLossError(
+        absl::StrFormat("only %d of %d keyframes were acked", summary.acked, total));
   }
   absl::StatusOr<FullGraph> graph = client.GetGraph(map);
   if (graph.ok()) {
     const TrajectoryError error = ComputeTrajectoryError(source.rows, *graph);
     if (error.compared > 0) {
-      std::printf("trajectory error over %d nodes: odometry RMSE %.3f m (max %.3f), "
-                  "map RMSE %.3f m (max %.3f)\n",
-                  error.compared, error.odometry_rmse_m, error.odometry_max_m, error.map_rmse_m,
-                  error.map_max_m);
+      std::printf(
+          "trajectory error over %d nodes: odometry RMSE %.3f m (max %.3f), "
+          "map RMSE %.3f m (max %.3f)\n",
+          error.compared, error.odometry_rmse_m, error.odometry_max_m, error.map_rmse_m,
+          error.map_max_m);
       std::printf("after rigid alignment: odometry RMSE %.3f m, map RMSE %.3f m\n",
                   error.odometry_aligned_rmse_m, error.map_aligned_rmse_m);
     }
     PrintClosureTruth(client, map, source.rows, *graph);
   }
   return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status RunReplay(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  const std::string format = args.get("format").value_or("log");
+  const size_t max_paths = format == "kitti" ? 2 : 1;  // kitti: POSES.txt [TIMES.txt].
+  if (args.positional().empty() || args.positional().size() > max_paths) {
+    return absl::InvalidArgumentError(
+        "usage: replay --map NAME [--format log|tuc|carmen] PATH, or --format kitti POSES.txt "
+        "[TIMES.txt]");
+  }
+  const std::string robot = args.get("robot").value_or("robot-1");
+  absl::StatusOr<ReplayInput> opened;
+  if (format == "log") {
+    opened = OpenKeyframeLog(args, map, robot);
+  } else if (format == "tuc") {
+    opened = OpenTuc(args, map, robot);
+  } else if (format == "carmen") {
+    opened = OpenCarmen(args, map, robot);
+  } else if (format == "kitti") {
+    opened = OpenKitti(args, map, robot);
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("--format must be log, tuc, carmen or kitti, got \"%s\"", format));
+  }
+  if (!opened.ok()) return opened.status();
+  return Stream(client, args, map, *opened);
+}
+
+absl::Status RunImport(MapClient& client, const CliArgs& args) {
+  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+  if (args.positional().size() != 1) {
+    return absl::InvalidArgumentError("usage: import --map NAME FILE.g2o|FILE.graph");
+  }
+  const std::string robot = args.get("robot").value_or("robot-1");
+  // The whole file is read and checked before the map is created, so a bad
+  // file changes nothing on the server.
+  LM_ASSIGN_OR_RETURN(ReplayInput input, OpenGraphFile(args.positional()[0], map, robot));
+  LM_ASSIGN_OR_RETURN(v1::MapInfo created, client.CreateMap(map));
+  std::fprintf(stderr, "created map \"%s\"\n", created.name().c_str());
+  return Stream(client, args, map, input);
 }
 
 }  // namespace loopmap
