@@ -72,12 +72,14 @@ struct LaserDetectorOptions {
   // both ways): reject when more than this fraction of one scan's visible
   // points lie where the other scan's beams passed beyond them (by more than
   // free_space_tolerance_m). It is what allows the looser ICP acceptance of
-  // ServerIcpOptions. Measured through loopmapd on every registration that
-  // passed the other checks: true revisits with a correct fit have a
-  // violation p95 of 0.04 (intel, freiburg-079) and 0.17 (aces, its p90
-  // 0.13); the wrong fits that overlap 0.45-0.6 with condition >= 0.05 and
-  // land > 2 m from the truth had 0.15-0.36 on freiburg-079.
-  double max_free_space_violation = 0.15;
+  // ServerIcpOptions. Measured through loopmapd on registrations that passed
+  // every other check: correct fits of true revisits have a violation p95 of
+  // 0.04 on intel and freiburg-079 but 0.17 on aces (p90 0.13); wrong fits
+  // landing > 2 m from the truth had 0.15-0.38 (freiburg-079 510 -> 0:
+  // 0.153, overlap 0.62). At 0.15 aces closes 33 true revisits, at 0.12 30,
+  // at 0.10 26 (no false closure at any); 0.12 keeps a margin below the
+  // wrong fits.
+  double max_free_space_violation = 0.12;
   double free_space_tolerance_m = 0.3;
 
   absl::Status Validate() const;
@@ -93,9 +95,10 @@ struct LaserDetectorOptions {
   //  - overlap 0.5, condition 0.05, free-space <= 0.15: 233/0, 26/0, 228/0;
   //  - overlap 0.45, same: 248/0, 27/0, 240/0; 0.4 (free-space <= 0.12):
   //    253/0, 24/0, 246/0;
-  //  - overlap 0.45 with the covariance floor below: 259/0, 33/0, 238/0
-  //    (floor 0.03 m / 0.01 rad: 248/0, 29/0, 237/0; 0.05 / 0.015: 253/0,
-  //    31/0, 238/0; 0.12 / 0.03: 260/0, 33/0, 238/0).
+  //  - overlap 0.45, free-space <= 0.15, with the covariance floor below:
+  //    259/0, 33/0, 238/0 (floor 0.03 m / 0.01 rad: 248/0, 29/0, 237/0;
+  //    0.05 / 0.015: 253/0, 31/0, 238/0; 0.12 / 0.03: 260/0, 33/0, 238/0);
+  //    free-space <= 0.12 (the default): 259/0, 30/0, 238/0.
   // Widening the variance gate instead (scale 1.5) let 2 false closures
   // through on aces and 5 on freiburg-079: past the gate the estimate no
   // longer protects a fit of a look-alike room.
@@ -105,7 +108,7 @@ struct LaserDetectorOptions {
   // degrees), so with the old floor correct closures on aces failed the
   // backend's loop chi2 quarantine (chi2 20-38 > 16.27 at queries 353-356)
   // and the rest bent the map: map RMSE after alignment intel / aces /
-  // freiburg-079 0.22 / 1.59 / 0.11 m before, 0.19 / 0.17 / 0.09 m now.
+  // freiburg-079 0.22 / 1.59 / 0.11 m before, 0.19 / 0.16 / 0.09 m now.
   static Icp2dOptions ServerIcpOptions() {
     Icp2dOptions options;
     options.min_overlap = 0.45;
