@@ -330,10 +330,21 @@ TEST_F(MapSessionTest, LaserRevisitClosesWithTheRegisteredRelativePoseAndSurvive
   // The registration, not a placeholder: near the true relative pose (identity).
   EXPECT_LT(std::hypot(last->closure().relative_pose().x(), last->closure().relative_pose().y()),
             0.05);
+  // Every closure (the detector may close more than the last keyframe) is a
+  // registration that agrees with the truth.
   auto closures = store_.ListClosures(map_.id);
-  ASSERT_EQ(closures->size(), 1u);
-  EXPECT_EQ((*closures)[0].detector, "scan_context+plicp");
-  EXPECT_GT((*closures)[0].evidence.covariance[0], 0.0);
+  ASSERT_GE(closures->size(), 1u);
+  for (const ClosureRecord& closure : *closures) {
+    EXPECT_EQ(closure.detector, "scan_context+plicp");
+    EXPECT_GT(closure.evidence.covariance[0], 0.0);
+    const Pose2 true_relative = Between(truth[static_cast<size_t>(closure.matched.value())],
+                                        truth[static_cast<size_t>(closure.query.value())]);
+    const Pose2& registered = closure.evidence.T_matched_query;
+    EXPECT_LT(std::hypot(registered.x - true_relative.x, registered.y - true_relative.y), 0.1)
+        << "closure " << closure.id.value() << ": node " << closure.query.value() << " ~ node "
+        << closure.matched.value();
+    EXPECT_LT(std::abs(WrapAngle(registered.theta - true_relative.theta)), 0.05);
+  }
 
   // After a restart the scans are re-indexed from storage: driving on past
   // the start revisits node 1.

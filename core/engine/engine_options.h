@@ -89,6 +89,14 @@ struct ValidationOptions {
   // 1.25 m (the attempt-1 radius) 10 false closures were validated, at 0.6 m
   // 1 (validated by the 1.25 n x rule around node k instead).
   double expected_radius_m = 0.6;
+  // The paper's rule: a match within 1.25 n x of node k validates. False
+  // judges by where the closure puts the robot alone (expected_radius_m).
+  // Measured on aliased-near (20 seeds): the paper's rule left 1 false
+  // closure of 37 (seed 6: its match 2.2 m from k at attempt 2, but 1.0 m
+  // from where the closure put the robot), map better than odometry in all
+  // 20 runs; false left 0 of 40, but 129 true closures revoked instead of
+  // 112 and one run's map (seed 14, 3.83 m) worse than its odometry (2.61 m).
+  bool validate_near_matched_node = true;
   int ValidatingMinInliers() const {
     return validating_min_inliers >= 0 ? validating_min_inliers : uncertain_below_inliers;
   }

@@ -550,7 +550,8 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
         "(<= %.2f m validates)",
         from_k, pending.matched.value(), radius, from_expected, pending.closure.value(),
         expected_radius);
-    if (from_k > radius && from_expected > expected_radius) {
+    const bool near_k = options.validation.validate_near_matched_node && from_k <= radius;
+    if (!near_k && from_expected > expected_radius) {
       computed.invalidation = Invalidation{
           pending.closure,
           absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %s", attempt,
