@@ -9,6 +9,7 @@ add_library(loopmap_datasets
   carmen_keyframe_log.cc
   keyframe_selector.cc
   kitti_reader.cc
+  text_fields.cc
   velodyne_scan.cc)
 add_library(loopmap::datasets ALIAS loopmap_datasets)
 target_link_libraries(loopmap_datasets

@@ -13,26 +13,18 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "base/status_macros.h"
+#include "client/datasets/text_fields.h"
 
 namespace loopmap {
 namespace {
+
+using datasets_internal::Number;
+using datasets_internal::Where;
 
 struct OdomSample {
   double stamp = 0.0;
   Pose2 pose;
 };
-
-std::string Where(const std::string& name, int64_t line) { return absl::StrCat(name, ":", line); }
-
-absl::StatusOr<double> Number(absl::string_view token, const std::string& name, int64_t line,
-                              absl::string_view field) {
-  double v = 0.0;
-  if (!absl::SimpleAtod(token, &v) || !std::isfinite(v)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(Where(name, line), ": ", field, " '", token, "' is not a finite number"));
-  }
-  return v;
-}
 
 absl::StatusOr<Pose2> PoseAt(const std::vector<absl::string_view>& t, size_t i,
                              const std::string& name, int64_t line, absl::string_view what) {

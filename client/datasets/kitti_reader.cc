@@ -11,11 +11,13 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "base/status_macros.h"
+#include "client/datasets/text_fields.h"
 
 namespace loopmap {
 namespace {
 
-std::string Where(const std::string& name, int64_t line) { return absl::StrCat(name, ":", line); }
+using datasets_internal::Number;
+using datasets_internal::Where;
 
 absl::StatusOr<std::string> ReadWholeFile(const std::filesystem::path& path,
                                           absl::string_view what) {
@@ -50,16 +52,6 @@ absl::Status ForEachLine(const std::string& text, F&& f) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<double> Number(absl::string_view token, const std::string& name, int64_t line,
-                              absl::string_view field) {
-  double v = 0.0;
-  if (!absl::SimpleAtod(token, &v) || !std::isfinite(v)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(Where(name, line), ": ", field, " '", token, "' is not a finite number"));
-  }
-  return v;
-}
-
 absl::StatusOr<int64_t> Frame(absl::string_view token, const std::string& name, int64_t line,
                               absl::string_view field) {
   int64_t v = 0;
@@ -89,9 +81,9 @@ absl::Status CheckRotation(const KittiPose& T, const std::string& name, int64_t 
   const double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
                      R[2] * (R[3] * R[7] - R[4] * R[6]);
   if (worst > kKittiRotationTolerance || det <= 0.0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        Where(name, line), ": R is not a rotation (max |R^T R - I| = ", worst, ", det = ", det,
-        ", tolerance ", kKittiRotationTolerance, ")"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(Where(name, line), ": R is not a rotation (max |R^T R - I| = ", worst,
+                     ", det = ", det, ", tolerance ", kKittiRotationTolerance, ")"));
   }
   return absl::OkStatus();
 }
@@ -130,8 +122,8 @@ absl::StatusOr<KittiPoses> ParseKittiPoses(const std::string& text, const std::s
   LM_RETURN_IF_ERROR(ForEachLine(
       text, [&](int64_t line, const std::vector<absl::string_view>& tokens) -> absl::Status {
         if (tokens.size() != 12) {
-          return absl::InvalidArgumentError(absl::StrCat(
-              Where(name, line), ": pose has ", tokens.size(), " numbers, expected 12"));
+          return absl::InvalidArgumentError(absl::StrCat(Where(name, line), ": pose has ",
+                                                         tokens.size(), " numbers, expected 12"));
         }
         KittiPose T;
         for (int k = 0; k < 12; ++k) {
@@ -164,8 +156,8 @@ absl::StatusOr<std::vector<double>> ParseKittiTimes(const std::string& text,
   LM_RETURN_IF_ERROR(ForEachLine(
       text, [&](int64_t line, const std::vector<absl::string_view>& tokens) -> absl::Status {
         if (tokens.size() != 1) {
-          return absl::InvalidArgumentError(absl::StrCat(
-              Where(name, line), ": time has ", tokens.size(), " fields, expected 1"));
+          return absl::InvalidArgumentError(
+              absl::StrCat(Where(name, line), ": time has ", tokens.size(), " fields, expected 1"));
         }
         LM_ASSIGN_OR_RETURN(double t, Number(tokens[0], name, line, "time"));
         if (!times.empty() && t < times.back()) {
@@ -190,8 +182,8 @@ absl::StatusOr<std::vector<KittiPair>> ParseKittiPairs(const std::string& text,
   LM_RETURN_IF_ERROR(ForEachLine(
       text, [&](int64_t line, const std::vector<absl::string_view>& tokens) -> absl::Status {
         if (tokens.size() != 3) {
-          return absl::InvalidArgumentError(absl::StrCat(
-              Where(name, line), ": pair has ", tokens.size(), " fields, expected 3"));
+          return absl::InvalidArgumentError(
+              absl::StrCat(Where(name, line), ": pair has ", tokens.size(), " fields, expected 3"));
         }
         KittiPair pair;
         LM_ASSIGN_OR_RETURN(pair.frame_i, Frame(tokens[0], name, line, "frame_i"));
@@ -225,8 +217,8 @@ absl::Status KittiRevisitOptions::Validate() const {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::vector<KittiRevisit>> FindKittiRevisits(
-    const std::vector<Pose2>& T_world_robot, const KittiRevisitOptions& options) {
+absl::StatusOr<std::vector<KittiRevisit>> FindKittiRevisits(const std::vector<Pose2>& T_world_robot,
+                                                            const KittiRevisitOptions& options) {
   LM_RETURN_IF_ERROR(options.Validate());
   std::vector<KittiRevisit> revisits;
   const auto n = static_cast<int64_t>(T_world_robot.size());
