@@ -1,5 +1,6 @@
 # The engine's write path: validate/prepare a keyframe, compute its edit, apply it.
 add_library(loopmap_engine
+  active_validation.cc
   canonical_panorama.cc
   engine_options.cc
   keyframe_processor.cc

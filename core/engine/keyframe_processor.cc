@@ -1,7 +1,6 @@
 #include "core/engine/keyframe_processor.h"
 
 #include <cmath>
-#include <limits>
 #include <utility>
 
 #include "absl/strings/str_format.h"
@@ -10,7 +9,9 @@
 #include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_detector.h"
+#include "core/engine/active_validation.h"
 #include "core/engine/canonical_panorama.h"
+#include "core/engine/closure_choice.h"
 #include "core/engine/scan_codec.h"
 #include "core/graph/optimizer/se2_problem.h"
 #include "core/graph/path_variance.h"
@@ -203,21 +204,10 @@ absl::Status AddDescriptors(const PreparedKeyframe& keyframe, const EngineOption
   return absl::OkStatus();
 }
 
-// What closes a keyframe, and how much the constraint is trusted.
-struct ClosureChoice {
-  AcceptedCandidate accepted;
-  std::string detector;
-  std::string reason;
-  double loop_variance = 0.0;
-};
-
 double TranslationSigma(const ClosureEvidence& evidence) {
   return std::sqrt(std::max(evidence.covariance[0], evidence.covariance[4]));
 }
 
-// The map's own detector for the keyframe's sensor (camera, panorama, then
-// laser), then the robot's proposals; every candidate lands in the audit.
-// NOT_FOUND when a proposal names a node the map does not have.
 // The probabilistic framework (§5.1): the robot's Bayes filter, stepped with
 // this keyframe's retrieval, names at most one candidate; `belief` receives
 // the stepped filter. Scores are made "higher = more similar, 0 = no
@@ -277,6 +267,10 @@ std::optional<NodeId> BayesCandidate(const MapState& state, const PreparedKeyfra
   if (!proposal) return std::nullopt;
   return proposal->node;
 }
+
+}  // namespace
+
+namespace engine_internal {
 
 absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     const MapState& state, const PreparedKeyframe& keyframe,
@@ -395,8 +389,6 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
   return choice;
 }
 
-// Records the closure and its loop edge, moves the robot by the constraint
-// and corrects the whole graph; the corrected poses are the edit's updates.
 absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
                            ClosureState closure_state, const EngineOptions& options,
                            KeyframeEdit& edit) {
@@ -460,135 +452,13 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   return absl::OkStatus();
 }
 
-// Why a closure needs validation, or nullopt when it does not.
-std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& choice,
-                                 const std::vector<CandidateAudit>& audit,
-                                 const ValidationOptions& options) {
-  const ClosureEvidence& evidence = choice.accepted.evidence;
-  if (choice.detector.starts_with("proposed/")) {
-    if (evidence.appearance_score >= options.proposed_uncertain_below_score) return std::nullopt;
-    return absl::StrFormat("robot score %.2f < %.2f", evidence.appearance_score,
-                           options.proposed_uncertain_below_score);
-  }
-  const bool image =
-      choice.detector.starts_with("rank_based") || choice.detector.starts_with("bow");
-  if (!image) return std::nullopt;
-  if (evidence.inliers < options.uncertain_below_inliers) {
-    return absl::StrFormat("%d inliers < %d", evidence.inliers, options.uncertain_below_inliers);
-  }
-  if (options.doubtful_correction_m > 0 && evidence.distance_m > options.doubtful_correction_m) {
-    return absl::StrFormat("it moves the robot %.2f m > %.2f m", evidence.distance_m,
-                           options.doubtful_correction_m);
-  }
-  if (options.ambiguous_alternative_m <= 0) return std::nullopt;
-  const Pose2& chosen =
-      state.graph().nodes[static_cast<size_t>(choice.accepted.matched.value())].T_world_node;
-  for (const CandidateAudit& other : audit) {
-    if (other.stage != "selection" || other.outcome != "not_selected") continue;
-    if (other.inliers < options.ambiguous_inlier_ratio * evidence.inliers) continue;
-    const double apart = Distance(
-        state.graph().nodes[static_cast<size_t>(other.candidate.value())].T_world_node, chosen);
-    if (apart > options.ambiguous_alternative_m) {
-      return absl::StrFormat("node %d (%d inliers) looks as good %.2f m away",
-                             other.candidate.value(), other.inliers, apart);
-    }
-  }
-  return std::nullopt;
-}
+}  // namespace engine_internal
 
-// Detection with the pose gates off, so that a match contradicting the
-// pending closure can show: with the closure applied the robot's estimate
-// sits at the matched place, and gates around it would only admit agreement.
-EngineOptions LookEverywhere(const EngineOptions& options) {
-  EngineOptions relaxed = options;
-  constexpr double kEverywhere = std::numeric_limits<double>::infinity();
-  relaxed.detection.gate_min_radius_m = kEverywhere;
-  relaxed.detection.max_selection_distance_m = kEverywhere;
-  relaxed.camera.gate_min_radius_m = kEverywhere;
-  return relaxed;
-}
-
-// One keyframe of a robot whose closure is pending (paper §5.2): the
-// strongest verified match (most inliers) within 1.25 n x of where the
-// closure puts the robot validates, one elsewhere invalidates, none for
-// max_attempts keyframes invalidates too.
-absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyframe,
-                          const EngineOptions& options, PendingValidation pending,
-                          ComputedEdit& computed) {
-  KeyframeEdit& edit = computed.edit;
-  const int attempt = pending.attempt + 1;
-  const EngineOptions relaxed = LookEverywhere(options);
-  absl::StatusOr<std::optional<ClosureChoice>> choice =
-      FindClosure(state, keyframe, computed.signature, relaxed, edit, computed.belief);
-  if (!choice.ok()) return choice.status();
-  const CandidateAudit* best = nullptr;
-  const CandidateAudit* weak = nullptr;  // The strongest match too weak to judge.
-  const int min_inliers = options.validation.ValidatingMinInliers();
-  for (const CandidateAudit& audit : edit.audit) {
-    if (audit.stage != "selection" || audit.outcome == "rejected") continue;
-    const CandidateAudit*& slot = audit.inliers >= min_inliers ? best : weak;
-    if (slot == nullptr || audit.inliers > slot->inliers) slot = &audit;
-  }
-  // Where the closure, if true, says the robot is: near node k (paper §5.2:
-  // within 1.25 n x of it, the robot having moved about n x since) or near
-  // its own estimate, corrected by the closure and carried on by odometry.
-  // The second admits a match with another pass through the same place
-  // (nodes of a much-revisited spot lie metres from k but centimetres from
-  // the robot); a false closure fails both, its match being at the true place.
-  const double radius =
-      options.validation.radius_per_attempt * attempt * options.planner.node_spacing_m;
-  const Pose2& expected = edit.node.T_world_node;
-  if (best != nullptr) {
-    const NodeId match = best->candidate;
-    const Pose2& at = state.graph().nodes[static_cast<size_t>(match.value())].T_world_node;
-    const Pose2& k = state.graph().nodes[static_cast<size_t>(pending.matched.value())].T_world_node;
-    const double from_k = Distance(at, k);
-    const double from_expected = Distance(at, expected);
-    const double expected_radius = options.validation.expected_radius_m;
-    const std::string distances = absl::StrFormat(
-        "%.2f m from node %d (<= %.2f m validates), %.2f m from where closure %d puts the robot "
-        "(<= %.2f m validates)",
-        from_k, pending.matched.value(), radius, from_expected, pending.closure.value(),
-        expected_radius);
-    const bool near_k = options.validation.validate_near_matched_node && from_k <= radius;
-    if (!near_k && from_expected > expected_radius) {
-      computed.invalidation = Invalidation{
-          pending.closure,
-          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %s", attempt,
-                          edit.node.id.value(), match.value(), best->inliers, distances)};
-      return absl::OkStatus();
-    }
-    const std::string reason =
-        absl::StrFormat("validated at attempt %d: node %d matched node %d (%d inliers), %s",
-                        attempt, edit.node.id.value(), match.value(), best->inliers, distances);
-    edit.closure_changes.push_back({pending.closure, ClosureState::kAccepted, "validator", reason});
-    edit.version.cause += absl::StrFormat(": closure %d %s", pending.closure.value(), reason);
-    computed.validation.reset();
-    if (*choice && (*choice)->accepted.matched == match) {
-      // The validating match validates itself too (paper §5.2).
-      (*choice)->reason = absl::StrFormat("validates closure %d; needs no validation of its own",
-                                          pending.closure.value());
-      return CommitClosure(state, **choice, ClosureState::kAccepted, options, edit);
-    }
-    return absl::OkStatus();
-  }
-  if (attempt >= options.validation.max_attempts) {
-    computed.invalidation = Invalidation{
-        pending.closure,
-        absl::StrFormat("no match of >= %d inliers in %d attempts%s", min_inliers,
-                        options.validation.max_attempts,
-                        weak == nullptr ? ""
-                                        : absl::StrFormat(" (the last attempt's best: node %d, %d "
-                                                          "inliers)",
-                                                          weak->candidate.value(), weak->inliers))};
-    return absl::OkStatus();
-  }
-  pending.attempt = attempt;
-  computed.validation = pending;
-  return absl::OkStatus();
-}
-
-}  // namespace
+using engine_internal::ClosureChoice;
+using engine_internal::CommitClosure;
+using engine_internal::Doubt;
+using engine_internal::FindClosure;
+using engine_internal::ValidateStep;
 
 NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
   const bool camera = IsCameraKeyframe(keyframe);
