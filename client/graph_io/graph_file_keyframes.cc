@@ -47,9 +47,10 @@ absl::StatusOr<std::vector<GraphFileKeyframe>> GraphFileKeyframes(const Se2Graph
     absl::StatusOr<Eigen::Matrix3d> covariance = Covariance(edge, id(edge.from), id(edge.to));
     if (!covariance.ok()) return covariance.status();
     if (to == from + 1 && !chained[to]) {
-      // The first odometry edge into a node is the robot's step; a duplicate
-      // is a second measurement of it, kept as a loop would only double-count
-      // it, so it is dropped.
+      // A keyframe carries one odometry step: the file's first edge into the
+      // node. A second odometry edge between the same two nodes is dropped
+      // (intel, M3500, city10000 and manhattan have none); proposing it as a loop to the
+      // previous keyframe would be the way to keep it.
       chained[to] = true;
       keyframes[to].odometry_covariance = RowMajor(*covariance);
       keyframes[to].T_odom_robot = edge.T_from_to;  // Composed below, in order.
