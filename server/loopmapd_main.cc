@@ -36,6 +36,7 @@ struct Flags {
   int uncertain_below_inliers = loopmap::ValidationOptions{}.uncertain_below_inliers;
   int validating_min_inliers = loopmap::ValidationOptions{}.validating_min_inliers;
   double max_loop_chi2 = loopmap::QuarantineOptions{}.max_loop_chi2;
+  double absence_margin_m = loopmap::ValidationOptions{}.absence_margin_m;
 };
 
 [[noreturn]] void Usage(const std::string& error) {
@@ -46,6 +47,8 @@ struct Flags {
                "are validated; 0 = never)\n"
                "                [--validating-min-inliers N]  (a match judging a pending "
                "closure needs N inliers; default: the band's edge)\n"
+               "                [--absence-margin-m X]  (a validating match must not favour "
+               "the closure's absence by more than X m; negative = off)\n"
                "                [--max-loop-chi2 X]  (quarantine a closure whose residual chi2 "
                "after the solve exceeds X; 0 = never)\n",
                error.c_str());
@@ -85,6 +88,10 @@ Flags ParseFlags(int argc, char** argv) {
       if (!absl::SimpleAtoi(value(), &flags.validating_min_inliers) ||
           flags.validating_min_inliers < 0) {
         Usage("--validating-min-inliers must be a non-negative integer");
+      }
+    } else if (arg == "--absence-margin-m") {
+      if (!absl::SimpleAtod(value(), &flags.absence_margin_m)) {
+        Usage("--absence-margin-m must be a number");
       }
     } else if (arg == "--max-loop-chi2") {
       if (!absl::SimpleAtod(value(), &flags.max_loop_chi2) || !(flags.max_loop_chi2 >= 0)) {
@@ -132,6 +139,7 @@ int main(int argc, char** argv) {
       flags.backend == "ceres" ? loopmap::GraphBackend::kCeres : loopmap::GraphBackend::kRelaxation;
   session_options.engine.validation.uncertain_below_inliers = flags.uncertain_below_inliers;
   session_options.engine.validation.validating_min_inliers = flags.validating_min_inliers;
+  session_options.engine.validation.absence_margin_m = flags.absence_margin_m;
   session_options.engine.quarantine.max_loop_chi2 = flags.max_loop_chi2;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});

@@ -153,6 +153,7 @@ v1::NavigationTarget ToProto(const PlannerDecision& decision) {
     out.set_pending_closure(v->closure.value());
     out.set_validation_attempt(v->attempt + 1);
     out.set_restoration_version(v->restore_to.value());
+    *out.mutable_undo_correction() = ToProto(v->undo_correction);
     if (v->visit) {
       out.set_has_validation_node(true);
       out.set_validation_node(v->visit->value());
@@ -189,6 +190,10 @@ PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation) {
     v.restore_to = VersionId(navigation.restoration_version());
     v.attempt = navigation.validation_attempt() - 1;
     if (navigation.has_validation_node()) v.visit = NodeId(navigation.validation_node());
+    if (navigation.has_undo_correction()) {
+      const v1::Pose2D& undo = navigation.undo_correction();
+      v.undo_correction = {undo.x(), undo.y(), undo.theta()};
+    }
     state.validation = v;
   }
   return state;

@@ -185,6 +185,39 @@ TEST_F(RestorationTest, AMatchNearTheMatchedNodeValidatesBothClosures) {
   EXPECT_TRUE(restorations->empty());
 }
 
+// Back at the start, the robot sees a look-alike of place 1 (one metre on):
+// a false closure with node 1. One metre on it really is at place 1 and
+// matches node 1, which the paper's rule (within 1.25 x of node 1) takes as
+// validation; but the match lies nearer where odometry alone puts the robot
+// (0.35 m) than where the closure does (0.44 m: the solve moved the robot
+// part of the way only), hence the small margin here.
+TEST_F(RestorationTest, AMatchThatFavoursTheClosuresAbsenceInvalidatesIt) {
+  for (const double margin : {-1.0, 0.05}) {
+    SCOPED_TRACE(margin);
+    TearDown();
+    SetUp();
+    options_.engine.validation.absence_margin_m = margin;
+    Reopen();
+    for (uint32_t place = 0; place < 16; ++place) ASSERT_TRUE(Send(place).ok());
+    auto look_alike = Send(1);
+    ASSERT_TRUE(look_alike.ok()) << look_alike.status();
+    ASSERT_EQ(look_alike->loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);
+    ASSERT_EQ(look_alike->closure().matched_node(), 1);
+    auto next = Send(1);
+    ASSERT_TRUE(next.ok()) << next.status();
+    if (margin < 0) {
+      // The paper's rule alone is fooled.
+      EXPECT_FALSE(next->has_revocation()) << next->revocation().reason();
+      EXPECT_EQ(Closures()[0].state, ClosureState::kAccepted) << Closures()[0].reason;
+      continue;
+    }
+    ASSERT_TRUE(next->has_revocation()) << Closures()[0].reason;
+    EXPECT_NE(next->revocation().reason().find("favours the closure's absence"), std::string::npos)
+        << next->revocation().reason();
+    EXPECT_EQ(Closures()[0].state, ClosureState::kRevoked);
+  }
+}
+
 TEST_F(RestorationTest, AMatchTooWeakToJudgeCountsAsNoMatch) {
   const v1::KeyframeResult revisit = DriveSquareAndRevisitTheStart();
   ASSERT_EQ(revisit.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);

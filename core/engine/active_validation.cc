@@ -90,18 +90,23 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
     const Pose2& k = state.graph().nodes[static_cast<size_t>(pending.matched.value())].T_world_node;
     const double from_k = Distance(at, k);
     const double from_expected = Distance(at, expected);
+    // Where the robot would be had the closure not been made.
+    const double from_absent = Distance(at, Compose(pending.undo_correction, expected));
     const double expected_radius = options.validation.expected_radius_m;
     const std::string distances = absl::StrFormat(
         "%.2f m from node %d (<= %.2f m validates), %.2f m from where closure %d puts the robot "
-        "(<= %.2f m validates)",
+        "(<= %.2f m validates), %.2f m from where odometry alone does",
         from_k, pending.matched.value(), radius, from_expected, pending.closure.value(),
-        expected_radius);
+        expected_radius, from_absent);
     const bool near_k = options.validation.validate_near_matched_node && from_k <= radius;
-    if (!near_k && from_expected > expected_radius) {
+    const double margin = options.validation.absence_margin_m;
+    const bool favours_absence = margin >= 0 && from_absent + margin < from_expected;
+    if ((!near_k && from_expected > expected_radius) || favours_absence) {
       computed.invalidation = Invalidation{
           pending.closure,
-          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %s", attempt,
-                          edit.node.id.value(), match.value(), best->inliers, distances)};
+          absl::StrFormat("attempt %d: node %d matched node %d (%d inliers), %s%s", attempt,
+                          edit.node.id.value(), match.value(), best->inliers, distances,
+                          favours_absence ? ": the match favours the closure's absence" : "")};
       return absl::OkStatus();
     }
     const std::string reason =

@@ -20,8 +20,10 @@ std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& cho
 
 // One keyframe of a robot whose closure is pending: the strongest confident
 // match (>= validating_min_inliers) within 1.25 n x of the matched node, or
-// within expected_radius_m of where the closure puts the robot, validates;
-// one elsewhere invalidates, and so does none for max_attempts keyframes.
+// within expected_radius_m of where the closure puts the robot, validates,
+// unless it lies nearer (by absence_margin_m) where odometry alone puts the
+// robot; one elsewhere invalidates, and so does none for max_attempts
+// keyframes.
 // The outcome lands in `computed` (closure_changes, invalidation, or the
 // pending state carried on).
 absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyframe,

@@ -91,12 +91,25 @@ struct ValidationOptions {
   double expected_radius_m = 0.6;
   // The paper's rule: a match within 1.25 n x of node k validates. False
   // judges by where the closure puts the robot alone (expected_radius_m).
-  // Measured on aliased-near (20 seeds): the paper's rule left 1 false
-  // closure of 37 (seed 6: its match 2.2 m from k at attempt 2, but 1.0 m
-  // from where the closure put the robot), map better than odometry in all
-  // 20 runs; false left 0 of 40, but 129 true closures revoked instead of
-  // 112 and one run's map (seed 14, 3.83 m) worse than its odometry (2.61 m).
+  // Measured on aliased-near (20 seeds, before absence_margin_m): the
+  // paper's rule left 1 false closure of 37 (seed 6: its match 2.2 m from k
+  // at attempt 2, but 1.0 m from where the closure put the robot), map
+  // better than odometry in all 20 runs; off, 0 of 40 were left, but 129
+  // true closures were revoked instead of 112 and one run's map (seed 14,
+  // 3.83 m) was worse than its odometry (2.61 m).
   bool validate_near_matched_node = true;
+  // A match validates only if it favours the closure over its absence: it
+  // must not lie closer, by more than this, to where odometry alone (the
+  // closure undone) puts the robot than to where the closure puts it. This
+  // weighs the two hypotheses the paper's rule leaves unweighed: a look-alike
+  // a metre or two away is within 1.25 n x of node k, yet the robot, there
+  // all along, keeps matching where its odometry says it is. Negative
+  // disables. Measured on aliased-near (20 seeds, defaults otherwise): of 121
+  // validated true closures, the match was at most 0.29 m nearer the
+  // odometry-only place; the one false closure left (seed 6) 0.54 m. With
+  // 0.3: 0 false closures left of 40 (off: 1 of 37), 118 true revoked (112),
+  // map better than odometry in 20/20; 0.4: 0 of 40, 127 true revoked.
+  double absence_margin_m = 0.3;
   int ValidatingMinInliers() const {
     return validating_min_inliers >= 0 ? validating_min_inliers : uncertain_below_inliers;
   }

@@ -141,6 +141,15 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
   return correction;
 }
 
+// The new node's estimate once the edit is applied: the correction's, if it
+// moved the node from where the closure placed it.
+Pose2 NewNodePoseAfter(const KeyframeEdit& edit) {
+  for (const PoseUpdate& update : edit.pose_updates) {
+    if (update.node == edit.node.id) return update.T_world_node;
+  }
+  return edit.node.T_world_node;
+}
+
 bool IsCameraKeyframe(const PreparedKeyframe& keyframe) {
   return !keyframe.image.empty() && !keyframe.input.panoramic && keyframe.features.has_value();
 }
@@ -503,6 +512,7 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
       Doubt(state, **choice, computed.edit.audit, options.validation);
   const bool uncertain = doubt.has_value();
   if (uncertain) (*choice)->reason += "; pending validation: " + *doubt;
+  const Pose2 before_commit = computed.edit.node.T_world_node;
   if (absl::Status status = CommitClosure(
           state, **choice, uncertain ? ClosureState::kPending : ClosureState::kAccepted, options,
           computed.edit);
@@ -517,6 +527,7 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
     validation.restore_to = state.head();
     validation.pre_commit_edges = state.graph().edges.size();
     validation.max_attempts = options.validation.max_attempts;
+    validation.undo_correction = Compose(before_commit, Inverse(NewNodePoseAfter(computed.edit)));
     computed.validation = std::move(validation);
   }
   return computed;

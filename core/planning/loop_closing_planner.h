@@ -79,6 +79,10 @@ struct PendingValidation {
   // later keyframe only picks among them; empty until first needed.
   std::vector<std::vector<NodeId>> rings;
   int max_attempts = 3;  // How many rings will be needed.
+  // T_pre * T_post^-1 for the robot's node at the commit: carries a pose the
+  // closure corrected back to where odometry alone put it, so a validating
+  // match can be weighed against the closure's absence (active_validation).
+  Pose2 undo_correction;
 };
 
 struct PlannerState {

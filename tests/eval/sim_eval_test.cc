@@ -4,16 +4,13 @@
 // validation on: the issue 5 "done when" table. Prints it and writes it as
 // markdown to <build>/sim_eval_aliased_near.md. `make eval` only.
 //
-// Asserted (holds): every run completes its keyframes and closes loops; false
-// closures are proposed in many seeds; at least 90 % of them are caught
-// (revoked); every revoked closure is traceable (ListClosures says revoked,
-// GetClosure gives the invalidation reason); the map beats raw odometry;
-// stretches mostly under Dmax.
-// Reported, NOT asserted (does not hold in every seed): "no false closure
-// left". With the default validation (pending below 100 inliers, judged by
-// matches of >= 100) one false closure of 37 was left (seed 6): its
-// validating match lay within the paper's 1.25 n x of the matched node at
-// attempt 2, though 1.0 m from where the closure put the robot.
+// Asserted (the issue's table): every run completes its keyframes and closes
+// loops; false closures are proposed in many seeds; none is left in any final
+// map (all revoked); every revoked closure is traceable (ListClosures says
+// revoked, GetClosure gives the invalidation reason); the map beats raw
+// odometry in every run; stretches mostly under Dmax. "None left" holds since
+// validation weighs the closure against its absence (absence_margin_m): with
+// the paper's 1.25 n x rule alone one false closure of 37 was left (seed 6).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -142,6 +139,8 @@ TEST(SimEvalTest, AliasedNearWorldTwentySeeds) {
   }
   // The world fools the detector: false closures are proposed in many seeds.
   EXPECT_GE(runs_with_false, kSeeds / 4);
+  EXPECT_EQ(false_left, 0) << false_left << " false closures left, in " << runs_with_false_left
+                           << " runs";
   EXPECT_GE(false_revoked * 10, false_proposed * 9)
       << false_revoked << " of " << false_proposed << " false closures caught";
   const std::string totals = absl::StrFormat(
