@@ -41,6 +41,7 @@
 #include "core/appearance/bow/bow_index.h"
 #include "core/appearance/bow/bow_vocabulary.h"
 #include "core/detection/bayes_loop_filter.h"
+#include "core/detection/bow_detector.h"
 #include "core/verification/perspective_verifier.h"
 
 namespace loopmap {
@@ -57,7 +58,9 @@ struct ImageEvalOptions {
   int top_k = 5;
   BowVocabularyOptions vocabulary;
   BowIndexOptions bow_index;
-  PerspectiveVerifierOptions verifier;
+  // Default: the server's camera detector's (bow_detector.h), so the
+  // pipelines measure what the server runs.
+  PerspectiveVerifierOptions verifier = BowDetectorOptions().verifier;
   BayesFilterOptions bayes;  // bow_bayes: Angeli's transition and likelihood.
   // INVALID_ARGUMENT for an empty dir, exclude_recent < 0, top_k < 1,
   // non-ascending ids or invalid nested options.

@@ -32,6 +32,19 @@ TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples)
       EXPECT_GT(m.pr.recall_at_full_precision, 0.80);
     }
     if (m.name == "bow_bayes_gated") EXPECT_GT(m.pr.recall_at_full_precision, 0.82);
+    // The full pipeline the server runs (retrieval, verification, ranking by
+    // BoW score x inliers) ahead of DBoW2 measured on this machine on the
+    // same images (retrieval only, vocabulary trained on them): AP
+    // 0.93-0.95, recall 0.89-0.92 at 100 % precision. Measured: 0.957 /
+    // 0.932 (41 of 44 loop queries; one query more or less moves it 0.023).
+    if (m.name == "bow_fused") {
+      EXPECT_GT(m.pr.average_precision, 0.95);
+      EXPECT_GT(m.pr.recall_at_full_precision, 0.92);
+    }
+    if (m.name == "bow_retrieval") {
+      EXPECT_GT(m.pr.average_precision, 0.95);
+      EXPECT_GT(m.pr.recall_at_full_precision, 0.92);
+    }
   }
 }
 
