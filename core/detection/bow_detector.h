@@ -32,12 +32,12 @@ struct BowDetectorOptions {
   // same images, 0.93-0.95 and 0.89-0.92. A closure below 100 inliers is
   // still pending until validated (ValidationOptions).
   PerspectiveVerifierOptions verifier = {.min_inliers = 20};
-  int top_k = 5;                        // Candidates retrieved and verified.
-  double min_score = 0.0;               // BoW scores below this are not verified.
+  int top_k = 5;           // Candidates retrieved and verified.
+  double min_score = 0.0;  // BoW scores below this are not verified.
   double gate_variance_scale = 1.0;
   double gate_min_radius_m = 1.0;
   double closure_position_sigma_m = 0.5;
-  double heading_sigma_rad = 0.5;       // A perspective match says little about yaw here.
+  double heading_sigma_rad = 0.5;  // A perspective match says little about yaw here.
 
   absl::Status Validate() const;
   std::string ThresholdsJson() const;
