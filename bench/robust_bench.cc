@@ -3,7 +3,9 @@
 // against the plain least-squares solve of the SAME graph and of the clean
 // graph in the same run. Prints one JSON object. Data from LOOPMAP_DATA.
 //   robust_bench [--counts 10,100,1000] [--modes random,local,grouped]
-//                [--configs incremental,gate+dcs,gate+gnc-tls]
+//                [--configs incremental,gate+dcs,gate+gnc-tls] [--plain-ls 0|1]
+// --plain-ls 0 skips the plain least-squares solve of each polluted graph
+// (4-16 s each; its plain_ls_* fields then read 0).
 // "incremental" is OutlierRejectionOptions::Method::kIncremental
 // (incremental_loop_gate.h); the gate+ configs are kGateRobust with that kernel.
 #include <chrono>
@@ -36,7 +38,7 @@ bool Has(const std::vector<std::string>& list, const std::string& item) {
 }
 
 int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wanted,
-        const std::vector<std::string>& configs) {
+        const std::vector<std::string>& configs, bool plain_ls) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
@@ -45,8 +47,9 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
     std::fprintf(stderr, "%s\n", std::string(graph.status().message()).c_str());
     return 1;
   }
-  OptimizeSe2(graph->problem);  // Warm-up.
+  if (!OptimizeSe2(graph->problem).ok()) return 1;  // Warm-up.
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
+  if (!clean.ok()) return 1;
   const double clean_ms = clean->summary.solve_seconds * 1e3;
   std::printf("{\"dataset\": \"M3500\", \"clean_solve_ms\": %.2f, \"runs\": [\n", clean_ms);
   bool first = true;
@@ -59,7 +62,14 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
       inject.count = count;
       absl::StatusOr<InjectedProblem> injected = InjectFalseLoops(graph->problem, inject);
       if (!injected.ok()) return 1;
-      absl::StatusOr<Se2OptimizerResult> plain = OptimizeSe2(injected->problem);
+      // The plain solve of the polluted graph takes 4-16 s on M3500.
+      Se2OptimizerResult plain;
+      plain.poses = clean->poses;
+      if (plain_ls) {
+        absl::StatusOr<Se2OptimizerResult> solved = OptimizeSe2(injected->problem);
+        if (!solved.ok()) return 1;
+        plain = *std::move(solved);
+      }
       for (const std::string& config : configs) {
         OutlierRejectionOptions options;
         if (config == "incremental") {
@@ -91,14 +101,16 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
         std::printf(
             "%s  {\"mode\": \"%s\", \"false_loops\": %d, \"config\": \"%s\", "
             "\"rmse_to_clean_m\": %.5f, \"false_accepted\": %d, \"true_kept_pct\": %.2f, "
-            "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"plain_ls_rmse_m\": %.4f, "
-            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"quarantined\": %d, \"variance_factor\": "
-            "%.4g}",
+            "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"first_stage_ms\": %.2f, \"final_ms\": "
+            "%.2f, \"plain_ls_rmse_m\": %.4f, "
+            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"freed_nodes\": %lld, \"quarantined\": %d, "
+            "\"variance_factor\": %.4g}",
             first ? "" : ",\n", modes[mode], count, config.c_str(), Rmse(r->poses, clean->poses),
             false_accepted, 100.0 * true_kept / true_loops, r->total_seconds * 1e3,
-            r->total_seconds * 1e3 / clean_ms, Rmse(plain->poses, clean->poses),
-            plain->summary.solve_seconds * 1e3, r->incremental_resolves, r->quarantined,
-            r->variance_factor);
+            r->total_seconds * 1e3 / clean_ms, (r->gate_seconds + r->robust_seconds) * 1e3,
+            r->final_seconds * 1e3, Rmse(plain.poses, clean->poses),
+            plain.summary.solve_seconds * 1e3, r->incremental_resolves,
+            static_cast<long long>(r->incremental_freed_nodes), r->quarantined, r->variance_factor);
         std::fflush(stdout);
         first = false;
       }
@@ -123,9 +135,11 @@ int main(int argc, char** argv) {
   std::vector<int> counts = {10, 100, 1000};
   std::vector<std::string> modes = {"random", "local", "grouped"};
   std::vector<std::string> configs = {"incremental", "gate+dcs", "gate+gnc-tls"};
+  bool plain_ls = true;
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::strcmp(argv[i], "--modes") == 0) modes = SplitList(argv[i + 1]);
     if (std::strcmp(argv[i], "--configs") == 0) configs = SplitList(argv[i + 1]);
+    if (std::strcmp(argv[i], "--plain-ls") == 0) plain_ls = std::atoi(argv[i + 1]) != 0;
     if (std::strcmp(argv[i], "--counts") == 0) {
       counts.clear();
       for (char* p = std::strtok(argv[i + 1], ","); p != nullptr; p = std::strtok(nullptr, ",")) {
@@ -133,5 +147,5 @@ int main(int argc, char** argv) {
       }
     }
   }
-  return loopmap::Run(counts, modes, configs);
+  return loopmap::Run(counts, modes, configs, plain_ls);
 }

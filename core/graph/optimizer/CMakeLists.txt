@@ -41,3 +41,6 @@ loopmap_test(robust_bicocca_eval_test SOURCES robust_bicocca_eval_test.cc
 target_sources(loopmap_optimizer PRIVATE incremental_loop_gate.cc)
 loopmap_test(incremental_loop_gate_test SOURCES incremental_loop_gate_test.cc
   LIBS loopmap::optimizer LABELS unit)
+# The walk's windowed re-solves on M3500 against full ones (LABELS eval).
+loopmap_test(windowed_walk_m3500_eval_test SOURCES windowed_walk_m3500_eval_test.cc
+  LIBS loopmap::graph_io loopmap::optimizer LABELS eval)

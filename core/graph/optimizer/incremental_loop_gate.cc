@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <memory>
+#include <cstdint>
 #include <queue>
 #include <utility>
 
@@ -44,14 +44,17 @@ class Walk {
         odometry_into_[edge.to.value()] = static_cast<int>(k);
       }
     }
+    segment_.assign(n, 0);
+    for (int k = 1; k < n; ++k) segment_[k] = segment_[k - 1] + (odometry_into_[k] < 0 ? 1 : 0);
     adjacency_.resize(n);
     estimate_.resize(n);
     estimate_[0] = problem.poses[0];
     ChainFrom(0);
     parameters_.resize(n);
-    ceres::Problem::Options problem_options;
-    problem_options.enable_fast_removal = true;
-    ceres_problem_ = std::make_unique<ceres::Problem>(problem_options);
+    loop_window_epoch_.assign(problem.edges.size(), 0);
+    edge_chi2_.assign(problem.edges.size(), 0.0);
+    world_cov_.resize(problem.edges.size());
+    world_epoch_.assign(problem.edges.size(), 0);
     search_cov_.resize(n);
     search_dist_.assign(n, 0.0);
     search_epoch_.assign(n, 0);
@@ -60,10 +63,20 @@ class Walk {
 
   const std::vector<Pose2>& estimate() const { return estimate_; }
   int resolves() const { return resolves_; }
+  int64_t freed_nodes() const { return freed_nodes_; }
   double variance_factor() const { return variance_factor_; }
 
   // Covariance of X_f^-1 X_t (right perturbation in t's frame) along the
   // least-uncertain path over odometry and accepted loops among nodes <= newest.
+  //
+  // First-order propagation along a path, Sigma_next = A Sigma_k A^T + C'
+  // with A = Ad(X_next^-1 X_k), is a plain sum in world perturbations:
+  // W = Ad(X) Sigma Ad(X)^T grows by Ad(X_b) C_e Ad(X_b)^T per edge e = a -> b
+  // (its covariance C_e is in b's frame), whichever way it is walked. The
+  // search therefore adds cached 3x3 matrices and needs no trigonometry; the
+  // key, the translation variance in the node's own frame, is
+  // tr(W_tt) + 2 (p_x w_y - p_y w_x) + W_thth |p|^2 for the node at p, with
+  // w = W_t,theta (the lever arm p couples heading into position).
   Eigen::Matrix3d PathCovariance(int f, int t, int newest) {
     ++epoch_;
     using Item = std::pair<double, int>;
@@ -79,27 +92,20 @@ class Walk {
       queue.pop();
       if (search_done_[k] == epoch_ || dist > search_dist_[k]) continue;
       search_done_[k] = epoch_;
-      if (k == t) return search_cov_[k];
+      if (k == t) return InFrameOf(t, search_cov_[k]);
       if (++pops > options_.max_search_nodes) break;
       auto relax = [&](int edge_index, int next) {
         if (next > newest) return;
         if (search_epoch_[next] == epoch_ && search_done_[next] == epoch_) return;
-        const Se2Edge& edge = problem_.edges[edge_index];
-        const Pose2 T_k_next = Between(estimate_[k], estimate_[next]);
-        const Eigen::Matrix3d A = Adjoint(Inverse(T_k_next));
-        Eigen::Matrix3d cov = A * search_cov_[k] * A.transpose();
-        if (edge.to.value() == next) {
-          cov += covariance_[edge_index];
-        } else {
-          const Eigen::Matrix3d B = Adjoint(Inverse(T_k_next));
-          cov += B * covariance_[edge_index] * B.transpose();
-        }
-        const double d = cov(0, 0) + cov(1, 1);
+        const Eigen::Matrix3d W = search_cov_[k] + WorldCovariance(edge_index);
+        const Pose2& p = estimate_[next];
+        const double d = W(0, 0) + W(1, 1) + 2.0 * (p.x * W(1, 2) - p.y * W(0, 2)) +
+                         W(2, 2) * (p.x * p.x + p.y * p.y);
         if (search_epoch_[next] != epoch_ || d < search_dist_[next]) {
           search_epoch_[next] = epoch_;
           search_done_[next] = 0;
           search_dist_[next] = d;
-          search_cov_[next] = cov;
+          search_cov_[next] = W;
           queue.push({d, next});
         }
       };
@@ -114,53 +120,84 @@ class Walk {
       }
     }
     // Not reached within the cap (or disconnected): the odometry chain.
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    return ChainCovariance(f, t);
+  }
+
+  // Covariance of X_f^-1 X_t along the odometry chain, in O(1): prefix sums
+  // of the world-frame step covariances (see PathCovariance) at the current
+  // estimate, rebuilt after it changes.
+  Eigen::Matrix3d ChainCovariance(int f, int t) {
     const int lo = std::min(f, t), hi = std::max(f, t);
-    for (int k = lo + 1; k <= hi; ++k) {
-      if (odometry_into_[k] < 0) return 1e12 * Eigen::Matrix3d::Identity();
-      const Eigen::Matrix3d A = Adjoint(Inverse(Between(estimate_[k - 1], estimate_[k])));
-      cov = A * cov * A.transpose() + covariance_[odometry_into_[k]];
+    if (segment_[lo] != segment_[hi]) return 1e12 * Eigen::Matrix3d::Identity();
+    if (prefix_epoch_ != estimate_epoch_) {
+      prefix_.resize(problem_.num_nodes());
+      prefix_[0].setZero();
+      for (int k = 1; k < problem_.num_nodes(); ++k) {
+        prefix_[k] = prefix_[k - 1];
+        if (odometry_into_[k] >= 0) prefix_[k] += WorldCovariance(odometry_into_[k]);
+      }
+      prefix_epoch_ = estimate_epoch_;
     }
-    if (f > t) {  // The chain ran t -> f; express X_f^-1 X_t's uncertainty in t.
-      const Eigen::Matrix3d A = Adjoint(Between(estimate_[t], estimate_[f]));
-      cov = A * cov * A.transpose();
-    }
-    return cov;
+    return InFrameOf(t, prefix_[hi] - prefix_[lo]);
   }
 
-  ceres::ResidualBlockId AddLoop(int edge_index) {
-    const Se2Edge& edge = problem_.edges[edge_index];
-    adjacency_[edge.from.value()].push_back(edge_index);
-    adjacency_[edge.to.value()].push_back(edge_index);
-    return ceres_problem_->AddResidualBlock(new Se2EdgeAnalyticCost(edge), nullptr,
-                                            parameters_[edge.from.value()].data(),
-                                            parameters_[edge.to.value()].data());
+  void AddLoop(int edge_index) {
+    AddAdjacency(edge_index);
+    accepted_loops_.push_back(edge_index);
+    SetEdgeChi2(edge_index, Se2EdgeChi2(problem_.edges[edge_index], estimate_));
   }
 
-  void RemoveLoop(int edge_index, ceres::ResidualBlockId id) {
+  void RemoveLoop(int edge_index) {
     const Se2Edge& edge = problem_.edges[edge_index];
     for (int node : {static_cast<int>(edge.from.value()), static_cast<int>(edge.to.value())}) {
       auto& list = adjacency_[node];
       list.erase(std::remove(list.begin(), list.end(), edge_index), list.end());
     }
-    ceres_problem_->RemoveResidualBlock(id);
+    accepted_loops_.erase(std::remove(accepted_loops_.begin(), accepted_loops_.end(), edge_index),
+                          accepted_loops_.end());
+    SetEdgeChi2(edge_index, 0.0);
   }
 
-  // Warm least squares over odometry up to `newest` and the accepted loops.
-  void Resolve(int newest) {
-    for (int k = solved_upto_ + 1; k <= newest; ++k) {
+  // Warm least squares over odometry up to `newest` and the accepted loops,
+  // with the nodes before `oldest_free` (and node 0, the gauge) held
+  // constant. The problem holds only the edges touching a free node, so its
+  // cost (set-up, ordering, factorisation) scales with the free part.
+  void Resolve(int newest, int oldest_free, bool update_variance_factor) {
+    for (int k = solved_upto_ + 1; k <= newest; ++k) {  // Odometry joining the graph.
       if (odometry_into_[k] < 0) continue;
-      ceres_problem_->AddResidualBlock(new Se2EdgeAnalyticCost(problem_.edges[odometry_into_[k]]),
-                                       nullptr, parameters_[k - 1].data(), parameters_[k].data());
-    }
-    if (!gauge_set_ && ceres_problem_->HasParameterBlock(parameters_[0].data())) {
-      ceres_problem_->SetParameterBlockConstant(parameters_[0].data());
-      gauge_set_ = true;
+      ++graph_edges_;
+      SetEdgeChi2(odometry_into_[k], Se2EdgeChi2(problem_.edges[odometry_into_[k]], estimate_));
     }
     solved_upto_ = std::max(solved_upto_, newest);
-    for (int k = 0; k <= solved_upto_; ++k) {
+    oldest_free = std::max(oldest_free, 1);
+    freed_nodes_ += newest - oldest_free + 1;
+    ceres::Problem window;
+    std::vector<double*> held;
+    std::vector<int> window_edges;
+    auto add = [&](int edge_index, int a, int b) {
+      window_edges.push_back(edge_index);
+      window.AddResidualBlock(new Se2EdgeAnalyticCost(problem_.edges[edge_index]), nullptr,
+                              parameters_[a].data(), parameters_[b].data());
+      for (int node : {a, b}) {
+        if (node >= oldest_free) continue;
+        parameters_[node] = {estimate_[node].x, estimate_[node].y, estimate_[node].theta};
+        held.push_back(parameters_[node].data());
+      }
+    };
+    ++window_epoch_;
+    for (int k = oldest_free; k <= newest; ++k) {
       parameters_[k] = {estimate_[k].x, estimate_[k].y, estimate_[k].theta};
     }
+    for (int k = oldest_free; k <= newest; ++k) {
+      if (odometry_into_[k] >= 0) add(odometry_into_[k], k - 1, k);
+      for (int edge_index : adjacency_[k]) {
+        if (loop_window_epoch_[edge_index] == window_epoch_) continue;
+        loop_window_epoch_[edge_index] = window_epoch_;
+        const Se2Edge& edge = problem_.edges[edge_index];
+        add(edge_index, static_cast<int>(edge.from.value()), static_cast<int>(edge.to.value()));
+      }
+    }
+    for (double* block : held) window.SetParameterBlockConstant(block);
     ceres::Solver::Options solver;
     solver.minimizer_type = ceres::TRUST_REGION;
     solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -170,33 +207,77 @@ class Walk {
     solver.function_tolerance = 1e-6;
     solver.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
-    ceres::Solve(solver, ceres_problem_.get(), &summary);
-    // A posteriori variance factor, shrunk toward the prior while the graph
-    // has little redundancy.
-    const double dof =
-        std::max(0, summary.num_residuals_reduced - summary.num_effective_parameters_reduced);
-    const double k0 = options_.variance_factor_prior_dof;
-    variance_factor_ =
-        std::clamp((2.0 * summary.final_cost + k0 * options_.variance_factor_prior) / (dof + k0),
-                   options_.min_variance_factor, options_.variance_factor_prior);
-    for (int k = 0; k <= solved_upto_; ++k) {
-      if (!ceres_problem_->HasParameterBlock(parameters_[k].data())) continue;
+    ceres::Solve(solver, &window, &summary);
+    for (int k = oldest_free; k <= newest; ++k) {
+      if (!window.HasParameterBlock(parameters_[k].data())) continue;
       estimate_[k] = {parameters_[k][0], parameters_[k][1], WrapAngle(parameters_[k][2])};
     }
     ChainFrom(solved_upto_);
+    ++estimate_epoch_;
     ++resolves_;
+    // A posteriori variance factor over the whole accepted graph (the solve
+    // saw only its free part; the other edges' chi2 is cached), shrunk
+    // toward the prior while the graph has little redundancy. Only a full
+    // re-solve's is an optimum's (see windowed_resolves).
+    for (int edge_index : window_edges) {
+      SetEdgeChi2(edge_index, Se2EdgeChi2(problem_.edges[edge_index], estimate_));
+    }
+    const double chi2 = chi2_total_;
+    const int edges = graph_edges_ + static_cast<int>(accepted_loops_.size());
+    const double dof = std::max(0, 3 * edges - 3 * solved_upto_);
+    const double k0 = options_.variance_factor_prior_dof;
+    if (update_variance_factor) {
+      variance_factor_ = std::clamp((chi2 + k0 * options_.variance_factor_prior) / (dof + k0),
+                                    options_.min_variance_factor, options_.variance_factor_prior);
+    }
   }
 
-  void SetEstimate(const std::vector<Pose2>& poses) { estimate_ = poses; }
+  void SetEstimate(const std::vector<Pose2>& poses) {
+    estimate_ = poses;
+    ++estimate_epoch_;
+  }
   void AddAdjacency(int edge_index) {
     const Se2Edge& edge = problem_.edges[edge_index];
     adjacency_[edge.from.value()].push_back(edge_index);
     adjacency_[edge.to.value()].push_back(edge_index);
   }
   std::vector<Pose2> Snapshot() const { return estimate_; }
-  void Restore(std::vector<Pose2> poses) { estimate_ = std::move(poses); }
+  // Back to a snapshot taken before the last Resolve (the graph's edges may
+  // have changed since: the cached chi2 is rebuilt).
+  void Restore(std::vector<Pose2> poses) {
+    estimate_ = std::move(poses);
+    ++estimate_epoch_;
+    for (int k = 1; k <= solved_upto_; ++k) {
+      if (odometry_into_[k] < 0) continue;
+      SetEdgeChi2(odometry_into_[k], Se2EdgeChi2(problem_.edges[odometry_into_[k]], estimate_));
+    }
+    for (int edge_index : accepted_loops_) {
+      SetEdgeChi2(edge_index, Se2EdgeChi2(problem_.edges[edge_index], estimate_));
+    }
+  }
 
  private:
+  void SetEdgeChi2(int edge_index, double chi2) {
+    chi2_total_ += chi2 - edge_chi2_[edge_index];
+    edge_chi2_[edge_index] = chi2;
+  }
+
+  // Ad(X_b) C_e Ad(X_b)^T for edge e = a -> b at the current estimate.
+  const Eigen::Matrix3d& WorldCovariance(int edge_index) {
+    if (world_epoch_[edge_index] != estimate_epoch_) {
+      const Eigen::Matrix3d A = Adjoint(estimate_[problem_.edges[edge_index].to.value()]);
+      world_cov_[edge_index] = A * covariance_[edge_index] * A.transpose();
+      world_epoch_[edge_index] = estimate_epoch_;
+    }
+    return world_cov_[edge_index];
+  }
+
+  // A world-frame covariance W expressed in node t's frame.
+  Eigen::Matrix3d InFrameOf(int t, const Eigen::Matrix3d& W) const {
+    const Eigen::Matrix3d A = Adjoint(Inverse(estimate_[t]));
+    return A * W * A.transpose();
+  }
+
   // Re-chains odometry after node `from` (the part no solve has seen).
   void ChainFrom(int from) {
     for (int k = from + 1; k < problem_.num_nodes(); ++k) {
@@ -209,15 +290,29 @@ class Walk {
   const Se2Problem& problem_;
   const IncrementalLoopGateOptions& options_;
   std::vector<int> odometry_into_;  // Edge index of (k-1 -> k), or -1.
+  std::vector<int> segment_;        // Odometry-connected run of each node.
   std::vector<Eigen::Matrix3d> covariance_;
   std::vector<std::vector<int>> adjacency_;  // Accepted loops per node.
   std::vector<Pose2> estimate_;
   std::vector<std::array<double, 3>> parameters_;
-  std::unique_ptr<ceres::Problem> ceres_problem_;
+  std::vector<int> accepted_loops_;
+  // e^T Omega e per edge of the accepted graph at the estimate, and its sum
+  // (for the variance factor without a pass over the whole graph).
+  std::vector<double> edge_chi2_;
+  double chi2_total_ = 0.0;
+  int graph_edges_ = 0;                 // Odometry edges among nodes <= solved_upto_.
+  std::vector<int> loop_window_epoch_;  // Resolve's dedupe of loops.
+  int window_epoch_ = 0;
   int solved_upto_ = 0;
-  bool gauge_set_ = false;
   int resolves_ = 0;
+  int64_t freed_nodes_ = 0;
   double variance_factor_ = options_.variance_factor_prior;
+  // Caches valid for one estimate: estimate_epoch_ counts its changes.
+  int estimate_epoch_ = 1;
+  std::vector<Eigen::Matrix3d> world_cov_;  // Per edge (WorldCovariance).
+  std::vector<int> world_epoch_;
+  std::vector<Eigen::Matrix3d> prefix_;  // ChainCovariance's prefix sums.
+  int prefix_epoch_ = 0;
   // Dijkstra scratch, reused across searches (epoch-stamped).
   std::vector<Eigen::Matrix3d> search_cov_;
   std::vector<double> search_dist_;
@@ -240,6 +335,12 @@ absl::Status IncrementalLoopGateOptions::Validate() const {
         absl::StrFormat("IncrementalLoopGateOptions: need 0 < min_variance_factor (%g) <= "
                         "variance_factor_prior (%g) and variance_factor_prior_dof (%g) > 0",
                         min_variance_factor, variance_factor_prior, variance_factor_prior_dof));
+  }
+  if (!(full_resolve_growth > 1.0) || resolve_window_margin < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("IncrementalLoopGateOptions: full_resolve_growth (%g) must be > 1 and "
+                        "resolve_window_margin (%d) >= 0",
+                        full_resolve_growth, resolve_window_margin));
   }
   if (resolve_max_iterations < 1 || max_search_nodes < 1) {
     return absl::InvalidArgumentError(absl::StrFormat(
@@ -276,6 +377,7 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
   Walk walk(problem, options);
   std::vector<IncrementalLoopDecision> decisions(problem.edges.size());
   std::vector<int> accepted;  // Edge indices, in acceptance order.
+  int last_full_newest = 0;   // Newest node of the last full re-solve.
   for (int k : loops) {
     const Se2Edge& edge = problem.edges[k];
     const int newest = static_cast<int>(newer(k));
@@ -293,36 +395,68 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     d.own_chi2 = e.dot(edge.information * e);
     d.chi2 = d.own_chi2 / scale;
     if (d.chi2 >= options.accept_chi2) {
-      ++result.searches;
-      const Eigen::Matrix3d cov = walk.PathCovariance(static_cast<int>(edge.from.value()),
-                                                      static_cast<int>(edge.to.value()), newest);
-      const Eigen::Matrix3d S = edge.information.inverse() + cov;
-      d.chi2 = e.dot(S.inverse() * e) / scale;
+      const Eigen::Matrix3d loop_cov = edge.information.inverse();
+      // The odometry chain is one of the paths the search weighs, and the
+      // most uncertain one a connected graph offers, so a loop failing with
+      // its covariance fails with the least-uncertain path too (exactly when
+      // the path's covariance is below the chain's in the PSD order; the
+      // search minimises translation variance, close to that).
+      const Eigen::Matrix3d chain = walk.ChainCovariance(static_cast<int>(edge.from.value()),
+                                                         static_cast<int>(edge.to.value()));
+      d.chi2 = e.dot((loop_cov + chain).inverse() * e) / scale;
+      if (d.chi2 < options.accept_chi2) {
+        ++result.searches;
+        const Eigen::Matrix3d cov = walk.PathCovariance(static_cast<int>(edge.from.value()),
+                                                        static_cast<int>(edge.to.value()), newest);
+        d.chi2 = e.dot((loop_cov + cov).inverse() * e) / scale;
+      } else {
+        ++result.chain_rejected;
+      }
     }
     if (d.chi2 >= options.accept_chi2) {
       result.keep[k] = false;
       continue;
     }
-    const ceres::ResidualBlockId id = walk.AddLoop(k);
+    walk.AddLoop(k);
     d.accepted = true;
     if (d.own_chi2 < options.resolve_chi2) {
       accepted.push_back(k);
       continue;
     }
     // A correcting loop: re-solve, and convict it if it breaks earlier ones.
-    std::vector<double> before(accepted.size());
-    for (size_t a = 0; a < accepted.size(); ++a) {
-      before[a] = Se2EdgeChi2(problem.edges[accepted[a]], walk.estimate());
+    // A full re-solve each time the solved graph has doubled (O(log n) of
+    // them) re-optimises the old map and measures sigma0^2; in between, only
+    // the nodes since the trajectory was last tied to the map move.
+    int oldest_free = 0;
+    const bool full =
+        !options.windowed_resolves || newest >= options.full_resolve_growth * last_full_newest;
+    if (full) {
+      last_full_newest = newest;
+      ++result.full_resolves;
+    } else {
+      oldest_free = static_cast<int>(std::min(edge.from.value(), edge.to.value()));
+      if (!accepted.empty()) {
+        const int tied = static_cast<int>(newer(accepted.back())) - options.resolve_window_margin;
+        oldest_free = std::max(oldest_free, std::min(tied, newest - 1));
+      }
+    }
+    // Only loops with a free node can change.
+    std::vector<int> moved;
+    std::vector<double> before;
+    for (int a : accepted) {
+      if (static_cast<int>(newer(a)) < oldest_free) continue;
+      moved.push_back(a);
+      before.push_back(Se2EdgeChi2(problem.edges[a], walk.estimate()));
     }
     std::vector<Pose2> snapshot = walk.Snapshot();
-    walk.Resolve(newest);
+    walk.Resolve(newest, oldest_free, /*update_variance_factor=*/full);
     bool breaks = false;
-    for (size_t a = 0; a < accepted.size() && !breaks; ++a) {
-      const double after = Se2EdgeChi2(problem.edges[accepted[a]], walk.estimate());
+    for (size_t a = 0; a < moved.size() && !breaks; ++a) {
+      const double after = Se2EdgeChi2(problem.edges[moved[a]], walk.estimate());
       breaks = after >= options.quarantine_chi2 && before[a] < options.quarantine_chi2;
     }
     if (breaks) {
-      walk.RemoveLoop(k, id);
+      walk.RemoveLoop(k);
       walk.Restore(std::move(snapshot));
       d.accepted = false;
       d.burst_rejected = true;
@@ -333,6 +467,7 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     accepted.push_back(k);
   }
   result.resolves = walk.resolves();
+  result.freed_nodes = walk.freed_nodes();
   result.variance_factor = walk.variance_factor();
   result.poses = walk.estimate();
   for (int k : loops) result.decisions.push_back(decisions[k]);

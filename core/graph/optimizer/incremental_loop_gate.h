@@ -11,11 +11,24 @@
 // odometry and the loops accepted so far (Olson's Dijkstra projection; a
 // path through earlier accepted loops is short when the two places are
 // already tied together, the whole odometry chain when they are not). A loop
-// whose own chi2 e^T Omega e already passes needs no path (the fast path).
+// whose own chi2 e^T Omega e already passes needs no path (the fast path);
+// one that fails even with the odometry chain's covariance (the most
+// uncertain path, O(1) from prefix sums) needs no search either. The search
+// propagates covariances as sums in world perturbations (no trigonometry
+// per step; the same first-order recurrence).
+//
 // An accepted loop that moves the estimate (own chi2 >= resolve_chi2) is
 // followed by a warm least-squares re-solve over odometry up to its node plus
-// every accepted loop (one ceres::Problem, residual blocks appended), so later
-// loops are judged against a corrected estimate.
+// every accepted loop, so later loops are judged against a corrected
+// estimate. Most re-solves are windowed (IncrementalLoopGateOptions::
+// windowed_resolves): only the nodes since the trajectory was last tied to
+// the map move, because the map behind them is held by the loops already
+// accepted; a full re-solve each time the solved graph doubles re-optimises
+// the map and measures sigma0^2. Why: ~55 full re-solves of the growing
+// graph were 90 % of the walk's time on M3500 (9-19x the clean solve with
+// 1000 false loops); windowed, the walk frees ~7.8k nodes instead of ~99k
+// and the whole pipeline is ~3.4-4.4x the clean solve with the same
+// decisions (windowed_walk_m3500_eval_test.cc, bench/robust_bench.cc).
 //
 // Groups: the re-solve after a correcting loop is checked against the loops
 // accepted before it: if one of them now fails quarantine_chi2, the loop is
@@ -29,6 +42,7 @@
 #ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_INCREMENTAL_LOOP_GATE_H_
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_INCREMENTAL_LOOP_GATE_H_
 
+#include <cstdint>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -53,7 +67,7 @@ struct IncrementalLoopGateOptions {
   // Variance factor sigma0^2: every chi2 above is divided by it. Stated
   // covariances are often conservative (M3500: mean chi2 per edge 0.025 at
   // the optimum, so the odometry chain's stated covariance makes almost any
-  // loop look plausible). After each re-solve sigma0^2 = (chi2 + k0 * prior)
+  // loop look plausible). After each full re-solve sigma0^2 = (chi2 + k0 * prior)
   // / (dof + k0), clamped to [min_variance_factor, prior]: the graph's own
   // redundancy calibrates the test, the prior rules while there is none.
   // Default prior 0.1, k0 = 30 dof, min 0.01. The prior rules the first
@@ -66,6 +80,28 @@ struct IncrementalLoopGateOptions {
   double min_variance_factor = 0.01;
   // Default 10. Iteration cap of each intermediate re-solve.
   int resolve_max_iterations = 10;
+  // Default true. Intermediate re-solves are windowed: a correcting loop
+  // frees only the nodes since the trajectory was last tied to the map (from
+  // the newer node of the previously accepted loop, less
+  // resolve_window_margin, but not before the loop's older end); the rest is
+  // held where the last solve put it. Once the solved graph has grown by
+  // full_resolve_growth since the last full re-solve, the re-solve is full,
+  // and only full re-solves update sigma0^2 (a windowed estimate is not the
+  // optimum, so its chi2 overstates the graph's noise: on M3500 sigma0^2
+  // then sticks at the prior and the test loosens). False: every re-solve
+  // is full (M3500, 1000 false loops: ~12x the free nodes, the pipeline ~4x
+  // slower, the same verdict counts and RMSE within 1e-5 m).
+  bool windowed_resolves = true;
+  // Default 2.0. Growth of the solved graph that triggers a full re-solve;
+  // O(log n) of them, costing about two full solves in all. Measured on
+  // M3500 1000 local: 1.25 and 2.0 match the full walk, 1.5 loses one
+  // lonely true loop (0.32 m): the walk is sensitive to the estimate it
+  // tests against, not smoothly to this number.
+  double full_resolve_growth = 2.0;
+  // Default 20 nodes. How far before the last tie a windowed re-solve
+  // reaches, so the correction is not forced into the last few steps. A
+  // safety margin, not tuned: 0 measured the same on M3500 at growth 2.
+  int resolve_window_margin = 20;
   // Default 200000. Cap on Dijkstra pops per tested loop; when reached before
   // the other node, the whole odometry chain's covariance is used.
   int max_search_nodes = 200000;
@@ -87,6 +123,11 @@ struct IncrementalLoopGateResult {
   std::vector<Pose2> poses;                        // Estimate after the walk.
   std::vector<IncrementalLoopDecision> decisions;  // One per loop, edge order.
   int resolves = 0, searches = 0, bursts_rejected = 0;
+  int chain_rejected = 0;  // Rejected by the odometry-chain pre-test (no search).
+  int full_resolves = 0;   // Of `resolves`, those over the whole solved graph.
+  // Free nodes summed over all re-solves: the walk's solver work, a
+  // deterministic stand-in for its time.
+  int64_t freed_nodes = 0;
   double variance_factor = 1.0;  // sigma0^2 at the end of the walk.
 };
 

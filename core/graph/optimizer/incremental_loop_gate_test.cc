@@ -1,10 +1,13 @@
 #include "core/graph/optimizer/incremental_loop_gate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "Eigen/LU"
 #include "core/graph/optimizer/robust_se2_solver.h"
 #include "core/graph/optimizer/robust_test_graph.h"
+#include "core/graph/optimizer/se2_edge_cost.h"
 #include "gtest/gtest.h"
 
 namespace loopmap {
@@ -126,6 +129,116 @@ TEST(IncrementalLoopGateTest, PathChi2AtTheSolutionIsSmallForATrueLoopAndLargeFo
   EXPECT_FALSE(PathChi2AtSolution(g.problem, keep, g.truth, 1.0, {0}).ok());  // Kept edge.
 }
 
+TEST(IncrementalLoopGateTest, WindowedReSolvesDecideLikeFullOnesForLessWork) {
+  RobustTestGraph g = DriftingSquare();
+  const int true_edges = static_cast<int>(g.problem.edges.size());
+  for (int k = 0; k < 5; ++k) {  // A consistent false group, as above.
+    g.problem.edges.push_back(RobustTestEdge(70 + k, 25 + k, {3.0, 0.0, 0.0}, 100.0, 1000.0));
+  }
+  IncrementalLoopGateOptions full_options = TrustStated();
+  full_options.windowed_resolves = false;
+  absl::StatusOr<IncrementalLoopGateResult> windowed =
+      GateLoopsIncrementally(g.problem, TrustStated());
+  absl::StatusOr<IncrementalLoopGateResult> full = GateLoopsIncrementally(g.problem, full_options);
+  ASSERT_TRUE(windowed.ok()) << windowed.status();
+  ASSERT_TRUE(full.ok()) << full.status();
+  // Not bit-identical (they test against different estimates): measured,
+  // windowed accepts all 40 true loops, full 39 (see the test above).
+  for (const auto* r : {&*windowed, &*full}) {
+    int true_accepted = 0;
+    for (const IncrementalLoopDecision& d : r->decisions) {
+      if (d.edge >= true_edges) {
+        EXPECT_FALSE(d.accepted) << "false loop " << d.edge;
+      } else {
+        true_accepted += d.accepted ? 1 : 0;
+      }
+    }
+    EXPECT_GE(true_accepted, 39);
+  }
+  EXPECT_GE(windowed->full_resolves, 1);  // The first re-solve is full.
+  EXPECT_LT(windowed->full_resolves, windowed->resolves);
+  EXPECT_EQ(full->full_resolves, full->resolves);
+  EXPECT_LT(windowed->freed_nodes, full->freed_nodes);
+}
+
+// Sigma_ft by first-order propagation in each node's own frame along an
+// explicit path (the recurrence the search's world-frame sums must equal).
+Eigen::Matrix3d PropagateAlong(const Se2Problem& problem, const std::vector<Pose2>& x,
+                               const std::vector<int>& nodes, const std::vector<int>& edges) {
+  auto adjoint = [](const Pose2& T) {
+    Eigen::Matrix3d ad;
+    ad << std::cos(T.theta), -std::sin(T.theta), T.y, std::sin(T.theta), std::cos(T.theta), -T.x,
+        0.0, 0.0, 1.0;
+    return ad;
+  };
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i + 1 < nodes.size(); ++i) {
+    const Se2Edge& edge = problem.edges[edges[i]];
+    const Eigen::Matrix3d A = adjoint(Inverse(Between(x[nodes[i]], x[nodes[i + 1]])));
+    const Eigen::Matrix3d C = edge.information.inverse();
+    cov = A * cov * A.transpose() + (static_cast<int>(edge.to.value()) == nodes[i + 1]
+                                         ? C
+                                         : Eigen::Matrix3d(A * C * A.transpose()));
+  }
+  return cov;
+}
+
+TEST(IncrementalLoopGateTest, PathChi2EqualsOwnFramePropagationAlongTheLeastUncertainPath) {
+  RobustTestGraph g = MakeTwoLapSquare();
+  std::vector<bool> keep(g.problem.edges.size());
+  int kept_loop = -1;
+  for (size_t k = 0; k < g.problem.edges.size(); ++k) {
+    const Se2Edge& e = g.problem.edges[k];
+    keep[k] = IsOdometryEdge(e) || (e.from.value() == 41 && e.to.value() == 1);
+    if (!IsOdometryEdge(e) && keep[k]) kept_loop = static_cast<int>(k);
+  }
+  ASSERT_GE(kept_loop, 0);
+  // Queries off the truth by 0.2 m: 45 -> 3 is shortest through the kept
+  // loop (45 .. 41 -> 1 .. 3), 12 -> 30 along odometry only.
+  const int via_loop = static_cast<int>(g.problem.edges.size());
+  g.problem.edges.push_back(RobustTestEdge(45, 3, {0.2, 0.0, 0.0}, 100.0, 1000.0));
+  const int chain = via_loop + 1;
+  g.problem.edges.push_back(RobustTestEdge(
+      12, 30, Compose(Between(g.truth[12], g.truth[30]), {0.2, 0.0, 0.0}), 100.0, 1000.0));
+  keep.push_back(false);
+  keep.push_back(false);
+  std::vector<Pose2> x = g.truth;
+  x[45] = Compose(x[45], {0.0, 0.0, 0.3});  // Headings matter: the adjoints see them.
+  absl::StatusOr<std::vector<double>> chi2 =
+      PathChi2AtSolution(g.problem, keep, x, 0.5, {via_loop, chain}, TrustStated());
+  ASSERT_TRUE(chi2.ok()) << chi2.status();
+
+  auto odometry = [&](int a, int b) {  // Edge index of a <-> b, a and b adjacent.
+    for (size_t k = 0; k < g.problem.edges.size(); ++k) {
+      const Se2Edge& e = g.problem.edges[k];
+      if (IsOdometryEdge(e) && std::min(e.from.value(), e.to.value()) == std::min(a, b) &&
+          std::max(e.from.value(), e.to.value()) == std::max(a, b)) {
+        return static_cast<int>(k);
+      }
+    }
+    return -1;
+  };
+  std::vector<int> loop_nodes = {45, 44, 43, 42, 41, 1, 2, 3}, loop_edges;
+  for (size_t i = 0; i + 1 < loop_nodes.size(); ++i) {
+    loop_edges.push_back(loop_nodes[i] == 41 ? kept_loop
+                                             : odometry(loop_nodes[i], loop_nodes[i + 1]));
+  }
+  std::vector<int> chain_nodes, chain_edges;
+  for (int k = 12; k <= 30; ++k) chain_nodes.push_back(k);
+  for (int k = 12; k < 30; ++k) chain_edges.push_back(odometry(k, k + 1));
+  const int queries[2] = {via_loop, chain};
+  const std::vector<int>* nodes[2] = {&loop_nodes, &chain_nodes};
+  const std::vector<int>* edges[2] = {&loop_edges, &chain_edges};
+  for (int q = 0; q < 2; ++q) {
+    const Se2Edge& edge = g.problem.edges[queries[q]];
+    const Eigen::Vector3d e = Se2EdgeError(edge, x[edge.from.value()], x[edge.to.value()]);
+    const Eigen::Matrix3d S =
+        edge.information.inverse() + PropagateAlong(g.problem, x, *nodes[q], *edges[q]);
+    const double expected = e.dot(S.inverse() * e) / 0.5;
+    EXPECT_NEAR((*chi2)[q], expected, 1e-9 * expected) << "query " << q;
+  }
+}
+
 TEST(IncrementalLoopGateTest, InvalidOptionsAreRejected) {
   IncrementalLoopGateOptions options;
   options.accept_chi2 = -1.0;
@@ -133,6 +246,12 @@ TEST(IncrementalLoopGateTest, InvalidOptionsAreRejected) {
             absl::StatusCode::kInvalidArgument);
   options = {};
   options.max_search_nodes = 0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.full_resolve_growth = 1.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.resolve_window_margin = -1;
   EXPECT_FALSE(options.Validate().ok());
 }
 

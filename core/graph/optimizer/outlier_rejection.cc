@@ -95,6 +95,7 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
     if (!walk.ok()) return walk.status();
     result.keep = walk->keep;
     result.incremental_resolves = walk->resolves;
+    result.incremental_freed_nodes = walk->freed_nodes;
     result.variance_factor = walk->variance_factor;
     for (const IncrementalLoopDecision& d : walk->decisions) {
       LoopVerdict v;

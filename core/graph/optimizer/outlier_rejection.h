@@ -10,10 +10,12 @@
 //     calibrated variance factor); stage 4 as below, except that a rejected
 //     loop is readmitted by the walk's path test at the final solution.
 //     Measured (M3500, seed 1, 10/100/1000 random/local/grouped): exact
-//     (RMSE < 1e-5 m, 0 false, 100 % true kept) in 8 of 9 configurations;
+//     (RMSE < 1e-4 m, 0 false, 100 % true kept) in 8 of 9 configurations;
 //     1000 local keeps 2 false loops (0.024 m). Bicocca threshold 0.0: ATE
-//     0.974 m vs GPS, 0 false kept, but only 97/247 true loops kept. About
-//     15-30x the clean solve (~55 warm re-solves of a growing problem).
+//     0.925 m vs GPS, 0 false kept, 101/247 non-false loops kept. About
+//     3.4-4.4x the clean solve with 1000 false loops (the walk's re-solves
+//     are windowed, incremental_loop_gate.h; it was 9-19x with full ones):
+//     roughly half is the walk, half stage 4's two final solves.
 //   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
 //     1000 on M3500; 3.25 m on Bicocca 0.0), ~2-2.5x the clean solve.
 // kGateRobust pipeline (each stage is cheap because the previous one removed
@@ -46,6 +48,7 @@
 #ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_OUTLIER_REJECTION_H_
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_OUTLIER_REJECTION_H_
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -70,8 +73,9 @@ struct OutlierRejectionOptions {
   };
   // Default kIncremental: it meets issue 4's accuracy targets in 8 of 9 M3500
   // configurations and on Bicocca 0.0 where kGateRobust meets 5 and fails
-  // Bicocca (numbers above); kGateRobust is ~7x faster and keeps more true
-  // loops on the clean Bicocca graphs (0.5: 2.76 m vs 2.64 m, plain LS 1.00).
+  // Bicocca (numbers above); kGateRobust is ~1.5-2x faster (with 1000 random
+  // false loops; slower with grouped ones) and keeps more true loops on the
+  // clean Bicocca graphs (0.5: 2.76 m vs 2.64 m, plain LS 1.00).
   Method method = Method::kIncremental;
   // Used by kIncremental.
   IncrementalLoopGateOptions incremental;
@@ -132,6 +136,7 @@ struct OutlierRejectionResult {
   std::vector<bool> keep;             // Per edge of the input problem.
   int loops = 0, kept = 0, gate_rejected = 0, robust_rejected = 0, quarantined = 0;
   int incremental_rejected = 0, incremental_resolves = 0;  // kIncremental only.
+  int64_t incremental_freed_nodes = 0;  // The walk's solver work (incremental_loop_gate.h).
   // kIncremental: the walk's sigma0^2 (incremental_loop_gate.h); stage 4
   // readmits only below variance_factor * incremental.accept_chi2.
   double variance_factor = 1.0;

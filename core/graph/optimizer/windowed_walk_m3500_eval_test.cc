@@ -1,0 +1,124 @@
+// The incremental walk's windowed re-solves (IncrementalLoopGateOptions::
+// windowed_resolves, incremental_loop_gate.h) on Manhattan M3500 with 1000
+// injected false loops (random, local, grouped; seed 1): RejectOutlierLoops
+// with the default options must reach the same accuracy as with every
+// re-solve over the whole solved graph, for at most a quarter of the solver
+// work (free nodes summed over the re-solves, deterministic; wall time is
+// printed, speed is asserted only through that count). Measured: 7.7-7.8k
+// free nodes windowed against 89-99k full, the same verdict counts and RMSE
+// within 1e-5 m; in wall time (bench/robust_bench.cc) the pipeline is
+// ~3.4-4.4x the clean solve instead of 9-19x. Accuracy is asserted as
+// issue 4 states it (within 1 cm of the clean optimum, no false loop kept,
+// >= 99 % of true loops kept), except 1000 local, where both walks keep the
+// same 2 false loops lying ~0.1 m from the truth (0.024 m RMSE): there a
+// regression bound. Label eval; skipped when the data is absent.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "client/graph_io/se2_graph_io.h"
+#include "core/graph/optimizer/false_loop_injector.h"
+#include "core/graph/optimizer/outlier_rejection.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+#include "gtest/gtest.h"
+
+namespace loopmap {
+namespace {
+
+double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  double sum = 0;
+  for (size_t k = 0; k < a.size(); ++k) sum += std::pow(Distance(a[k], b[k]), 2);
+  return std::sqrt(sum / a.size());
+}
+
+const char* ModeName(FalseLoopOptions::Mode mode) {
+  switch (mode) {
+    case FalseLoopOptions::Mode::kRandom:
+      return "random";
+    case FalseLoopOptions::Mode::kLocal:
+      return "local";
+    case FalseLoopOptions::Mode::kGrouped:
+      return "grouped";
+  }
+  return "?";
+}
+
+struct Outcome {
+  double rmse = 0.0, true_kept_pct = 0.0, ms = 0.0;
+  int false_accepted = 0;
+  int64_t freed_nodes = 0;
+};
+
+Outcome Reject(const Se2Problem& original, const InjectedProblem& injected,
+               const std::vector<Pose2>& clean, const OutlierRejectionOptions& options) {
+  absl::StatusOr<OutlierRejectionResult> r = RejectOutlierLoops(injected.problem, options);
+  EXPECT_TRUE(r.ok()) << r.status();
+  if (!r.ok()) return {};
+  Outcome out;
+  for (int k : injected.injected) out.false_accepted += r->keep[k] ? 1 : 0;
+  int true_loops = 0, true_kept = 0;
+  for (size_t k = 0; k < original.edges.size(); ++k) {
+    if (IsOdometryEdge(original.edges[k])) continue;
+    ++true_loops;
+    true_kept += r->keep[k] ? 1 : 0;
+  }
+  out.true_kept_pct = 100.0 * true_kept / true_loops;
+  out.rmse = PositionRmse(r->poses, clean);
+  out.ms = r->total_seconds * 1e3;
+  out.freed_nodes = r->incremental_freed_nodes;
+  return out;
+}
+
+class WindowedWalkM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
+
+TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForAQuarterOfTheWork) {
+  const char* root = std::getenv("LOOPMAP_DATA");
+  const std::string path =
+      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  ASSERT_TRUE(graph.ok()) << graph.status();
+  absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
+  ASSERT_TRUE(clean.ok());
+  clean = OptimizeSe2(graph->problem);  // Second run: warm caches for the printed time.
+  ASSERT_TRUE(clean.ok());
+  FalseLoopOptions inject;
+  inject.mode = GetParam();
+  inject.count = 1000;
+  absl::StatusOr<InjectedProblem> injected = InjectFalseLoops(graph->problem, inject);
+  ASSERT_TRUE(injected.ok());
+
+  const Outcome windowed = Reject(graph->problem, *injected, clean->poses, {});
+  OutlierRejectionOptions full_options;
+  full_options.incremental.windowed_resolves = false;
+  const Outcome full = Reject(graph->problem, *injected, clean->poses, full_options);
+  for (const auto& [name, o] : {std::pair{"windowed", windowed}, std::pair{"full", full}}) {
+    std::printf(
+        "%-7s 1000 false, %-8s re-solves: accepted %d false, true kept %.2f %%, RMSE to "
+        "clean %.5f m, free nodes %lld, %.1f ms (clean solve %.1f ms)\n",
+        ModeName(GetParam()), name, o.false_accepted, o.true_kept_pct, o.rmse,
+        static_cast<long long>(o.freed_nodes), o.ms, clean->summary.solve_seconds * 1e3);
+  }
+  EXPECT_LE(4 * windowed.freed_nodes, full.freed_nodes);
+  EXPECT_GE(windowed.true_kept_pct, 99.0);
+  EXPECT_LE(windowed.false_accepted, full.false_accepted);
+  EXPECT_LT(windowed.rmse, full.rmse + 0.001);
+  if (GetParam() == FalseLoopOptions::Mode::kLocal) {
+    EXPECT_LE(windowed.false_accepted, 2);  // Regression bound: the target is not met.
+    EXPECT_LT(windowed.rmse, 0.03);
+  } else {
+    EXPECT_EQ(windowed.false_accepted, 0);
+    EXPECT_LT(windowed.rmse, 0.01);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, WindowedWalkM3500EvalTest,
+                         ::testing::Values(FalseLoopOptions::Mode::kRandom,
+                                           FalseLoopOptions::Mode::kLocal,
+                                           FalseLoopOptions::Mode::kGrouped));
+
+}  // namespace
+}  // namespace loopmap
