@@ -57,9 +57,9 @@ struct IncrementalLoopGateOptions {
   // here (path propagation over-states Sigma_ft), and rejected true loops get
   // a second chance at the final solution (outlier_rejection.h).
   double accept_chi2 = 16.27;
-  // Default 1.0. An accepted loop with e^T Omega e at or above this triggers
-  // a re-solve (M3500's mean chi2 per edge at the optimum is 0.025, so a
-  // consistent loop is far below; lower means more re-solves, more time).
+  // Default 16.27. An accepted loop with e^T Omega e at or above this
+  // triggers a re-solve (M3500's mean chi2 per edge at the optimum is 0.025,
+  // so a consistent loop is far below; lower means more re-solves, more time).
   double resolve_chi2 = 16.27;
   // Default 16.27. A previously accepted loop exceeding this after a re-solve
   // convicts the burst that caused it.

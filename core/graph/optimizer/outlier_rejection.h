@@ -17,7 +17,9 @@
 //     are windowed, incremental_loop_gate.h; it was 9-19x with full ones):
 //     roughly half is the walk, half stage 4's two final solves.
 //   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
-//     1000 on M3500; 3.25 m on Bicocca 0.0), ~2-2.5x the clean solve.
+//     1000 on M3500; 3.25 m on Bicocca 0.0). With 1000 false loops 5x
+//     (random), 16x (local) and 80-95x (grouped) the clean solve: the
+//     false loops the gate lets through slow the robust solve.
 // kGateRobust pipeline (each stage is cheap because the previous one removed
 // what makes the next one slow):
 //   1. kGate: the windowed pairwise-consistency gate (loop_consistency_gate.h)
@@ -73,9 +75,10 @@ struct OutlierRejectionOptions {
   };
   // Default kIncremental: it meets issue 4's accuracy targets in 8 of 9 M3500
   // configurations and on Bicocca 0.0 where kGateRobust meets 5 and fails
-  // Bicocca (numbers above); kGateRobust is ~1.5-2x faster (with 1000 random
-  // false loops; slower with grouped ones) and keeps more true loops on the
-  // clean Bicocca graphs (0.5: 2.76 m vs 2.64 m, plain LS 1.00).
+  // Bicocca (numbers above), and is faster too with 1000 false loops (M3500:
+  // 209 vs 294 ms random, 181 vs 882 local, 231 vs 5354 grouped);
+  // kGateRobust keeps more true loops on the clean Bicocca graphs (0.5:
+  // 2.76 m vs 2.64 m, plain LS 1.00).
   Method method = Method::kIncremental;
   // Used by kIncremental.
   IncrementalLoopGateOptions incremental;
