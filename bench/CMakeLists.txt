@@ -41,3 +41,17 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rollback_bench.cc)
   target_link_libraries(rollback_bench PRIVATE loopmap::server loopmap::optimizer
                         nlohmann_json::nlohmann_json absl::strings)
 endif()
+
+# Camera bag-of-words workloads: synthetic bags with the real samples'
+# statistics (bow_workload), the index query at 1k/10k/100k nodes against
+# brute force (bow_bench), and one camera keyframe's detection + verification
+# against brute-force retrieval with the same verification
+# (camera_detection_bench).
+add_library(loopmap_bench_bow_workload STATIC bow_workload.cc)
+target_link_libraries(loopmap_bench_bow_workload PUBLIC loopmap::bow loopmap::verification
+                      opencv_imgcodecs)
+add_executable(bow_bench bow_bench.cc)
+target_link_libraries(bow_bench PRIVATE loopmap_bench_bow_workload benchmark::benchmark)
+add_executable(camera_detection_bench camera_detection_bench.cc)
+target_link_libraries(camera_detection_bench PRIVATE loopmap_bench_bow_workload
+                      loopmap::detection absl::str_format)

@@ -1,16 +1,8 @@
 // BowIndex query latency at 1k, 10k and 100k nodes, inverted index vs brute
 // force, and memory per node. Prints Google Benchmark JSON by default
-// (--benchmark_format=json); counters: nodes, bytes_per_node.
-//
-// Synthetic bags follow the statistics of the real RTAB-Map samples
-// (LOOPMAP_DATA/images/rtabmap-samples-lcd): ORB features are extracted from
-// the 84 images and quantized by a vocabulary grown from them; each synthetic
-// node then takes a real bag size, and each of its words is, with the
-// probability of a never-seen word, a fresh word, otherwise a copy of a uniformly
-// chosen earlier occurrence (preferential attachment reproduces the real
-// document-frequency tail). The fresh-word rate follows Heaps' law fitted on
-// the real sequence, so the vocabulary keeps growing, ever more slowly. Without the data a fixed
-// Zipf-like model is used. Seeded (std::mt19937, seed 7), so runs are comparable.
+// (--benchmark_format=json); counters: nodes, bytes_per_node. Bags: the
+// synthetic workload of bow_workload.h (statistics of the real RTAB-Map
+// samples), seed 7.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bow_workload.h"
 #include "benchmark/benchmark.h"
 #include "core/appearance/bow/bow_bag.h"
 #include "core/appearance/bow/bow_index.h"
@@ -30,84 +23,6 @@
 
 namespace loopmap {
 namespace {
-
-// Heaps' law V(D) = k * D^beta for the vocabulary size after D descriptors,
-// fitted on the real sequence's first and second halves.
-struct RealStatistics {
-  std::vector<int> bag_sizes;  // Descriptors per image.
-  double heaps_k = 2.0;
-  double heaps_beta = 0.8;
-  double Vocabulary(double descriptors) const {
-    return heaps_k * std::pow(descriptors, heaps_beta);
-  }
-};
-
-RealStatistics MeasureRealStatistics() {
-  RealStatistics stats;
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::string dir =
-      std::string(data ? data : "/work/shared/data") + "/images/rtabmap-samples-lcd/images/";
-  BowVocabulary vocabulary;
-  size_t descriptors = 0, half_descriptors = 0, half_words = 0;
-  for (int n = 1; std::filesystem::exists(dir + std::to_string(n) + ".jpg"); ++n) {
-    const cv::Mat bgr = cv::imread(dir + std::to_string(n) + ".jpg", cv::IMREAD_COLOR);
-    auto features = ExtractFeatures(bgr, PerspectiveFeatureOptions());
-    if (!features.ok()) continue;
-    if (!vocabulary.QuantizeAndGrow(features->descriptors).ok()) continue;
-    stats.bag_sizes.push_back(features->descriptors.rows);
-    descriptors += features->descriptors.rows;
-    if (n == 42) half_descriptors = descriptors, half_words = vocabulary.size();
-  }
-  if (half_words > 0 && vocabulary.size() > half_words) {
-    stats.heaps_beta = std::log(static_cast<double>(vocabulary.size()) / half_words) /
-                       std::log(static_cast<double>(descriptors) / half_descriptors);
-    stats.heaps_k =
-        vocabulary.size() / std::pow(static_cast<double>(descriptors), stats.heaps_beta);
-  } else {
-    stats.bag_sizes = {500};
-  }
-  std::fprintf(stderr, "bow_bench: real statistics: %zu images, Heaps k %.3f beta %.3f\n",
-               stats.bag_sizes.size(), stats.heaps_k, stats.heaps_beta);
-  return stats;
-}
-
-const RealStatistics& Statistics() {
-  static const RealStatistics* stats = new RealStatistics(MeasureRealStatistics());
-  return *stats;
-}
-
-class BagGenerator {
- public:
-  explicit BagGenerator(uint32_t seed) : rng_(seed) {}
-  BowBag Next(bool grow) {
-    const RealStatistics& stats = Statistics();
-    const int size = stats.bag_sizes[rng_() % stats.bag_sizes.size()];
-    std::vector<BowWordId> words;
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    const double p_new =
-        grow ? (stats.Vocabulary(descriptors_ + size) - stats.Vocabulary(descriptors_)) / size
-             : stats.Vocabulary(descriptors_ + size) / (descriptors_ + size);
-    if (grow) descriptors_ += size;
-    for (int i = 0; i < size; ++i) {
-      BowWordId w;
-      if (occurrences_.empty() || u(rng_) < p_new) {
-        w = grow ? next_word_++ : kNoBowWord;
-      } else {
-        w = occurrences_[rng_() % occurrences_.size()];
-      }
-      if (w == kNoBowWord) continue;
-      words.push_back(w);
-    }
-    if (grow) occurrences_.insert(occurrences_.end(), words.begin(), words.end());
-    return MakeBowBag(words);
-  }
-
- private:
-  std::mt19937 rng_;
-  std::vector<BowWordId> occurrences_;
-  BowWordId next_word_ = 0;
-  double descriptors_ = 0.0;
-};
 
 struct Fixture {
   std::unique_ptr<BowIndex> index;
@@ -163,9 +78,7 @@ BENCHMARK_TEMPLATE(BM_BowQuery, true)
 // Vocabulary lookup of one real image's 500 descriptors against the vocabulary
 // grown from all 84 images (the per-keyframe quantization cost).
 void BM_VocabularyQuantize(benchmark::State& state) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::string dir =
-      std::string(data ? data : "/work/shared/data") + "/images/rtabmap-samples-lcd/images/";
+  const std::string dir = RtabmapImageDir() + "/images/";
   BowVocabulary vocabulary;
   cv::Mat query;
   for (int n = 1; std::filesystem::exists(dir + std::to_string(n) + ".jpg"); ++n) {

@@ -28,6 +28,10 @@ absl::Status PerspectiveVerifierOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrFormat(
         "PerspectiveVerifierOptions.confidence must be in (0, 1), got %g", confidence));
   }
+  if (ransac != PerspectiveRansac::kClassic && ransac != PerspectiveRansac::kUsac) {
+    return absl::InvalidArgumentError(
+        "PerspectiveVerifierOptions.ransac is not a known enumerator");
+  }
   if (max_iterations < 1) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "PerspectiveVerifierOptions.max_iterations must be >= 1, got %d", max_iterations));
@@ -68,14 +72,17 @@ absl::StatusOr<PerspectiveVerification> VerifyPerspective(
   }
   cv::Mat mask;
   cv::Mat model;
+  const bool usac = options.ransac == PerspectiveRansac::kUsac;
   try {
     if (options.model == PerspectiveModel::kFundamental) {
       // F maps candidate points to epipolar lines in the query: x_q^T F x_c.
-      model = cv::findFundamentalMat(points_c, points_q, cv::FM_RANSAC, options.ransac_threshold_px,
-                                     options.confidence, options.max_iterations, mask);
+      model = cv::findFundamentalMat(points_c, points_q, usac ? cv::USAC_DEFAULT : cv::FM_RANSAC,
+                                     options.ransac_threshold_px, options.confidence,
+                                     options.max_iterations, mask);
     } else {
-      model = cv::findHomography(points_c, points_q, cv::RANSAC, options.ransac_threshold_px, mask,
-                                 options.max_iterations, options.confidence);
+      model = cv::findHomography(points_c, points_q, usac ? cv::USAC_DEFAULT : cv::RANSAC,
+                                 options.ransac_threshold_px, mask, options.max_iterations,
+                                 options.confidence);
     }
   } catch (const cv::Exception& e) {
     return absl::InternalError(

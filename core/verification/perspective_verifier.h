@@ -26,6 +26,7 @@
 namespace loopmap {
 
 enum class PerspectiveModel : uint8_t { kFundamental = 1, kHomography = 2 };
+enum class PerspectiveRansac : uint8_t { kClassic = 1, kUsac = 2 };
 
 struct PerspectiveVerifierOptions {
   // Default ratio 0.8, no mutual check (descriptor_matcher.h).
@@ -36,6 +37,15 @@ struct PerspectiveVerifierOptions {
   // Default 3 px. RANSAC inlier threshold (epipolar distance or transfer
   // error). Larger tolerates blur and lens distortion, admits more outliers.
   double ransac_threshold_px = 3.0;
+  // Default kUsac: OpenCV's USAC (SPRT early rejection of bad models, local
+  // optimisation) instead of classic RANSAC. Measured on the RTAB-Map
+  // samples: the same AP 0.957 and recall 0.932 for the camera pipeline,
+  // 8 instead of 12 ms per query; one keyframe's detection + verification of
+  // 5 candidates (bench/camera_detection_bench, 100k nodes) p50 3.0 / p99
+  // 11 ms instead of 5.8 / 42 ms, because unrelated pairs, which classic
+  // RANSAC runs to max_iterations, are given up early. USAC finds a few more
+  // inliers in unrelated pairs (36 % of them pass 20 instead of 29 %).
+  PerspectiveRansac ransac = PerspectiveRansac::kUsac;
   // Default 0.99. RANSAC confidence; with max_iterations bounds run time.
   double confidence = 0.99;
   // Default 2000.

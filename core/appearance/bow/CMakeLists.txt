@@ -1,4 +1,4 @@
-# owned by the camera bag-of-words work; targets: loopmap_bow, bow_bench
+# owned by the camera bag-of-words work; target: loopmap_bow (bow_bench is in bench/)
 # ORB bag of words with a vocabulary grown from the map's own keyframes, an
 # inverted tf-idf index and the bag codec.
 add_library(loopmap_bow bow_vocabulary.cc bow_bag.cc bow_index.cc)
@@ -16,9 +16,3 @@ loopmap_test(bow_vocabulary_test SOURCES bow_vocabulary_test.cc
 loopmap_test(bow_bag_test SOURCES bow_bag_test.cc LIBS loopmap::bow LABELS unit)
 loopmap_test(bow_index_test SOURCES bow_index_test.cc LIBS loopmap::bow LABELS unit)
 
-# bench/bow_bench.cc: query latency and memory at 1k/10k/100k nodes (JSON).
-if(LOOPMAP_BUILD_BENCH AND EXISTS ${CMAKE_SOURCE_DIR}/bench/bow_bench.cc)
-  add_executable(bow_bench ${CMAKE_SOURCE_DIR}/bench/bow_bench.cc)
-  target_link_libraries(bow_bench PRIVATE loopmap::bow loopmap::verification opencv_imgcodecs
-                        benchmark::benchmark)
-endif()

@@ -1,0 +1,196 @@
+// One camera keyframe's detection + verification (DetectBow: BoW retrieval of
+// the top 5, ratio-test matching and fundamental-matrix RANSAC on each, the
+// server's ranking) at 1k, 10k and 100k nodes, p50 / p99 over the queries,
+// beside the same verification after brute-force retrieval in the same run.
+// Then the cost of quantizing one real image into words as the vocabulary
+// grows, the part of a keyframe's insert that grows with the map. Prints one
+// JSON object; progress on stderr.
+//
+// Workload: the index holds synthetic bags (bow_workload.h: the real
+// samples' bag sizes and word statistics); node n's stored features are the
+// real ORB features of sample image n % 84, a query's those of another
+// sample, so RANSAC runs on real features, on related and unrelated pairs
+// alike. Every node sits at the query's estimate, so no candidate is gated
+// out and all 5 are verified (the worst case). Seeded.
+//   camera_detection_bench [--queries N]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_format.h"
+#include "bench/bow_workload.h"
+#include "core/appearance/bow/bow_index.h"
+#include "core/detection/bow_detector.h"
+#include "core/graph/pose_graph.h"
+#include "core/verification/image_features.h"
+#include "core/verification/perspective_verifier.h"
+#include "opencv2/imgcodecs.hpp"
+
+namespace loopmap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+struct Percentiles {
+  double p50 = 0, p99 = 0, mean = 0;
+};
+
+Percentiles Summarise(std::vector<double> ms) {
+  Percentiles p;
+  if (ms.empty()) return p;
+  std::sort(ms.begin(), ms.end());
+  const auto at = [&](double q) {
+    return ms[std::min(ms.size() - 1, static_cast<size_t>(q * static_cast<double>(ms.size())))];
+  };
+  p.p50 = at(0.50);
+  p.p99 = at(0.99);
+  for (double m : ms) p.mean += m / static_cast<double>(ms.size());
+  return p;
+}
+
+std::string Json(const Percentiles& p) {
+  return absl::StrFormat(R"({"p50_ms": %.3f, "p99_ms": %.3f, "mean_ms": %.3f})", p.p50, p.p99,
+                         p.mean);
+}
+
+std::vector<ImageFeatures> SampleFeatures() {
+  std::vector<ImageFeatures> out;
+  const std::string dir = RtabmapImageDir() + "/images/";
+  for (int n = 1; std::filesystem::exists(dir + std::to_string(n) + ".jpg"); ++n) {
+    auto features = ExtractFeatures(cv::imread(dir + std::to_string(n) + ".jpg", cv::IMREAD_COLOR),
+                                    PerspectiveFeatureOptions());
+    if (features.ok()) out.push_back(*std::move(features));
+  }
+  return out;
+}
+
+std::string RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& samples) {
+  std::fprintf(stderr, "camera_detection_bench: %d nodes: building the index...\n", nodes);
+  BowIndex index;
+  PoseGraph graph;
+  BagGenerator generator(7);
+  double words = 0;
+  for (int n = 0; n < nodes; ++n) {
+    const BowBag bag = generator.Next(/*grow=*/true);
+    words += static_cast<double>(bag.entries.size());
+    index.Add(NodeId(n), bag);
+    graph.nodes.push_back({NodeId(n), Pose2{}, 0.0});
+  }
+  const BowDetectorOptions options;
+  const auto features = [&](NodeId id) -> const ImageFeatures* {
+    return &samples[static_cast<size_t>(id.value()) % samples.size()];
+  };
+  const auto eligible = [nodes](NodeId id) { return id.value() < nodes - 3; };
+  const BowMapView map{index, graph, features, eligible};
+
+  std::vector<double> detect_ms, retrieval_ms, brute_ms;
+  int accepted = 0;
+  // Brute force scans every node: fewer queries where it takes 100s of ms.
+  const int brute_queries = std::max(5, std::min(queries, 2'000'000 / nodes));
+  for (int q = 0; q < queries; ++q) {
+    const BowBag bag = generator.Next(/*grow=*/false);
+    const ImageFeatures& query_features = samples[static_cast<size_t>(q * 37) % samples.size()];
+    const BowQuery query{NodeId(nodes), Pose2{}, 0.0, &bag, &query_features};
+
+    Clock::time_point start = Clock::now();
+    const Detection detection = DetectBow(query, map, options);
+    detect_ms.push_back(MsSince(start));
+    accepted += detection.accepted.has_value();
+
+    start = Clock::now();
+    const auto ranked = index.Query(bag, static_cast<size_t>(options.top_k), eligible);
+    retrieval_ms.push_back(MsSince(start));
+
+    if (q >= brute_queries) continue;
+    // The baseline: the same verification after a brute-force scan.
+    start = Clock::now();
+    const auto scanned = index.BruteForceQuery(bag, static_cast<size_t>(options.top_k), eligible);
+    for (const auto& candidate : scanned) {
+      (void)VerifyPerspective(query_features, *features(candidate.id), options.verifier);
+    }
+    brute_ms.push_back(MsSince(start));
+  }
+  std::fprintf(stderr, "camera_detection_bench: %d nodes: p50 %.2f ms\n", nodes,
+               Summarise(detect_ms).p50);
+  return absl::StrFormat(
+      R"(    {"nodes": %d, "queries": %d, "mean_bag_words": %.1f, "bytes_per_node": %.0f, )"
+      R"("vocabulary_words_by_heaps_law": %.0f, "accepted_fraction": %.3f,)"
+      "\n     \"detect_and_verify\": %s,\n     \"retrieval_only\": %s,\n"
+      R"(     "brute_force_retrieval_and_verify": %s, "brute_force_queries": %d})",
+      nodes, queries, words / nodes, static_cast<double>(index.MemoryBytes()) / nodes,
+      Statistics().Vocabulary(words), static_cast<double>(accepted) / queries,
+      Json(Summarise(detect_ms)), Json(Summarise(retrieval_ms)), Json(Summarise(brute_ms)),
+      brute_queries);
+}
+
+// Quantizing one real image (~500 descriptors) as the vocabulary grows: the
+// samples' own vocabulary first, then grown with random descriptors (each
+// farther than the radius from every word, so each becomes one), the worst
+// case for the lookup's buckets.
+std::string QuantizeCurve(const std::vector<ImageFeatures>& samples) {
+  BowVocabulary vocabulary;
+  for (const ImageFeatures& f : samples) (void)vocabulary.QuantizeAndGrow(f.descriptors);
+  const cv::Mat& query = samples[samples.size() / 2].descriptors;
+  std::mt19937 rng(11);
+  std::string out;
+  for (const size_t target : {size_t{0}, size_t{75'000}, size_t{300'000}}) {
+    while (vocabulary.size() < target) {
+      cv::Mat batch(500, BowVocabulary::kDescriptorBytes, CV_8U);
+      for (int r = 0; r < batch.rows; ++r) {
+        for (int c = 0; c < batch.cols; ++c) batch.at<uint8_t>(r, c) = static_cast<uint8_t>(rng());
+      }
+      (void)vocabulary.QuantizeAndGrow(batch);
+    }
+    std::vector<double> ms;
+    for (int i = 0; i < 20; ++i) {
+      const Clock::time_point start = Clock::now();
+      (void)vocabulary.Quantize(query);
+      ms.push_back(MsSince(start));
+    }
+    std::fprintf(stderr, "camera_detection_bench: quantize at %zu words: %.2f ms\n",
+                 vocabulary.size(), Summarise(ms).p50);
+    absl::StrAppendFormat(&out, R"(%s    {"words": %zu, "descriptors": %d, "quantize": %s})",
+                          out.empty() ? "" : ",\n", vocabulary.size(), query.rows,
+                          Json(Summarise(ms)));
+  }
+  return out;
+}
+
+int Run(int queries) {
+  const std::vector<ImageFeatures> samples = SampleFeatures();
+  if (samples.empty()) {
+    std::fprintf(stderr, "camera_detection_bench: no sample images under %s (LOOPMAP_DATA)\n",
+                 RtabmapImageDir().c_str());
+    return 1;
+  }
+  std::string runs;
+  for (const int nodes : {1000, 10'000, 100'000}) {
+    absl::StrAppend(&runs, runs.empty() ? "" : ",\n", RunAtSize(nodes, queries, samples));
+  }
+  std::printf(
+      "{\"bench\": \"camera_detection\", \"top_k\": %d, \"min_inliers\": %d,\n"
+      " \"runs\": [\n%s\n ],\n \"quantize_one_image\": [\n%s\n ]}\n",
+      BowDetectorOptions().top_k, BowDetectorOptions().verifier.min_inliers, runs.c_str(),
+      QuantizeCurve(samples).c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) {
+  int queries = 200;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (std::string(argv[i]) == "--queries") queries = std::max(1, std::atoi(argv[i + 1]));
+  }
+  return loopmap::Run(queries);
+}
