@@ -3,7 +3,8 @@
 // server's ranking) at 1k, 10k and 100k nodes, p50 / p99 over the queries,
 // beside the same verification after brute-force retrieval in the same run.
 // Then the cost of quantizing one real image into words as the vocabulary
-// grows, the part of a keyframe's insert that grows with the map. Prints one
+// grows, with the exact and the cell lookup (bow_vocabulary.h), the part of a
+// keyframe's insert that grows with the map. Prints one
 // JSON object; progress on stderr.
 //
 // Workload: the index holds synthetic bags (bow_workload.h: the real
@@ -132,17 +133,22 @@ std::string RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& 
       brute_queries);
 }
 
-// Quantizing one real image (~500 descriptors) as the vocabulary grows: the
-// samples' own vocabulary first, then grown with random descriptors (each
-// farther than the radius from every word, so each becomes one), the worst
-// case for the lookup's buckets.
-std::string QuantizeCurve(const std::vector<ImageFeatures>& samples) {
-  BowVocabulary vocabulary;
+// Quantizing one real image (~500 descriptors) as the vocabulary grows, with
+// each lookup: the samples' own vocabulary first, then grown with random
+// descriptors (each farther than the radius from every word, so each becomes
+// one; uniform, so cells stay balanced: real data is less kind), up to
+// `largest` words.
+std::string QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup lookup,
+                          size_t largest) {
+  BowVocabularyOptions options;
+  options.lookup = lookup;
+  options.probe_cells = 4;
+  BowVocabulary vocabulary(options);
   for (const ImageFeatures& f : samples) (void)vocabulary.QuantizeAndGrow(f.descriptors);
   const cv::Mat& query = samples[samples.size() / 2].descriptors;
   std::mt19937 rng(11);
   std::string out;
-  for (const size_t target : {size_t{0}, size_t{75'000}, size_t{300'000}}) {
+  for (size_t target = 0; target <= largest; target = target == 0 ? 75'000 : target * 4) {
     while (vocabulary.size() < target) {
       cv::Mat batch(500, BowVocabulary::kDescriptorBytes, CV_8U);
       for (int r = 0; r < batch.rows; ++r) {
@@ -156,11 +162,12 @@ std::string QuantizeCurve(const std::vector<ImageFeatures>& samples) {
       (void)vocabulary.Quantize(query);
       ms.push_back(MsSince(start));
     }
-    std::fprintf(stderr, "camera_detection_bench: quantize at %zu words: %.2f ms\n",
+    const char* name = lookup == BowLookup::kExact ? "exact" : "cells";
+    std::fprintf(stderr, "camera_detection_bench: quantize (%s) at %zu words: %.2f ms\n", name,
                  vocabulary.size(), Summarise(ms).p50);
-    absl::StrAppendFormat(&out, R"(%s    {"words": %zu, "descriptors": %d, "quantize": %s})",
-                          out.empty() ? "" : ",\n", vocabulary.size(), query.rows,
-                          Json(Summarise(ms)));
+    absl::StrAppendFormat(
+        &out, R"(%s    {"lookup": "%s", "words": %zu, "descriptors": %d, "quantize": %s})",
+        out.empty() ? "" : ",\n", name, vocabulary.size(), query.rows, Json(Summarise(ms)));
   }
   return out;
 }
@@ -180,7 +187,9 @@ int Run(int queries) {
       "{\"bench\": \"camera_detection\", \"top_k\": %d, \"min_inliers\": %d,\n"
       " \"runs\": [\n%s\n ],\n \"quantize_one_image\": [\n%s\n ]}\n",
       BowDetectorOptions().top_k, BowDetectorOptions().verifier.min_inliers, runs.c_str(),
-      QuantizeCurve(samples).c_str());
+      (QuantizeCurve(samples, BowLookup::kExact, 300'000) + ",\n" +
+       QuantizeCurve(samples, BowLookup::kCells, 4'800'000))
+          .c_str());
   return 0;
 }
 

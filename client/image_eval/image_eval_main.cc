@@ -1,5 +1,6 @@
 // loopmap_image_eval --dir DATASET [--json OUT] [--png OUT] [--top_k N]
-//   [--exclude_recent N] [--radius BITS] [--min_inliers N]
+//   [--exclude_recent N] [--radius BITS] [--lookup exact|cells] [--cells N] [--probe_cells N]
+//   [--min_inliers N]
 //   [--model fundamental|homography] [--ransac_px PX] [--ratio R] [--mutual 0|1]
 // Loop-closure precision/recall of Haar and bag-of-words retrieval, alone and
 // with perspective verification, on an ordered image sequence with ground
@@ -20,7 +21,8 @@ namespace {
 int Usage(const char* message) {
   std::fprintf(stderr,
                "%s\nusage: loopmap_image_eval --dir DATASET [--json OUT] [--png OUT] "
-               "[--top_k N] [--exclude_recent N] [--radius BITS] [--min_inliers N] "
+               "[--top_k N] [--exclude_recent N] [--radius BITS] [--lookup exact|cells] [--cells "
+               "N] [--probe_cells N] [--min_inliers N] "
                "[--model fundamental|homography] [--ransac_px PX] [--ratio R] [--mutual 0|1]\n",
                message);
   return 2;
@@ -50,6 +52,13 @@ int main(int argc, char** argv) {
       options.exclude_recent = number;
     } else if (flag == "--radius" && numeric) {
       options.vocabulary.radius_bits = number;
+    } else if (flag == "--lookup" && (value == "exact" || value == "cells")) {
+      options.vocabulary.lookup =
+          value == "exact" ? loopmap::BowLookup::kExact : loopmap::BowLookup::kCells;
+    } else if (flag == "--cells" && numeric) {
+      options.vocabulary.cells = number;
+    } else if (flag == "--probe_cells" && numeric) {
+      options.vocabulary.probe_cells = number;
     } else if (flag == "--min_inliers" && numeric) {
       options.verifier.min_inliers = number;
     } else if (flag == "--model" && (value == "fundamental" || value == "homography")) {

@@ -1,5 +1,6 @@
 #include "core/appearance/bow/bow_vocabulary.h"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <limits>
@@ -41,11 +42,21 @@ absl::Status BowVocabularyOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrFormat(
         "BowVocabularyOptions.radius_bits must be in [0, 47], got %d", radius_bits));
   }
+  if (lookup != BowLookup::kExact && lookup != BowLookup::kCells) {
+    return absl::InvalidArgumentError("BowVocabularyOptions.lookup is not a known enumerator");
+  }
+  if (cells < 1 || probe_cells < 1 || probe_cells > cells) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "BowVocabularyOptions.cells (%d) and probe_cells (%d) must satisfy 1 <= probe_cells <= "
+        "cells",
+        cells, probe_cells));
+  }
   return absl::OkStatus();
 }
 
 BowVocabulary::BowVocabulary(BowVocabularyOptions options)
-    : options_(options), heads_(size_t{kChunks} << 16, kEnd) {
+    : options_(options),
+      heads_(options.lookup == BowLookup::kExact ? size_t{kChunks} << 16 : 0, kEnd) {
   const int max_flips = options_.radius_bits / kChunks;
   for (int flips = 0; flips <= max_flips; ++flips) {
     for (uint32_t mask = 0; mask < (1u << 16); ++mask) {
@@ -54,7 +65,42 @@ BowVocabulary::BowVocabulary(BowVocabularyOptions options)
   }
 }
 
-BowWordId BowVocabulary::Nearest(const Descriptor& d) const {
+BowWordId BowVocabulary::Nearest(const Descriptor& d, int* cell) const {
+  return options_.lookup == BowLookup::kCells ? NearestInCells(d, cell) : NearestExact(d);
+}
+
+BowWordId BowVocabulary::NearestInCells(const Descriptor& d, int* cell) const {
+  // The probe_cells nearest centres (ties: the lower cell), by insertion into
+  // a short sorted list.
+  const size_t probes = static_cast<size_t>(options_.probe_cells);
+  std::vector<std::pair<int, int>> nearest;  // (distance, cell)
+  nearest.reserve(probes + 1);
+  for (size_t c = 0; c < cells_.size(); ++c) {
+    const std::pair<int, int> entry(Hamming(d, cells_[c][0].bits), static_cast<int>(c));
+    if (nearest.size() == probes && entry >= nearest.back()) continue;
+    nearest.insert(std::upper_bound(nearest.begin(), nearest.end(), entry), entry);
+    if (nearest.size() > probes) nearest.pop_back();
+  }
+  int best_distance = options_.radius_bits + 1;
+  BowWordId best = kNoBowWord;
+  for (const auto& [unused, c] : nearest) {
+    for (const CellWord& w : cells_[static_cast<size_t>(c)]) {
+      const int distance = Hamming(d, w.bits);
+      if (distance < best_distance ||
+          (distance == best_distance && best != kNoBowWord && w.id < best)) {
+        best_distance = distance;
+        best = w.id;
+      }
+    }
+  }
+  if (cell != nullptr) {
+    const bool room = static_cast<int>(cells_.size()) < options_.cells;
+    *cell = room || nearest.empty() ? -1 : nearest.front().second;
+  }
+  return best;
+}
+
+BowWordId BowVocabulary::NearestExact(const Descriptor& d) const {
   int best_distance = options_.radius_bits + 1;
   BowWordId best = kNoBowWord;
   // Probe by increasing flip count. After all masks of <= f flips, every word
@@ -87,9 +133,17 @@ BowWordId BowVocabulary::Nearest(const Descriptor& d) const {
   return best;
 }
 
-void BowVocabulary::AddWord(const Descriptor& d) {
+void BowVocabulary::AddWord(const Descriptor& d, int cell) {
   const uint32_t id = static_cast<uint32_t>(words_.size());
   words_.push_back(d);
+  if (options_.lookup == BowLookup::kCells) {
+    if (cell < 0) {
+      cells_.push_back({CellWord{d, id}});
+    } else {
+      cells_[static_cast<size_t>(cell)].push_back(CellWord{d, id});
+    }
+    return;
+  }
   next_.resize(next_.size() + kChunks);
   for (int chunk = 0; chunk < kChunks; ++chunk) {
     uint32_t& head = heads_[(size_t{static_cast<uint32_t>(chunk)} << 16) + ChunkOf(d, chunk)];
@@ -110,10 +164,11 @@ absl::StatusOr<std::vector<BowWordId>> BowVocabulary::QuantizeAndGrow(const cv::
   std::vector<BowWordId> words(descriptors.rows);
   for (int r = 0; r < descriptors.rows; ++r) {
     const Descriptor d = RowOf(descriptors, r);
-    BowWordId w = Nearest(d);
+    int cell = -1;
+    BowWordId w = Nearest(d, &cell);
     if (w == kNoBowWord) {
       w = static_cast<BowWordId>(words_.size());
-      AddWord(d);
+      AddWord(d, cell);
     }
     words[r] = w;
   }
@@ -121,8 +176,10 @@ absl::StatusOr<std::vector<BowWordId>> BowVocabulary::QuantizeAndGrow(const cv::
 }
 
 size_t BowVocabulary::MemoryBytes() const {
+  size_t cells = cells_.capacity() * sizeof(std::vector<CellWord>);
+  for (const std::vector<CellWord>& cell : cells_) cells += cell.capacity() * sizeof(CellWord);
   return words_.capacity() * sizeof(Descriptor) + heads_.capacity() * sizeof(uint32_t) +
-         next_.capacity() * sizeof(uint32_t) + flip_masks_.capacity() * sizeof(uint16_t);
+         next_.capacity() * sizeof(uint32_t) + flip_masks_.capacity() * sizeof(uint16_t) + cells;
 }
 
 }  // namespace loopmap

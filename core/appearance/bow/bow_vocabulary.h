@@ -5,7 +5,8 @@
 // Words are leaders: the first descriptor seen that was farther than
 // `radius_bits` (Hamming) from every existing word becomes a new word, and
 // keeps its bits forever (words never move, so a node's bag never goes stale).
-// Lookup is exact nearest-word-within-radius by multi-index hashing: the
+// Two lookups (BowLookup): cells, approximate and bounded (below, the
+// default), or exact nearest-word-within-radius by multi-index hashing: the
 // 256 bits are cut into 16 chunks of 16 bits; by the pigeonhole principle a
 // word within r bits agrees with the descriptor to within floor(r / 16) bits
 // on at least one chunk, so probing every chunk's table with all flips of up
@@ -14,13 +15,16 @@
 //
 // Guarantees: deterministic for identical descriptor sequences (rows are
 // processed in order, and a word created by an earlier row of the same image
-// can absorb a later one). The vocabulary saturates on repeated images: a
-// descriptor identical to an existing word never creates one.
+// can absorb a later one). The vocabulary saturates on repeated images: with
+// the exact lookup a descriptor identical to an existing word never creates
+// one; with the cell lookup (BowLookup::kCells, the default) almost never
+// (only if its word sits in a cell it does not probe).
 //
-// Costs: ~4 MB fixed (16 tables of 65536 list heads) plus ~96 bytes per word.
-// A lookup probes 16 * (1 + 16 [+ 120]) buckets for r < 32 [r < 48], but
-// stops after the exact-chunk probes when they found a word within 15 bits
-// (then provably the nearest), which is the common case for a revisit.
+// Costs, cells: ~72 bytes per word; a lookup computes one distance per
+// centre (1024) and one per word of the 4 probed cells. Exact: ~4 MB fixed
+// (16 tables of 65536 list heads) plus ~96 bytes per word. A lookup probes 16 * (1 + 16 [+ 120])
+// buckets for r < 32 [r < 48], but stops after the exact-chunk probes when they found a word within
+// 15 bits (then provably the nearest), which is the common case for a revisit.
 //
 // Thread-safety: const methods are safe concurrently; Grow needs exclusive
 // access (single writer, as for HaarIndex).
@@ -41,12 +45,40 @@ namespace loopmap {
 using BowWordId = uint32_t;
 inline constexpr BowWordId kNoBowWord = 0xFFFFFFFFu;
 
+enum class BowLookup : uint8_t {
+  // Multi-index hashing (below): exact, but the buckets fill as the
+  // vocabulary grows, and a lookup probes 272 of them: 4 ms per image at 19k
+  // words, 10 ms at 75k, 63 ms at 300k (bench/camera_detection_bench).
+  kExact = 1,
+  // Words grouped in cells around the first `cells` words (which, taken in
+  // arrival order, follow the descriptors' density); a lookup scans the
+  // `probe_cells` cells with the nearest centres, so its cost is bounded by
+  // cells + probe_cells * words / cells distances over contiguous memory.
+  // Approximate: a word in a cell not probed is missed, and the descriptor
+  // may become a duplicate word.
+  kCells = 2,
+};
+
 struct BowVocabularyOptions {
   // Default 31. A descriptor farther than this from every word becomes a new
   // word. Smaller radii give more, finer words (more distinctive, slower
   // growth to saturation, bigger index); larger radii merge views. Must be in
-  // [0, 47]: the lookup enumerates floor(radius / 16) bit flips per chunk.
+  // [0, 47]: the exact lookup enumerates floor(radius / 16) bit flips per
+  // chunk.
   int radius_bits = 31;
+  // Default kCells: at the sizes a map reaches it is the one that stays
+  // usable (one image quantized: 5.4 / 6.2 / 9.9 / 42 / 73 ms at 20k / 75k /
+  // 300k / 1.2M / 4.8M words, where exact takes 3.5 / 6.6 / 62 ms up to
+  // 300k; Heaps' law on the samples predicts 125k words at 1k nodes, 750k at
+  // 10k, 4.4M at 100k). On the RTAB-Map samples it makes 5 % more words and
+  // BoW retrieval AP 0.960 instead of 0.969; the full pipeline is unchanged
+  // (AP 0.957, recall 0.932 at 100 % precision).
+  BowLookup lookup = BowLookup::kCells;
+  // kCells only. Default 1024 cells, 4 probed per lookup (2: Bayes filter
+  // AP 0.894 instead of 0.961 on the samples; 256 cells: faster while small,
+  // slower large).
+  int cells = 1024;
+  int probe_cells = 4;
   absl::Status Validate() const;
 };
 
@@ -75,8 +107,16 @@ class BowVocabulary {
   static constexpr int kChunks = 16;
   static constexpr uint32_t kEnd = 0xFFFFFFFFu;
 
-  BowWordId Nearest(const Descriptor& d) const;
-  void AddWord(const Descriptor& d);
+  struct CellWord {
+    Descriptor bits;
+    BowWordId id;
+  };
+  // The nearest word within the radius (kNoBowWord if none) and, for kCells,
+  // the cell a new word for `d` would join (-1: it starts a cell).
+  BowWordId Nearest(const Descriptor& d, int* cell = nullptr) const;
+  BowWordId NearestExact(const Descriptor& d) const;
+  BowWordId NearestInCells(const Descriptor& d, int* cell) const;
+  void AddWord(const Descriptor& d, int cell);
 
   BowVocabularyOptions options_;
   std::vector<Descriptor> words_;
@@ -88,6 +128,9 @@ class BowVocabulary {
   // All 16-bit masks with at most floor(radius / 16) bits set, by ascending
   // popcount (zero first).
   std::vector<uint16_t> flip_masks_;
+  // kCells: cells_[c] holds its words' bits inline (a scan reads one
+  // contiguous array); cells_[c][0] is the centre.
+  std::vector<std::vector<CellWord>> cells_;
 };
 
 }  // namespace loopmap

@@ -1,6 +1,7 @@
 #include "core/appearance/bow/bow_vocabulary.h"
 
 #include <bit>
+#include <cstdio>
 #include <cstdlib>
 #include <random>
 #include <string>
@@ -55,7 +56,8 @@ TEST(BowVocabularyTest, RepeatedDescriptorsDoNotGrowTheVocabulary) {
 // (ties: lowest id) that a linear scan finds.
 TEST(BowVocabularyTest, LookupEqualsLinearScanForPerturbedDescriptors) {
   for (int radius : {15, 31, 47}) {
-    BowVocabulary vocabulary(BowVocabularyOptions{.radius_bits = radius});
+    BowVocabulary vocabulary(
+        BowVocabularyOptions{.radius_bits = radius, .lookup = BowLookup::kExact});
     const cv::Mat words = RandomDescriptors(400, 2);
     ASSERT_TRUE(vocabulary.QuantizeAndGrow(words).ok());
     std::mt19937 rng(3);
@@ -79,6 +81,49 @@ TEST(BowVocabularyTest, LookupEqualsLinearScanForPerturbedDescriptors) {
           << ((*got)[r] == kNoBowWord ? -1 : Hamming(queries, r, vocabulary.word((*got)[r])));
     }
   }
+}
+
+// The cell lookup probing every cell is a linear scan, so it must agree
+// with one exactly; probing 2 of 16 cells, it scans far fewer words and
+// still finds most nearest words (random words: cells are balanced).
+TEST(BowVocabularyTest, CellLookupIsExactWhenEveryCellIsProbedAndBoundedOtherwise) {
+  const cv::Mat words = RandomDescriptors(400, 2);
+  std::mt19937 rng(3);
+  cv::Mat queries = cv::Mat(400, 32, CV_8U);
+  for (int r = 0; r < 400; ++r) {
+    words.row(r).copyTo(queries.row(r));
+    const int flips = static_cast<int>(rng() % 40);
+    for (int f = 0; f < flips; ++f) queries.at<uint8_t>(r, rng() % 32) ^= 1u << (rng() % 8);
+  }
+  const BowVocabularyOptions all{.lookup = BowLookup::kCells, .cells = 16, .probe_cells = 16};
+  BowVocabulary exact(all);
+  ASSERT_TRUE(exact.QuantizeAndGrow(words).ok());
+  ASSERT_EQ(exact.size(), 400u);
+  auto got = exact.Quantize(queries);
+  ASSERT_TRUE(got.ok());
+  for (int r = 0; r < 400; ++r) {
+    int best = all.radius_bits + 1;
+    BowWordId expected = kNoBowWord;
+    for (BowWordId w = 0; w < exact.size(); ++w) {
+      const int d = Hamming(queries, r, exact.word(w));
+      if (d < best) best = d, expected = w;
+    }
+    EXPECT_EQ((*got)[r], expected) << "row " << r;
+  }
+  BowVocabulary probed(
+      BowVocabularyOptions{.lookup = BowLookup::kCells, .cells = 16, .probe_cells = 2});
+  ASSERT_TRUE(probed.QuantizeAndGrow(words).ok());
+  auto approximate = probed.Quantize(queries);
+  ASSERT_TRUE(approximate.ok());
+  int same = 0;
+  for (int r = 0; r < 400; ++r) same += (*approximate)[r] == (*got)[r];
+  // The centres are words too, and a word is always found from itself.
+  for (int r = 0; r < 16; ++r) EXPECT_EQ((*approximate)[r], static_cast<BowWordId>(r));
+  EXPECT_GT(same, 400 * 2 / 16) << same;  // Better than the probed fraction of words.
+  std::printf("cells: %d of 400 lookups agree with the exact scan\n", same);
+  const BowVocabularyOptions too_many_probes{
+      .lookup = BowLookup::kCells, .cells = 4, .probe_cells = 5};
+  EXPECT_FALSE(too_many_probes.Validate().ok());
 }
 
 // On real images the vocabulary grows with new views and saturates when the
