@@ -39,3 +39,12 @@ target_link_libraries(loopmap_perspective_verifier
   PRIVATE opencv_calib3d absl::str_format)
 loopmap_test(perspective_verifier_test SOURCES perspective_verifier_test.cc
   LIBS loopmap::perspective_verifier opencv_imgcodecs opencv_imgproc LABELS unit)
+
+# Rigid 3-D registration (RANSAC + Umeyama) for keyframes with depth.
+add_library(loopmap_rigid_registration rigid/rigid_registration.cc)
+add_library(loopmap::rigid_registration ALIAS loopmap_rigid_registration)
+target_link_libraries(loopmap_rigid_registration
+  PUBLIC loopmap::base Eigen3::Eigen absl::status absl::statusor
+  PRIVATE absl::str_format)
+loopmap_test(rigid_registration_test SOURCES rigid/rigid_registration_test.cc
+  LIBS loopmap::rigid_registration LABELS unit)
