@@ -346,10 +346,16 @@ TEST_F(RestorationTest, APendingClosureSurvivesARestartAndIsStillRestorable) {
   ASSERT_EQ(revisit.loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);
   const auto poses_at_restoration_point =
       Poses(*store_, map_.id, VersionId(revisit.navigation().restoration_version()));
+  // The closure's correction, which the absence test needs, is on the ack.
+  const v1::Pose2D undo = revisit.navigation().undo_correction();
+  EXPECT_GT(std::hypot(undo.x(), undo.y()), 0.01) << revisit.navigation().DebugString();
   Reopen();
   auto navigation = session_->navigation("r1");
   ASSERT_TRUE(navigation.ok());
   EXPECT_EQ(navigation->mode(), v1::NAVIGATION_MODE_ACTIVE_VALIDATION);
+  EXPECT_EQ(navigation->undo_correction().x(), undo.x());
+  EXPECT_EQ(navigation->undo_correction().y(), undo.y());
+  EXPECT_EQ(navigation->undo_correction().theta(), undo.theta());
   auto next = Send(9);
   ASSERT_TRUE(next.ok()) << next.status();
   ASSERT_TRUE(next->has_revocation()) << next->DebugString();
