@@ -52,6 +52,8 @@ target_link_libraries(loopmap_bench_bow_workload PUBLIC loopmap::bow loopmap::ve
                       opencv_imgcodecs)
 add_executable(bow_bench bow_bench.cc)
 target_link_libraries(bow_bench PRIVATE loopmap_bench_bow_workload benchmark::benchmark)
-add_executable(camera_detection_bench camera_detection_bench.cc)
+add_executable(camera_detection_bench camera_detection_bench.cc log_log_svg.cc)
 target_link_libraries(camera_detection_bench PRIVATE loopmap_bench_bow_workload
                       loopmap::detection absl::str_format)
+loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
+  LIBS loopmap::base absl::str_format LABELS unit)

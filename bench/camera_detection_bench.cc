@@ -13,18 +13,21 @@
 // sample, so RANSAC runs on real features, on related and unrelated pairs
 // alike. Every node sits at the query's estimate, so no candidate is gated
 // out and all 5 are verified (the worst case). Seeded.
-//   camera_detection_bench [--queries N]
+//   camera_detection_bench [--queries N] [--svg PATH]   (default
+//   camera_detection_bench.svg: both curves, log-log)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_format.h"
 #include "bench/bow_workload.h"
+#include "bench/log_log_svg.h"
 #include "core/appearance/bow/bow_index.h"
 #include "core/detection/bow_detector.h"
 #include "core/graph/pose_graph.h"
@@ -74,7 +77,14 @@ std::vector<ImageFeatures> SampleFeatures() {
   return out;
 }
 
-std::string RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& samples) {
+// One map size's numbers, as JSON and for the chart.
+struct SizeResult {
+  int nodes = 0;
+  Percentiles detect, retrieval, brute;
+  std::string json;
+};
+
+SizeResult RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& samples) {
   std::fprintf(stderr, "camera_detection_bench: %d nodes: building the index...\n", nodes);
   BowIndex index;
   PoseGraph graph;
@@ -122,15 +132,16 @@ std::string RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& 
   }
   std::fprintf(stderr, "camera_detection_bench: %d nodes: p50 %.2f ms\n", nodes,
                Summarise(detect_ms).p50);
-  return absl::StrFormat(
+  SizeResult result{nodes, Summarise(detect_ms), Summarise(retrieval_ms), Summarise(brute_ms), ""};
+  result.json = absl::StrFormat(
       R"(    {"nodes": %d, "queries": %d, "mean_bag_words": %.1f, "bytes_per_node": %.0f, )"
       R"("vocabulary_words_by_heaps_law": %.0f, "accepted_fraction": %.3f,)"
       "\n     \"detect_and_verify\": %s,\n     \"retrieval_only\": %s,\n"
       R"(     "brute_force_retrieval_and_verify": %s, "brute_force_queries": %d})",
       nodes, queries, words / nodes, static_cast<double>(index.MemoryBytes()) / nodes,
-      Statistics().Vocabulary(words), static_cast<double>(accepted) / queries,
-      Json(Summarise(detect_ms)), Json(Summarise(retrieval_ms)), Json(Summarise(brute_ms)),
-      brute_queries);
+      Statistics().Vocabulary(words), static_cast<double>(accepted) / queries, Json(result.detect),
+      Json(result.retrieval), Json(result.brute), brute_queries);
+  return result;
 }
 
 // Quantizing one real image (~500 descriptors) as the vocabulary grows, with
@@ -138,8 +149,12 @@ std::string RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& 
 // descriptors (each farther than the radius from every word, so each becomes
 // one; uniform, so cells stay balanced: real data is less kind), up to
 // `largest` words.
-std::string QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup lookup,
-                          size_t largest) {
+struct Curve {
+  std::vector<std::pair<double, double>> words_ms;  // (words, p50 ms)
+  std::string json;
+};
+
+Curve QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup lookup, size_t largest) {
   BowVocabularyOptions options;
   options.lookup = lookup;
   options.probe_cells = 4;
@@ -147,7 +162,8 @@ std::string QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup l
   for (const ImageFeatures& f : samples) (void)vocabulary.QuantizeAndGrow(f.descriptors);
   const cv::Mat& query = samples[samples.size() / 2].descriptors;
   std::mt19937 rng(11);
-  std::string out;
+  Curve curve;
+  std::string& out = curve.json;
   for (size_t target = 0; target <= largest; target = target == 0 ? 75'000 : target * 4) {
     while (vocabulary.size() < target) {
       cv::Mat batch(500, BowVocabulary::kDescriptorBytes, CV_8U);
@@ -168,28 +184,56 @@ std::string QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup l
     absl::StrAppendFormat(
         &out, R"(%s    {"lookup": "%s", "words": %zu, "descriptors": %d, "quantize": %s})",
         out.empty() ? "" : ",\n", name, vocabulary.size(), query.rows, Json(Summarise(ms)));
+    curve.words_ms.emplace_back(static_cast<double>(vocabulary.size()), Summarise(ms).p50);
   }
-  return out;
+  return curve;
 }
 
-int Run(int queries) {
+// The curves of the JSON above: per-keyframe latency against map size, and
+// quantize cost against vocabulary size, both log-log.
+std::string Chart(const std::vector<SizeResult>& sizes, const Curve& exact, const Curve& cells) {
+  SvgPanel latency{"One camera keyframe, 5 candidates verified", "nodes in the map", "ms", {}};
+  SvgSeries p50{"detect+verify p50", "#1f77b4", {}}, p99{"detect+verify p99", "#aec7e8", {}},
+      retrieval{"retrieval p50", "#2ca02c", {}}, brute{"brute force p50", "#d62728", {}};
+  for (const SizeResult& r : sizes) {
+    p50.points.emplace_back(r.nodes, r.detect.p50);
+    p99.points.emplace_back(r.nodes, r.detect.p99);
+    retrieval.points.emplace_back(r.nodes, r.retrieval.p50);
+    brute.points.emplace_back(r.nodes, r.brute.p50);
+  }
+  latency.series = {p50, p99, retrieval, brute};
+  SvgPanel quantize{
+      "Quantize one image (481 ORB)",
+      "vocabulary words",
+      "ms p50",
+      {{"exact (MIH)", "#d62728", exact.words_ms}, {"cells (default)", "#1f77b4", cells.words_ms}}};
+  return LogLogSvg({latency, quantize});
+}
+
+int Run(int queries, const std::string& svg_path) {
   const std::vector<ImageFeatures> samples = SampleFeatures();
   if (samples.empty()) {
     std::fprintf(stderr, "camera_detection_bench: no sample images under %s (LOOPMAP_DATA)\n",
                  RtabmapImageDir().c_str());
     return 1;
   }
+  std::vector<SizeResult> sizes;
   std::string runs;
   for (const int nodes : {1000, 10'000, 100'000}) {
-    absl::StrAppend(&runs, runs.empty() ? "" : ",\n", RunAtSize(nodes, queries, samples));
+    sizes.push_back(RunAtSize(nodes, queries, samples));
+    absl::StrAppend(&runs, runs.empty() ? "" : ",\n", sizes.back().json);
   }
+  const Curve exact = QuantizeCurve(samples, BowLookup::kExact, 300'000);
+  const Curve cells = QuantizeCurve(samples, BowLookup::kCells, 4'800'000);
   std::printf(
       "{\"bench\": \"camera_detection\", \"top_k\": %d, \"min_inliers\": %d,\n"
-      " \"runs\": [\n%s\n ],\n \"quantize_one_image\": [\n%s\n ]}\n",
+      " \"runs\": [\n%s\n ],\n \"quantize_one_image\": [\n%s,\n%s\n ]}\n",
       BowDetectorOptions().top_k, BowDetectorOptions().verifier.min_inliers, runs.c_str(),
-      (QuantizeCurve(samples, BowLookup::kExact, 300'000) + ",\n" +
-       QuantizeCurve(samples, BowLookup::kCells, 4'800'000))
-          .c_str());
+      exact.json.c_str(), cells.json.c_str());
+  if (!svg_path.empty()) {
+    std::ofstream(svg_path) << Chart(sizes, exact, cells);
+    std::fprintf(stderr, "camera_detection_bench: chart in %s\n", svg_path.c_str());
+  }
   return 0;
 }
 
@@ -198,8 +242,10 @@ int Run(int queries) {
 
 int main(int argc, char** argv) {
   int queries = 200;
+  std::string svg = "camera_detection_bench.svg";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::string(argv[i]) == "--queries") queries = std::max(1, std::atoi(argv[i + 1]));
+    if (std::string(argv[i]) == "--svg") svg = argv[i + 1];
   }
-  return loopmap::Run(queries);
+  return loopmap::Run(queries, svg);
 }
