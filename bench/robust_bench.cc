@@ -4,15 +4,22 @@
 // graph in the same run. Prints one JSON object. Data from LOOPMAP_DATA.
 //   robust_bench [--counts 10,100,1000] [--modes random,local,grouped]
 //                [--configs incremental,gate+dcs,gate+gnc-tls] [--plain-ls 0|1]
+//                [--repeat N]
 // --plain-ls 0 skips the plain least-squares solve of each polluted graph
-// (4-16 s each; its plain_ls_* fields then read 0).
+// (4-16 s each; its plain_ls_* fields then read 0). --repeat N (default 1)
+// runs the clean solve and each configuration N times and reports the
+// fastest (the results are deterministic; the minimum is robust to a
+// machine shared with other work). The *_cpu_ms fields are process CPU time
+// (std::clock) of the same calls, which other processes inflate less.
 // "incremental" is OutlierRejectionOptions::Method::kIncremental
 // (incremental_loop_gate.h); the gate+ configs are kGateRobust with that kernel.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -30,6 +37,8 @@ double Rmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
   return std::sqrt(s / a.size());
 }
 
+double CpuMs() { return 1e3 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
 bool Has(const std::vector<std::string>& list, const std::string& item) {
   for (const std::string& s : list) {
     if (s == item) return true;
@@ -38,7 +47,7 @@ bool Has(const std::vector<std::string>& list, const std::string& item) {
 }
 
 int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wanted,
-        const std::vector<std::string>& configs, bool plain_ls) {
+        const std::vector<std::string>& configs, bool plain_ls, int repeat) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
@@ -50,8 +59,17 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
   if (!OptimizeSe2(graph->problem).ok()) return 1;  // Warm-up.
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
   if (!clean.ok()) return 1;
-  const double clean_ms = clean->summary.solve_seconds * 1e3;
-  std::printf("{\"dataset\": \"M3500\", \"clean_solve_ms\": %.2f, \"runs\": [\n", clean_ms);
+  double clean_ms = clean->summary.solve_seconds * 1e3, clean_cpu_ms = 1e300;
+  for (int i = 0; i < repeat; ++i) {
+    const double cpu_start = CpuMs();
+    absl::StatusOr<Se2OptimizerResult> again = OptimizeSe2(graph->problem);
+    if (!again.ok()) return 1;
+    clean_cpu_ms = std::min(clean_cpu_ms, CpuMs() - cpu_start);
+    clean_ms = std::min(clean_ms, again->summary.solve_seconds * 1e3);
+  }
+  std::printf(
+      "{\"dataset\": \"M3500\", \"clean_solve_ms\": %.2f, \"clean_cpu_ms\": %.2f, \"runs\": [\n",
+      clean_ms, clean_cpu_ms);
   bool first = true;
   const char* modes[] = {"", "random", "local", "grouped"};
   for (int mode = 1; mode <= 3; ++mode) {
@@ -82,8 +100,18 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
           std::fprintf(stderr, "unknown config %s\n", config.c_str());
           return 1;
         }
+        double cpu_start = CpuMs();
         absl::StatusOr<OutlierRejectionResult> r = RejectOutlierLoops(injected->problem, options);
         if (!r.ok()) return 1;
+        double cpu_ms = CpuMs() - cpu_start;
+        for (int i = 1; i < repeat; ++i) {
+          cpu_start = CpuMs();
+          absl::StatusOr<OutlierRejectionResult> again =
+              RejectOutlierLoops(injected->problem, options);
+          if (!again.ok()) return 1;
+          cpu_ms = std::min(cpu_ms, CpuMs() - cpu_start);
+          if (again->total_seconds < r->total_seconds) r = std::move(again);
+        }
         int false_accepted = 0, true_loops = 0, true_kept = 0;
         for (int k : injected->injected) false_accepted += r->keep[k] ? 1 : 0;
         for (const LoopVerdict& v : r->verdicts) {
@@ -104,13 +132,17 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"first_stage_ms\": %.2f, \"final_ms\": "
             "%.2f, \"plain_ls_rmse_m\": %.4f, "
             "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"freed_nodes\": %lld, \"quarantined\": %d, "
-            "\"variance_factor\": %.4g}",
+            "\"variance_factor\": %.4g, \"pre_solve_readmitted\": %d, \"final_solves\": %d, "
+            "\"final_iterations\": %d, "
+            "\"total_cpu_ms\": %.2f, \"x_clean_cpu\": %.2f}",
             first ? "" : ",\n", modes[mode], count, config.c_str(), Rmse(r->poses, clean->poses),
             false_accepted, 100.0 * true_kept / true_loops, r->total_seconds * 1e3,
             r->total_seconds * 1e3 / clean_ms, (r->gate_seconds + r->robust_seconds) * 1e3,
             r->final_seconds * 1e3, Rmse(plain.poses, clean->poses),
             plain.summary.solve_seconds * 1e3, r->incremental_resolves,
-            static_cast<long long>(r->incremental_freed_nodes), r->quarantined, r->variance_factor);
+            static_cast<long long>(r->incremental_freed_nodes), r->quarantined, r->variance_factor,
+            r->pre_solve_readmitted, r->final_solves, r->final_iterations, cpu_ms,
+            cpu_ms / clean_cpu_ms);
         std::fflush(stdout);
         first = false;
       }
@@ -136,10 +168,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> modes = {"random", "local", "grouped"};
   std::vector<std::string> configs = {"incremental", "gate+dcs", "gate+gnc-tls"};
   bool plain_ls = true;
+  int repeat = 1;
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::strcmp(argv[i], "--modes") == 0) modes = SplitList(argv[i + 1]);
     if (std::strcmp(argv[i], "--configs") == 0) configs = SplitList(argv[i + 1]);
     if (std::strcmp(argv[i], "--plain-ls") == 0) plain_ls = std::atoi(argv[i + 1]) != 0;
+    if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::max(1, std::atoi(argv[i + 1]));
     if (std::strcmp(argv[i], "--counts") == 0) {
       counts.clear();
       for (char* p = std::strtok(argv[i + 1], ","); p != nullptr; p = std::strtok(nullptr, ",")) {
@@ -147,5 +181,5 @@ int main(int argc, char** argv) {
       }
     }
   }
-  return loopmap::Run(counts, modes, configs, plain_ls);
+  return loopmap::Run(counts, modes, configs, plain_ls, repeat);
 }

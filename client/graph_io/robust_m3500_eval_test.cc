@@ -1,13 +1,14 @@
 // Robustness on Manhattan M3500 (carlone) with 10, 100 and 1000 injected
 // false loops (random, local, grouped; seed 1) through RejectOutlierLoops
 // (core/graph/optimizer/outlier_rejection.h, default: the time-ordered
-// incremental gate). Issue 4's target, asserted where the default meets it
-// (every configuration except 1000 local): within 1 cm RMSE of the
-// outlier-free optimum, every injected loop rejected, >= 99 % of true loops
-// kept. 1000 local misses it (measured: 2 false loops within ~0.1 m of the
-// truth accepted, 0.024 m RMSE); there a regression bound is asserted and the
-// numbers printed. Time against the clean solve is printed, not asserted
-// (speed lives in bench/robust_bench.cc; it misses the 2x target).
+// incremental gate). Issue 4's accuracy target, asserted in all nine
+// configurations: within 1 cm RMSE of the outlier-free optimum, every
+// injected loop rejected, >= 99 % of true loops kept (measured: RMSE <= 1.4e-4
+// m, 100 % kept; 1000 local needed the quarantine in sigma0^2 units,
+// outlier_rejection.h). Time against the clean solve is printed, not asserted
+// (speed lives in bench/robust_bench.cc; the 2x target is missed); stage 4's
+// deterministic work is asserted: a converged solve and one capped update
+// (6 Ceres iterations measured).
 // Label eval. Skipped when the data is absent.
 #include <cmath>
 #include <cstdio>
@@ -86,21 +87,20 @@ TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseL
         "%-7s %4d false: accepted %d, true kept %d/%d (%.2f %%), RMSE to clean %.5f m, "
         "gate %.1f + robust %.1f + final %.1f = %.1f ms = %.2fx clean (%.1f ms); "
         "gate-rejected %d, robust-rejected %d, incremental-rejected %d, quarantined %d, "
-        "re-solves %d, sigma0^2 %.4f\n",
+        "re-solves %d, sigma0^2 %.4f, stage 4: %d solves, %d iterations\n",
         ModeName(GetParam()), count, false_accepted, true_kept, true_loops, true_kept_pct, rmse,
         robust->gate_seconds * 1e3, robust->robust_seconds * 1e3, robust->final_seconds * 1e3,
         robust->total_seconds * 1e3, robust->total_seconds / clean_s, clean_s * 1e3,
         robust->gate_rejected, robust->robust_rejected, robust->incremental_rejected,
-        robust->quarantined, robust->incremental_resolves, robust->variance_factor);
+        robust->quarantined, robust->incremental_resolves, robust->variance_factor,
+        robust->final_solves, robust->final_iterations);
     EXPECT_GE(true_kept_pct, 99.0) << ModeName(GetParam()) << " " << count;
-    if (GetParam() == FalseLoopOptions::Mode::kLocal && count == 1000) {
-      // Target not met: a regression bound at the measured result.
-      EXPECT_LE(false_accepted, 2) << "local 1000";
-      EXPECT_LT(rmse, 0.03) << "local 1000";
-      continue;
-    }
     EXPECT_EQ(false_accepted, 0) << ModeName(GetParam()) << " " << count;
     EXPECT_LT(rmse, 0.01) << ModeName(GetParam()) << " " << count;
+    // Stage 4's work: readmission before the converged solve leaves at most
+    // one capped update after it.
+    EXPECT_LE(robust->final_solves, 2) << ModeName(GetParam()) << " " << count;
+    EXPECT_LE(robust->final_iterations, 6) << ModeName(GetParam()) << " " << count;
   }
 }
 

@@ -49,7 +49,9 @@ class Walk {
     adjacency_.resize(n);
     estimate_.resize(n);
     estimate_[0] = problem.poses[0];
+    node_epoch_.assign(n, 0);
     ChainFrom(0);
+    Changed(0);
     parameters_.resize(n);
     loop_window_epoch_.assign(problem.edges.size(), 0);
     edge_chi2_.assign(problem.edges.size(), 0.0);
@@ -129,14 +131,14 @@ class Walk {
   Eigen::Matrix3d ChainCovariance(int f, int t) {
     const int lo = std::min(f, t), hi = std::max(f, t);
     if (segment_[lo] != segment_[hi]) return 1e12 * Eigen::Matrix3d::Identity();
-    if (prefix_epoch_ != estimate_epoch_) {
+    if (prefix_valid_ < problem_.num_nodes()) {
       prefix_.resize(problem_.num_nodes());
       prefix_[0].setZero();
-      for (int k = 1; k < problem_.num_nodes(); ++k) {
+      for (int k = std::max(prefix_valid_, 1); k < problem_.num_nodes(); ++k) {
         prefix_[k] = prefix_[k - 1];
         if (odometry_into_[k] >= 0) prefix_[k] += WorldCovariance(odometry_into_[k]);
       }
-      prefix_epoch_ = estimate_epoch_;
+      prefix_valid_ = problem_.num_nodes();
     }
     return InFrameOf(t, prefix_[hi] - prefix_[lo]);
   }
@@ -213,7 +215,7 @@ class Walk {
       estimate_[k] = {parameters_[k][0], parameters_[k][1], WrapAngle(parameters_[k][2])};
     }
     ChainFrom(solved_upto_);
-    ++estimate_epoch_;
+    Changed(oldest_free);
     ++resolves_;
     // A posteriori variance factor over the whole accepted graph (the solve
     // saw only its free part; the other edges' chi2 is cached), shrunk
@@ -234,7 +236,7 @@ class Walk {
 
   void SetEstimate(const std::vector<Pose2>& poses) {
     estimate_ = poses;
-    ++estimate_epoch_;
+    Changed(0);
   }
   void AddAdjacency(int edge_index) {
     const Se2Edge& edge = problem_.edges[edge_index];
@@ -245,8 +247,10 @@ class Walk {
   // Back to a snapshot taken before the last Resolve (the graph's edges may
   // have changed since: the cached chi2 is rebuilt).
   void Restore(std::vector<Pose2> poses) {
+    int first = 0;  // The last Resolve changed a suffix.
+    while (first < problem_.num_nodes() && SamePose(poses[first], estimate_[first])) ++first;
     estimate_ = std::move(poses);
-    ++estimate_epoch_;
+    Changed(first);
     for (int k = 1; k <= solved_upto_; ++k) {
       if (odometry_into_[k] < 0) continue;
       SetEdgeChi2(odometry_into_[k], Se2EdgeChi2(problem_.edges[odometry_into_[k]], estimate_));
@@ -264,7 +268,7 @@ class Walk {
 
   // Ad(X_b) C_e Ad(X_b)^T for edge e = a -> b at the current estimate.
   const Eigen::Matrix3d& WorldCovariance(int edge_index) {
-    if (world_epoch_[edge_index] != estimate_epoch_) {
+    if (world_epoch_[edge_index] < node_epoch_[problem_.edges[edge_index].to.value()]) {
       const Eigen::Matrix3d A = Adjoint(estimate_[problem_.edges[edge_index].to.value()]);
       world_cov_[edge_index] = A * covariance_[edge_index] * A.transpose();
       world_epoch_[edge_index] = estimate_epoch_;
@@ -276,6 +280,18 @@ class Walk {
   Eigen::Matrix3d InFrameOf(int t, const Eigen::Matrix3d& W) const {
     const Eigen::Matrix3d A = Adjoint(Inverse(estimate_[t]));
     return A * W * A.transpose();
+  }
+
+  // The estimate of nodes >= from changed (every change is a suffix: a
+  // re-solve frees [oldest_free, newest] and re-chains what follows), so the
+  // caches of the prefix before it stay valid.
+  void Changed(int from) {
+    ++estimate_epoch_;
+    for (int k = from; k < problem_.num_nodes(); ++k) node_epoch_[k] = estimate_epoch_;
+    prefix_valid_ = std::min(prefix_valid_, from);
+  }
+  static bool SamePose(const Pose2& a, const Pose2& b) {
+    return a.x == b.x && a.y == b.y && a.theta == b.theta;
   }
 
   // Re-chains odometry after node `from` (the part no solve has seen).
@@ -307,12 +323,15 @@ class Walk {
   int resolves_ = 0;
   int64_t freed_nodes_ = 0;
   double variance_factor_ = options_.variance_factor_prior;
-  // Caches valid for one estimate: estimate_epoch_ counts its changes.
-  int estimate_epoch_ = 1;
+  // Caches of the estimate: estimate_epoch_ counts its changes, node_epoch_
+  // stamps each node's last one; a cache computed at an epoch >= its nodes'
+  // stamps is valid.
+  int estimate_epoch_ = 0;
+  std::vector<int> node_epoch_;
   std::vector<Eigen::Matrix3d> world_cov_;  // Per edge (WorldCovariance).
   std::vector<int> world_epoch_;
   std::vector<Eigen::Matrix3d> prefix_;  // ChainCovariance's prefix sums.
-  int prefix_epoch_ = 0;
+  int prefix_valid_ = 0;                 // prefix_[k] is valid for k < prefix_valid_.
   // Dijkstra scratch, reused across searches (epoch-stamped).
   std::vector<Eigen::Matrix3d> search_cov_;
   std::vector<double> search_dist_;
@@ -426,10 +445,15 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     // A correcting loop: re-solve, and convict it if it breaks earlier ones.
     // A full re-solve each time the solved graph has doubled (O(log n) of
     // them) re-optimises the old map and measures sigma0^2; in between, only
-    // the nodes since the trajectory was last tied to the map move.
+    // the nodes since the trajectory was last tied to the map move. None
+    // after the first once the graph cannot double again before the walk
+    // ends: the caller's final solve re-optimises everything anyway (M3500:
+    // the last one, at node 3192 of 3500, was a third of the walk's time).
     int oldest_free = 0;
-    const bool full =
-        !options.windowed_resolves || newest >= options.full_resolve_growth * last_full_newest;
+    const bool doubled = newest >= options.full_resolve_growth * last_full_newest;
+    const bool can_double_again =
+        last_full_newest == 0 || newest * options.full_resolve_growth <= problem.num_nodes();
+    const bool full = !options.windowed_resolves || (doubled && can_double_again);
     if (full) {
       last_full_newest = newest;
       ++result.full_resolves;

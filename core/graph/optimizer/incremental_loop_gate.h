@@ -24,11 +24,13 @@
 // windowed_resolves): only the nodes since the trajectory was last tied to
 // the map move, because the map behind them is held by the loops already
 // accepted; a full re-solve each time the solved graph doubles re-optimises
-// the map and measures sigma0^2. Why: ~55 full re-solves of the growing
-// graph were 90 % of the walk's time on M3500 (9-19x the clean solve with
-// 1000 false loops); windowed, the walk frees ~7.8k nodes instead of ~99k
-// and the whole pipeline is ~3.4-4.4x the clean solve with the same
-// decisions (windowed_walk_m3500_eval_test.cc, bench/robust_bench.cc).
+// the map and measures sigma0^2, except once it cannot double again before
+// the walk ends (the caller's final solve re-optimises it all anyway; on
+// M3500 that last one, at node 3192, was a third of the walk's time). Why:
+// ~55 full re-solves of the growing graph were 90 % of the walk's time on
+// M3500 (9-19x the clean solve with 1000 false loops); windowed, the walk
+// frees ~4.7k nodes instead of ~99k with the same final verdicts
+// (windowed_walk_m3500_eval_test.cc, bench/robust_bench.cc).
 //
 // Groups: the re-solve after a correcting loop is checked against the loops
 // accepted before it: if one of them now fails quarantine_chi2, the loop is
@@ -93,7 +95,8 @@ struct IncrementalLoopGateOptions {
   // slower, the same verdict counts and RMSE within 1e-5 m).
   bool windowed_resolves = true;
   // Default 2.0. Growth of the solved graph that triggers a full re-solve;
-  // O(log n) of them, costing about two full solves in all. Measured on
+  // O(log n) of them, costing about one full solve in all (none after the
+  // first once the graph cannot grow by this factor again). Measured on
   // M3500 1000 local: 1.25 and 2.0 match the full walk, 1.5 loses one
   // lonely true loop (0.32 m): the walk is sensitive to the estimate it
   // tests against, not smoothly to this number.

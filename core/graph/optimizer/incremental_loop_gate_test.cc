@@ -161,6 +161,19 @@ TEST(IncrementalLoopGateTest, WindowedReSolvesDecideLikeFullOnesForLessWork) {
   EXPECT_LT(windowed->freed_nodes, full->freed_nodes);
 }
 
+// The first correcting loop of the two-lap square arrives past its middle,
+// so the graph cannot double again: that re-solve is full (it measures
+// sigma0^2), none after it is.
+TEST(IncrementalLoopGateTest, NoFullReSolveAfterTheFirstOnceTheGraphCannotDoubleAgain) {
+  const RobustTestGraph g = DriftingSquare();
+  IncrementalLoopGateOptions options = TrustStated();
+  options.full_resolve_growth = 1.5;  // Without the rule: full again past node ~62.
+  absl::StatusOr<IncrementalLoopGateResult> r = GateLoopsIncrementally(g.problem, options);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_GT(r->resolves, 1);
+  EXPECT_EQ(r->full_resolves, 1);
+}
+
 // Sigma_ft by first-order propagation in each node's own frame along an
 // explicit path (the recurrence the search's world-frame sums must equal).
 Eigen::Matrix3d PropagateAlong(const Se2Problem& problem, const std::vector<Pose2>& x,

@@ -1,8 +1,11 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <memory>
 
 #include "absl/strings/str_format.h"
 
@@ -60,6 +63,11 @@ absl::Status OutlierRejectionOptions::Validate() const {
                         "must be > 0",
                         accept_chi2, quarantine_chi2));
   }
+  if (!(quarantine_normalised_chi2 > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("OutlierRejectionOptions.quarantine_normalised_chi2 must be > 0, got %g",
+                        quarantine_normalised_chi2));
+  }
   if (!(max_loop_error_m >= 0.0)) {
     return absl::InvalidArgumentError(
         absl::StrFormat("OutlierRejectionOptions.max_loop_error_m must be >= 0 (0 = off), got %g",
@@ -68,6 +76,12 @@ absl::Status OutlierRejectionOptions::Validate() const {
   if (max_post_rounds < 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "OutlierRejectionOptions.max_post_rounds must be >= 0, got %d", max_post_rounds));
+  }
+  if (update_max_iterations < 1 || preview_max_iterations < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("OutlierRejectionOptions.update_max_iterations (%d) must be >= 1 and "
+                        "preview_max_iterations (%d) >= 0",
+                        update_max_iterations, preview_max_iterations));
   }
   return final_solver.Validate();
 }
@@ -187,17 +201,91 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
   RobustSolveOptions final_options;
   final_options.kernel = RobustKernel::kNone;
   final_options.solver = options.final_solver;
-  // kIncremental: a rejected loop is readmitted by the walk's own test at the
-  // final solution (path covariance, sigma0^2), not by its stated information
-  // alone, which lets in false loops lying within ~0.8 m of the truth
-  // (measured: 10 of 1000 local on M3500) yet drops lonely true ones.
+  // kIncremental: a rejected loop is readmitted by the walk's own test
+  // (path covariance, sigma0^2), not by its stated information alone, which
+  // lets in false loops lying within ~0.8 m of the truth (measured: 10 of
+  // 1000 local on M3500) yet drops lonely true ones.
   const bool incremental = options.method == OutlierRejectionOptions::Method::kIncremental;
   const double readmit_chi2 = options.accept_chi2;
-  for (int round = 0;; ++round) {
-    absl::StatusOr<RobustSolveResult> final_solve =
+  // Readmits, by the path test at `poses`, the rejected loops whose own chi2
+  // there (v.chi2, current) is below readmit_chi2. `where` names the estimate.
+  auto readmit_by_path = [&](const std::vector<LoopVerdict*>& pending,
+                             const std::string& where) -> absl::StatusOr<int> {
+    if (pending.empty()) return 0;
+    // The path only adds covariance, so its chi2 is at most the loop's own
+    // (divided by sigma0^2): a loop passing on its own needs no search (M3500
+    // 1000 random: most of the ~800 at the walk's estimate).
+    std::vector<double> chi2(pending.size());
+    std::vector<int> edges;
+    std::vector<size_t> searched;
+    for (size_t p = 0; p < pending.size(); ++p) {
+      chi2[p] = pending[p]->chi2 / result.variance_factor;
+      if (chi2[p] < options.incremental.accept_chi2) continue;
+      edges.push_back(pending[p]->edge);
+      searched.push_back(p);
+    }
+    if (!edges.empty()) {
+      absl::StatusOr<std::vector<double>> path = PathChi2AtSolution(
+          problem, result.keep, poses, result.variance_factor, edges, options.incremental);
+      if (!path.ok()) return path.status();
+      for (size_t i = 0; i < searched.size(); ++i) chi2[searched[i]] = (*path)[i];
+    }
+    int readmitted = 0;
+    for (size_t p = 0; p < pending.size(); ++p) {
+      LoopVerdict& v = *pending[p];
+      if (chi2[p] >= options.incremental.accept_chi2) continue;
+      if (v.stage == LoopStage::kGate) --result.gate_rejected;
+      if (v.stage == LoopStage::kIncremental) --result.incremental_rejected;
+      v.kept = true;
+      v.stage = LoopStage::kReadmission;
+      v.reason = absl::StrFormat("path chi2 %.3g < %.4g at %s (own chi2 %.3g)", chi2[p],
+                                 options.incremental.accept_chi2, where, v.chi2);
+      result.keep[v.edge] = true;
+      ++readmitted;
+    }
+    return readmitted;
+  };
+  // kIncremental: the rejected loops get their first second chance at the
+  // walk's estimate, before any final solve. Most true loops the gate or the
+  // walk dropped pass there (M3500 1000 random: 583 of ~820; 789 when the
+  // walk still ended with a full re-solve), so the converged solve already
+  // includes them and the capped round after it adds the rest.
+  auto pending_by_own_chi2 = [&] {
+    std::vector<LoopVerdict*> pending;
+    for (LoopVerdict& v : result.verdicts) {
+      if (v.kept) continue;
+      v.chi2 = Se2EdgeChi2(problem.edges[v.edge], poses);
+      if (v.chi2 < readmit_chi2) pending.push_back(&v);
+    }
+    return pending;
+  };
+  // One solve of odometry + the loops with result.keep, from and into poses.
+  auto solve = [&](int max_iterations) -> absl::Status {
+    final_options.solver.max_iterations = max_iterations;
+    absl::StatusOr<RobustSolveResult> solved =
         SolveSe2Robust(Subproblem(problem, result.keep), final_options, &poses);
-    if (!final_solve.ok()) return final_solve.status();
-    poses = std::move(final_solve->poses);
+    if (!solved.ok()) return solved.status();
+    poses = std::move(solved->poses);
+    ++result.final_solves;
+    result.final_iterations += solved->iterations;
+    return absl::OkStatus();
+  };
+  if (incremental && options.max_post_rounds > 0) {
+    absl::StatusOr<int> readmitted = readmit_by_path(pending_by_own_chi2(), "the walk's estimate");
+    if (!readmitted.ok()) return readmitted.status();
+    result.pre_solve_readmitted = *readmitted;
+    if (options.preview_max_iterations > 0) {
+      if (absl::Status s = solve(options.preview_max_iterations); !s.ok()) return s;
+      readmitted = readmit_by_path(pending_by_own_chi2(), "the preview solution");
+      if (!readmitted.ok()) return readmitted.status();
+      result.pre_solve_readmitted += *readmitted;
+    }
+  }
+  for (int round = 0;; ++round) {
+    const int max_iterations =
+        round == 0 ? options.final_solver.max_iterations
+                   : std::min(options.final_solver.max_iterations, options.update_max_iterations);
+    if (absl::Status s = solve(max_iterations); !s.ok()) return s;
     int quarantined = 0, readmitted = 0;
     std::vector<LoopVerdict*> pending;
     for (LoopVerdict& v : result.verdicts) {
@@ -228,41 +316,34 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
         ++readmitted;
         continue;
       }
-      const bool chi2_fails = v.chi2 >= options.quarantine_chi2;
+      const bool normalised_fails =
+          incremental && v.chi2 >= options.quarantine_normalised_chi2 * result.variance_factor;
+      const bool chi2_fails = v.chi2 >= options.quarantine_chi2 || normalised_fails;
       const bool error_fails = options.max_loop_error_m > 0 && v.error_m > options.max_loop_error_m;
       if (!chi2_fails && !error_fails) continue;
       if (round >= options.max_post_rounds) continue;  // Reported by its numbers only.
       v.kept = false;
       v.stage = LoopStage::kPostSolveCheck;
-      v.reason = chi2_fails ? absl::StrFormat("chi2 %.4g >= %.4g at the final solution (round %d)",
-                                              v.chi2, options.quarantine_chi2, round + 1)
-                            : absl::StrFormat(
-                                  "translation error %.3g m > %.3g m at the final "
-                                  "solution (round %d)",
-                                  v.error_m, options.max_loop_error_m, round + 1);
+      v.reason = normalised_fails && v.chi2 < options.quarantine_chi2
+                     ? absl::StrFormat(
+                           "chi2 %.4g / sigma0^2 %.4g = %.4g >= %.4g at the final solution "
+                           "(round %d)",
+                           v.chi2, result.variance_factor, v.chi2 / result.variance_factor,
+                           options.quarantine_normalised_chi2, round + 1)
+                 : chi2_fails
+                     ? absl::StrFormat("chi2 %.4g >= %.4g at the final solution (round %d)", v.chi2,
+                                       options.quarantine_chi2, round + 1)
+                     : absl::StrFormat(
+                           "translation error %.3g m > %.3g m at the final "
+                           "solution (round %d)",
+                           v.error_m, options.max_loop_error_m, round + 1);
       result.keep[v.edge] = false;
       ++quarantined;
     }
-    if (!pending.empty()) {
-      std::vector<int> edges;
-      for (const LoopVerdict* v : pending) edges.push_back(v->edge);
-      absl::StatusOr<std::vector<double>> path = PathChi2AtSolution(
-          problem, result.keep, poses, result.variance_factor, edges, options.incremental);
-      if (!path.ok()) return path.status();
-      for (size_t p = 0; p < pending.size(); ++p) {
-        LoopVerdict& v = *pending[p];
-        if ((*path)[p] >= options.incremental.accept_chi2) continue;
-        if (v.stage == LoopStage::kGate) --result.gate_rejected;
-        if (v.stage == LoopStage::kIncremental) --result.incremental_rejected;
-        v.kept = true;
-        v.stage = LoopStage::kReadmission;
-        v.reason = absl::StrFormat(
-            "path chi2 %.3g < %.4g at the final solution of round %d (own chi2 %.3g)", (*path)[p],
-            options.incremental.accept_chi2, round + 1, v.chi2);
-        result.keep[v.edge] = true;
-        ++readmitted;
-      }
-    }
+    absl::StatusOr<int> path_readmitted =
+        readmit_by_path(pending, absl::StrFormat("the final solution of round %d", round + 1));
+    if (!path_readmitted.ok()) return path_readmitted.status();
+    readmitted += *path_readmitted;
     result.quarantined += quarantined;
     if (quarantined == 0 && readmitted == 0) break;
   }

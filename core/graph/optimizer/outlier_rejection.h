@@ -8,14 +8,22 @@
 //     time-ordered walk of incremental_loop_gate.h replaces stages 2-3 (each
 //     loop against the warm-started estimate with its path covariance and a
 //     calibrated variance factor); stage 4 as below, except that a rejected
-//     loop is readmitted by the walk's path test at the final solution.
+//     loop is readmitted by the walk's path test (first at the walk's
+//     estimate, so the converged solve already holds most loops that come
+//     back: 583 of ~820 at M3500 1000 random), and a kept loop is also
+//     quarantined in the graph's own noise units (chi2 / sigma0^2).
 //     Measured (M3500, seed 1, 10/100/1000 random/local/grouped): exact
-//     (RMSE < 1e-4 m, 0 false, 100 % true kept) in 8 of 9 configurations;
-//     1000 local keeps 2 false loops (0.024 m). Bicocca threshold 0.0: ATE
-//     0.925 m vs GPS, 0 false kept, 101/247 non-false loops kept. About
-//     3.4-4.4x the clean solve with 1000 false loops (the walk's re-solves
-//     are windowed, incremental_loop_gate.h; it was 9-19x with full ones):
-//     roughly half is the walk, half stage 4's two final solves.
+//     (RMSE <= 1.4e-4 m, 0 false, 100 % true kept) in all 9 configurations
+//     (1000 local kept 2 false loops, 0.024 m, before the sigma0^2
+//     quarantine). Bicocca threshold 0.0: ATE 0.930 m vs GPS, 0 false kept,
+//     81/247 non-false loops kept (0.925 m, 101/247 without that
+//     quarantine). With 1000 false loops (min of 3 runs interleaved with
+//     the previous build on a shared machine; clean solve 57 ms): 159 / 156
+//     / 219 ms random / local / grouped, 2.8x / 2.7x / 3.9x the clean solve
+//     (previous build 216 / 218 / 283 ms). The walk is ~1x the clean solve
+//     (no full re-solve once the graph cannot double again,
+//     incremental_loop_gate.h), stage 4 ~1.8x: two Ceres solves (6
+//     iterations), each paying ~15 ms of set-up and symbolic factorisation.
 //   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
 //     1000 on M3500; 3.25 m on Bicocca 0.0). With 1000 false loops 5x
 //     (random), 16x (local) and 80-95x (grouped) the clean solve: the
@@ -36,7 +44,8 @@
 //   4. kPostSolveCheck: a warm least-squares solve over odometry + accepted
 //      loops, then the same test at the final solution; a loop failing it (or
 //      whose translation error exceeds max_loop_error_m) is quarantined and the
-//      solve repeated, at most max_post_rounds times. A rejected loop that
+//      solve repeated, at most max_post_rounds times, each repeat capped at
+//      update_max_iterations (it starts at an optimum). A rejected loop that
 //      passes accept_chi2 at a final solution is readmitted the same way
 //      (on M3500 the ~8 % lonely true loops the gate drops move the optimum by
 //      0.67 m RMSE; one of them only passes at the second solution).
@@ -73,12 +82,12 @@ struct OutlierRejectionOptions {
     // covariance); stage 4 unchanged.
     kIncremental = 2,
   };
-  // Default kIncremental: it meets issue 4's accuracy targets in 8 of 9 M3500
+  // Default kIncremental: it meets issue 4's accuracy targets in all 9 M3500
   // configurations and on Bicocca 0.0 where kGateRobust meets 5 and fails
-  // Bicocca (numbers above), and is faster too with 1000 false loops (M3500:
-  // 209 vs 294 ms random, 181 vs 882 local, 231 vs 5354 grouped);
-  // kGateRobust keeps more true loops on the clean Bicocca graphs (0.5:
-  // 2.76 m vs 2.64 m, plain LS 1.00).
+  // Bicocca (numbers above), and is faster too with 1000 false loops (M3500,
+  // an earlier build: 209 vs 294 ms random, 181 vs 882 local, 231 vs 5354
+  // grouped); kGateRobust keeps more true loops on the clean Bicocca graphs
+  // (0.5: 2.76 m vs 2.69 m, plain LS 1.00).
   Method method = Method::kIncremental;
   // Used by kIncremental.
   IncrementalLoopGateOptions incremental;
@@ -99,12 +108,32 @@ struct OutlierRejectionOptions {
   double accept_chi2 = 30.0;
   // Default 16.27. The same test at the final solution (quarantine).
   double quarantine_chi2 = 16.27;
+  // kIncremental. Default 11.34 = chi2_3(0.99). Also quarantine a kept loop
+  // whose chi2 at the final solution, divided by the walk's sigma0^2, is at
+  // or above this: the test in the graph's own noise units (M3500: sigma0^2
+  // 0.024, so 0.27 in chi2). Measured on M3500 1000 local: the two false
+  // loops the walk keeps (6-9 cm off) score 14.6 and 16.5, the 1954 true
+  // loops at most 8.5.
+  double quarantine_normalised_chi2 = 11.34;
   // Default 0 = off. Also quarantine a loop whose translation error at the
   // final solution exceeds this many metres (a correction-magnitude bound).
   double max_loop_error_m = 0.0;
   // Default 3. Re-solves after a quarantine or readmission; 0 reports
   // without re-solving.
   int max_post_rounds = 3;
+  // Default 2. Iteration cap of the warm solves after the first final one.
+  // A round that quarantines or readmits a few consistent loops starts at an
+  // optimum, so a Gauss-Newton step or two reaches the new one (M3500 1000:
+  // 1.4e-4 m RMSE to the clean optimum; uncapped, 1e-5 m for 1-2 more).
+  int update_max_iterations = 2;
+  // kIncremental. Default 0 = off. Iteration cap of a preview solve before
+  // the first final one: rejected loops are tested again at its solution
+  // (two steps from the walk's estimate are close to the optimum), so the
+  // converged solve already holds them. Measured on M3500 1000: 2 solves / 5
+  // Ceres iterations instead of 2 / 6 (random, grouped; RMSE 0 instead of
+  // 1.4e-4 m), but 3 / 7 at local (its quarantine then needs a round of its
+  // own); each solve costs ~3 iterations of set-up, so no faster in all.
+  int preview_max_iterations = 0;
   // Default Se2OptimizerOptions{} (warm-started from the robust solution).
   Se2OptimizerOptions final_solver;
 
@@ -144,6 +173,11 @@ struct OutlierRejectionResult {
   // readmits only below variance_factor * incremental.accept_chi2.
   double variance_factor = 1.0;
   double final_chi2 = 0.0;  // Over odometry + kept loops.
+  // kIncremental: loops readmitted at the walk's estimate, before stage 4's
+  // first solve.
+  int pre_solve_readmitted = 0;
+  // Stage 4's solver work: solves and their Ceres iterations (deterministic).
+  int final_solves = 0, final_iterations = 0;
   // kIncremental: the walk's time is gate_seconds, robust_seconds is 0.
   double gate_seconds = 0.0, robust_seconds = 0.0, final_seconds = 0.0, total_seconds = 0.0;
 };

@@ -73,6 +73,49 @@ TEST(OutlierRejectionTest, ALoopErrorBoundQuarantinesAfterTheSolve) {
   }
 }
 
+TEST(OutlierRejectionTest, ALoopFailingInTheGraphsNoiseUnitsIsQuarantined) {
+  RobustTestGraph g = MakeTwoLapSquare();
+  OutlierRejectionOptions options;
+  options.quarantine_normalised_chi2 = 1e-12;  // Below any real loop's chi2 / sigma0^2.
+  options.max_post_rounds = 1;
+  absl::StatusOr<OutlierRejectionResult> result = RejectOutlierLoops(g.problem, options);
+  ASSERT_TRUE(result.ok());
+  EXPECT_GT(result->quarantined, 0);
+  for (const LoopVerdict& v : result->verdicts) {
+    if (v.stage != LoopStage::kPostSolveCheck) continue;
+    EXPECT_FALSE(v.kept);
+    EXPECT_NE(v.reason.find("sigma0^2"), std::string::npos) << v.reason;
+  }
+}
+
+// The gate drops two lonely true loops of the square. With the preview solve
+// they come back before the converged solve (at the walk's estimate or the
+// preview's), so that solve is the last; without it they come back after
+// the converged solve and need another. Same verdicts, same optimum.
+TEST(OutlierRejectionTest, ThePreviewReadmitsBeforeTheConvergedSolve) {
+  const RobustTestGraph g = MakeTwoLapSquare();
+  OutlierRejectionOptions preview;
+  preview.preview_max_iterations = 2;
+  absl::StatusOr<OutlierRejectionResult> result = RejectOutlierLoops(g.problem, preview);
+  ASSERT_TRUE(result.ok());
+  EXPECT_EQ(result->kept, 40);
+  EXPECT_EQ(result->pre_solve_readmitted, 2);
+  EXPECT_EQ(result->final_solves, 2);  // Preview + one converged solve.
+  for (const LoopVerdict& v : result->verdicts) {
+    EXPECT_EQ(v.reason.find("final solution"), std::string::npos) << v.edge << ": " << v.reason;
+  }
+  OutlierRejectionOptions no_preview;
+  no_preview.preview_max_iterations = 0;
+  absl::StatusOr<OutlierRejectionResult> without = RejectOutlierLoops(g.problem, no_preview);
+  ASSERT_TRUE(without.ok());
+  EXPECT_EQ(without->pre_solve_readmitted, 0);
+  EXPECT_EQ(without->final_solves, 2);  // Converged solve + the update after readmission.
+  EXPECT_EQ(without->keep, result->keep);
+  for (size_t k = 0; k < g.truth.size(); ++k) {
+    EXPECT_LT(Distance(result->poses[k], without->poses[k]), 1e-6) << k;
+  }
+}
+
 TEST(OutlierRejectionTest, InvalidOptionsAreInvalidArgument) {
   const RobustTestGraph g = MakeTwoLapSquare();
   OutlierRejectionOptions options;
@@ -81,6 +124,15 @@ TEST(OutlierRejectionTest, InvalidOptionsAreInvalidArgument) {
             absl::StatusCode::kInvalidArgument);
   options = {};
   options.max_post_rounds = -1;
+  EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
+  options = {};
+  options.update_max_iterations = 0;
+  EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
+  options = {};
+  options.preview_max_iterations = -1;
+  EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
+  options = {};
+  options.quarantine_normalised_chi2 = 0.0;
   EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
 }
 

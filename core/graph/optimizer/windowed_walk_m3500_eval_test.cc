@@ -2,16 +2,14 @@
 // windowed_resolves, incremental_loop_gate.h) on Manhattan M3500 with 1000
 // injected false loops (random, local, grouped; seed 1): RejectOutlierLoops
 // with the default options must reach the same accuracy as with every
-// re-solve over the whole solved graph, for at most a quarter of the solver
+// re-solve over the whole solved graph, for at most a tenth of the solver
 // work (free nodes summed over the re-solves, deterministic; wall time is
-// printed, speed is asserted only through that count). Measured: 7.7-7.8k
-// free nodes windowed against 89-99k full, the same verdict counts and RMSE
-// within 1e-5 m; in wall time (bench/robust_bench.cc) the pipeline is
-// ~3.4-4.4x the clean solve instead of 9-19x. Accuracy is asserted as
-// issue 4 states it (within 1 cm of the clean optimum, no false loop kept,
-// >= 99 % of true loops kept), except 1000 local, where both walks keep the
-// same 2 false loops lying ~0.1 m from the truth (0.024 m RMSE): there a
-// regression bound. Label eval; skipped when the data is absent.
+// printed, speed is asserted only through that count). Measured: 4.6-4.7k
+// free nodes windowed (7.7-7.8k before the walk skipped its last full
+// re-solve, incremental_loop_gate.cc) against 89-99k full, the same verdict
+// counts and RMSE within 1e-5 m. Accuracy is asserted as issue 4 states it
+// (within 1 cm of the clean optimum, no false loop kept, >= 99 % of true
+// loops kept). Label eval; skipped when the data is absent.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -74,7 +72,7 @@ Outcome Reject(const Se2Problem& original, const InjectedProblem& injected,
 
 class WindowedWalkM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
-TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForAQuarterOfTheWork) {
+TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForATenthOfTheWork) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
@@ -102,17 +100,12 @@ TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForAQuarterOfTheW
         ModeName(GetParam()), name, o.false_accepted, o.true_kept_pct, o.rmse,
         static_cast<long long>(o.freed_nodes), o.ms, clean->summary.solve_seconds * 1e3);
   }
-  EXPECT_LE(4 * windowed.freed_nodes, full.freed_nodes);
+  EXPECT_LE(10 * windowed.freed_nodes, full.freed_nodes);
   EXPECT_GE(windowed.true_kept_pct, 99.0);
   EXPECT_LE(windowed.false_accepted, full.false_accepted);
   EXPECT_LT(windowed.rmse, full.rmse + 0.001);
-  if (GetParam() == FalseLoopOptions::Mode::kLocal) {
-    EXPECT_LE(windowed.false_accepted, 2);  // Regression bound: the target is not met.
-    EXPECT_LT(windowed.rmse, 0.03);
-  } else {
-    EXPECT_EQ(windowed.false_accepted, 0);
-    EXPECT_LT(windowed.rmse, 0.01);
-  }
+  EXPECT_EQ(windowed.false_accepted, 0);
+  EXPECT_LT(windowed.rmse, 0.01);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, WindowedWalkM3500EvalTest,
