@@ -57,3 +57,9 @@ target_link_libraries(camera_detection_bench PRIVATE loopmap_bench_bow_workload
                       loopmap::detection absl::str_format)
 loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
   LIBS loopmap::base absl::str_format LABELS unit)
+
+# The server's update after each closure (a warm full re-solve today) on
+# M3500 and city10000 streamed node by node, against a batch solve.
+add_executable(incremental_update_bench incremental_update_bench.cc)
+target_link_libraries(incremental_update_bench PRIVATE loopmap::graph_io loopmap::optimizer
+                      loopmap::engine)
