@@ -22,6 +22,14 @@
 
 namespace loopmap {
 
+// The camera detector's verifier: the verifier's defaults with a floor of 20
+// inliers (see BowDetectorOptions::verifier).
+inline PerspectiveVerifierOptions CameraVerifierOptions() {
+  PerspectiveVerifierOptions options;
+  options.min_inliers = 20;
+  return options;
+}
+
 struct BowDetectorOptions {
   BowVocabularyOptions vocabulary;
   // >= 20 inliers at 3 px (the verifier's own default is 30). Random
@@ -31,7 +39,7 @@ struct BowDetectorOptions {
   // precision), at 20 or 15 it gives AP 0.957 and recall 0.932; DBoW2 on the
   // same images, 0.93-0.95 and 0.89-0.92. A closure below 100 inliers is
   // still pending until validated (ValidationOptions).
-  PerspectiveVerifierOptions verifier = {.min_inliers = 20};
+  PerspectiveVerifierOptions verifier = CameraVerifierOptions();
   int top_k = 5;           // Candidates retrieved and verified.
   double min_score = 0.0;  // BoW scores below this are not verified.
   double gate_variance_scale = 1.0;
