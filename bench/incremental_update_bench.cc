@@ -6,7 +6,8 @@
 // against a batch solve of the whole file in the same run (the reference),
 // and how many updates stayed under issue 4's targets (M3500 5 ms, city10000
 // 20 ms). Progress on stderr. Data from LOOPMAP_DATA.
-//   incremental_update_bench [--max-updates N]   (default 0 = every one)
+//   incremental_update_bench [--graph M3500|city10000] [--max-updates N]
+//   (default: both graphs, every update; city10000 takes ~25 min)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -77,8 +78,11 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates) {
     update_ms.push_back(ms);
     under_target += ms <= g.target_ms;
     if (update_ms.size() % 200 == 0) {
-      std::fprintf(stderr, "incremental_update_bench: %s: %zu updates, node %zu of %zu\n", g.name,
-                   update_ms.size(), n, file.poses.size());
+      std::fprintf(stderr,
+                   "incremental_update_bench: %s: %zu updates, node %zu of %zu, so far p50 %.1f "
+                   "ms p99 %.1f ms\n",
+                   g.name, update_ms.size(), n, file.poses.size(), Percentile(update_ms, 0.5),
+                   Percentile(update_ms, 0.99));
     }
   }
   Se2OptimizerOptions batch_options;  // The batch reference: spanning tree, LM.
@@ -105,8 +109,10 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates) {
 
 int main(int argc, char** argv) {
   int max_updates = 0;
+  std::string only;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::string(argv[i]) == "--max-updates") max_updates = std::atoi(argv[i + 1]);
+    if (std::string(argv[i]) == "--graph") only = argv[i + 1];
   }
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string root = data ? data : "../shared/data";
@@ -119,6 +125,7 @@ int main(int argc, char** argv) {
       "(loopmapd today)\", \"runs\": [\n");
   bool first = true;
   for (const loopmap::Graph& g : graphs) {
+    if (!only.empty() && only != g.name) continue;
     absl::StatusOr<loopmap::Se2GraphFile> file = loopmap::ReadSe2GraphFile(root + g.path);
     if (!file.ok()) {
       std::fprintf(stderr, "%s\n", std::string(file.status().message()).c_str());
