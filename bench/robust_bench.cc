@@ -31,12 +31,6 @@
 namespace loopmap {
 namespace {
 
-double Rmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
-  double s = 0;
-  for (size_t k = 0; k < a.size(); ++k) s += std::pow(Distance(a[k], b[k]), 2);
-  return std::sqrt(s / a.size());
-}
-
 double CpuMs() { return 1e3 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 bool Has(const std::vector<std::string>& list, const std::string& item) {
@@ -71,9 +65,9 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
       "{\"dataset\": \"M3500\", \"clean_solve_ms\": %.2f, \"clean_cpu_ms\": %.2f, \"runs\": [\n",
       clean_ms, clean_cpu_ms);
   bool first = true;
-  const char* modes[] = {"", "random", "local", "grouped"};
   for (int mode = 1; mode <= 3; ++mode) {
-    if (!Has(modes_wanted, modes[mode])) continue;
+    const std::string mode_name(FalseLoopModeName(static_cast<FalseLoopOptions::Mode>(mode)));
+    if (!Has(modes_wanted, mode_name)) continue;
     for (int count : counts) {
       FalseLoopOptions inject;
       inject.mode = static_cast<FalseLoopOptions::Mode>(mode);
@@ -135,14 +129,14 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             "\"variance_factor\": %.4g, \"pre_solve_readmitted\": %d, \"final_solves\": %d, "
             "\"final_iterations\": %d, "
             "\"total_cpu_ms\": %.2f, \"x_clean_cpu\": %.2f}",
-            first ? "" : ",\n", modes[mode], count, config.c_str(), Rmse(r->poses, clean->poses),
-            false_accepted, 100.0 * true_kept / true_loops, r->total_seconds * 1e3,
-            r->total_seconds * 1e3 / clean_ms, (r->gate_seconds + r->robust_seconds) * 1e3,
-            r->final_seconds * 1e3, Rmse(plain.poses, clean->poses),
-            plain.summary.solve_seconds * 1e3, r->incremental_resolves,
-            static_cast<long long>(r->incremental_freed_nodes), r->quarantined, r->variance_factor,
-            r->pre_solve_readmitted, r->final_solves, r->final_iterations, cpu_ms,
-            cpu_ms / clean_cpu_ms);
+            first ? "" : ",\n", mode_name.c_str(), count, config.c_str(),
+            PositionRmse(r->poses, clean->poses), false_accepted, 100.0 * true_kept / true_loops,
+            r->total_seconds * 1e3, r->total_seconds * 1e3 / clean_ms,
+            (r->gate_seconds + r->robust_seconds) * 1e3, r->final_seconds * 1e3,
+            PositionRmse(plain.poses, clean->poses), plain.summary.solve_seconds * 1e3,
+            r->incremental_resolves, static_cast<long long>(r->incremental_freed_nodes),
+            r->quarantined, r->variance_factor, r->pre_solve_readmitted, r->final_solves,
+            r->final_iterations, cpu_ms, cpu_ms / clean_cpu_ms);
         std::fflush(stdout);
         first = false;
       }

@@ -25,24 +25,6 @@
 namespace loopmap {
 namespace {
 
-double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
-  double sum = 0;
-  for (size_t k = 0; k < a.size(); ++k) sum += std::pow(Distance(a[k], b[k]), 2);
-  return std::sqrt(sum / a.size());
-}
-
-const char* ModeName(FalseLoopOptions::Mode mode) {
-  switch (mode) {
-    case FalseLoopOptions::Mode::kRandom:
-      return "random";
-    case FalseLoopOptions::Mode::kLocal:
-      return "local";
-    case FalseLoopOptions::Mode::kGrouped:
-      return "grouped";
-  }
-  return "?";
-}
-
 class RobustM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
 TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseLoop) {
@@ -88,19 +70,19 @@ TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseL
         "gate %.1f + robust %.1f + final %.1f = %.1f ms = %.2fx clean (%.1f ms); "
         "gate-rejected %d, robust-rejected %d, incremental-rejected %d, quarantined %d, "
         "re-solves %d, sigma0^2 %.4f, stage 4: %d solves, %d iterations\n",
-        ModeName(GetParam()), count, false_accepted, true_kept, true_loops, true_kept_pct, rmse,
-        robust->gate_seconds * 1e3, robust->robust_seconds * 1e3, robust->final_seconds * 1e3,
-        robust->total_seconds * 1e3, robust->total_seconds / clean_s, clean_s * 1e3,
-        robust->gate_rejected, robust->robust_rejected, robust->incremental_rejected,
+        FalseLoopModeName(GetParam()).data(), count, false_accepted, true_kept, true_loops,
+        true_kept_pct, rmse, robust->gate_seconds * 1e3, robust->robust_seconds * 1e3,
+        robust->final_seconds * 1e3, robust->total_seconds * 1e3, robust->total_seconds / clean_s,
+        clean_s * 1e3, robust->gate_rejected, robust->robust_rejected, robust->incremental_rejected,
         robust->quarantined, robust->incremental_resolves, robust->variance_factor,
         robust->final_solves, robust->final_iterations);
-    EXPECT_GE(true_kept_pct, 99.0) << ModeName(GetParam()) << " " << count;
-    EXPECT_EQ(false_accepted, 0) << ModeName(GetParam()) << " " << count;
-    EXPECT_LT(rmse, 0.01) << ModeName(GetParam()) << " " << count;
+    EXPECT_GE(true_kept_pct, 99.0) << FalseLoopModeName(GetParam()) << " " << count;
+    EXPECT_EQ(false_accepted, 0) << FalseLoopModeName(GetParam()) << " " << count;
+    EXPECT_LT(rmse, 0.01) << FalseLoopModeName(GetParam()) << " " << count;
     // Stage 4's work: readmission before the converged solve leaves at most
     // one capped update after it.
-    EXPECT_LE(robust->final_solves, 2) << ModeName(GetParam()) << " " << count;
-    EXPECT_LE(robust->final_iterations, 6) << ModeName(GetParam()) << " " << count;
+    EXPECT_LE(robust->final_solves, 2) << FalseLoopModeName(GetParam()) << " " << count;
+    EXPECT_LE(robust->final_iterations, 6) << FalseLoopModeName(GetParam()) << " " << count;
   }
 }
 

@@ -60,7 +60,7 @@ struct ImageEvalOptions {
   BowIndexOptions bow_index;
   // Default: the server's camera detector's (bow_detector.h), so the
   // pipelines measure what the server runs.
-  PerspectiveVerifierOptions verifier = BowDetectorOptions().verifier;
+  PerspectiveVerifierOptions verifier = CameraVerifierOptions();
   BayesFilterOptions bayes;  // bow_bayes: Angeli's transition and likelihood.
   // INVALID_ARGUMENT for an empty dir, exclude_recent < 0, top_k < 1,
   // non-ascending ids or invalid nested options.

@@ -57,7 +57,8 @@ absl::Status BowVocabularyOptions::Validate() const {
 BowVocabulary::BowVocabulary(BowVocabularyOptions options)
     : options_(options),
       heads_(options.lookup == BowLookup::kExact ? size_t{kChunks} << 16 : 0, kEnd) {
-  const int max_flips = options_.radius_bits / kChunks;
+  // The flip masks serve the exact lookup only.
+  const int max_flips = options_.lookup == BowLookup::kExact ? options_.radius_bits / kChunks : -1;
   for (int flips = 0; flips <= max_flips; ++flips) {
     for (uint32_t mask = 0; mask < (1u << 16); ++mask) {
       if (std::popcount(mask) == flips) flip_masks_.push_back(static_cast<uint16_t>(mask));

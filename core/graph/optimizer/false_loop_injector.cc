@@ -60,4 +60,16 @@ absl::StatusOr<InjectedProblem> InjectFalseLoops(const Se2Problem& problem,
   return out;
 }
 
+std::string_view FalseLoopModeName(FalseLoopOptions::Mode mode) {
+  switch (mode) {
+    case FalseLoopOptions::Mode::kRandom:
+      return "random";
+    case FalseLoopOptions::Mode::kLocal:
+      return "local";
+    case FalseLoopOptions::Mode::kGrouped:
+      return "grouped";
+  }
+  return "unknown";
+}
+
 }  // namespace loopmap

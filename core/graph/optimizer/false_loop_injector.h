@@ -16,6 +16,7 @@
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_FALSE_LOOP_INJECTOR_H_
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -36,6 +37,9 @@ struct FalseLoopOptions {
 
   absl::Status Validate() const;
 };
+
+// "random", "local", "grouped".
+std::string_view FalseLoopModeName(FalseLoopOptions::Mode mode);
 
 struct InjectedProblem {
   Se2Problem problem;

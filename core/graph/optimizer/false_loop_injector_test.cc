@@ -90,3 +90,15 @@ TEST(GateLoopClosuresTest, KeepsMutuallyConsistentLoopsAndRejectsRandomOnes) {
 
 }  // namespace
 }  // namespace loopmap
+
+namespace loopmap {
+namespace {
+
+TEST(FalseLoopModeNameTest, NamesEveryMode) {
+  EXPECT_EQ(FalseLoopModeName(FalseLoopOptions::Mode::kRandom), "random");
+  EXPECT_EQ(FalseLoopModeName(FalseLoopOptions::Mode::kLocal), "local");
+  EXPECT_EQ(FalseLoopModeName(FalseLoopOptions::Mode::kGrouped), "grouped");
+}
+
+}  // namespace
+}  // namespace loopmap

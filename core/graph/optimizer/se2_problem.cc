@@ -71,6 +71,13 @@ double Se2EdgeChi2(const Se2Edge& edge, const std::vector<Pose2>& poses) {
   return e.dot(edge.information * e);
 }
 
+double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  if (a.empty()) return 0.0;
+  double sum = 0;
+  for (size_t k = 0; k < a.size() && k < b.size(); ++k) sum += std::pow(Distance(a[k], b[k]), 2);
+  return std::sqrt(sum / static_cast<double>(a.size()));
+}
+
 double Se2Chi2(const Se2Problem& problem, const std::vector<Pose2>& poses) {
   double chi2 = 0.0;
   for (const Se2Edge& edge : problem.edges) chi2 += Se2EdgeChi2(edge, poses);

@@ -61,6 +61,10 @@ double Se2Chi2(const Se2Problem& problem, const std::vector<Pose2>& poses);
 // e^T Omega e of one edge.
 double Se2EdgeChi2(const Se2Edge& edge, const std::vector<Pose2>& poses);
 
+// Root mean square of the position differences of two equally long pose
+// lists (trajectory error against a reference solution); 0 when empty.
+double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b);
+
 // The engine's graph as an optimiser problem. Information per edge is
 // diag(1/v^2, 1/v^2, 1/theta_sigma^2) with v = edge.variance (a metre radius,
 // see pose_graph.h), floored at `min_sigma` so a zero variance stays finite.

@@ -77,3 +77,17 @@ TEST(Se2ProblemFromPoseGraphTest, InformationIsInverseSquaredSigmas) {
 
 }  // namespace
 }  // namespace loopmap
+
+namespace loopmap {
+namespace {
+
+TEST(PositionRmseTest, IsTheRootMeanSquareOfThePositionDifferences) {
+  const std::vector<Pose2> a = {{0, 0, 0}, {1, 0, 0.5}, {2, 0, 1.0}};
+  const std::vector<Pose2> b = {{0, 0, 3}, {1, 3, 0.5}, {2, 4, 1.0}};  // Headings ignored.
+  EXPECT_NEAR(PositionRmse(a, b), std::sqrt((0.0 + 9.0 + 16.0) / 3.0), 1e-12);
+  EXPECT_EQ(PositionRmse(a, a), 0.0);
+  EXPECT_EQ(PositionRmse({}, {}), 0.0);
+}
+
+}  // namespace
+}  // namespace loopmap

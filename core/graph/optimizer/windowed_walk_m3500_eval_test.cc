@@ -26,24 +26,6 @@
 namespace loopmap {
 namespace {
 
-double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
-  double sum = 0;
-  for (size_t k = 0; k < a.size(); ++k) sum += std::pow(Distance(a[k], b[k]), 2);
-  return std::sqrt(sum / a.size());
-}
-
-const char* ModeName(FalseLoopOptions::Mode mode) {
-  switch (mode) {
-    case FalseLoopOptions::Mode::kRandom:
-      return "random";
-    case FalseLoopOptions::Mode::kLocal:
-      return "local";
-    case FalseLoopOptions::Mode::kGrouped:
-      return "grouped";
-  }
-  return "?";
-}
-
 struct Outcome {
   double rmse = 0.0, true_kept_pct = 0.0, ms = 0.0;
   int false_accepted = 0;
@@ -97,7 +79,7 @@ TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForATenthOfTheWor
     std::printf(
         "%-7s 1000 false, %-8s re-solves: accepted %d false, true kept %.2f %%, RMSE to "
         "clean %.5f m, free nodes %lld, %.1f ms (clean solve %.1f ms)\n",
-        ModeName(GetParam()), name, o.false_accepted, o.true_kept_pct, o.rmse,
+        FalseLoopModeName(GetParam()).data(), name, o.false_accepted, o.true_kept_pct, o.rmse,
         static_cast<long long>(o.freed_nodes), o.ms, clean->summary.solve_seconds * 1e3);
   }
   EXPECT_LE(10 * windowed.freed_nodes, full.freed_nodes);
