@@ -44,3 +44,13 @@ loopmap_test(incremental_loop_gate_test SOURCES incremental_loop_gate_test.cc
 # The walk's windowed re-solves on M3500 against full ones (LABELS eval).
 loopmap_test(windowed_walk_m3500_eval_test SOURCES windowed_walk_m3500_eval_test.cc
   LIBS loopmap::graph_io loopmap::optimizer LABELS eval)
+
+# iSAM2-style incremental smoothing without Ceres (incremental_smoother.h):
+# a Bayes tree of singleton cliques over dense 3x3 blocks, re-eliminated only
+# where an update touches it.
+target_sources(loopmap_optimizer PRIVATE elimination_ordering.cc incremental_smoother.cc
+  se2_bayes_tree.cc)
+loopmap_test(incremental_smoother_test SOURCES incremental_smoother_test.cc
+  LIBS loopmap::optimizer LABELS unit)
+loopmap_test(elimination_ordering_test SOURCES elimination_ordering_test.cc
+  LIBS loopmap::optimizer LABELS unit)

@@ -7,8 +7,8 @@
 // so headings may leave (-pi, pi] during a solve without changing the cost
 // (wrap them afterwards).
 //
-//   Se2EdgeAnalyticCost  SizedCostFunction<3, 3, 3> with a hand-written Jacobian;
-//                        what Se2Optimizer uses.
+//   Se2EdgeAnalyticCost  SizedCostFunction<3, 3, 3> with the hand-written Jacobian
+//                        of se2_edge_linearizer.h; what Se2Optimizer uses.
 //   Se2EdgeResidual      the same residual as a templated functor, for
 //                        ceres::AutoDiffCostFunction (the plain reference solve
 //                        and the Jacobian test).
@@ -23,6 +23,7 @@
 #include "Eigen/Cholesky"
 #include "Eigen/Core"
 #include "ceres/ceres.h"
+#include "core/graph/optimizer/se2_edge_linearizer.h"
 #include "core/graph/optimizer/se2_problem.h"
 
 namespace loopmap {
@@ -43,52 +44,31 @@ T WrapAngleT(const T& a) {
 class Se2EdgeAnalyticCost final : public ceres::SizedCostFunction<3, 3, 3> {
  public:
   explicit Se2EdgeAnalyticCost(const Se2Edge& edge)
-      : t_z_(edge.T_from_to.x, edge.T_from_to.y),
-        theta_z_(edge.T_from_to.theta),
-        cz_(std::cos(edge.T_from_to.theta)),
-        sz_(std::sin(edge.T_from_to.theta)),
-        sqrt_information_(SqrtInformation(edge.information)) {}
+      : linearizer_(edge.T_from_to), sqrt_information_(SqrtInformation(edge.information)) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const double* p_i = parameters[0];
-    const double* p_j = parameters[1];
-    const double c = std::cos(p_i[2]), s = std::sin(p_i[2]);
-    const double dx = p_j[0] - p_i[0], dy = p_j[1] - p_i[1];
-    // p = R_i^T (t_j - t_i): where j sits in i's frame.
-    const double px = c * dx + s * dy, py = -s * dx + c * dy;
-    const double qx = px - t_z_.x(), qy = py - t_z_.y();
-    const Eigen::Vector3d e(cz_ * qx + sz_ * qy, -sz_ * qx + cz_ * qy,
-                            WrapAngleT(p_j[2] - p_i[2] - theta_z_));
+    const bool want_i = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool want_j = jacobians != nullptr && jacobians[1] != nullptr;
+    Eigen::Vector3d e;
+    Eigen::Matrix3d J_i, J_j;
+    linearizer_.Evaluate(parameters[0], parameters[1], &e, want_i ? &J_i : nullptr,
+                         want_j ? &J_j : nullptr);
     Eigen::Map<Eigen::Vector3d> r(residuals);
     r = sqrt_information_ * e;
-    if (jacobians == nullptr) return true;
-    // M = R_z^T R_i^T = R(theta_i + theta_z)^T.
-    const double cm = cz_ * c - sz_ * s, sm = sz_ * c + cz_ * s;
-    if (jacobians[0] != nullptr) {
-      Eigen::Matrix3d J;
-      // d e_t / d theta_i = R_z^T [p_y; -p_x].
-      J << -cm, -sm, cz_ * py - sz_ * px,  //
-          sm, -cm, -sz_ * py - cz_ * px,   //
-          0.0, 0.0, -1.0;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J_i(jacobians[0]);
-      J_i = sqrt_information_ * J;
+    if (want_i) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> out(jacobians[0]);
+      out = sqrt_information_ * J_i;
     }
-    if (jacobians[1] != nullptr) {
-      Eigen::Matrix3d J;
-      J << cm, sm, 0.0,  //
-          -sm, cm, 0.0,  //
-          0.0, 0.0, 1.0;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J_j(jacobians[1]);
-      J_j = sqrt_information_ * J;
+    if (want_j) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> out(jacobians[1]);
+      out = sqrt_information_ * J_j;
     }
     return true;
   }
 
  private:
-  Eigen::Vector2d t_z_;
-  double theta_z_;
-  double cz_, sz_;
+  Se2EdgeLinearizer linearizer_;
   Eigen::Matrix3d sqrt_information_;
 };
 
