@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <utility>
 
@@ -44,6 +45,10 @@ absl::Status IncrementalSmootherOptions::Validate() const {
   if (relinearize_skip < 1) {
     return absl::InvalidArgumentError(
         absl::StrFormat("relinearize_skip must be >= 1, got %d", relinearize_skip));
+  }
+  if (relinearize_top_budget < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "relinearize_top_budget must be >= 0 (0: no limit), got %d", relinearize_top_budget));
   }
   if (!(wildfire_threshold >= 0) || !std::isfinite(wildfire_threshold)) {
     return absl::InvalidArgumentError(
@@ -204,7 +209,6 @@ absl::Status IncrementalSmoother::Reeliminate(const std::vector<int>& affected,
 absl::StatusOr<IncrementalUpdateSummary> IncrementalSmoother::Update(
     const std::vector<Pose2>& new_poses, const std::vector<Se2Edge>& new_edges) {
   LM_RETURN_IF_ERROR(ValidateUpdate(new_poses, new_edges));
-  const size_t old_n = theta0_.size();
   for (const Pose2& p : new_poses) {
     theta0_.push_back(AsVector(p));
     delta_.push_back(Eigen::Vector3d::Zero());
@@ -214,7 +218,7 @@ absl::StatusOr<IncrementalUpdateSummary> IncrementalSmoother::Update(
   tree_.Grow(static_cast<int>(n));
   std::vector<int> affected;
   std::vector<bool> is_affected(n, false), last_var(n, false);
-  auto affect = [&](int64_t node) {
+  const std::function<void(int64_t)> affect = [&](int64_t node) {
     if (node == 0 || is_affected[static_cast<size_t>(node)]) return;
     is_affected[static_cast<size_t>(node)] = true;
     affected.push_back(static_cast<int>(node));
@@ -229,28 +233,61 @@ absl::StatusOr<IncrementalUpdateSummary> IncrementalSmoother::Update(
       last_var[static_cast<size_t>(node)] = node != 0;
     }
   }
+  tree_.ClearMarks();
+  top_marked_ = tree_.MarkTop(affected, /*commit=*/true);
   IncrementalUpdateSummary summary;
-  if (++updates_ % options_.relinearize_skip == 0) {
-    for (size_t v = 1; v < old_n; ++v) {
-      Eigen::Vector3d& d = delta_[v];
-      if (std::abs(d.x()) <= options_.relinearize_translation &&
-          std::abs(d.y()) <= options_.relinearize_translation &&
-          std::abs(d.z()) <= options_.relinearize_rotation) {
-        continue;
-      }
-      theta0_[v] += d;
-      theta0_[v].z() = WrapAngle(theta0_[v].z());
-      d.setZero();
-      ++summary.relinearized;
-      affect(static_cast<int64_t>(v));
-      for (int e : node_edges_[v]) {
-        affect(edges_[static_cast<size_t>(e)].from.value());
-        affect(edges_[static_cast<size_t>(e)].to.value());
-      }
-    }
-  }
+  if (++updates_ % options_.relinearize_skip == 0) Relinearize(affect, &summary);
   LM_RETURN_IF_ERROR(Reeliminate(affected, last_var, options_.wildfire_threshold, &summary));
   return summary;
+}
+
+void IncrementalSmoother::Relinearize(const std::function<void(int64_t)>& affect,
+                                      IncrementalUpdateSummary* summary) {
+  // Candidates by how far past its thresholds the delta went, largest first.
+  std::vector<std::pair<double, int>> candidates;
+  for (size_t v = 1; v < delta_.size(); ++v) {
+    const Eigen::Vector3d& d = delta_[v];
+    const double excess = std::max({std::abs(d.x()) / options_.relinearize_translation,
+                                    std::abs(d.y()) / options_.relinearize_translation,
+                                    std::abs(d.z()) / options_.relinearize_rotation});
+    if (excess > 1.0) candidates.emplace_back(excess, static_cast<int>(v));
+  }
+  std::sort(candidates.begin(), candidates.end(), std::greater<>());
+  std::vector<int> touched;
+  // Trying every candidate costs a walk to the root each; once a run of them
+  // no longer fits, the rest are unlikely to.
+  constexpr int kMaxMisses = 32;
+  int misses = 0;
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    const int v = candidates[k].second;
+    // v and every variable of an edge on v join the top.
+    touched.assign(1, v);
+    for (int e : node_edges_[static_cast<size_t>(v)]) {
+      const Se2Edge& edge = edges_[static_cast<size_t>(e)];
+      const int64_t other = edge.from.value() == v ? edge.to.value() : edge.from.value();
+      if (other != 0) touched.push_back(static_cast<int>(other));
+    }
+    if (options_.relinearize_top_budget > 0) {
+      if (misses >= kMaxMisses || top_marked_ >= options_.relinearize_top_budget) {
+        summary->deferred += static_cast<int>(candidates.size() - k);
+        break;
+      }
+      const int added = tree_.MarkTop(touched, /*commit=*/false);
+      if (top_marked_ + added > options_.relinearize_top_budget) {
+        ++summary->deferred;
+        ++misses;
+        continue;
+      }
+      misses = 0;
+      top_marked_ += tree_.MarkTop(touched, /*commit=*/true);
+    }
+    Eigen::Vector3d& d = delta_[static_cast<size_t>(v)];
+    theta0_[static_cast<size_t>(v)] += d;
+    theta0_[static_cast<size_t>(v)].z() = WrapAngle(theta0_[static_cast<size_t>(v)].z());
+    d.setZero();
+    ++summary->relinearized;
+    for (int t : touched) affect(t);
+  }
 }
 
 absl::StatusOr<IncrementalConvergeSummary> IncrementalSmoother::Converge(int max_passes,

@@ -8,12 +8,14 @@
 // the last linear solve; the estimate is theta0 + delta (plain coordinate
 // addition, matching the Jacobian of se2_edge_linearizer.h). Node 0 is the
 // gauge: it is not a variable and keeps the pose given at Create bit for bit.
-// The linearized graph is held in a Se2BayesTree (se2_bayes_tree.h).
+// The linearized graph is held in a Se2BayesTree (se2_bayes_tree.h) of
+// supernodal cliques.
 //
 // Update(new nodes, new edges):
 //   1. Variables whose delta exceeds the relinearization thresholds move their
-//      linearization point to the estimate; every variable of an edge on them
-//      is affected, as is every variable of a new edge.
+//      linearization point to the estimate, largest first and only as many
+//      as keep the top within relinearize_top_budget; every variable of an
+//      edge on them is affected, as is every variable of a new edge.
 //   2. The cliques of the affected variables and all their ancestors (the
 //      top) are removed; the edges inside the top, relinearized where their
 //      points moved, the new edges and the cached marginals of the orphaned
@@ -36,6 +38,7 @@
 #ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_INCREMENTAL_SMOOTHER_H_
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_INCREMENTAL_SMOOTHER_H_
 
+#include <functional>
 #include <vector>
 
 #include "Eigen/Core"
@@ -58,6 +61,19 @@ struct IncrementalSmootherOptions {
   // Default 1. Relinearization is checked every this many updates (iSAM2's
   // relinearizeSkip); more spreads its cost, fewer keeps the estimate nearer.
   int relinearize_skip = 1;
+  // Default 200 (0: no limit, iSAM2's behaviour). Relinearization adds
+  // variables, largest deltas (relative to the thresholds) first, only while
+  // the update's top stays within this many variables; the others wait for
+  // later updates. After a large loop correction most of the graph exceeds
+  // the thresholds for many updates in a row, and re-eliminating all of it
+  // each time costs about a full factorisation (~10 ms on M3500 here); the
+  // budget bounds an update's cost at the price of an estimate that trails
+  // the optimum a little longer (Converge closes the gap). Measured here
+  // (thread CPU time of loop updates, M3500 / city10000 streamed): p99 10.4 /
+  // 12.0 ms and max 15 / 58 ms unlimited; p99 2.1 / 7.1 ms and max 3.8 / 11
+  // ms at 200; the streamed chi2 trails the optimum by 7e-4 / 7e-4 relative
+  // instead of 2e-4 / 4e-4.
+  int relinearize_top_budget = 200;
   // Default 1e-3 (m and rad, max-abs). Back-substitution descends into a
   // clique only if a separator variable moved more than this in this solve.
   // 0 is exact; larger saves time deep in the tree at an approximation of
@@ -72,6 +88,7 @@ struct IncrementalUpdateSummary {
   int top_variables = 0;  // Cliques re-eliminated.
   int orphans = 0;        // Subtrees reattached from their cached marginals.
   int relinearized = 0;   // Variables whose linearization point moved.
+  int deferred = 0;       // Beyond the thresholds but left for later (budget).
   int solved = 0;         // Conditionals back-substituted.
 };
 
@@ -125,6 +142,10 @@ class IncrementalSmoother {
   // The edge's quadratic at the current linearization points, over its
   // endpoints other than node 0.
   HessianFactor Linearize(int edge_index) const;
+  // Moves the linearization points of the variables past the thresholds (as
+  // many as the budget allows) to their estimates; `affect` receives every
+  // variable whose edges must be relinearized.
+  void Relinearize(const std::function<void(int64_t)>& affect, IncrementalUpdateSummary* summary);
   // Removes the top of `affected`, re-eliminates it and solves.
   absl::Status Reeliminate(const std::vector<int>& affected, const std::vector<bool>& last_var,
                            double wildfire_threshold, IncrementalUpdateSummary* summary);
@@ -137,6 +158,7 @@ class IncrementalSmoother {
   std::vector<std::vector<int>> node_edges_;    // Edge indices per node.
   Se2BayesTree tree_;
   int updates_ = 0;
+  int top_marked_ = 0;  // Variables of the current update's top so far.
 };
 
 }  // namespace loopmap

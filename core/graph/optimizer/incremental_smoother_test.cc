@@ -128,22 +128,36 @@ TEST(IncrementalSmootherTest, WithoutRelinearizationDeltaIsTheBatchLinearSolve) 
 TEST(IncrementalSmootherTest, AfterRelinearizationDeltaIsStillTheExactSolveAtTheNewPoints) {
   // Low thresholds so many variables move their linearization points, and
   // exact back-substitution: the tree must then equal a fresh elimination at
-  // the mixed linearization points, orphans and all.
-  IncrementalSmootherOptions options;
-  options.relinearize_translation = 0.01;
-  options.relinearize_rotation = 0.01;
-  options.wildfire_threshold = 0.0;
-  absl::StatusOr<IncrementalSmoother> smoother = IncrementalSmoother::Create(Pose2{}, options);
-  ASSERT_TRUE(smoother.ok());
-  double worst = 0;
-  int relinearized = 0;
-  const Se2Problem problem = MakeTwoLapSquare().problem;
-  Stream(problem, *smoother, 0.1, [&](const IncrementalUpdateSummary& summary) {
-    worst = std::max(worst, MaxDeltaError(*smoother));
-    relinearized += summary.relinearized;
-  });
-  EXPECT_LT(worst, 1e-9);
-  EXPECT_GT(relinearized, 20);  // The check exercised relinearization.
+  // the mixed linearization points, orphans and all. Budget 0 relinearizes
+  // everything past the thresholds; 12 defers most of it.
+  for (const int budget : {0, 12}) {
+    IncrementalSmootherOptions options;
+    options.relinearize_translation = 0.01;
+    options.relinearize_rotation = 0.01;
+    options.relinearize_top_budget = budget;
+    options.wildfire_threshold = 0.0;
+    absl::StatusOr<IncrementalSmoother> smoother = IncrementalSmoother::Create(Pose2{}, options);
+    ASSERT_TRUE(smoother.ok());
+    double worst = 0;
+    int relinearized = 0, deferred = 0;
+    const Se2Problem problem = MakeTwoLapSquare().problem;
+    Stream(problem, *smoother, 0.1, [&](const IncrementalUpdateSummary& summary) {
+      worst = std::max(worst, MaxDeltaError(*smoother));
+      relinearized += summary.relinearized;
+      deferred += summary.deferred;
+      // Relinearization only ever fills the top up to the budget.
+      if (budget > 0 && summary.relinearized > 0) {
+        EXPECT_LE(summary.top_variables, budget);
+      }
+    });
+    EXPECT_LT(worst, 1e-9) << "budget " << budget;
+    EXPECT_GT(relinearized, 20) << "budget " << budget;  // The check exercised relinearization.
+    if (budget > 0) {
+      EXPECT_GT(deferred, 0);
+    } else {
+      EXPECT_EQ(deferred, 0);
+    }
+  }
 }
 
 TEST(IncrementalSmootherTest, WildfireApproximationStaysNearTheExactSolve) {

@@ -8,62 +8,119 @@ namespace loopmap {
 
 void Se2BayesTree::Grow(int num_variables) {
   const size_t n = static_cast<size_t>(num_variables);
-  if (n <= cliques_.size()) return;
-  cliques_.resize(n);
+  if (n <= var_clique_.size()) return;
+  var_clique_.resize(n, kNone);
   position_.resize(n, -1);
   local_.resize(n, -1);
   top_stamp_.resize(n, 0);
   changed_stamp_.resize(n, 0);
+  var_mark_.resize(n, 0);
+  var_trial_.resize(n, 0);
+}
+
+int Se2BayesTree::NewClique() {
+  if (!free_cliques_.empty()) {
+    const int id = free_cliques_.back();
+    free_cliques_.pop_back();
+    return id;
+  }
+  cliques_.push_back(std::make_unique<Clique>());
+  clique_stamp_.push_back(0);
+  clique_mark_.push_back(0);
+  clique_trial_.push_back(0);
+  return static_cast<int>(cliques_.size()) - 1;
 }
 
 void Se2BayesTree::RemoveTop(const std::vector<int>& vars, std::vector<int>* top,
                              std::vector<int>* orphans) {
   ++stamp_;
-  const size_t first = top->size();
+  std::vector<int> removed;
   for (int v : vars) {
-    for (int u = v; u != kNoParent && top_stamp_[static_cast<size_t>(u)] != stamp_;) {
-      top_stamp_[static_cast<size_t>(u)] = stamp_;
-      top->push_back(u);
-      const Clique& c = cliques_[static_cast<size_t>(u)];
-      u = c.eliminated ? c.parent : kNoParent;
+    if (var_clique_[static_cast<size_t>(v)] == kNone) {
+      if (top_stamp_[static_cast<size_t>(v)] != stamp_) {
+        top_stamp_[static_cast<size_t>(v)] = stamp_;
+        top->push_back(v);
+      }
+      continue;
+    }
+    for (int c = var_clique_[static_cast<size_t>(v)];
+         c != kNone && clique_stamp_[static_cast<size_t>(c)] != stamp_;
+         c = cliques_[static_cast<size_t>(c)]->parent) {
+      clique_stamp_[static_cast<size_t>(c)] = stamp_;
+      removed.push_back(c);
     }
   }
-  for (size_t k = first; k < top->size(); ++k) {
-    Clique& c = cliques_[static_cast<size_t>((*top)[k])];
+  std::erase_if(roots_, [&](int r) { return clique_stamp_[static_cast<size_t>(r)] == stamp_; });
+  for (int id : removed) {
+    Clique& c = *cliques_[static_cast<size_t>(id)];
+    for (int f : c.frontals) {
+      top->push_back(f);
+      var_clique_[static_cast<size_t>(f)] = kNone;
+    }
     for (int child : c.children) {
-      if (top_stamp_[static_cast<size_t>(child)] != stamp_) {
+      if (clique_stamp_[static_cast<size_t>(child)] != stamp_) {
         orphans->push_back(child);
-        cliques_[static_cast<size_t>(child)].parent = kNoParent;
+        cliques_[static_cast<size_t>(child)]->parent = kNone;
       }
     }
+    c.frontals.clear();
     c.children.clear();
-    c.eliminated = false;
-    c.parent = kNoParent;
+    c.parent = kNone;
+    free_cliques_.push_back(id);
   }
-  std::erase_if(roots_, [&](int r) { return top_stamp_[static_cast<size_t>(r)] == stamp_; });
+}
+
+int Se2BayesTree::MarkTop(const std::vector<int>& vars, bool commit) {
+  ++trial_epoch_;
+  trial_vars_.clear();
+  trial_cliques_.clear();
+  int added = 0;
+  for (int v : vars) {
+    int c = var_clique_[static_cast<size_t>(v)];
+    if (c == kNone) {
+      if (var_mark_[static_cast<size_t>(v)] != mark_epoch_ &&
+          var_trial_[static_cast<size_t>(v)] != trial_epoch_) {
+        var_trial_[static_cast<size_t>(v)] = trial_epoch_;
+        trial_vars_.push_back(v);
+        ++added;
+      }
+      continue;
+    }
+    for (; c != kNone && clique_mark_[static_cast<size_t>(c)] != mark_epoch_ &&
+           clique_trial_[static_cast<size_t>(c)] != trial_epoch_;
+         c = cliques_[static_cast<size_t>(c)]->parent) {
+      clique_trial_[static_cast<size_t>(c)] = trial_epoch_;
+      trial_cliques_.push_back(c);
+      added += static_cast<int>(cliques_[static_cast<size_t>(c)]->frontals.size());
+    }
+  }
+  if (commit) {
+    for (int v : trial_vars_) var_mark_[static_cast<size_t>(v)] = mark_epoch_;
+    for (int c : trial_cliques_) clique_mark_[static_cast<size_t>(c)] = mark_epoch_;
+  }
+  return added;
 }
 
 absl::Status Se2BayesTree::Eliminate(const std::vector<int>& ordering,
                                      const std::vector<const HessianFactor*>& factors,
                                      const std::vector<int>& orphans) {
-  for (size_t k = 0; k < ordering.size(); ++k) {
-    position_[static_cast<size_t>(ordering[k])] = static_cast<int>(k);
-  }
+  const size_t n = ordering.size();
+  for (size_t k = 0; k < n; ++k) position_[static_cast<size_t>(ordering[k])] = static_cast<int>(k);
   auto position = [&](int var) { return position_[static_cast<size_t>(var)]; };
-  auto earliest = [&](const std::vector<int>& keys) {
-    return *std::min_element(keys.begin(), keys.end(),
-                             [&](int a, int b) { return position(a) < position(b); });
-  };
   // Each factor waits at its earliest-eliminated variable.
-  std::vector<std::vector<const HessianFactor*>> waiting(ordering.size());
+  std::vector<std::vector<const HessianFactor*>> waiting(n);
   for (const HessianFactor* f : factors) {
-    waiting[static_cast<size_t>(position(earliest(f->keys)))].push_back(f);
+    const int first = *std::min_element(f->keys.begin(), f->keys.end(),
+                                        [&](int a, int b) { return position(a) < position(b); });
+    waiting[static_cast<size_t>(position(first))].push_back(f);
   }
+  auto in_front = [&](const HessianFactor* f) {
+    return std::all_of(f->keys.begin(), f->keys.end(),
+                       [&](int key) { return local_[static_cast<size_t>(key)] >= 0; });
+  };
   absl::Status status;
-  std::vector<int> keys;
-  for (size_t k = 0; k < ordering.size() && status.ok(); ++k) {
-    const int f_var = ordering[k];
-    Clique& c = cliques_[static_cast<size_t>(f_var)];
+  std::vector<int> keys, created;
+  for (size_t k = 0; k < n;) {
     keys.clear();
     for (const HessianFactor* f : waiting[k]) {
       for (int key : f->keys) {
@@ -74,65 +131,89 @@ absl::Status Se2BayesTree::Eliminate(const std::vector<int>& ordering,
       }
     }
     std::sort(keys.begin(), keys.end(), [&](int a, int b) { return position(a) < position(b); });
-    for (size_t b = 0; b < keys.size(); ++b)
-      local_[static_cast<size_t>(keys[b])] = static_cast<int>(b);
-    if (keys.empty() || keys[0] != f_var) {
-      status =
-          absl::InternalError(absl::StrFormat("variable %d has no factor to eliminate", f_var));
+    if (keys.empty() || keys[0] != ordering[k]) {
       for (int key : keys) local_[static_cast<size_t>(key)] = -1;
+      status = absl::InternalError(
+          absl::StrFormat("variable %d has no factor to eliminate", ordering[k]));
       break;
     }
+    // The next variables of the order join this clique while their fronts
+    // add nothing: their waiting factors (complete by now, since every
+    // earlier variable is eliminated) lie inside this front.
+    size_t nf = 1;
+    while (k + nf < n && nf < keys.size() && keys[nf] == ordering[k + nf] &&
+           std::all_of(waiting[k + nf].begin(), waiting[k + nf].end(), in_front)) {
+      ++nf;
+    }
+    for (size_t b = 0; b < keys.size(); ++b) {
+      local_[static_cast<size_t>(keys[b])] = static_cast<int>(b);
+    }
     const int dim = 3 * static_cast<int>(keys.size());
+    const int d_F = 3 * static_cast<int>(nf);
+    const int s = dim - d_F;
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
     Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
-    for (const HessianFactor* f : waiting[k]) {
-      for (size_t a = 0; a < f->keys.size(); ++a) {
-        const int la = 3 * local_[static_cast<size_t>(f->keys[a])];
-        const int fa = 3 * static_cast<int>(a);
-        g.segment<3>(la) += f->g.segment<3>(fa);
-        for (size_t b = 0; b < f->keys.size(); ++b) {
-          H.block<3, 3>(la, 3 * local_[static_cast<size_t>(f->keys[b])]) +=
-              f->H.block<3, 3>(fa, 3 * static_cast<int>(b));
+    for (size_t j = k; j < k + nf; ++j) {
+      for (const HessianFactor* f : waiting[j]) {
+        for (size_t a = 0; a < f->keys.size(); ++a) {
+          const int la = 3 * local_[static_cast<size_t>(f->keys[a])];
+          const int fa = 3 * static_cast<int>(a);
+          g.segment<3>(la) += f->g.segment<3>(fa);
+          for (size_t b = 0; b < f->keys.size(); ++b) {
+            // Lower triangle only; the Cholesky and the Schur complement read no more.
+            const int lb = 3 * local_[static_cast<size_t>(f->keys[b])];
+            if (lb <= la) H.block<3, 3>(la, lb) += f->H.block<3, 3>(fa, 3 * static_cast<int>(b));
+          }
         }
       }
     }
     for (int key : keys) local_[static_cast<size_t>(key)] = -1;
-    c.llt_ff.compute(H.topLeftCorner<3, 3>());
-    if (c.llt_ff.info() != Eigen::Success) {
-      status = absl::InternalError(
-          absl::StrFormat("variable %d has a Hessian that is not positive definite", f_var));
+    const int id = NewClique();
+    Clique& c = *cliques_[static_cast<size_t>(id)];
+    c.llt_FF.compute(H.topLeftCorner(d_F, d_F));  // Reads the lower triangle.
+    if (c.llt_FF.info() != Eigen::Success) {
+      status = absl::InternalError(absl::StrFormat(
+          "variables %d.. have a Hessian that is not positive definite", ordering[k]));
       break;
     }
-    const int s = dim - 3;
-    c.H_fS = H.topRightCorner(3, s);
-    c.g_f = g.head<3>();
-    c.marginal.keys.assign(keys.begin() + 1, keys.end());
-    c.eliminated = true;
-    c.replaced = true;  // Children were attached when they were eliminated.
-    if (s == 0) {
-      c.parent = kNoParent;
+    c.frontals.assign(keys.begin(), keys.begin() + static_cast<std::ptrdiff_t>(nf));
+    for (int f : c.frontals) var_clique_[static_cast<size_t>(f)] = id;
+    c.H_FS = H.bottomLeftCorner(s, d_F).transpose();
+    c.g_F = g.head(d_F);
+    c.marginal.keys.assign(keys.begin() + static_cast<std::ptrdiff_t>(nf), keys.end());
+    c.replaced = true;
+    c.parent = kNone;
+    created.push_back(id);
+    if (s > 0) {
+      // With L L^T = H_FF: marginal = H_SS - (L^-1 H_FS)^T (L^-1 H_FS).
+      const Eigen::MatrixXd W = c.llt_FF.matrixL().solve(c.H_FS);
+      const Eigen::VectorXd w = c.llt_FF.matrixL().solve(c.g_F);
+      c.marginal.H = H.bottomRightCorner(s, s);
+      c.marginal.H.selfadjointView<Eigen::Lower>().rankUpdate(W.transpose(), -1.0);
+      c.marginal.H.triangularView<Eigen::StrictlyUpper>() = c.marginal.H.transpose();
+      c.marginal.g = g.tail(s);
+      c.marginal.g.noalias() -= W.transpose() * w;
+      waiting[static_cast<size_t>(position(c.marginal.keys[0]))].push_back(&c.marginal);
+    } else {
       c.marginal.H.resize(0, 0);
       c.marginal.g.resize(0);
-      roots_.push_back(f_var);
-      continue;
     }
-    // With L L^T = H_ff: marginal = H_SS - (L^-1 H_fS)^T (L^-1 H_fS), exactly
-    // symmetric by construction.
-    const Eigen::MatrixXd W = c.llt_ff.matrixL().solve(c.H_fS);
-    const Eigen::Vector3d w = c.llt_ff.matrixL().solve(c.g_f);
-    c.marginal.H = H.bottomRightCorner(s, s);
-    c.marginal.H.noalias() -= W.transpose() * W;
-    c.marginal.g = g.tail(s);
-    c.marginal.g.noalias() -= W.transpose() * w;
-    c.parent = keys[1];
-    cliques_[static_cast<size_t>(c.parent)].children.push_back(f_var);
-    waiting[static_cast<size_t>(position(c.parent))].push_back(&c.marginal);
+    k += nf;
   }
   if (status.ok()) {
-    for (int o : orphans) {
-      Clique& c = cliques_[static_cast<size_t>(o)];
-      c.parent = earliest(c.marginal.keys);
-      cliques_[static_cast<size_t>(c.parent)].children.push_back(o);
+    for (const std::vector<int>* ids : {static_cast<const std::vector<int>*>(&created), &orphans}) {
+      for (int id : *ids) {
+        Clique& c = *cliques_[static_cast<size_t>(id)];
+        if (c.marginal.keys.empty()) {
+          roots_.push_back(id);
+          continue;
+        }
+        const int first =
+            *std::min_element(c.marginal.keys.begin(), c.marginal.keys.end(),
+                              [&](int a, int b) { return position(a) < position(b); });
+        c.parent = var_clique_[static_cast<size_t>(first)];
+        cliques_[static_cast<size_t>(c.parent)]->children.push_back(id);
+      }
     }
   }
   for (int v : ordering) position_[static_cast<size_t>(v)] = -1;
@@ -143,11 +224,10 @@ int Se2BayesTree::Solve(double wildfire_threshold, std::vector<Eigen::Vector3d>*
   ++stamp_;
   int solved = 0;
   std::vector<int> stack(roots_.begin(), roots_.end());
-  Eigen::VectorXd d_S;
+  Eigen::VectorXd d_S, rhs;
   while (!stack.empty()) {
-    const int f_var = stack.back();
+    Clique& c = *cliques_[static_cast<size_t>(stack.back())];
     stack.pop_back();
-    Clique& c = cliques_[static_cast<size_t>(f_var)];
     const std::vector<int>& separator = c.marginal.keys;
     bool dirty = c.replaced;
     for (size_t k = 0; k < separator.size() && !dirty; ++k) {
@@ -159,15 +239,18 @@ int Se2BayesTree::Solve(double wildfire_threshold, std::vector<Eigen::Vector3d>*
     for (size_t k = 0; k < separator.size(); ++k) {
       d_S.segment<3>(3 * static_cast<int>(k)) = (*delta)[static_cast<size_t>(separator[k])];
     }
-    Eigen::Vector3d rhs = -c.g_f;
-    if (!separator.empty()) rhs.noalias() -= c.H_fS * d_S;
-    const Eigen::Vector3d d_f = c.llt_ff.solve(rhs);
-    Eigen::Vector3d& d_old = (*delta)[static_cast<size_t>(f_var)];
-    if ((d_f - d_old).cwiseAbs().maxCoeff() > wildfire_threshold) {
-      changed_stamp_[static_cast<size_t>(f_var)] = stamp_;
+    rhs = -c.g_F;
+    if (!separator.empty()) rhs.noalias() -= c.H_FS * d_S;
+    c.llt_FF.solveInPlace(rhs);
+    for (size_t k = 0; k < c.frontals.size(); ++k) {
+      const Eigen::Vector3d d_f = rhs.segment<3>(3 * static_cast<int>(k));
+      Eigen::Vector3d& d_old = (*delta)[static_cast<size_t>(c.frontals[k])];
+      if ((d_f - d_old).cwiseAbs().maxCoeff() > wildfire_threshold) {
+        changed_stamp_[static_cast<size_t>(c.frontals[k])] = stamp_;
+      }
+      d_old = d_f;
     }
-    d_old = d_f;
-    ++solved;
+    solved += static_cast<int>(c.frontals.size());
     stack.insert(stack.end(), c.children.begin(), c.children.end());
   }
   return solved;

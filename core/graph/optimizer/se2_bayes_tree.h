@@ -2,15 +2,18 @@
 // that an update re-eliminates only the part of the graph it touches (iSAM2's
 // Bayes tree; Kaess et al. 2012).
 //
-// Every clique holds one variable (three degrees of freedom): an elimination
-// tree, which is a valid Bayes tree with singleton cliques. Eliminating a
-// variable f gathers every factor whose earliest-eliminated variable is f into
-// a dense Hessian over f and its separator S and keeps
-//   - the conditional  H_ff d_f = -(g_f + H_fS d_S), with H_ff's Cholesky, and
+// A clique holds one or more frontal variables F (three degrees of freedom
+// each) and a separator S, all of S eliminated later and all in ancestor
+// cliques. Eliminating F gathers every factor whose earliest-eliminated
+// variable lies in F into one dense Hessian over F and S and keeps
+//   - the conditional  H_FF d_F = -(g_F + H_FS d_S), with H_FF's Cholesky, and
 //   - the marginal     the Schur complement on S, cached so that the clique's
 //                      subtree can be reattached without being re-eliminated.
-// The clique's parent is the earliest-eliminated variable of S; all of S are
-// ancestors.
+// The parent is the clique of S's earliest-eliminated variable. Consecutive
+// variables of the order share a clique when the next one's front would be
+// exactly this one's minus the variables already eliminated (a fundamental
+// supernode): one dense factorisation instead of a chain of copies of nearly
+// the same separator.
 //
 // Removing the cliques of some variables and all their ancestors (the "top")
 // leaves orphan subtrees whose marginals depend only on factors and
@@ -24,6 +27,7 @@
 #ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_SE2_BAYES_TREE_H_
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_SE2_BAYES_TREE_H_
 
+#include <memory>
 #include <vector>
 
 #include "Eigen/Cholesky"
@@ -35,65 +39,81 @@ namespace loopmap {
 
 class Se2BayesTree {
  public:
-  static constexpr int kNoParent = -1;
+  static constexpr int kNone = -1;
 
   // Makes room for variables [0, num_variables); never shrinks.
   void Grow(int num_variables);
-  int num_variables() const { return static_cast<int>(cliques_.size()); }
+  int num_variables() const { return static_cast<int>(var_clique_.size()); }
 
-  bool Contains(int var) const { return cliques_[static_cast<size_t>(var)].eliminated; }
-  // kNoParent for a root or a variable not in the tree.
-  int Parent(int var) const { return cliques_[static_cast<size_t>(var)].parent; }
-  const std::vector<int>& Separator(int var) const {
-    return cliques_[static_cast<size_t>(var)].marginal.keys;
-  }
-  // The Schur complement var's subtree leaves on its separator.
-  const HessianFactor& Marginal(int var) const {
-    return cliques_[static_cast<size_t>(var)].marginal;
+  bool Contains(int var) const { return var_clique_[static_cast<size_t>(var)] != kNone; }
+  // The Schur complement the subtree of `clique` (an id from RemoveTop's
+  // orphans) leaves on its separator, whose variables are its keys.
+  const HessianFactor& Marginal(int clique) const {
+    return cliques_[static_cast<size_t>(clique)]->marginal;
   }
 
   // Removes the cliques of `vars` and of all their ancestors. `top` receives
-  // every removed variable and every variable of `vars` not in the tree (each
-  // once); `orphans` the cliques left without a parent. Orphans keep their
-  // conditionals and marginals until Eliminate reattaches them.
+  // every variable of a removed clique and every variable of `vars` not in the
+  // tree (each once); `orphans` the ids of the cliques left without a parent.
+  // Orphans keep their conditionals and marginals until Eliminate reattaches
+  // them.
   void RemoveTop(const std::vector<int>& vars, std::vector<int>* top, std::vector<int>* orphans);
+
+  // Budgeting an update before RemoveTop: how many variables RemoveTop of
+  // `vars` together with everything marked since ClearMarks would remove
+  // beyond what is marked already (variables not in the tree count one each).
+  // With `commit` the result is marked.
+  int MarkTop(const std::vector<int>& vars, bool commit);
+  void ClearMarks() { ++mark_epoch_; }
 
   // Eliminates `factors` in `ordering`, which must list every variable the
   // factors name (and every one of them must be out of the tree), and
-  // reattaches each orphan below the earliest-eliminated variable of its
-  // separator. The factors are read, not kept. INTERNAL if a variable has no
-  // factor or a non-positive-definite Hessian (the tree is then unusable).
+  // reattaches each orphan below the clique of the earliest-eliminated
+  // variable of its separator. The factors are read, not kept. INTERNAL if a
+  // variable has no factor or a non-positive-definite Hessian (the tree is
+  // then unusable).
   absl::Status Eliminate(const std::vector<int>& ordering,
                          const std::vector<const HessianFactor*>& factors,
                          const std::vector<int>& orphans);
 
   // Back-substitutes into `delta` (num_variables() long) from the roots down.
   // A clique is solved when it was eliminated since the last Solve or when a
-  // separator variable changed by more than `wildfire_threshold` (max-abs);
-  // the descent stops below cliques that were not solved. 0 is exact. Returns
-  // how many cliques were solved.
+  // separator variable changed by more than `wildfire_threshold` (max-abs) in
+  // this Solve; the descent stops below cliques that were not solved. 0 is
+  // exact. Returns how many variables were solved.
   int Solve(double wildfire_threshold, std::vector<Eigen::Vector3d>* delta);
 
  private:
   struct Clique {
-    bool eliminated = false;
+    std::vector<int> frontals;  // In elimination order.
+    int parent = kNone;
     bool replaced = false;  // Eliminated since the last Solve.
-    int parent = kNoParent;
     std::vector<int> children;
-    Eigen::LLT<Eigen::Matrix3d> llt_ff;  // Of H_ff.
-    Eigen::MatrixXd H_fS;                // 3 x 3 |S|, columns in marginal.keys order.
-    Eigen::Vector3d g_f = Eigen::Vector3d::Zero();
-    HessianFactor marginal;  // Over S (marginal.keys); empty at a root.
+    Eigen::LLT<Eigen::MatrixXd> llt_FF;  // Of H_FF.
+    Eigen::MatrixXd H_FS;                // Columns in marginal.keys order.
+    Eigen::VectorXd g_F;
+    HessianFactor marginal;  // Over S = marginal.keys; empty at a root.
   };
 
-  std::vector<Clique> cliques_;
+  int NewClique();
+
+  // unique_ptr: marginals are referenced by address while others are added.
+  std::vector<std::unique_ptr<Clique>> cliques_;
+  std::vector<int> free_cliques_;
+  std::vector<int> var_clique_;  // Per variable, kNone when not in the tree.
   std::vector<int> roots_;
-  // Scratch, one entry per variable, kept between calls to avoid clearing.
-  std::vector<int> position_;       // Elimination position during Eliminate, else -1.
-  std::vector<int> local_;          // Block index while a clique is assembled, else -1.
-  std::vector<int> top_stamp_;      // == stamp_ when removed by the current RemoveTop.
-  std::vector<int> changed_stamp_;  // == stamp_ when changed in the current Solve.
+  // Scratch kept between calls to avoid clearing.
+  std::vector<int> position_;       // Per variable: position during Eliminate, else -1.
+  std::vector<int> local_;          // Per variable: block in the front being built, else -1.
+  std::vector<int> top_stamp_;      // Per variable: == stamp_ when put in `top`.
+  std::vector<int> clique_stamp_;   // Per clique: == stamp_ when removed by RemoveTop.
+  std::vector<int> changed_stamp_;  // Per variable: == stamp_ when changed in Solve.
   int stamp_ = 0;
+  // MarkTop's committed and trial marks, per variable (for those not in the
+  // tree) and per clique.
+  std::vector<int> var_mark_, var_trial_, clique_mark_, clique_trial_;
+  std::vector<int> trial_vars_, trial_cliques_;
+  int mark_epoch_ = 1, trial_epoch_ = 0;
 };
 
 }  // namespace loopmap
