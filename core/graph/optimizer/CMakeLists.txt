@@ -54,3 +54,5 @@ loopmap_test(incremental_smoother_test SOURCES incremental_smoother_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(elimination_ordering_test SOURCES elimination_ordering_test.cc
   LIBS loopmap::optimizer LABELS unit)
+loopmap_test(se2_bayes_tree_test SOURCES se2_bayes_tree_test.cc
+  LIBS loopmap::optimizer LABELS unit)

@@ -46,6 +46,7 @@ class Se2BayesTree {
   int num_variables() const { return static_cast<int>(var_clique_.size()); }
 
   bool Contains(int var) const { return var_clique_[static_cast<size_t>(var)] != kNone; }
+  int num_cliques() const { return static_cast<int>(cliques_.size() - free_cliques_.size()); }
   // The Schur complement the subtree of `clique` (an id from RemoveTop's
   // orphans) leaves on its separator, whose variables are its keys.
   const HessianFactor& Marginal(int clique) const {
