@@ -1,22 +1,38 @@
 // The server's update after an accepted closure, measured on the standard
-// graphs streamed node by node: what loopmapd does today (CorrectGraph: a
-// fresh Ceres problem over the whole graph so far, warm-started from the
-// current estimate, EngineOptions' optimizer settings) at every node that
-// brings a loop edge. Prints p50 / p99 / max per graph, the final chi2
-// against a batch solve of the whole file in the same run (the reference),
-// and how many updates stayed under issue 4's targets (M3500 5 ms, city10000
-// 20 ms). Progress on stderr. Data from LOOPMAP_DATA.
+// graphs streamed node by node, for two methods in the same run:
+//   incremental_smoother  iSAM2-style incremental smoothing without Ceres
+//                         (core/graph/optimizer/incremental_smoother.h), updated
+//                         at every node; timed per node and at the nodes that
+//                         bring a loop edge; after the stream, Converge's full
+//                         Gauss-Newton passes finish the solve.
+//   warm_ceres_baseline   what loopmapd does today (CorrectGraph: a fresh Ceres
+//                         problem over the whole graph so far, warm-started
+//                         from the current estimate, EngineOptions' optimizer
+//                         settings) at every --baseline-every'th node that
+//                         brings a loop edge (1: all; 0: skip the baseline).
+//                         Subsampled, each solve absorbs several closures, so
+//                         its times lean high.
+// Prints p50 / p99 / max per method and graph, the final chi2s against a batch
+// solve of the whole file in the same run (the reference), and how many
+// updates stayed under issue 4's targets (M3500 5 ms, city10000 20 ms).
+// Progress on stderr. Data from LOOPMAP_DATA.
 //   incremental_update_bench [--graph M3500|city10000] [--max-updates N]
-//   (default: both graphs, every update; city10000 takes ~25 min)
+//                            [--baseline-every K]
+//   --max-updates caps the baseline's solves (the smoother always streams the
+//   whole graph). Default: both graphs, baseline at every closure (city10000's
+//   baseline takes ~25 min; --baseline-every 20 takes ~1.5 min).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "client/graph_io/se2_graph_io.h"
 #include "core/engine/engine_options.h"
+#include "core/graph/optimizer/incremental_smoother.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 
 namespace loopmap {
@@ -34,41 +50,142 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
-// Streams `file` node by node; returns the JSON object of its run.
-std::string Run(const Graph& g, const Se2Problem& file, int max_updates) {
-  const Se2OptimizerOptions options = EngineOptions().optimizer;
-  // Edges by arrival: an edge arrives with its newer node.
+// CPU time of the calling thread, so the other processes on a shared machine
+// can be told apart from the smoother's own cost.
+double ThreadCpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
+double Ms(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+// {"p50": .., "p99": .., "max": ..} of `v`.
+std::string Stats(const std::vector<double>& v) {
+  char out[128];
+  std::snprintf(out, sizeof(out), R"({"p50": %.3f, "p99": %.3f, "max": %.3f})", Percentile(v, 0.5),
+                Percentile(v, 0.99), v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
+  return out;
+}
+
+int UnderTarget(const std::vector<double>& v, double target) {
+  return static_cast<int>(
+      std::count_if(v.begin(), v.end(), [&](double ms) { return ms <= target; }));
+}
+
+// Edges by arrival: an edge arrives with its newer node.
+std::vector<std::vector<int>> Arrivals(const Se2Problem& file) {
   std::vector<std::vector<int>> arriving(file.poses.size());
   for (size_t e = 0; e < file.edges.size(); ++e) {
     const Se2Edge& edge = file.edges[e];
     arriving[static_cast<size_t>(std::max(edge.from.value(), edge.to.value()))].push_back(
         static_cast<int>(e));
   }
+  return arriving;
+}
+
+// The new node where odometry from its predecessor's estimate puts it (or the
+// file's guess if it has no odometry edge); whether it brings a loop edge.
+std::pair<Pose2, bool> Arrive(const Se2Problem& file, const std::vector<int>& arriving, size_t n,
+                              const Pose2& T_world_previous) {
+  Pose2 guess = file.poses[n];
+  bool loop = false;
+  for (int e : arriving) {
+    const Se2Edge& edge = file.edges[static_cast<size_t>(e)];
+    if (edge.to.value() == static_cast<int64_t>(n) &&
+        edge.from.value() == static_cast<int64_t>(n) - 1) {
+      guess = Compose(T_world_previous, edge.T_from_to);
+    } else {
+      loop = true;
+    }
+  }
+  return {guess, loop};
+}
+
+// The incremental smoother over the whole stream, then Converge; the JSON
+// object of its run. `batch_chi2` is the reference optimum.
+std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2) {
+  const std::vector<std::vector<int>> arriving = Arrivals(file);
+  absl::StatusOr<IncrementalSmoother> smoother = IncrementalSmoother::Create(file.poses[0]);
+  if (!smoother.ok()) return "null";
+  std::vector<double> node_ms, loop_ms, loop_cpu_ms, loop_top;
+  for (size_t n = 1; n < file.poses.size(); ++n) {
+    const auto [guess, loop] =
+        Arrive(file, arriving[n], n, smoother->Estimate(NodeId(static_cast<int64_t>(n) - 1)));
+    std::vector<Se2Edge> edges;
+    for (int e : arriving[n]) edges.push_back(file.edges[static_cast<size_t>(e)]);
+    const double cpu_start = ThreadCpuMs();
+    const auto start = std::chrono::steady_clock::now();
+    absl::StatusOr<IncrementalUpdateSummary> summary = smoother->Update({guess}, edges);
+    const double ms = Ms(start);
+    const double cpu_ms = ThreadCpuMs() - cpu_start;
+    if (!summary.ok()) {
+      std::fprintf(stderr, "%s: node %zu: %s\n", g.name, n,
+                   std::string(summary.status().message()).c_str());
+      return "null";
+    }
+    node_ms.push_back(ms);
+    if (loop) {
+      loop_ms.push_back(ms);
+      loop_cpu_ms.push_back(cpu_ms);
+      loop_top.push_back(summary->top_variables);
+    }
+    if (n % 2000 == 0) {
+      std::fprintf(stderr,
+                   "incremental_update_bench: %s smoother: node %zu of %zu, loop updates so far "
+                   "p50 %.2f ms p99 %.2f ms\n",
+                   g.name, n, file.poses.size(), Percentile(loop_ms, 0.5),
+                   Percentile(loop_ms, 0.99));
+    }
+  }
+  const double streamed_chi2 = Se2Chi2(file, smoother->Estimate());
+  const auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<IncrementalConvergeSummary> converged = smoother->Converge();
+  const double converge_ms = Ms(start);
+  if (!converged.ok()) return "null";
+  const double final_chi2 = Se2Chi2(file, smoother->Estimate());
+  char out[2048];
+  std::snprintf(out, sizeof(out),
+                R"({"loop_updates": %zu, "loop_update_ms": %s, "loop_updates_under_target": %d, )"
+                R"("loop_update_thread_cpu_ms": %s, "loop_updates_under_target_cpu": %d, )"
+                R"("node_updates": %zu, "node_update_ms": %s, "node_updates_under_target": %d, )"
+                R"("loop_update_top_variables": {"p50": %.0f, "p99": %.0f, "max": %.0f}, )"
+                R"("streamed_chi2": %.6f, "streamed_relative_gap": %.3e, "converge_passes": %d, )"
+                R"("converge_ms": %.1f, "converged_chi2": %.6f, "converged_relative_gap": %.3e})",
+                loop_ms.size(), Stats(loop_ms).c_str(), UnderTarget(loop_ms, g.target_ms),
+                Stats(loop_cpu_ms).c_str(), UnderTarget(loop_cpu_ms, g.target_ms), node_ms.size(),
+                Stats(node_ms).c_str(), UnderTarget(node_ms, g.target_ms),
+                Percentile(loop_top, 0.5), Percentile(loop_top, 0.99),
+                loop_top.empty() ? 0.0 : *std::max_element(loop_top.begin(), loop_top.end()),
+                streamed_chi2, (streamed_chi2 - batch_chi2) / batch_chi2, converged->passes,
+                converge_ms, final_chi2, (final_chi2 - batch_chi2) / batch_chi2);
+  return out;
+}
+
+// The warm full Ceres re-solve at every `every`-th node that brings a loop
+// edge, at most `max_updates` solves (0: no cap); the JSON object of its run.
+std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int max_updates) {
+  if (every <= 0) return "null";
+  const Se2OptimizerOptions options = EngineOptions().optimizer;
+  const std::vector<std::vector<int>> arriving = Arrivals(file);
   Se2Problem growing;
   growing.poses.push_back(file.poses[0]);
   std::vector<double> update_ms;
-  int under_target = 0;
+  int loops = 0;
   for (size_t n = 1; n < file.poses.size(); ++n) {
-    // The new node where odometry from its predecessor puts it (or the
-    // file's guess if it has no odometry edge).
-    Pose2 guess = file.poses[n];
-    bool loop = false;
-    for (int e : arriving[n]) {
-      const Se2Edge& edge = file.edges[static_cast<size_t>(e)];
-      if (edge.to.value() == static_cast<int64_t>(n) &&
-          edge.from.value() == static_cast<int64_t>(n) - 1) {
-        guess = Compose(growing.poses[n - 1], edge.T_from_to);
-      } else {
-        loop = true;
-      }
-      growing.edges.push_back(edge);
-    }
+    const auto [guess, loop] = Arrive(file, arriving[n], n, growing.poses[n - 1]);
+    for (int e : arriving[n]) growing.edges.push_back(file.edges[static_cast<size_t>(e)]);
     growing.poses.push_back(guess);
-    if (!loop || (max_updates > 0 && static_cast<int>(update_ms.size()) >= max_updates)) continue;
+    if (!loop || loops++ % every != 0 ||
+        (max_updates > 0 && static_cast<int>(update_ms.size()) >= max_updates)) {
+      continue;
+    }
     const auto start = std::chrono::steady_clock::now();
     absl::StatusOr<Se2OptimizerResult> solved = OptimizeSe2(growing, options);
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const double ms = Ms(start);
     if (!solved.ok()) {
       std::fprintf(stderr, "%s: node %zu: %s\n", g.name, n,
                    std::string(solved.status().message()).c_str());
@@ -76,31 +193,43 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates) {
     }
     growing.poses = solved->poses;
     update_ms.push_back(ms);
-    under_target += ms <= g.target_ms;
     if (update_ms.size() % 200 == 0) {
       std::fprintf(stderr,
-                   "incremental_update_bench: %s: %zu updates, node %zu of %zu, so far p50 %.1f "
-                   "ms p99 %.1f ms\n",
+                   "incremental_update_bench: %s baseline: %zu updates, node %zu of %zu, so far "
+                   "p50 %.1f ms p99 %.1f ms\n",
                    g.name, update_ms.size(), n, file.poses.size(), Percentile(update_ms, 0.5),
                    Percentile(update_ms, 0.99));
     }
   }
+  char out[512];
+  std::snprintf(out, sizeof(out),
+                R"({"every": %d, "updates": %zu, "update_ms": %s, "updates_under_target": %d, )"
+                R"("streamed_final_chi2": %.6f})",
+                every, update_ms.size(), Stats(update_ms).c_str(),
+                UnderTarget(update_ms, g.target_ms), Se2Chi2(file, growing.poses));
+  return out;
+}
+
+// Both methods on `file`; returns the JSON object of its run.
+std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int baseline_every) {
   Se2OptimizerOptions batch_options;  // The batch reference: spanning tree, LM.
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(file, batch_options);
-  const double batch_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  const double streamed_chi2 = Se2Chi2(file, growing.poses);
-  char out[768];
-  std::snprintf(
-      out, sizeof(out),
-      R"(  {"graph": "%s", "nodes": %d, "updates": %zu, "update_ms": {"p50": %.2f, "p99": %.2f, )"
-      R"("max": %.2f}, "target_p99_ms": %.0f, "updates_under_target": %d, )"
-      R"("streamed_final_chi2": %.6f, "batch_chi2": %.6f, "batch_solve_ms": %.1f})",
-      g.name, file.num_nodes(), update_ms.size(), Percentile(update_ms, 0.5),
-      Percentile(update_ms, 0.99),
-      update_ms.empty() ? 0.0 : *std::max_element(update_ms.begin(), update_ms.end()), g.target_ms,
-      under_target, streamed_chi2, batch.ok() ? batch->summary.final_chi2 : -1.0, batch_ms);
+  const double batch_ms = Ms(start);
+  const double batch_chi2 = batch.ok() ? batch->summary.final_chi2 : -1.0;
+  const std::string smoother = RunSmoother(g, file, batch_chi2);
+  std::fprintf(stderr, "incremental_update_bench: %s smoother done\n", g.name);
+  const std::string baseline = RunBaseline(g, file, baseline_every, max_updates);
+  std::string out = "  {\"graph\": \"";
+  out += g.name;
+  char numbers[256];
+  std::snprintf(numbers, sizeof(numbers),
+                R"(", "nodes": %d, "edges": %zu, "target_p99_ms": %.0f, "batch_chi2": %.6f, )"
+                R"("batch_solve_ms": %.1f,)",
+                file.num_nodes(), file.edges.size(), g.target_ms, batch_chi2, batch_ms);
+  out += numbers;
+  out += "\n   \"incremental_smoother\": " + smoother +
+         ",\n   \"warm_ceres_baseline\": " + baseline + "}";
   return out;
 }
 
@@ -109,10 +238,12 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates) {
 
 int main(int argc, char** argv) {
   int max_updates = 0;
+  int baseline_every = 1;
   std::string only;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::string(argv[i]) == "--max-updates") max_updates = std::atoi(argv[i + 1]);
     if (std::string(argv[i]) == "--graph") only = argv[i + 1];
+    if (std::string(argv[i]) == "--baseline-every") baseline_every = std::atoi(argv[i + 1]);
   }
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string root = data ? data : "../shared/data";
@@ -121,8 +252,9 @@ int main(int argc, char** argv) {
       {"city10000", "/pose-graphs/se-sync/city10000.g2o", 20.0},
   };
   std::printf(
-      "{\"benchmark\": \"incremental_update\", \"method\": \"warm full Ceres re-solve "
-      "(loopmapd today)\", \"runs\": [\n");
+      "{\"benchmark\": \"incremental_update\", \"methods\": {\"incremental_smoother\": "
+      "\"iSAM2-style Bayes tree, no Ceres, default IncrementalSmootherOptions\", "
+      "\"warm_ceres_baseline\": \"warm full Ceres re-solve (loopmapd today)\"}, \"runs\": [\n");
   bool first = true;
   for (const loopmap::Graph& g : graphs) {
     if (!only.empty() && only != g.name) continue;
@@ -131,7 +263,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", std::string(file.status().message()).c_str());
       return 1;
     }
-    std::printf("%s%s", first ? "" : ",\n", loopmap::Run(g, file->problem, max_updates).c_str());
+    std::printf("%s%s", first ? "" : ",\n",
+                loopmap::Run(g, file->problem, max_updates, baseline_every).c_str());
     std::fflush(stdout);
     first = false;
   }
