@@ -31,3 +31,7 @@ loopmap_test(map_options_test
   SOURCES map_options_test.cc
   LIBS loopmap::server
   LABELS unit)
+loopmap_test(metric_closure_test
+  SOURCES metric_closure_test.cc
+  LIBS loopmap::server loopmap::sim
+  LABELS unit)

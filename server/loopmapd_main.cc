@@ -37,6 +37,7 @@ struct Flags {
   int validating_min_inliers = loopmap::ValidationOptions{}.validating_min_inliers;
   double max_loop_chi2 = loopmap::QuarantineOptions{}.max_loop_chi2;
   double absence_margin_m = loopmap::ValidationOptions{}.absence_margin_m;
+  std::string closure_pose = "metric";
 };
 
 [[noreturn]] void Usage(const std::string& error) {
@@ -49,6 +50,8 @@ struct Flags {
                "closure needs N inliers; default: the band's edge)\n"
                "                [--absence-margin-m X]  (a validating match must not favour "
                "the closure's absence by more than X m; negative = off)\n"
+               "                [--closure-pose metric|position]  (panorama closures with "
+               "depth: registered relative pose, or position-only)\n"
                "                [--max-loop-chi2 X]  (quarantine a closure whose residual chi2 "
                "after the solve exceeds X; 0 = never)\n",
                error.c_str());
@@ -92,6 +95,11 @@ Flags ParseFlags(int argc, char** argv) {
     } else if (arg == "--absence-margin-m") {
       if (!absl::SimpleAtod(value(), &flags.absence_margin_m)) {
         Usage("--absence-margin-m must be a number");
+      }
+    } else if (arg == "--closure-pose") {
+      flags.closure_pose = value();
+      if (flags.closure_pose != "metric" && flags.closure_pose != "position") {
+        Usage("--closure-pose must be metric or position");
       }
     } else if (arg == "--max-loop-chi2") {
       if (!absl::SimpleAtod(value(), &flags.max_loop_chi2) || !(flags.max_loop_chi2 >= 0)) {
@@ -141,6 +149,7 @@ int main(int argc, char** argv) {
   session_options.engine.validation.validating_min_inliers = flags.validating_min_inliers;
   session_options.engine.validation.absence_margin_m = flags.absence_margin_m;
   session_options.engine.quarantine.max_loop_chi2 = flags.max_loop_chi2;
+  session_options.engine.detection.metric_from_depth = flags.closure_pose == "metric";
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});
 

@@ -35,6 +35,8 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
       LM_ASSIGN_OR_RETURN(descriptors[node].features, DecodeFeatures(descriptor.data));
     } else if (descriptor.kind == "bow") {
       descriptors[node].bag_of_words = true;
+    } else if (descriptor.kind == "depth") {
+      LM_ASSIGN_OR_RETURN(descriptors[node].depth, DecodeDepth(descriptor.data));
     } else if (descriptor.kind == "scan") {
       LM_ASSIGN_OR_RETURN(StoredScan scan, DecodeScan(descriptor.data));
       LM_ASSIGN_OR_RETURN(descriptors[node].scan_context,

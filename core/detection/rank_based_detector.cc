@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "absl/strings/str_format.h"
 #include "core/detection/candidate_audit.h"
@@ -28,6 +30,44 @@ ClosureEvidence PositionOnlyEvidence(const DetectionQuery& query, ClosureEvidenc
   return evidence;
 }
 
+// The metric constraint from both panoramas' depth, or nullopt with why in
+// `why_not` (the caller falls back to position-only).
+std::optional<ClosureEvidence> MetricEvidence(const DetectionQuery& query,
+                                              const ImageFeatures& candidate_features,
+                                              const std::vector<float>* candidate_depth,
+                                              const std::vector<FeatureMatch>& inliers,
+                                              double heading_change, ClosureEvidence evidence,
+                                              const RankBasedOptions& options,
+                                              double heading_tolerance, std::string& why_not) {
+  if (!options.metric_from_depth || evidence.inliers < options.metric_min_inliers ||
+      !query.panoramic || query.depth == nullptr || query.depth->empty() ||
+      candidate_depth == nullptr || candidate_depth->empty()) {
+    return std::nullopt;
+  }
+  absl::StatusOr<RigidRegistration> registration =
+      RegisterPanoramaPair(*query.features, *query.depth, candidate_features, *candidate_depth,
+                           inliers, options.registration);
+  if (!registration.ok()) {
+    why_not = std::string(registration.status().message());
+    return std::nullopt;
+  }
+  if (!registration->accepted) {
+    why_not = "registration " + registration->reason;
+    return std::nullopt;
+  }
+  const double disagreement = std::abs(WrapAngle(registration->planar.theta - heading_change));
+  if (disagreement > heading_tolerance) {
+    why_not = absl::StrFormat("registration yaw %.3f rad disagrees with the column shift's %.3f",
+                              registration->planar.theta, heading_change);
+    return std::nullopt;
+  }
+  evidence.T_matched_query = registration->planar;
+  evidence.T_matched_query.theta = WrapAngle(evidence.T_matched_query.theta);
+  evidence.covariance = registration->covariance;
+  evidence.method = absl::StrFormat("umeyama+panorama_depth: %s", registration->reason);
+  return evidence;
+}
+
 }  // namespace
 
 Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& map,
@@ -44,6 +84,7 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     size_t audit_index;
     double heading_change;
     double heading_sigma;
+    std::vector<FeatureMatch> inlier_matches;  // For the metric step.
   };
   std::vector<Survivor> survivors;
   const double gate_radius =
@@ -89,7 +130,8 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     survivors.push_back({detection.audit.size(),
                          query.panoramic ? verification.heading_change_rad : 0.0,
                          query.panoramic ? std::max(verification.heading_sigma_rad, 1e-3)
-                                         : options.non_panoramic_heading_sigma_rad});
+                                         : options.non_panoramic_heading_sigma_rad,
+                         verification.inlier_matches});
     detection.audit.push_back(std::move(audit));
   }
   if (survivors.empty()) return detection;
@@ -115,6 +157,16 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
   ClosureEvidence evidence = AcceptAudited(
       chosen,
       absl::StrFormat("%d inliers, %.2f m from the estimate", chosen.inliers, chosen.distance_m));
+  std::string why_not;
+  std::optional<ClosureEvidence> metric = MetricEvidence(
+      query, *map.features(chosen.candidate), map.depth(chosen.candidate), best.inlier_matches,
+      best.heading_change, evidence, options, verifier_options.heading_tolerance_rad, why_not);
+  if (metric) {
+    const double yaw_sigma = std::sqrt(metric->covariance[8]);
+    detection.accepted = AcceptedCandidate{chosen.candidate, *std::move(metric), yaw_sigma};
+    return detection;
+  }
+  if (!why_not.empty()) chosen.reason += "; position-only: " + why_not;
   detection.accepted =
       AcceptedCandidate{chosen.candidate,
                         PositionOnlyEvidence(query, std::move(evidence), best.heading_change,

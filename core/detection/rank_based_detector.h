@@ -8,6 +8,8 @@
 //              correspondence threshold rejects
 //   select     the surviving candidate closest to the robot's estimate,
 //              accepted only within T_D
+//   register   with depth on both panoramas, the metric relative pose of the
+//              selected pair (panorama_registration.h); else position-only
 //
 // Every candidate considered ends up in the audit with the stage it reached,
 // its numbers, and the thresholds in force. Thread-safe: no state.
@@ -28,13 +30,18 @@
 namespace loopmap {
 
 struct DetectionQuery {
-  NodeId id;                  // The node the keyframe will become.
-  Pose2 T_world_estimate;     // The robot's estimate from odometry.
-  double variance = 0.0;      // Its positional variance, metres.
+  NodeId id;                                 // The node the keyframe will become.
+  Pose2 T_world_estimate;                    // The robot's estimate from odometry.
+  double variance = 0.0;                     // Its positional variance, metres.
   const HaarSignature* signature = nullptr;  // Required.
   const ImageFeatures* features = nullptr;   // Null: nothing can be verified.
   bool panoramic = false;
+  // Per-column depth of the panorama, or null / empty: no metric pose.
+  const std::vector<float>* depth = nullptr;
 };
+
+// A map without per-node depth.
+inline const std::vector<float>* NoDepth(NodeId) { return nullptr; }
 
 // What the detector may read of the map. Borrowed for the call.
 struct DetectionMapView {
@@ -44,6 +51,8 @@ struct DetectionMapView {
   absl::FunctionRef<const ImageFeatures*(NodeId)> features;
   // False for nodes that must not be candidates (recent, same odometry chain).
   absl::FunctionRef<bool(NodeId)> eligible;
+  // A node's panorama depth, or null.
+  absl::FunctionRef<const std::vector<float>*(NodeId)> depth = NoDepth;
 };
 
 struct AcceptedCandidate {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 
 namespace loopmap {
@@ -24,6 +25,12 @@ absl::Status RankBasedOptions::Validate() const {
   }
   if (!(closure_position_sigma_m > 0) || !(non_panoramic_heading_sigma_rad > 0)) {
     return absl::InvalidArgumentError("rank_based closure sigmas must be > 0");
+  }
+  if (metric_min_inliers < 0) {
+    return absl::InvalidArgumentError("rank_based.metric_min_inliers must be >= 0");
+  }
+  if (absl::Status s = registration.Validate(); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("rank_based.registration: ", s.message()));
   }
   return absl::OkStatus();
 }

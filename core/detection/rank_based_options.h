@@ -5,6 +5,7 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "core/verification/panorama_registration.h"
 
 namespace loopmap {
 
@@ -37,9 +38,23 @@ struct RankBasedOptions {
   // the robot's estimate is below this. Paper: 1 m.
   double max_selection_distance_m = 1.0;
   // 1-sigma position uncertainty of a position-only closure: the robot is
-  // somewhere near the matched node, not on it. Until relative-pose recovery
-  // exists this is what the constraint honestly knows.
+  // somewhere near the matched node, not on it. What the constraint honestly
+  // knows when the panoramas carry no depth (or their registration fails).
   double closure_position_sigma_m = 0.5;
+  // Default true. When both panoramas carry per-column depth, the closure's
+  // translation comes from RANSAC + Umeyama on the verified matches
+  // (panorama_registration.h) with the registration's covariance; a
+  // registration that fails, or whose yaw disagrees with the column shift by
+  // more than the verifier's heading tolerance, falls back to position-only.
+  bool metric_from_depth = true;
+  // Default 100 (ValidationOptions' uncertain_below_inliers): a closure with
+  // fewer verified inliers stays position-only. Such closures are held for
+  // validation, and a look-alike's metric pose, with its centimetre sigma,
+  // pulls the map into agreement with it before the validation judges it:
+  // on aliased-near (20 seeds) metric poses for every closure left 4 false
+  // closures in the final maps, all with 21-43 inliers.
+  int metric_min_inliers = 100;
+  PanoramaRegistrationOptions registration;
   // Heading 1-sigma used when the image is not panoramic (no column shift).
   double non_panoramic_heading_sigma_rad = 0.5;
 

@@ -17,3 +17,4 @@ loopmap_test(prepare_keyframe_test SOURCES prepare_keyframe_test.cc
   LIBS loopmap::engine opencv_imgcodecs LABELS unit)
 loopmap_test(keyframe_processor_test SOURCES keyframe_processor_test.cc
   LIBS loopmap::engine opencv_imgcodecs LABELS unit)
+loopmap_test(scan_codec_test SOURCES scan_codec_test.cc LIBS loopmap::engine LABELS unit)

@@ -205,6 +205,9 @@ absl::Status AddDescriptors(const PreparedKeyframe& keyframe, const EngineOption
   if (!input.raw_descriptor.empty()) {
     edit.descriptors.push_back({id, "raw", input.raw_descriptor});
   }
+  if (input.panoramic && !input.depth.empty()) {
+    edit.descriptors.push_back({id, "depth", EncodeDepth(input.depth)});
+  }
   if (!input.scan_ranges.empty()) {
     edit.descriptors.push_back(
         {id, "scan",
@@ -349,8 +352,10 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
   } else if (signature) {
     query.signature = &*signature;
     query.features = keyframe.features ? &*keyframe.features : nullptr;
+    query.depth = &input.depth;
+    auto depth = [&](NodeId candidate) { return state.depth(candidate); };
     Detection detection =
-        DetectRankBased(query, {state.haar(), state.graph(), features, image_eligible},
+        DetectRankBased(query, {state.haar(), state.graph(), features, image_eligible, depth},
                         options.detection, options.verifier);
     const std::string reason =
         detection.accepted
@@ -359,7 +364,12 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                               detection.accepted->evidence.distance_m,
                               options.detection.max_selection_distance_m)
             : "";
-    take(detection, "rank_based/haar+orb", reason, options.detection.closure_position_sigma_m);
+    // A metric closure constrains the graph with its registration's sigma.
+    const double sigma =
+        detection.accepted && detection.accepted->evidence.method.starts_with("umeyama")
+            ? TranslationSigma(detection.accepted->evidence)
+            : options.detection.closure_position_sigma_m;
+    take(detection, "rank_based/haar+orb", reason, sigma);
   }
   if (!choice && keyframe.scan_context && keyframe.scan_points) {
     auto points = [&](NodeId candidate) { return state.scan_points(candidate); };
@@ -471,8 +481,11 @@ using engine_internal::ValidateStep;
 
 NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
   const bool camera = IsCameraKeyframe(keyframe);
-  return {std::move(computed.signature), std::move(keyframe.features),
-          std::move(keyframe.scan_context), std::move(keyframe.scan_points), camera};
+  NodeDescriptors descriptors{std::move(computed.signature), std::move(keyframe.features),
+                              std::move(keyframe.scan_context), std::move(keyframe.scan_points)};
+  if (keyframe.input.panoramic) descriptors.depth = keyframe.input.depth;
+  descriptors.bag_of_words = camera;
+  return descriptors;
 }
 
 absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(

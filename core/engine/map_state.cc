@@ -48,6 +48,11 @@ const RobotTrack* MapState::robot(const std::string& robot_id) const {
   return it == robots_.end() ? nullptr : &it->second;
 }
 
+const std::vector<float>* MapState::depth(NodeId id) const {
+  if (!id.valid() || static_cast<size_t>(id.value()) >= depth_.size()) return nullptr;
+  return depth_[static_cast<size_t>(id.value())].get();
+}
+
 const LaserPoints* MapState::scan_points(NodeId id) const {
   if (!id.valid() || static_cast<size_t>(id.value()) >= scan_points_.size()) return nullptr;
   return scan_points_[static_cast<size_t>(id.value())].get();
@@ -89,6 +94,9 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
   scan_points_.push_back(descriptors.scan_points ? std::make_shared<const LaserPoints>(
                                                        *std::move(descriptors.scan_points))
                                                  : nullptr);
+  depth_.push_back(descriptors.depth.empty()
+                       ? nullptr
+                       : std::make_shared<const std::vector<float>>(std::move(descriptors.depth)));
   if (!indexed && descriptors.scan_context) {
     scan_index_.Add(record.id, *std::move(descriptors.scan_context));
   }
@@ -147,6 +155,7 @@ void MapState::Rewind(RestorationPoint&& point, bool drop_later_closures) {
   next_.resize(point.node_count);
   features_.resize(point.node_count);
   scan_points_.resize(point.node_count);
+  depth_.resize(point.node_count);
   graph_.nodes = std::move(point.poses);
   graph_.edges.resize(point.edge_count);
   haar_.Truncate(point.haar_count);

@@ -22,8 +22,8 @@
 #include "core/detection/bayes_loop_filter.h"
 #include "core/engine/keyframe_input.h"
 #include "core/graph/pose_graph.h"
-#include "core/planning/loop_closing_planner.h"
 #include "core/map_edit.h"
+#include "core/planning/loop_closing_planner.h"
 #include "core/verification/image_features.h"
 
 namespace loopmap {
@@ -81,7 +81,9 @@ class MapState {
   // seconds. O(N): proposals by stamp are rare next to keyframes.
   std::optional<NodeId> NodeAtStamp(double stamp, double tolerance) const;
   NodeId next_node_id() const { return NodeId(static_cast<int64_t>(nodes_.size())); }
-  ClosureId next_closure_id() const { return ClosureId(static_cast<int64_t>(closures_.size()) + 1); }
+  ClosureId next_closure_id() const {
+    return ClosureId(static_cast<int64_t>(closures_.size()) + 1);
+  }
   // Versions are numbered after every version ever written, abandoned ones
   // included, so a replay never reuses a number.
   VersionId next_version() const {
@@ -112,6 +114,8 @@ class MapState {
   const BowVocabulary& vocabulary() const { return vocabulary_; }
   const BowIndex& bow_index() const { return bow_index_; }
   const LaserPoints* scan_points(NodeId id) const;
+  // The node's panorama depth, or null when it has none.
+  const std::vector<float>* depth(NodeId id) const;
 
   // Applies a persisted edit. The descriptors are the prepared keyframe's,
   // moved in so the indexes need not decode what was just encoded.
@@ -148,6 +152,7 @@ class MapState {
   BowVocabulary vocabulary_;
   BowIndex bow_index_;
   std::vector<std::shared_ptr<const LaserPoints>> scan_points_;
+  std::vector<std::shared_ptr<const std::vector<float>>> depth_;
   absl::flat_hash_map<std::string, RobotTrack> robots_;
   std::vector<ClosureRecord> closures_;
 };

@@ -55,8 +55,11 @@ absl::Status ValidateKeyframeInput(const KeyframeInput& input, const EngineOptio
                                              input.image.size(), options.decode.max_bytes));
   }
   for (size_t i = 0; i < input.depth.size(); ++i) {
+    // 0 and +inf mean "no return"; NaN and negative ranges are bugs upstream.
     if (std::isnan(input.depth[i]))
       return FieldError(input, absl::StrFormat("depth[%d] is NaN", i));
+    if (input.depth[i] < 0)
+      return FieldError(input, absl::StrFormat("depth[%d] = %g is negative", i, input.depth[i]));
   }
   if (!input.scan_ranges.empty()) {
     LM_RETURN_IF_ERROR(CheckFinite(input, "scan.angle_min", input.scan_angle_min));

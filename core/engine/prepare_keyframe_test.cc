@@ -103,6 +103,12 @@ TEST(PrepareKeyframeTest, DepthMustMatchTheImageColumns) {
   input.depth.assign(320, 2.0f);
   input.depth[7] = std::numeric_limits<float>::quiet_NaN();
   ExpectInvalid(input, "depth[7]");
+  input.depth[7] = -0.5f;
+  ExpectInvalid(input, "depth[7] = -0.5 is negative");
+  // 0 and infinity are "no return", not errors.
+  input.depth[7] = 0.0f;
+  input.depth[8] = std::numeric_limits<float>::infinity();
+  EXPECT_TRUE(PrepareKeyframe(input, EngineOptions()).ok());
 }
 
 TEST(PrepareKeyframeTest, BadPositionPriorIsRefused) {

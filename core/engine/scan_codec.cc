@@ -56,4 +56,29 @@ absl::StatusOr<StoredScan> DecodeScan(std::string_view bytes) {
   return scan;
 }
 
+constexpr uint8_t kDepthCodecVersion = 1;
+
+std::string EncodeDepth(const std::vector<float>& depth) {
+  std::string out;
+  out.reserve(1 + 4 + 4 * depth.size());
+  out.push_back(static_cast<char>(kDepthCodecVersion));
+  Put(out, static_cast<uint32_t>(depth.size()));
+  for (float d : depth) Put(out, d);
+  return out;
+}
+
+absl::StatusOr<std::vector<float>> DecodeDepth(std::string_view bytes) {
+  if (bytes.size() < 5 || static_cast<uint8_t>(bytes[0]) != kDepthCodecVersion) {
+    return absl::DataLossError("stored depth: bad header");
+  }
+  const uint32_t n = Get<uint32_t>(bytes.data() + 1);
+  if (bytes.size() != 5 + 4 * static_cast<size_t>(n)) {
+    return absl::DataLossError(absl::StrFormat("stored depth: %d values need %d bytes, have %d", n,
+                                               5 + 4 * static_cast<size_t>(n), bytes.size()));
+  }
+  std::vector<float> depth(n);
+  if (n > 0) std::memcpy(depth.data(), bytes.data() + 5, 4 * n);
+  return depth;
+}
+
 }  // namespace loopmap

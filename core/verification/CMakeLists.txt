@@ -48,3 +48,13 @@ target_link_libraries(loopmap_rigid_registration
   PRIVATE absl::str_format)
 loopmap_test(rigid_registration_test SOURCES rigid/rigid_registration_test.cc
   LIBS loopmap::rigid_registration LABELS unit)
+
+# Metric relative pose of two panoramas with per-column depth: verified
+# matches -> planar points -> RANSAC + Umeyama.
+add_library(loopmap_panorama_registration panorama_registration.cc)
+add_library(loopmap::panorama_registration ALIAS loopmap_panorama_registration)
+target_link_libraries(loopmap_panorama_registration
+  PUBLIC loopmap::verification loopmap::rigid_registration
+  PRIVATE absl::str_format)
+loopmap_test(panorama_registration_test SOURCES panorama_registration_test.cc
+  LIBS loopmap::panorama_registration LABELS unit)

@@ -8,8 +8,10 @@
 //     node far from where the closure puts it, the closure is invalidated and
 //     the map restored (the ack carries a revocation), with the reason in the
 //     audit.
-//   Experiment 2 (seed 12, 150 keyframes): many valid closures, some held
+//   Experiment 2 (seed 20, 150 keyframes): many valid closures, some held
 //     for validation and validated, no restoration and no false closure.
+//     (Seed 12 until closures got metric poses from depth: with them its
+//     robot never doubts a closure, so nothing is held for validation.)
 // Each run takes about two seconds.
 #include <chrono>
 #include <filesystem>
@@ -108,7 +110,7 @@ TEST_F(PaperExperimentsTest, Experiment1FalseClosurePendingInvalidatedAndRestore
 }
 
 TEST_F(PaperExperimentsTest, Experiment2ManyValidClosuresNoRestoration) {
-  const nlohmann::json s = Sim("exp2", 12, 150);
+  const nlohmann::json s = Sim("exp2", 20, 150);
   ASSERT_TRUE(s.is_object());
   EXPECT_EQ(s.value("keyframes", 0), 150);
   EXPECT_GE(s.value("closures_accepted", 0), 60) << s.dump();
