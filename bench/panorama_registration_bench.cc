@@ -1,0 +1,218 @@
+// The metric step of a panorama closure: RANSAC + Umeyama on the verified
+// matches with per-column depth (core/verification/panorama_registration.h),
+// against the baseline it replaces in the same run, the position-only
+// constraint ("the robot stands on the matched node", heading from the column
+// shift). Pairs are rendered by the simulator in its "loop" world: a node on a
+// corridor and a revisit 0.05-1 m away at any heading, as the server sees
+// them (features extracted once, VerifyPanoramaPair with the engine's options).
+// Prints JSON: latency of verification and of registration (p50/p99), and the
+// translation / yaw error of both constraints against the truth, overall and
+// by offset; writes an SVG of error against offset.
+//   panorama_registration_bench [--pairs N] [--svg PATH]
+// (default 2000 pairs, panorama_registration.svg; about 10 s.)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_format.h"
+#include "bench/log_log_svg.h"
+#include "client/sim/renderer.h"
+#include "client/sim/world.h"
+#include "core/engine/engine_options.h"
+#include "core/verification/image_features.h"
+#include "core/verification/panorama_registration.h"
+#include "core/verification/panorama_verifier.h"
+
+namespace loopmap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
+}
+
+double Median(std::vector<double> v) { return Percentile(std::move(v), 0.5); }
+
+double Max(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+}
+
+struct PairResult {
+  double offset_m = 0;    // True distance between the two poses.
+  bool verified = false;  // VerifyPanoramaPair accepted it.
+  int inliers = 0;
+  bool registered = false;      // RegisterPanoramaPair accepted it.
+  double metric_error_m = 0;    // |t_metric - t_true|.
+  double metric_yaw_error = 0;  // |yaw_metric - yaw_true|.
+  double position_error_m = 0;  // |0 - t_true| = offset.
+  double shift_yaw_error = 0;   // |column-shift heading - yaw_true|.
+  double verify_ms = 0, register_ms = 0;
+};
+
+// A pose in the loop world's bottom corridor or middle corridor, clear of the
+// walls by at least 0.4 m.
+Pose2 RandomPlace(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  const double heading = (2 * u(rng) - 1) * std::numbers::pi;
+  if (u(rng) < 0.6) return {-6.5 + 13.0 * u(rng), -1.0 + 2.0 * u(rng), heading};
+  return {-1.0 + 2.0 * u(rng), 1.0 + 6.5 * u(rng), heading};
+}
+
+int Main(int argc, char** argv) {
+  int pairs = 2000;
+  std::string svg_path = "panorama_registration.svg";
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string arg = argv[i];
+    if (arg == "--pairs") {
+      pairs = std::atoi(argv[i + 1]);
+    } else if (arg == "--svg") {
+      svg_path = argv[i + 1];
+    } else {
+      std::fprintf(stderr, "usage: panorama_registration_bench [--pairs N] [--svg PATH]\n");
+      return 2;
+    }
+  }
+  absl::StatusOr<sim::World> world = sim::MakeWorld("loop");
+  if (!world.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(world.status().message()).c_str());
+    return 1;
+  }
+  const EngineOptions engine;
+  const PanoramaRegistrationOptions registration_options = engine.detection.registration;
+  std::mt19937 rng(20261217);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<PairResult> results;
+  for (int k = 0; k < pairs; ++k) {
+    if (k % 50 == 0) std::fprintf(stderr, "  pair %d/%d\n", k, pairs);
+    const Pose2 node = RandomPlace(rng);
+    const double r = 0.05 + 0.95 * u(rng), a = 2 * std::numbers::pi * u(rng);
+    const Pose2 revisit{node.x + r * std::cos(a), node.y + r * std::sin(a),
+                        (2 * u(rng) - 1) * std::numbers::pi};
+    const sim::Panorama seen_then = sim::RenderPanorama(*world, node);
+    const sim::Panorama seen_now = sim::RenderPanorama(*world, revisit);
+    absl::StatusOr<ImageFeatures> then = ExtractFeatures(seen_then.image, engine.panorama_features);
+    absl::StatusOr<ImageFeatures> now = ExtractFeatures(seen_now.image, engine.panorama_features);
+    if (!then.ok() || !now.ok()) continue;
+    PairResult p;
+    const Pose2 truth = Between(node, revisit);  // T_matched_query.
+    p.offset_m = std::hypot(truth.x, truth.y);
+    Clock::time_point t0 = Clock::now();
+    const PanoramaVerification verification = VerifyPanoramaPair(*now, *then, engine.verifier);
+    p.verify_ms = Ms(Clock::now() - t0);
+    p.verified = verification.accepted;
+    p.inliers = verification.inliers;
+    if (!p.verified) {
+      results.push_back(p);
+      continue;
+    }
+    p.position_error_m = p.offset_m;
+    p.shift_yaw_error = std::abs(WrapAngle(verification.heading_change_rad - truth.theta));
+    t0 = Clock::now();
+    absl::StatusOr<RigidRegistration> registration =
+        RegisterPanoramaPair(*now, seen_now.depth, *then, seen_then.depth,
+                             verification.inlier_matches, registration_options);
+    p.register_ms = Ms(Clock::now() - t0);
+    // As the server takes it: accepted, and its yaw agrees with the column
+    // shift within the verifier's tolerance (else position-only).
+    p.registered =
+        registration.ok() && registration->accepted &&
+        std::abs(WrapAngle(registration->planar.theta - verification.heading_change_rad)) <=
+            engine.verifier.heading_tolerance_rad;
+    if (p.registered) {
+      p.metric_error_m =
+          std::hypot(registration->planar.x - truth.x, registration->planar.y - truth.y);
+      p.metric_yaw_error = std::abs(WrapAngle(registration->planar.theta - truth.theta));
+    }
+    results.push_back(p);
+  }
+
+  // Summaries over the pairs the server would make metric (>= 100 inliers)
+  // and over every verified pair.
+  auto summary = [&](int min_inliers) {
+    std::vector<double> metric, metric_yaw, position, shift_yaw, verify, reg;
+    int verified = 0, registered = 0;
+    for (const PairResult& p : results) {
+      if (!p.verified || p.inliers < min_inliers) continue;
+      ++verified;
+      position.push_back(p.position_error_m);
+      shift_yaw.push_back(p.shift_yaw_error);
+      reg.push_back(p.register_ms);
+      if (!p.registered) continue;
+      ++registered;
+      metric.push_back(p.metric_error_m);
+      metric_yaw.push_back(p.metric_yaw_error);
+    }
+    return absl::StrFormat(
+        R"({"min_inliers": %d, "verified": %d, "registered": %d,)"
+        R"( "metric": {"translation_error_m": {"median": %.4f, "p90": %.4f, "max": %.4f},)"
+        R"( "yaw_error_rad": {"median": %.5f, "p90": %.5f}},)"
+        R"( "position_only": {"translation_error_m": {"median": %.4f, "p90": %.4f, "max": %.4f},)"
+        R"( "yaw_error_rad": {"median": %.5f, "p90": %.5f}},)"
+        R"( "register_ms": {"p50": %.3f, "p99": %.3f}})",
+        min_inliers, verified, registered, Median(metric), Percentile(metric, 0.9), Max(metric),
+        Median(metric_yaw), Percentile(metric_yaw, 0.9), Median(position),
+        Percentile(position, 0.9), Max(position), Median(shift_yaw), Percentile(shift_yaw, 0.9),
+        Percentile(reg, 0.5), Percentile(reg, 0.99));
+  };
+  std::vector<double> verify_ms;
+  for (const PairResult& p : results) verify_ms.push_back(p.verify_ms);
+
+  // Median error by offset bin (0.1 m wide), both constraints.
+  SvgPanel panel{"closure constraint error against the truth (loop world)",
+                 "true offset between the two panoramas (m)",
+                 "translation error (m), median",
+                 {}};
+  SvgSeries metric_series{"RANSAC + Umeyama on depth (>= 100 inliers)", "#1f77b4", {}};
+  SvgSeries position_series{"position-only baseline", "#d62728", {}};
+  std::string bins = "[";
+  for (int b = 0; b < 10; ++b) {
+    const double lo = 0.1 * b, hi = lo + 0.1;
+    std::vector<double> m, pos;
+    for (const PairResult& p : results) {
+      if (p.offset_m < lo || p.offset_m >= hi || !p.verified || p.inliers < 100) continue;
+      pos.push_back(p.position_error_m);
+      if (p.registered) m.push_back(p.metric_error_m);
+    }
+    if (m.empty() || pos.empty()) continue;
+    const double centre = 0.5 * (lo + hi);
+    metric_series.points.push_back({centre, std::max(Median(m), 1e-4)});
+    position_series.points.push_back({centre, Median(pos)});
+    absl::StrAppendFormat(&bins,
+                          "%s{\"offset_m\": [%.1f, %.1f], \"pairs\": %d, "
+                          "\"metric_median_m\": %.4f, \"position_only_median_m\": %.4f}",
+                          bins.size() > 1 ? ", " : "", lo, hi, static_cast<int>(pos.size()),
+                          Median(m), Median(pos));
+  }
+  bins += "]";
+  panel.series = {metric_series, position_series};
+  std::ofstream(svg_path) << LogLogSvg({panel});
+
+  std::printf(
+      "%s",
+      absl::StrFormat(
+          "{\"bench\": \"panorama_registration\", \"world\": \"loop\", \"pairs\": %d,\n"
+          " \"verify_ms\": {\"p50\": %.3f, \"p99\": %.3f},\n"
+          " \"server_metric_pairs\": %s,\n \"all_verified_pairs\": %s,\n \"by_offset\": %s,\n"
+          " \"svg\": \"%s\"}\n",
+          static_cast<int>(results.size()), Percentile(verify_ms, 0.5), Percentile(verify_ms, 0.99),
+          summary(100), summary(engine.verifier.min_inliers), bins, svg_path)
+          .c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) { return loopmap::Main(argc, argv); }
