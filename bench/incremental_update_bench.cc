@@ -106,12 +106,16 @@ std::pair<Pose2, bool> Arrive(const Se2Problem& file, const std::vector<int>& ar
 }
 
 // The incremental smoother over the whole stream, then Converge; the JSON
-// object of its run. `batch_chi2` is the reference optimum.
-std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2) {
+// object of its run. `batch_chi2` is the reference optimum. `checkpoint_chi2`
+// receives the chi2 of the graph so far after every `every`-th loop update
+// (where the baseline solves), untimed.
+std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2, int every,
+                        std::vector<double>* checkpoint_chi2) {
   const std::vector<std::vector<int>> arriving = Arrivals(file);
   absl::StatusOr<IncrementalSmoother> smoother = IncrementalSmoother::Create(file.poses[0]);
   if (!smoother.ok()) return "null";
   std::vector<double> node_ms, loop_ms, loop_cpu_ms, loop_top;
+  int loops = 0;
   for (size_t n = 1; n < file.poses.size(); ++n) {
     const auto [guess, loop] =
         Arrive(file, arriving[n], n, smoother->Estimate(NodeId(static_cast<int64_t>(n) - 1)));
@@ -132,6 +136,7 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
       loop_ms.push_back(ms);
       loop_cpu_ms.push_back(cpu_ms);
       loop_top.push_back(summary->top_variables);
+      if (every > 0 && loops++ % every == 0) checkpoint_chi2->push_back(smoother->Chi2());
     }
     if (n % 2000 == 0) {
       std::fprintf(stderr,
@@ -167,7 +172,10 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
 
 // The warm full Ceres re-solve at every `every`-th node that brings a loop
 // edge, at most `max_updates` solves (0: no cap); the JSON object of its run.
-std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int max_updates) {
+// `solved_chi2` receives each solve's final chi2 (the optimum of the graph so
+// far, unless Ceres stalls).
+std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int max_updates,
+                        std::vector<double>* solved_chi2) {
   if (every <= 0) return "null";
   const Se2OptimizerOptions options = EngineOptions().optimizer;
   const std::vector<std::vector<int>> arriving = Arrivals(file);
@@ -189,10 +197,12 @@ std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int m
     if (!solved.ok()) {
       std::fprintf(stderr, "%s: node %zu: %s\n", g.name, n,
                    std::string(solved.status().message()).c_str());
+      solved_chi2->push_back(-1.0);  // Keeps the checkpoints aligned; no gap.
       continue;
     }
     growing.poses = solved->poses;
     update_ms.push_back(ms);
+    solved_chi2->push_back(solved->summary.final_chi2);
     if (update_ms.size() % 200 == 0) {
       std::fprintf(stderr,
                    "incremental_update_bench: %s baseline: %zu updates, node %zu of %zu, so far "
@@ -217,9 +227,17 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int bas
   absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(file, batch_options);
   const double batch_ms = Ms(start);
   const double batch_chi2 = batch.ok() ? batch->summary.final_chi2 : -1.0;
-  const std::string smoother = RunSmoother(g, file, batch_chi2);
+  std::vector<double> smoother_chi2, baseline_chi2;
+  const std::string smoother = RunSmoother(g, file, batch_chi2, baseline_every, &smoother_chi2);
   std::fprintf(stderr, "incremental_update_bench: %s smoother done\n", g.name);
-  const std::string baseline = RunBaseline(g, file, baseline_every, max_updates);
+  const std::string baseline = RunBaseline(g, file, baseline_every, max_updates, &baseline_chi2);
+  // How far the smoother's estimate trails the optimum of the graph so far
+  // (the baseline's converged solve) at the same updates.
+  std::vector<double> gaps;
+  for (size_t k = 0; k < smoother_chi2.size() && k < baseline_chi2.size(); ++k) {
+    if (baseline_chi2[k] > 0)
+      gaps.push_back((smoother_chi2[k] - baseline_chi2[k]) / baseline_chi2[k]);
+  }
   std::string out = "  {\"graph\": \"";
   out += g.name;
   char numbers[256];
@@ -228,8 +246,14 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int bas
                 R"("batch_solve_ms": %.1f,)",
                 file.num_nodes(), file.edges.size(), g.target_ms, batch_chi2, batch_ms);
   out += numbers;
+  char gap[256];
+  std::snprintf(gap, sizeof(gap), R"({"checkpoints": %zu, "p50": %.3e, "p99": %.3e, "max": %.3e})",
+                gaps.size(), Percentile(gaps, 0.5), Percentile(gaps, 0.99),
+                gaps.empty() ? 0.0 : *std::max_element(gaps.begin(), gaps.end()));
   out += "\n   \"incremental_smoother\": " + smoother +
-         ",\n   \"warm_ceres_baseline\": " + baseline + "}";
+         ",\n   \"warm_ceres_baseline\": " + baseline +
+         ",\n   \"smoother_chi2_relative_gap_to_baseline_at_its_solves\": " +
+         (gaps.empty() ? std::string("null") : std::string(gap)) + "}";
   return out;
 }
 

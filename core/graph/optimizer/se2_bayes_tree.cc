@@ -170,34 +170,41 @@ absl::Status Se2BayesTree::Eliminate(const std::vector<int>& ordering,
     for (int key : keys) local_[static_cast<size_t>(key)] = -1;
     const int id = NewClique();
     Clique& c = *cliques_[static_cast<size_t>(id)];
-    c.llt_FF.compute(H.topLeftCorner(d_F, d_F));  // Reads the lower triangle.
-    if (c.llt_FF.info() != Eigen::Success) {
+    const Eigen::LLT<Eigen::MatrixXd> llt_FF(H.topLeftCorner(d_F, d_F));  // Reads the lower half.
+    if (llt_FF.info() != Eigen::Success) {
       status = absl::InternalError(absl::StrFormat(
           "variables %d.. have a Hessian that is not positive definite", ordering[k]));
       break;
     }
     c.frontals.assign(keys.begin(), keys.begin() + static_cast<std::ptrdiff_t>(nf));
     for (int f : c.frontals) var_clique_[static_cast<size_t>(f)] = id;
-    c.H_FS = H.bottomLeftCorner(s, d_F).transpose();
-    c.g_F = g.head(d_F);
     c.marginal.keys.assign(keys.begin() + static_cast<std::ptrdiff_t>(nf), keys.end());
     c.replaced = true;
     c.parent = kNone;
     created.push_back(id);
+    // With L L^T = H_FF: W = L^-1 H_FS, w = L^-1 g_F; the marginal is
+    // H_SS - W^T W, g_S - W^T w, and the conditional A_FS = L^-T W,
+    // b_F = -L^-T w.
+    Eigen::VectorXd w = g.head(d_F);
+    llt_FF.matrixL().solveInPlace(w);
     if (s > 0) {
-      // With L L^T = H_FF: marginal = H_SS - (L^-1 H_FS)^T (L^-1 H_FS).
-      const Eigen::MatrixXd W = c.llt_FF.matrixL().solve(c.H_FS);
-      const Eigen::VectorXd w = c.llt_FF.matrixL().solve(c.g_F);
+      Eigen::MatrixXd W = H.bottomLeftCorner(s, d_F).transpose();
+      llt_FF.matrixL().solveInPlace(W);
       c.marginal.H = H.bottomRightCorner(s, s);
       c.marginal.H.selfadjointView<Eigen::Lower>().rankUpdate(W.transpose(), -1.0);
       c.marginal.H.triangularView<Eigen::StrictlyUpper>() = c.marginal.H.transpose();
       c.marginal.g = g.tail(s);
       c.marginal.g.noalias() -= W.transpose() * w;
+      llt_FF.matrixU().solveInPlace(W);
+      c.A_FS = std::move(W);
       waiting[static_cast<size_t>(position(c.marginal.keys[0]))].push_back(&c.marginal);
     } else {
+      c.A_FS.resize(d_F, 0);
       c.marginal.H.resize(0, 0);
       c.marginal.g.resize(0);
     }
+    llt_FF.matrixU().solveInPlace(w);
+    c.b_F = -w;
     k += nf;
   }
   if (status.ok()) {
@@ -239,9 +246,8 @@ int Se2BayesTree::Solve(double wildfire_threshold, std::vector<Eigen::Vector3d>*
     for (size_t k = 0; k < separator.size(); ++k) {
       d_S.segment<3>(3 * static_cast<int>(k)) = (*delta)[static_cast<size_t>(separator[k])];
     }
-    rhs = -c.g_F;
-    if (!separator.empty()) rhs.noalias() -= c.H_FS * d_S;
-    c.llt_FF.solveInPlace(rhs);
+    rhs = c.b_F;
+    if (!separator.empty()) rhs.noalias() -= c.A_FS * d_S;
     for (size_t k = 0; k < c.frontals.size(); ++k) {
       const Eigen::Vector3d d_f = rhs.segment<3>(3 * static_cast<int>(k));
       Eigen::Vector3d& d_old = (*delta)[static_cast<size_t>(c.frontals[k])];

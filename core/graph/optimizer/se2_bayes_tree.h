@@ -6,7 +6,9 @@
 // each) and a separator S, all of S eliminated later and all in ancestor
 // cliques. Eliminating F gathers every factor whose earliest-eliminated
 // variable lies in F into one dense Hessian over F and S and keeps
-//   - the conditional  H_FF d_F = -(g_F + H_FS d_S), with H_FF's Cholesky, and
+//   - the conditional  d_F = b_F - A_FS d_S with A_FS = H_FF^-1 H_FS and
+//                      b_F = -H_FF^-1 g_F, so back-substitution is one
+//                      matrix-vector product per clique, and
 //   - the marginal     the Schur complement on S, cached so that the clique's
 //                      subtree can be reattached without being re-eliminated.
 // The parent is the clique of S's earliest-eliminated variable. Consecutive
@@ -90,9 +92,8 @@ class Se2BayesTree {
     int parent = kNone;
     bool replaced = false;  // Eliminated since the last Solve.
     std::vector<int> children;
-    Eigen::LLT<Eigen::MatrixXd> llt_FF;  // Of H_FF.
-    Eigen::MatrixXd H_FS;                // Columns in marginal.keys order.
-    Eigen::VectorXd g_F;
+    Eigen::MatrixXd A_FS;    // H_FF^-1 H_FS, columns in marginal.keys order.
+    Eigen::VectorXd b_F;     // -H_FF^-1 g_F.
     HessianFactor marginal;  // Over S = marginal.keys; empty at a root.
   };
 
