@@ -52,7 +52,9 @@ struct RankBasedOptions {
   // validation, and a look-alike's metric pose, with its centimetre sigma,
   // pulls the map into agreement with it before the validation judges it:
   // on aliased-near (20 seeds) metric poses for every closure left 4 false
-  // closures in the final maps, all with 21-43 inliers.
+  // closures in the final maps, all with 21-43 inliers. Even the metric pose
+  // with the position-only sigma left 22: a look-alike registers exactly as
+  // the twin place, which the validation then finds consistent.
   int metric_min_inliers = 100;
   PanoramaRegistrationOptions registration;
   // Heading 1-sigma used when the image is not panoramic (no column shift).
