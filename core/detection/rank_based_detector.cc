@@ -115,7 +115,7 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
       detection.audit.push_back(std::move(audit));
       continue;
     }
-    const PanoramaVerification verification =
+    PanoramaVerification verification =
         VerifyPanoramaPair(*query.features, *candidate_features, verifier_options);
     audit.matches = verification.matches;
     audit.inliers = verification.inliers;
@@ -131,7 +131,7 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
                          query.panoramic ? verification.heading_change_rad : 0.0,
                          query.panoramic ? std::max(verification.heading_sigma_rad, 1e-3)
                                          : options.non_panoramic_heading_sigma_rad,
-                         verification.inlier_matches});
+                         std::move(verification.inlier_matches)});
     detection.audit.push_back(std::move(audit));
   }
   if (survivors.empty()) return detection;

@@ -364,11 +364,9 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                               detection.accepted->evidence.distance_m,
                               options.detection.max_selection_distance_m)
             : "";
-    // A metric closure constrains the graph with its registration's sigma.
-    const double sigma =
-        detection.accepted && detection.accepted->evidence.method.starts_with("umeyama")
-            ? TranslationSigma(detection.accepted->evidence)
-            : options.detection.closure_position_sigma_m;
+    // The evidence's own sigma: the registration's for a metric closure,
+    // closure_position_sigma_m for a position-only one.
+    const double sigma = detection.accepted ? TranslationSigma(detection.accepted->evidence) : 0;
     take(detection, "rank_based/haar+orb", reason, sigma);
   }
   if (!choice && keyframe.scan_context && keyframe.scan_points) {
@@ -480,11 +478,13 @@ using engine_internal::FindClosure;
 using engine_internal::ValidateStep;
 
 NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyframe) {
-  const bool camera = IsCameraKeyframe(keyframe);
-  NodeDescriptors descriptors{std::move(computed.signature), std::move(keyframe.features),
-                              std::move(keyframe.scan_context), std::move(keyframe.scan_points)};
+  NodeDescriptors descriptors;
+  descriptors.bag_of_words = IsCameraKeyframe(keyframe);
+  descriptors.signature = std::move(computed.signature);
+  descriptors.features = std::move(keyframe.features);
+  descriptors.scan_context = std::move(keyframe.scan_context);
+  descriptors.scan_points = std::move(keyframe.scan_points);
   if (keyframe.input.panoramic) descriptors.depth = keyframe.input.depth;
-  descriptors.bag_of_words = camera;
   return descriptors;
 }
 
