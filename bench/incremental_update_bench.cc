@@ -17,7 +17,7 @@
 // updates stayed under issue 4's targets (M3500 5 ms, city10000 20 ms).
 // Progress on stderr. Data from LOOPMAP_DATA.
 //   incremental_update_bench [--graph M3500|city10000] [--max-updates N]
-//                            [--baseline-every K]
+//                            [--baseline-every K] [--relinearize-top-budget N]
 //   --max-updates caps the baseline's solves (the smoother always streams the
 //   whole graph). Default: both graphs, baseline at every closure (city10000's
 //   baseline takes ~25 min; --baseline-every 20 takes ~1.5 min).
@@ -109,10 +109,12 @@ std::pair<Pose2, bool> Arrive(const Se2Problem& file, const std::vector<int>& ar
 // object of its run. `batch_chi2` is the reference optimum. `checkpoint_chi2`
 // receives the chi2 of the graph so far after every `every`-th loop update
 // (where the baseline solves), untimed.
-std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2, int every,
+std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2,
+                        const IncrementalSmootherOptions& options, int every,
                         std::vector<double>* checkpoint_chi2) {
   const std::vector<std::vector<int>> arriving = Arrivals(file);
-  absl::StatusOr<IncrementalSmoother> smoother = IncrementalSmoother::Create(file.poses[0]);
+  absl::StatusOr<IncrementalSmoother> smoother =
+      IncrementalSmoother::Create(file.poses[0], options);
   if (!smoother.ok()) return "null";
   std::vector<double> node_ms, loop_ms, loop_cpu_ms, loop_top;
   int loops = 0;
@@ -221,14 +223,16 @@ std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int m
 }
 
 // Both methods on `file`; returns the JSON object of its run.
-std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int baseline_every) {
+std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int baseline_every,
+                const IncrementalSmootherOptions& smoother_options) {
   Se2OptimizerOptions batch_options;  // The batch reference: spanning tree, LM.
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(file, batch_options);
   const double batch_ms = Ms(start);
   const double batch_chi2 = batch.ok() ? batch->summary.final_chi2 : -1.0;
   std::vector<double> smoother_chi2, baseline_chi2;
-  const std::string smoother = RunSmoother(g, file, batch_chi2, baseline_every, &smoother_chi2);
+  const std::string smoother =
+      RunSmoother(g, file, batch_chi2, smoother_options, baseline_every, &smoother_chi2);
   std::fprintf(stderr, "incremental_update_bench: %s smoother done\n", g.name);
   const std::string baseline = RunBaseline(g, file, baseline_every, max_updates, &baseline_chi2);
   // How far the smoother's estimate trails the optimum of the graph so far
@@ -241,10 +245,13 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int bas
   std::string out = "  {\"graph\": \"";
   out += g.name;
   char numbers[256];
-  std::snprintf(numbers, sizeof(numbers),
-                R"(", "nodes": %d, "edges": %zu, "target_p99_ms": %.0f, "batch_chi2": %.6f, )"
-                R"("batch_solve_ms": %.1f,)",
-                file.num_nodes(), file.edges.size(), g.target_ms, batch_chi2, batch_ms);
+  std::snprintf(
+      numbers, sizeof(numbers),
+      R"(", "nodes": %d, "edges": %zu, "target_p99_ms": %.0f, "relinearize_top_budget": %d, )"
+      R"("batch_chi2": %.6f, )"
+      R"("batch_solve_ms": %.1f,)",
+      file.num_nodes(), file.edges.size(), g.target_ms, smoother_options.relinearize_top_budget,
+      batch_chi2, batch_ms);
   out += numbers;
   char gap[256];
   std::snprintf(gap, sizeof(gap), R"({"checkpoints": %zu, "p50": %.3e, "p99": %.3e, "max": %.3e})",
@@ -263,11 +270,15 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int bas
 int main(int argc, char** argv) {
   int max_updates = 0;
   int baseline_every = 1;
+  loopmap::IncrementalSmootherOptions smoother_options;
   std::string only;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::string(argv[i]) == "--max-updates") max_updates = std::atoi(argv[i + 1]);
     if (std::string(argv[i]) == "--graph") only = argv[i + 1];
     if (std::string(argv[i]) == "--baseline-every") baseline_every = std::atoi(argv[i + 1]);
+    if (std::string(argv[i]) == "--relinearize-top-budget") {
+      smoother_options.relinearize_top_budget = std::atoi(argv[i + 1]);
+    }
   }
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string root = data ? data : "../shared/data";
@@ -287,8 +298,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", std::string(file.status().message()).c_str());
       return 1;
     }
-    std::printf("%s%s", first ? "" : ",\n",
-                loopmap::Run(g, file->problem, max_updates, baseline_every).c_str());
+    std::printf(
+        "%s%s", first ? "" : ",\n",
+        loopmap::Run(g, file->problem, max_updates, baseline_every, smoother_options).c_str());
     std::fflush(stdout);
     first = false;
   }

@@ -175,8 +175,9 @@ absl::Status IncrementalSmoother::Reeliminate(const std::vector<int>& affected,
           static_cast<int>(edge.from.value() == v ? edge.to.value() : edge.from.value());
       if (other != 0 && (local[static_cast<size_t>(other)] < 0 || other < v)) continue;
       linear.push_back(Linearize(e));
-      if (other != 0)
+      if (other != 0) {
         adjacency.emplace_back(local[static_cast<size_t>(v)], local[static_cast<size_t>(other)]);
+      }
     }
   }
   std::vector<const HessianFactor*> factors;

@@ -61,19 +61,23 @@ struct IncrementalSmootherOptions {
   // Default 1. Relinearization is checked every this many updates (iSAM2's
   // relinearizeSkip); more spreads its cost, fewer keeps the estimate nearer.
   int relinearize_skip = 1;
-  // Default 200 (0: no limit, iSAM2's behaviour). Relinearization adds
+  // Default 400 (0: no limit, iSAM2's behaviour). Relinearization adds
   // variables, largest deltas (relative to the thresholds) first, only while
   // the update's top stays within this many variables; the others wait for
-  // later updates. After a large loop correction most of the graph exceeds
-  // the thresholds for many updates in a row, and re-eliminating all of it
-  // each time costs about a full factorisation (~10 ms on M3500 here); the
-  // budget bounds an update's cost at the price of an estimate that trails
-  // the optimum a little longer (Converge closes the gap). Measured here
-  // (thread CPU time of loop updates, M3500 / city10000 streamed): p99 10.4 /
-  // 12.0 ms and max 15 / 58 ms unlimited; p99 2.1 / 7.1 ms and max 3.8 / 11
-  // ms at 200; the streamed chi2 trails the optimum by 7e-4 / 7e-4 relative
-  // instead of 2e-4 / 4e-4.
-  int relinearize_top_budget = 200;
+  // later updates (an Update with no new nodes or edges spends idle time on
+  // them). After a large loop correction most of the graph exceeds the
+  // thresholds for many updates in a row, and re-eliminating all of it each
+  // time costs about a full factorisation (~10 ms on M3500 here). The budget
+  // bounds that, but the estimate then trails the optimum longer. Measured
+  // here (incremental_update_bench, loop updates, wall time; gap = chi2 of
+  // the graph so far over the converged warm Ceres solve's, minus 1):
+  //   M3500      unlimited: p99 9.4 ms, max 15 ms; gap p99 0.18 %, max 18 %
+  //              400:       p99 2.9 ms, max 10 ms; gap p99 3.9 %,  max 51 %
+  //              200:       p99 5.1 ms, max 6 ms;  gap p99 28 % (every 10th)
+  //   city10000  unlimited: p99 8.8 ms, max 48 ms; gap p99 0.10 %, max 0.16 %
+  //              400:       p99 10.8 ms, max 18 ms; gap p99 0.15 %, max 0.41 %
+  // (city10000's gaps at every 20th loop update only.)
+  int relinearize_top_budget = 400;
   // Default 1e-3 (m and rad, max-abs). Back-substitution descends into a
   // clique only if a separator variable moved more than this in this solve.
   // 0 is exact; larger saves time deep in the tree at an approximation of
