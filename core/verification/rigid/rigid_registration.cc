@@ -140,7 +140,14 @@ absl::StatusOr<RigidRegistration> RegisterPoints3d(const std::vector<Eigen::Vect
     JtJ += J.transpose() * J;
   }
   result.rmse_m = std::sqrt(sum_sq / std::max<size_t>(1, inliers.size()));
-  const double dof = std::max(1.0, 3.0 * static_cast<double>(inliers.size()) - 6.0);
+  // Planar points (every z zero, as panorama_registration.h makes them) have
+  // two residual components each and three parameters, not three and six:
+  // counting 3n - 6 would put the noise at 2/3 of its size.
+  const bool planar = std::all_of(inliers.begin(), inliers.end(), [&](int k) {
+    return source[static_cast<size_t>(k)].z() == 0 && target[static_cast<size_t>(k)].z() == 0;
+  });
+  const double n_inliers = static_cast<double>(inliers.size());
+  const double dof = std::max(1.0, planar ? 2.0 * n_inliers - 3.0 : 3.0 * n_inliers - 6.0);
   const double sigma2 = sum_sq / dof;
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   Eigen::FullPivLU<Eigen::Matrix3d> lu(JtJ);

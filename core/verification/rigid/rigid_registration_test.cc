@@ -85,6 +85,35 @@ TEST(RigidRegistrationTest, CovarianceComesFromTheFitAndShrinksWithMorePoints) {
   EXPECT_NEAR(many->covariance[0], 0.05 * 0.05 / 400, 0.5 * 0.05 * 0.05 / 400);
 }
 
+// Planar points (z = 0, as panoramas with per-column depth give them): the
+// noise is estimated from two residual components per point, so the
+// translation variance is sigma^2 / n, not 2/3 of it.
+TEST(RigidRegistrationTest, PlanarPointsEstimateTheirNoiseFromTwoComponents) {
+  RigidRegistrationOptions options;
+  options.min_sigma_m = 0;
+  options.min_sigma_rad = 0;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> room(-5, 5);
+  std::normal_distribution<double> noise(0, 0.05);
+  const Eigen::Matrix3d R = Yaw(0.4);
+  const Eigen::Vector3d t(0.7, -0.3, 0);
+  std::vector<Eigen::Vector3d> source, target;
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::Vector3d p(room(rng), room(rng), 0);
+    source.push_back(p);
+    Eigen::Vector3d q = R * p + t;
+    q.x() += noise(rng);
+    q.y() += noise(rng);
+    target.push_back(q);
+  }
+  auto r = RegisterPoints3d(source, target, options);
+  ASSERT_TRUE(r.ok() && r->accepted) << (r.ok() ? r->reason : r.status().ToString());
+  EXPECT_NEAR(r->planar.theta, 0.4, 0.005);
+  const double expected = 0.05 * 0.05 / 400;
+  EXPECT_NEAR(r->covariance[0], expected, 0.15 * expected);
+  EXPECT_NEAR(r->covariance[4], expected, 0.15 * expected);
+}
+
 TEST(RigidRegistrationTest, CollinearPointsAreRejectedNotFitted) {
   std::vector<Eigen::Vector3d> line, moved;
   for (int k = 0; k < 20; ++k) {
