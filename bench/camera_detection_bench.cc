@@ -28,6 +28,7 @@
 #include "absl/strings/str_format.h"
 #include "bench/bow_workload.h"
 #include "bench/log_log_svg.h"
+#include "bench/percentile.h"
 #include "core/appearance/bow/bow_index.h"
 #include "core/detection/bow_detector.h"
 #include "core/graph/pose_graph.h"
@@ -51,12 +52,8 @@ struct Percentiles {
 Percentiles Summarise(std::vector<double> ms) {
   Percentiles p;
   if (ms.empty()) return p;
-  std::sort(ms.begin(), ms.end());
-  const auto at = [&](double q) {
-    return ms[std::min(ms.size() - 1, static_cast<size_t>(q * static_cast<double>(ms.size())))];
-  };
-  p.p50 = at(0.50);
-  p.p99 = at(0.99);
+  p.p50 = Percentile(ms, 0.50);
+  p.p99 = Percentile(ms, 0.99);
   for (double m : ms) p.mean += m / static_cast<double>(ms.size());
   return p;
 }

@@ -30,6 +30,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench/percentile.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "core/engine/engine_options.h"
 #include "core/graph/optimizer/incremental_smoother.h"
@@ -43,12 +44,6 @@ struct Graph {
   const char* path;  // Under LOOPMAP_DATA.
   double target_ms;  // Issue 4's p99 target.
 };
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
-}
 
 // CPU time of the calling thread, so the other processes on a shared machine
 // can be told apart from the smoother's own cost.

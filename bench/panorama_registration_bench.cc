@@ -23,6 +23,7 @@
 
 #include "absl/strings/str_format.h"
 #include "bench/log_log_svg.h"
+#include "bench/percentile.h"
 #include "client/sim/renderer.h"
 #include "client/sim/world.h"
 #include "core/engine/engine_options.h"
@@ -36,12 +37,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
-}
 
 double Median(std::vector<double> v) { return Percentile(std::move(v), 0.5); }
 
@@ -124,12 +119,11 @@ int Main(int argc, char** argv) {
         RegisterPanoramaPair(*now, seen_now.depth, *then, seen_then.depth,
                              verification.inlier_matches, registration_options);
     p.register_ms = Ms(Clock::now() - t0);
-    // As the server takes it: accepted, and its yaw agrees with the column
-    // shift within the verifier's tolerance (else position-only).
+    // As the server takes it (else position-only).
     p.registered =
-        registration.ok() && registration->accepted &&
-        std::abs(WrapAngle(registration->planar.theta - verification.heading_change_rad)) <=
-            engine.verifier.heading_tolerance_rad;
+        registration.ok() && MetricPoseProblem(*registration, verification.heading_change_rad,
+                                               engine.verifier.heading_tolerance_rad)
+                                 .empty();
     if (p.registered) {
       p.metric_error_m =
           std::hypot(registration->planar.x - truth.x, registration->planar.y - truth.y);

@@ -4,57 +4,29 @@
 // and comes back 0.4 m to one side facing the other way, and every closure
 // must carry the true relative pose, not "on the matched node". A restart in
 // between checks that depth stored with the nodes comes back from SQLite.
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <future>
 #include <numbers>
 
 #include "absl/strings/str_format.h"
 #include "client/sim/renderer.h"
 #include "client/sim/world.h"
-#include "core/engine/prepare_keyframe.h"
 #include "gtest/gtest.h"
 #include "server/map_session.h"
 #include "server/proto_convert.h"
+#include "server/testing/sqlite_session_test.h"
 #include "server/testing/test_images.h"
-#include "storage/sqlite/sqlite_map_store.h"
 
 namespace loopmap {
 namespace {
 
-class MetricClosureTest : public ::testing::Test {
+class MetricClosureTest : public testing::SqliteSessionTest {
  protected:
   void SetUp() override {
-    path_ = std::filesystem::temp_directory_path() /
-            absl::StrFormat("loopmap-metric-%d-%s.db", getpid(),
-                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove(path_);
-    auto store = SqliteMapStore::Open(path_.string(), SqliteOptions{});
-    ASSERT_TRUE(store.ok()) << store.status();
-    store_ = *std::move(store);
-    auto map = store_->CreateMap("lab", "");
-    ASSERT_TRUE(map.ok()) << map.status();
-    map_ = *map;
+    SqliteSessionTest::SetUp();
     auto world = sim::MakeWorld("loop");
     ASSERT_TRUE(world.ok()) << world.status();
     world_ = std::make_unique<sim::World>(*std::move(world));
-  }
-  void TearDown() override {
-    session_.reset();
-    store_.reset();
-    for (const char* suffix : {"", "-wal", "-shm"}) {
-      std::filesystem::remove(path_.string() + suffix);
-    }
-  }
-
-  void Reopen() {
-    session_.reset();
-    auto session = MapSession::Open(store_.get(), map_, options_, &clock_);
-    ASSERT_TRUE(session.ok()) << session.status();
-    session_ = *std::move(session);
   }
 
   // The keyframe seen at `truth`, with exact odometry.
@@ -70,14 +42,7 @@ class MetricClosureTest : public ::testing::Test {
     keyframe.set_image(testing::EncodePng(panorama.image));
     keyframe.set_panoramic(true);
     keyframe.mutable_depth()->Assign(panorama.depth.begin(), panorama.depth.end());
-    absl::StatusOr<PreparedKeyframe> prepared =
-        PrepareKeyframe(FromProto(keyframe), options_.engine);
-    if (!prepared.ok()) return prepared.status();
-    std::promise<absl::StatusOr<v1::KeyframeResult>> promise;
-    session_->Submit(
-        *std::move(prepared), keyframe.SerializeAsString(),
-        [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
-    return promise.get_future().get();
+    return Submit(keyframe);
   }
 
   // Down the bottom corridor (y = 0, x = -6..6), then back 0.4 m to its
@@ -92,10 +57,8 @@ class MetricClosureTest : public ::testing::Test {
   }
 
   std::vector<ClosureRecord> AcceptedClosures() {
-    auto closures = store_->ListClosures(map_.id);
-    EXPECT_TRUE(closures.ok()) << closures.status();
     std::vector<ClosureRecord> accepted;
-    for (const ClosureRecord& c : closures.ok() ? *closures : std::vector<ClosureRecord>()) {
+    for (const ClosureRecord& c : Closures()) {
       if (c.state == ClosureState::kAccepted) accepted.push_back(c);
     }
     return accepted;
@@ -107,12 +70,6 @@ class MetricClosureTest : public ::testing::Test {
                    truth_[static_cast<size_t>(c.query.value())]);
   }
 
-  std::filesystem::path path_;
-  std::unique_ptr<SqliteMapStore> store_;
-  MapRecord map_;
-  MapSessionOptions options_;
-  FakeClock clock_{1'000'000};
-  std::unique_ptr<MapSession> session_;
   std::unique_ptr<sim::World> world_;
   std::vector<Pose2> truth_;  // By node id (one robot, no rejected keyframes).
   int64_t nodes_before_restart_ = 0;

@@ -17,6 +17,7 @@
 #include "gtest/gtest.h"
 #include "server/map_session.h"
 #include "server/proto_convert.h"
+#include "server/testing/sqlite_session_test.h"
 #include "server/testing/test_images.h"
 #include "storage/sqlite/sqlite_map_store.h"
 
@@ -57,38 +58,15 @@ std::vector<std::array<double, 5>> Poses(MapStore& store, MapId map, VersionId v
   return out;
 }
 
-class RestorationTest : public ::testing::Test {
+class RestorationTest : public testing::SqliteSessionTest {
  protected:
   void SetUp() override {
-    path_ = std::filesystem::temp_directory_path() /
-            absl::StrFormat("loopmap-restoration-%d-%s.db", getpid(),
-                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove(path_);
-    auto store = SqliteMapStore::Open(path_.string(), SqliteOptions{});
-    ASSERT_TRUE(store.ok()) << store.status();
-    store_ = *std::move(store);
-    auto map = store_->CreateMap("lab", "");
-    ASSERT_TRUE(map.ok()) << map.status();
-    map_ = *map;
+    SqliteSessionTest::SetUp();
     // Every image closure is doubtful, so each one goes through validation.
     options_.engine.validation.uncertain_below_inliers = 100000;
     // ... and any verified match (the detector's minimum, 20) judges it.
     options_.engine.validation.validating_min_inliers = 20;
     Reopen();
-  }
-  void TearDown() override {
-    session_.reset();
-    store_.reset();
-    std::filesystem::remove(path_);
-    std::filesystem::remove(path_.string() + "-wal");
-    std::filesystem::remove(path_.string() + "-shm");
-  }
-
-  void Reopen() {
-    session_.reset();
-    auto session = MapSession::Open(store_.get(), map_, options_, &clock_);
-    ASSERT_TRUE(session.ok()) << session.status();
-    session_ = *std::move(session);
   }
 
   // Sends the panorama of `place` as seen at the true heading, with the
@@ -104,19 +82,13 @@ class RestorationTest : public ::testing::Test {
     keyframe.set_image(
         testing::EncodePng(testing::ShiftColumns(testing::PlaceImage(place), shift)));
     keyframe.set_panoramic(true);
-    absl::StatusOr<PreparedKeyframe> prepared =
-        PrepareKeyframe(FromProto(keyframe), options_.engine);
-    if (!prepared.ok()) return prepared.status();
-    std::promise<absl::StatusOr<v1::KeyframeResult>> promise;
-    session_->Submit(
-        *std::move(prepared), keyframe.SerializeAsString(),
-        [&](absl::StatusOr<v1::KeyframeResult> r) { promise.set_value(std::move(r)); });
+    absl::StatusOr<v1::KeyframeResult> result = Submit(keyframe);
     ++step_;
     const bool corner = step_ % 4 == 0;
     const Pose2 motion = {1.0, 0.0, corner ? std::numbers::pi / 2 : 0.0};
     truth_ = Compose(truth_, motion);
     odom_ = Compose(odom_, {1.0, 0.0, motion.theta + 0.01});  // 0.01 rad/m bias.
-    return promise.get_future().get();
+    return result;
   }
 
   // Around the 4 x 4 m square (places 0..15), back at the start, where place
@@ -131,18 +103,6 @@ class RestorationTest : public ::testing::Test {
     return revisit.ok() ? *revisit : v1::KeyframeResult();
   }
 
-  std::vector<ClosureRecord> Closures() {
-    auto closures = store_->ListClosures(map_.id);
-    EXPECT_TRUE(closures.ok()) << closures.status();
-    return closures.ok() ? *closures : std::vector<ClosureRecord>();
-  }
-
-  std::filesystem::path path_;
-  std::unique_ptr<SqliteMapStore> store_;
-  MapRecord map_;
-  MapSessionOptions options_;
-  FakeClock clock_{1'000'000};
-  std::unique_ptr<MapSession> session_;
   int64_t seq_ = 0;
   int step_ = 0;
   Pose2 truth_;

@@ -51,16 +51,8 @@ std::optional<ClosureEvidence> MetricEvidence(const DetectionQuery& query,
     why_not = std::string(registration.status().message());
     return std::nullopt;
   }
-  if (!registration->accepted) {
-    why_not = "registration " + registration->reason;
-    return std::nullopt;
-  }
-  const double disagreement = std::abs(WrapAngle(registration->planar.theta - heading_change));
-  if (disagreement > heading_tolerance) {
-    why_not = absl::StrFormat("registration yaw %.3f rad disagrees with the column shift's %.3f",
-                              registration->planar.theta, heading_change);
-    return std::nullopt;
-  }
+  why_not = MetricPoseProblem(*registration, heading_change, heading_tolerance);
+  if (!why_not.empty()) return std::nullopt;
   evidence.T_matched_query = registration->planar;
   evidence.T_matched_query.theta = WrapAngle(evidence.T_matched_query.theta);
   evidence.covariance = registration->covariance;

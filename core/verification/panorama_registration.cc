@@ -92,4 +92,14 @@ absl::StatusOr<RigidRegistration> RegisterPanoramaPair(const ImageFeatures& quer
   return registration;
 }
 
+std::string MetricPoseProblem(const RigidRegistration& registration, double heading_change_rad,
+                              double tolerance_rad) {
+  if (!registration.accepted) return "registration " + registration.reason;
+  if (std::abs(WrapAngle(registration.planar.theta - heading_change_rad)) > tolerance_rad) {
+    return absl::StrFormat("registration yaw %.3f rad disagrees with the column shift's %.3f",
+                           registration.planar.theta, heading_change_rad);
+  }
+  return "";
+}
+
 }  // namespace loopmap

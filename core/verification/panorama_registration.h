@@ -20,6 +20,7 @@
 #define LOOPMAP_CORE_VERIFICATION_PANORAMA_REGISTRATION_H_
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "Eigen/Core"
@@ -63,6 +64,13 @@ absl::StatusOr<RigidRegistration> RegisterPanoramaPair(
     const ImageFeatures& query, const std::vector<float>& query_depth,
     const ImageFeatures& candidate, const std::vector<float>& candidate_depth,
     const std::vector<FeatureMatch>& matches, const PanoramaRegistrationOptions& options = {});
+
+// Why `registration` cannot stand as the closure's metric pose, or "" when it
+// can: it must be accepted, and its yaw must agree with the column shift's
+// heading change (VerifyPanoramaPair) within `tolerance_rad`, two independent
+// estimates of the same rotation. The server and the benchmark share this rule.
+std::string MetricPoseProblem(const RigidRegistration& registration, double heading_change_rad,
+                              double tolerance_rad);
 
 }  // namespace loopmap
 

@@ -126,6 +126,21 @@ TEST(PanoramaRegistrationTest, KeypointsWithoutADepthOrOnADepthEdgeHaveNoPoint) 
   EXPECT_FALSE(PanoramaPoint({0.0f, 5.0f}, kWidth, depth, options).has_value());
 }
 
+TEST(PanoramaRegistrationTest, AMetricPoseMustBeAcceptedAndAgreeWithTheColumnShift) {
+  RigidRegistration r;
+  r.accepted = true;
+  r.planar = {0.3, -0.1, 0.50};
+  EXPECT_EQ(MetricPoseProblem(r, 0.45, 0.1), "");
+  // The same rotation across the wrap at +-pi.
+  r.planar.theta = -3.10;
+  EXPECT_EQ(MetricPoseProblem(r, 3.14, 0.1), "");
+  EXPECT_NE(MetricPoseProblem(r, 2.9, 0.1).find("disagrees with the column shift"),
+            std::string::npos);
+  r.accepted = false;
+  r.reason = "rejected: 5 inliers of 9";
+  EXPECT_EQ(MetricPoseProblem(r, -3.10, 0.1), "registration rejected: 5 inliers of 9");
+}
+
 TEST(PanoramaRegistrationTest, BadInputNamesTheField) {
   Pair p = MakePair({5, 4, 0}, {5.5, 4, 0}, 40, 0.0);
   p.query_depth.pop_back();
