@@ -66,25 +66,35 @@ absl::StatusOr<IncrementalSmoother> IncrementalSmoother::Create(
   IncrementalSmoother smoother(options);
   smoother.theta0_.push_back(AsVector(T_world_node0));
   smoother.delta_.push_back(Eigen::Vector3d::Zero());
+  smoother.fixed_.push_back(true);
   smoother.node_edges_.emplace_back();
   smoother.tree_.Grow(1);
   return smoother;
 }
 
 absl::Status IncrementalSmoother::ValidateUpdate(const std::vector<Pose2>& new_poses,
-                                                 const std::vector<Se2Edge>& new_edges) const {
+                                                 const std::vector<Se2Edge>& new_edges,
+                                                 const std::vector<NodeId>& new_anchors) const {
   const int old_n = num_nodes();
   const int n = old_n + static_cast<int>(new_poses.size());
+  for (NodeId anchor : new_anchors) {
+    if (anchor.value() < old_n || anchor.value() >= n) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("anchor %d is not a new node: this update adds nodes [%d, %d)",
+                          anchor.value(), old_n, n));
+    }
+  }
   for (size_t k = 0; k < new_poses.size(); ++k) {
     if (const char* field = NonFiniteField(new_poses[k])) {
       return absl::InvalidArgumentError(absl::StrFormat("new node %d has a non-finite initial %s",
                                                         old_n + static_cast<int>(k), field));
     }
   }
-  // Every new node must reach an old one (or node 0) through new edges, or its
-  // Hessian is singular. Old nodes all share the set `old_n`.
+  // Every new node must reach an old one or an anchor through new edges, or
+  // its Hessian is singular. Old nodes and new anchors all share set 0.
   std::vector<int> parent(new_poses.size() + 1);
   std::iota(parent.begin(), parent.end(), 0);
+  for (NodeId anchor : new_anchors) parent[static_cast<size_t>(anchor.value() - old_n) + 1] = 0;
   auto set_of = [&](int64_t node) { return node < old_n ? 0 : static_cast<int>(node - old_n) + 1; };
   for (size_t k = 0; k < new_edges.size(); ++k) {
     const Se2Edge& e = new_edges[k];
@@ -141,9 +151,11 @@ HessianFactor IncrementalSmoother::Linearize(int edge_index) const {
                                                          &J_i, &J_j);
   HessianFactor f;
   const Eigen::Matrix3d& omega = edge.information;
-  if (i == 0 || j == 0) {
-    const Eigen::Matrix3d& J = i == 0 ? J_j : J_i;
-    f.keys = {i == 0 ? j : i};
+  const bool fixed_i = fixed_[static_cast<size_t>(i)], fixed_j = fixed_[static_cast<size_t>(j)];
+  if (fixed_i && fixed_j) return f;  // No variable: nothing to eliminate.
+  if (fixed_i || fixed_j) {
+    const Eigen::Matrix3d& J = fixed_i ? J_j : J_i;
+    f.keys = {fixed_i ? j : i};
     f.H = J.transpose() * omega * J;
     f.g = J.transpose() * (omega * e);
     return f;
@@ -173,9 +185,10 @@ absl::Status IncrementalSmoother::Reeliminate(const std::vector<int>& affected,
       const Se2Edge& edge = edges_[static_cast<size_t>(e)];
       const int other =
           static_cast<int>(edge.from.value() == v ? edge.to.value() : edge.from.value());
-      if (other != 0 && (local[static_cast<size_t>(other)] < 0 || other < v)) continue;
+      const bool fixed_other = fixed_[static_cast<size_t>(other)];
+      if (!fixed_other && (local[static_cast<size_t>(other)] < 0 || other < v)) continue;
       linear.push_back(Linearize(e));
-      if (other != 0) {
+      if (!fixed_other) {
         adjacency.emplace_back(local[static_cast<size_t>(v)], local[static_cast<size_t>(other)]);
       }
     }
@@ -208,19 +221,22 @@ absl::Status IncrementalSmoother::Reeliminate(const std::vector<int>& affected,
 }
 
 absl::StatusOr<IncrementalUpdateSummary> IncrementalSmoother::Update(
-    const std::vector<Pose2>& new_poses, const std::vector<Se2Edge>& new_edges) {
-  LM_RETURN_IF_ERROR(ValidateUpdate(new_poses, new_edges));
+    const std::vector<Pose2>& new_poses, const std::vector<Se2Edge>& new_edges,
+    const std::vector<NodeId>& new_anchors) {
+  LM_RETURN_IF_ERROR(ValidateUpdate(new_poses, new_edges, new_anchors));
   for (const Pose2& p : new_poses) {
     theta0_.push_back(AsVector(p));
     delta_.push_back(Eigen::Vector3d::Zero());
+    fixed_.push_back(false);
   }
+  for (NodeId anchor : new_anchors) fixed_[static_cast<size_t>(anchor.value())] = true;
   const size_t n = theta0_.size();
   node_edges_.resize(n);
   tree_.Grow(static_cast<int>(n));
   std::vector<int> affected;
   std::vector<bool> is_affected(n, false), last_var(n, false);
   const std::function<void(int64_t)> affect = [&](int64_t node) {
-    if (node == 0 || is_affected[static_cast<size_t>(node)]) return;
+    if (fixed_[static_cast<size_t>(node)] || is_affected[static_cast<size_t>(node)]) return;
     is_affected[static_cast<size_t>(node)] = true;
     affected.push_back(static_cast<int>(node));
   };
@@ -231,7 +247,7 @@ absl::StatusOr<IncrementalUpdateSummary> IncrementalSmoother::Update(
     for (int64_t node : {edge.from.value(), edge.to.value()}) {
       node_edges_[static_cast<size_t>(node)].push_back(index);
       affect(node);
-      last_var[static_cast<size_t>(node)] = node != 0;
+      last_var[static_cast<size_t>(node)] = !fixed_[static_cast<size_t>(node)];
     }
   }
   tree_.ClearMarks();
@@ -247,6 +263,7 @@ void IncrementalSmoother::Relinearize(const std::function<void(int64_t)>& affect
   // Candidates by how far past its thresholds the delta went, largest first.
   std::vector<std::pair<double, int>> candidates;
   for (size_t v = 1; v < delta_.size(); ++v) {
+    if (fixed_[v]) continue;
     const Eigen::Vector3d& d = delta_[v];
     const double excess = std::max({std::abs(d.x()) / options_.relinearize_translation,
                                     std::abs(d.y()) / options_.relinearize_translation,
@@ -266,7 +283,7 @@ void IncrementalSmoother::Relinearize(const std::function<void(int64_t)>& affect
     for (int e : node_edges_[static_cast<size_t>(v)]) {
       const Se2Edge& edge = edges_[static_cast<size_t>(e)];
       const int64_t other = edge.from.value() == v ? edge.to.value() : edge.from.value();
-      if (other != 0) touched.push_back(static_cast<int>(other));
+      if (!fixed_[static_cast<size_t>(other)]) touched.push_back(static_cast<int>(other));
     }
     if (options_.relinearize_top_budget > 0) {
       if (misses >= kMaxMisses || top_marked_ >= options_.relinearize_top_budget) {
@@ -295,8 +312,10 @@ absl::StatusOr<IncrementalConvergeSummary> IncrementalSmoother::Converge(int max
                                                                          double step_tolerance) {
   IncrementalConvergeSummary out;
   out.initial_chi2 = Chi2();
-  std::vector<int> all(theta0_.size() - 1);
-  std::iota(all.begin(), all.end(), 1);
+  std::vector<int> all;
+  for (size_t v = 0; v < theta0_.size(); ++v) {
+    if (!fixed_[v]) all.push_back(static_cast<int>(v));
+  }
   while (!all.empty() && out.passes < max_passes && !out.converged) {
     for (int v : all) {
       theta0_[static_cast<size_t>(v)] += delta_[static_cast<size_t>(v)];

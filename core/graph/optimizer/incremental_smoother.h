@@ -8,6 +8,10 @@
 // the last linear solve; the estimate is theta0 + delta (plain coordinate
 // addition, matching the Jacobian of se2_edge_linearizer.h). Node 0 is the
 // gauge: it is not a variable and keeps the pose given at Create bit for bit.
+// Other nodes can be anchors too (Update's new_anchors), held the same way: a
+// map with several robots fixes each robot's first node, as the batch solve
+// does, so a robot not yet tied to the others is a tree of its own (the
+// Bayes tree is a forest) rather than a singular system.
 // The linearized graph is held in a Se2BayesTree (se2_bayes_tree.h) of
 // supernodal cliques.
 //
@@ -28,7 +32,8 @@
 // passes, which reach the batch optimum.
 //
 // Errors: bad input (unknown node ids, non-finite numbers, information that
-// is not symmetric positive definite, a new node with no edge to the graph) is
+// is not symmetric positive definite, a new node with no edge to the graph or
+// an anchor, an anchor that is not a new node) is
 // INVALID_ARGUMENT naming the edge or pose and its field, and changes nothing.
 // INTERNAL means a numerical breakdown the validation cannot rule out; the
 // smoother is then unusable.
@@ -112,9 +117,11 @@ class IncrementalSmoother {
 
   // Adds nodes num_nodes() .. num_nodes() + new_poses.size() - 1 at the given
   // initial guesses and `new_edges`, which may name old and new nodes; every
-  // new node needs a path to the old graph through the new edges.
+  // new node needs a path to the old graph or to an anchor through the new
+  // edges. `new_anchors` (new nodes only) stay fixed at their given poses.
   absl::StatusOr<IncrementalUpdateSummary> Update(const std::vector<Pose2>& new_poses,
-                                                  const std::vector<Se2Edge>& new_edges);
+                                                  const std::vector<Se2Edge>& new_edges,
+                                                  const std::vector<NodeId>& new_anchors = {});
 
   // Full Gauss-Newton passes (every variable relinearized, the whole graph
   // re-eliminated in a fresh AMD order, exact back-substitution) until the
@@ -142,9 +149,10 @@ class IncrementalSmoother {
   explicit IncrementalSmoother(const IncrementalSmootherOptions& options) : options_(options) {}
 
   absl::Status ValidateUpdate(const std::vector<Pose2>& new_poses,
-                              const std::vector<Se2Edge>& new_edges) const;
+                              const std::vector<Se2Edge>& new_edges,
+                              const std::vector<NodeId>& new_anchors) const;
   // The edge's quadratic at the current linearization points, over its
-  // endpoints other than node 0.
+  // endpoints that are not fixed (none, for an edge between two anchors).
   HessianFactor Linearize(int edge_index) const;
   // Moves the linearization points of the variables past the thresholds (as
   // many as the budget allows) to their estimates; `affect` receives every
@@ -156,7 +164,8 @@ class IncrementalSmoother {
 
   IncrementalSmootherOptions options_;
   std::vector<Eigen::Vector3d> theta0_;  // Per node.
-  std::vector<Eigen::Vector3d> delta_;   // Per node; node 0's stays zero.
+  std::vector<Eigen::Vector3d> delta_;   // Per node; anchors' stay zero.
+  std::vector<bool> fixed_;              // Per node: node 0 and the anchors.
   std::vector<Se2Edge> edges_;
   std::vector<Se2EdgeLinearizer> linearizers_;  // Per edge.
   std::vector<std::vector<int>> node_edges_;    // Edge indices per node.

@@ -109,6 +109,67 @@ TEST(IncrementalSmootherTest, StreamedGraphReachesTheBatchOptimumAfterConverge) 
   }
 }
 
+// A second robot's first node is an anchor: until a loop ties the two robots
+// its chain is a tree of its own, and afterwards the smoother converges to
+// the batch optimum with both first nodes fixed, as loopmapd's batch solve
+// fixes them.
+TEST(IncrementalSmootherTest, AnchoredSecondRobotConvergesToTheBatchWithBothFixed) {
+  RobustTestGraph g = MakeTwoLapSquare();
+  absl::StatusOr<IncrementalSmoother> smoother = IncrementalSmoother::Create(Pose2{});
+  ASSERT_TRUE(smoother.ok());
+  Stream(g.problem, *smoother, 0.02, [](const IncrementalUpdateSummary&) {});
+  const std::vector<Pose2> robot_a = smoother->Estimate();
+
+  // Robot B drives the first side of the square again from the truth of
+  // node 3, with noisy odometry; from its fourth node on it sees robot A's
+  // first-lap nodes.
+  const int first_b = smoother->num_nodes();
+  const int start = 3, steps = 6;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n_xy(0.0, 0.02), n_th(0.0, 0.005);
+  Se2Problem full = g.problem;
+  full.poses.push_back(g.truth[start]);
+  full.fixed = {NodeId(0), NodeId(first_b)};
+  ASSERT_TRUE(smoother->Update({g.truth[start]}, {}, {NodeId(first_b)}).ok());
+  for (int k = 1; k <= steps; ++k) {
+    const int b = first_b + k;
+    Pose2 z = Between(g.truth[start + k - 1], g.truth[start + k]);
+    z = {z.x + n_xy(rng), z.y + n_xy(rng), WrapAngle(z.theta + n_th(rng))};
+    std::vector<Se2Edge> edges = {RobustTestEdge(b - 1, b, z, 100.0, 1000.0)};
+    if (k >= 4) {
+      edges.push_back(RobustTestEdge(start + k, b, Between(g.truth[start + k], g.truth[start + k]),
+                                     100.0, 1000.0));
+    }
+    const Pose2 guess = Compose(smoother->Estimate(NodeId(b - 1)), z);
+    ASSERT_TRUE(smoother->Update({guess}, edges).ok()) << "node " << b;
+    full.poses.push_back(guess);
+    for (const Se2Edge& e : edges) full.edges.push_back(e);
+    if (k < 4) {
+      // Not tied yet: robot A's estimate is untouched.
+      for (size_t n = 0; n < robot_a.size(); ++n) {
+        ASSERT_EQ(smoother->Estimate(NodeId(static_cast<int64_t>(n))), robot_a[n]) << n;
+      }
+    }
+  }
+  EXPECT_EQ(smoother->Estimate(NodeId(first_b)), g.truth[start]);  // Held bit for bit.
+
+  Se2OptimizerOptions tight;
+  tight.initialization = Se2Initialization::kFromProblem;
+  tight.function_tolerance = 1e-15;
+  tight.parameter_tolerance = 1e-14;
+  full.poses = smoother->Estimate();
+  absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(full, tight);
+  ASSERT_TRUE(batch.ok());
+  ASSERT_TRUE(smoother->Converge().ok());
+  EXPECT_NEAR(smoother->Chi2(), batch->summary.final_chi2, 1e-9 * batch->summary.final_chi2);
+  const std::vector<Pose2> poses = smoother->Estimate();
+  for (size_t k = 0; k < poses.size(); ++k) {
+    EXPECT_NEAR(poses[k].x, batch->poses[k].x, 1e-7) << k;
+    EXPECT_NEAR(poses[k].y, batch->poses[k].y, 1e-7) << k;
+  }
+  EXPECT_EQ(poses[static_cast<size_t>(first_b)], g.truth[start]);
+}
+
 TEST(IncrementalSmootherTest, WithoutRelinearizationDeltaIsTheBatchLinearSolve) {
   IncrementalSmootherOptions options;
   options.relinearize_translation = std::numeric_limits<double>::infinity();
@@ -233,6 +294,15 @@ TEST_F(BadInputTest, NonFiniteNumbersAreRejectedByField) {
 TEST_F(BadInputTest, NewNodeWithoutEdgeToTheGraphIsRejected) {
   ExpectRejected({Pose2{4, 0, 0}, Pose2{5, 0, 0}}, {RobustTestEdge(3, 4, {1, 0, 0}, 100, 1000)},
                  "new node 5 has no path of new edges to the existing graph");
+}
+
+TEST_F(BadInputTest, AnchorThatIsNotANewNodeIsRejected) {
+  const absl::StatusOr<IncrementalUpdateSummary> result = smoother_->Update(
+      {Pose2{4, 0, 0}}, {RobustTestEdge(3, 4, Pose2{1, 0, 0}, 100, 1000)}, {NodeId(2)});
+  ASSERT_FALSE(result.ok());
+  EXPECT_THAT(std::string(result.status().message()), HasSubstr("anchor 2 is not a new node"));
+  EXPECT_EQ(smoother_->num_nodes(), 4);
+  EXPECT_EQ(smoother_->Estimate(), before_);
 }
 
 TEST_F(BadInputTest, ValidUpdateAfterRejectionsStillWorks) {
