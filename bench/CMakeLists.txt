@@ -68,3 +68,9 @@ loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
 add_executable(incremental_update_bench incremental_update_bench.cc)
 target_link_libraries(incremental_update_bench PRIVATE loopmap::graph_io loopmap::optimizer
                       loopmap::engine)
+
+# The server's write path per keyframe (prepare, compute, apply) fed a
+# standard pose graph as `loopmap import` does, Ceres vs incremental backend.
+add_executable(server_backend_bench server_backend_bench.cc)
+target_link_libraries(server_backend_bench PRIVATE loopmap::graph_io loopmap::engine
+                      absl::strings)

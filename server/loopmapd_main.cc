@@ -1,7 +1,7 @@
 // loopmapd: the loopmap map server.
 //
 //   loopmapd --db PATH --listen HOST:PORT [--max-batch N] [--sync full|normal]
-//            [--backend ceres|relaxation] [--uncertain-below-inliers N]
+//            [--backend ceres|incremental|relaxation] [--uncertain-below-inliers N]
 //            [--validating-min-inliers N] [--max-loop-chi2 X]
 //
 // Opens (creating and migrating) the SQLite map database, serves MapService and
@@ -43,7 +43,7 @@ struct Flags {
 [[noreturn]] void Usage(const std::string& error) {
   std::fprintf(stderr,
                "loopmapd: %s\nusage: loopmapd --db PATH --listen HOST:PORT [--max-batch N] "
-               "[--sync full|normal] [--backend ceres|relaxation]\n"
+               "[--sync full|normal] [--backend ceres|incremental|relaxation]\n"
                "                [--uncertain-below-inliers N]  (image closures below N inliers "
                "are validated; 0 = never)\n"
                "                [--validating-min-inliers N]  (a match judging a pending "
@@ -79,8 +79,9 @@ Flags ParseFlags(int argc, char** argv) {
       if (flags.sync != "full" && flags.sync != "normal") Usage("--sync must be full or normal");
     } else if (arg == "--backend") {
       flags.backend = value();
-      if (flags.backend != "ceres" && flags.backend != "relaxation") {
-        Usage("--backend must be ceres or relaxation");
+      if (flags.backend != "ceres" && flags.backend != "incremental" &&
+          flags.backend != "relaxation") {
+        Usage("--backend must be ceres, incremental or relaxation");
       }
     } else if (arg == "--uncertain-below-inliers") {
       if (!absl::SimpleAtoi(value(), &flags.uncertain_below_inliers) ||
@@ -143,8 +144,10 @@ int main(int argc, char** argv) {
 
   loopmap::MapSessionOptions session_options;
   session_options.max_batch = flags.max_batch;
-  session_options.engine.backend =
-      flags.backend == "ceres" ? loopmap::GraphBackend::kCeres : loopmap::GraphBackend::kRelaxation;
+  session_options.engine.backend = flags.backend == "ceres" ? loopmap::GraphBackend::kCeres
+                                   : flags.backend == "incremental"
+                                       ? loopmap::GraphBackend::kIncremental
+                                       : loopmap::GraphBackend::kRelaxation;
   session_options.engine.validation.uncertain_below_inliers = flags.uncertain_below_inliers;
   session_options.engine.validation.validating_min_inliers = flags.validating_min_inliers;
   session_options.engine.validation.absence_margin_m = flags.absence_margin_m;

@@ -370,7 +370,8 @@ class MapSessionBackendTest : public MapSessionTest,
 };
 
 INSTANTIATE_TEST_SUITE_P(Backends, MapSessionBackendTest,
-                         ::testing::Values(GraphBackend::kCeres, GraphBackend::kRelaxation));
+                         ::testing::Values(GraphBackend::kCeres, GraphBackend::kIncremental,
+                                           GraphBackend::kRelaxation));
 
 TEST_P(MapSessionBackendTest, RevisitingAPlaceClosesTheLoopAndCorrectsTheGraph) {
   Pose2 truth;

@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <future>
@@ -14,6 +15,8 @@
 
 #include "absl/strings/str_format.h"
 #include "core/engine/prepare_keyframe.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+#include "core/graph/optimizer/se2_problem.h"
 #include "gtest/gtest.h"
 #include "server/map_session.h"
 #include "server/proto_convert.h"
@@ -362,6 +365,75 @@ TEST_F(RestorationTest, OperatorRollbackDryRunChangesNothingAndReportsWhatTheRol
   auto next = Send(3);
   ASSERT_TRUE(next.ok());
   EXPECT_TRUE(next->has_revocation());
+}
+
+// The head map's largest distance from the converged least-squares solution
+// of its own graph (every robot's first node fixed), read from the store.
+double MaxDistanceFromOptimum(MapStore& store, MapId map) {
+  GraphPageRequest request;
+  request.limit = 100000;
+  absl::StatusOr<GraphPage> page = store.ReadGraph(map, request);
+  EXPECT_TRUE(page.ok()) << page.status();
+  if (!page.ok()) return 1e9;
+  PoseGraph graph;
+  for (const NodeRecord& node : page->nodes) {
+    graph.nodes.push_back({node.id, node.T_world_node, node.variance});
+  }
+  for (const StoredEdge& e : page->edges) graph.edges.push_back(e.edge);
+  Se2OptimizerOptions tight;
+  tight.initialization = Se2Initialization::kFromProblem;
+  tight.function_tolerance = 1e-14;
+  tight.parameter_tolerance = 1e-12;
+  absl::StatusOr<Se2OptimizerResult> optimum = OptimizeSe2(Se2ProblemFromPoseGraph(graph), tight);
+  EXPECT_TRUE(optimum.ok()) << optimum.status();
+  if (!optimum.ok()) return 1e9;
+  double worst = 0;
+  for (size_t k = 0; k < graph.nodes.size(); ++k) {
+    worst = std::max(worst, Distance(graph.nodes[k].T_world_node, optimum->poses[k]));
+  }
+  return worst;
+}
+
+// The incremental backend keeps its smoother between closures; a restoration
+// by the validator, an operator's rollback and its dry run (on a copy of the
+// map) must each leave it solving the graph that is there, not the one it
+// had: after each, the next closures put the map at its graph's optimum.
+TEST_F(RestorationTest, IncrementalBackendFollowsRestorationsAndRollbacks) {
+  options_.engine.backend = GraphBackend::kIncremental;
+  Reopen();
+  ASSERT_EQ(DriveSquareAndRevisitTheStart().loop_outcome(), v1::LOOP_OUTCOME_CLOSURE_PENDING);
+  EXPECT_LT(MaxDistanceFromOptimum(*store_, map_.id), 1e-3);
+  auto restored = Send(9);  // Across the square: the pending closure was false.
+  ASSERT_TRUE(restored.ok()) << restored.status();
+  ASSERT_TRUE(restored->has_revocation());
+  int closed = 0;
+  for (uint32_t place : {2u, 3u, 4u}) {
+    auto result = Send(place);
+    ASSERT_TRUE(result.ok()) << result.status();
+    closed += result->has_closure() ? 1 : 0;
+    EXPECT_LT(MaxDistanceFromOptimum(*store_, map_.id), 1e-3) << "place " << place;
+  }
+  EXPECT_GE(closed, 2);
+  std::vector<ClosureRecord> closures = Closures();
+  const auto accepted = std::find_if(closures.begin(), closures.end(), [](const ClosureRecord& c) {
+    return c.state == ClosureState::kAccepted;
+  });
+  ASSERT_NE(accepted, closures.end());
+  ASSERT_TRUE(session_->Rollback(accepted->id, /*dry_run=*/true, "ana", "check").ok());
+  ASSERT_TRUE(session_->Rollback(accepted->id, /*dry_run=*/false, "ana", "bad closure").ok());
+  EXPECT_LT(MaxDistanceFromOptimum(*store_, map_.id), 1e-3);
+  for (uint32_t place : {5u, 6u}) {
+    auto result = Send(place);
+    ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_LT(MaxDistanceFromOptimum(*store_, map_.id), 1e-3) << "place " << place;
+  }
+  // Loops were closed after the rollback too, so the bound was tested with
+  // the graph moving (0.01 rad/m of heading bias corrected).
+  closures = Closures();
+  EXPECT_GT(
+      std::count_if(closures.begin(), closures.end(),
+                    [](const ClosureRecord& c) { return c.state == ClosureState::kAccepted; }),
+      0);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@ add_library(loopmap_engine
   active_validation.cc
   canonical_panorama.cc
   engine_options.cc
+  incremental_backend.cc
   keyframe_processor.cc
   map_state.cc
   prepare_keyframe.cc
@@ -18,3 +19,5 @@ loopmap_test(prepare_keyframe_test SOURCES prepare_keyframe_test.cc
 loopmap_test(keyframe_processor_test SOURCES keyframe_processor_test.cc
   LIBS loopmap::engine opencv_imgcodecs LABELS unit)
 loopmap_test(scan_codec_test SOURCES scan_codec_test.cc LIBS loopmap::engine LABELS unit)
+loopmap_test(incremental_backend_test SOURCES incremental_backend_test.cc
+  LIBS loopmap::engine LABELS unit)

@@ -1,5 +1,6 @@
 #include "core/engine/engine_options.h"
 
+#include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
 
 namespace loopmap {
@@ -65,7 +66,11 @@ absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(variance.Validate());
   LM_RETURN_IF_ERROR(relaxation.Validate());
   LM_RETURN_IF_ERROR(optimizer.Validate());
-  if (backend != GraphBackend::kRelaxation && backend != GraphBackend::kCeres) {
+  if (absl::Status status = incremental.Validate(); !status.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("engine.incremental.", status.message()));
+  }
+  if (backend != GraphBackend::kRelaxation && backend != GraphBackend::kCeres &&
+      backend != GraphBackend::kIncremental) {
     return absl::InvalidArgumentError("engine.backend is not a known backend");
   }
   if (!(max_step_m > 0)) return absl::InvalidArgumentError("engine.max_step_m must be > 0");

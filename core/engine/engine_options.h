@@ -11,6 +11,7 @@
 #include "core/detection/laser_detector.h"
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_options.h"
+#include "core/engine/incremental_backend.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
@@ -27,6 +28,9 @@ enum class GraphBackend {
   // Least squares on Ceres in g2o's EDGE_SE2 convention, warm-started from
   // the current estimate.
   kCeres = 2,
+  // iSAM2-style incremental smoothing (core/engine/incremental_backend.h):
+  // only the part of the graph a closure touches is re-eliminated.
+  kIncremental = 3,
 };
 
 // Active validation (paper §5.2): how doubtful a closure must be to be held
@@ -165,6 +169,7 @@ struct EngineOptions {
   GraphBackend backend = GraphBackend::kCeres;
   RelaxationOptions relaxation;  // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
+  IncrementalBackendOptions incremental;  // kIncremental: 5 cm / 0.05 rad, settle 10 updates.
   // Context gating (survey): with a position prior, candidates farther from
   // it than this many prior sigmas (plus their own variance) are not searched.
   double position_prior_sigmas = 3.0;

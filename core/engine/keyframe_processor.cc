@@ -12,6 +12,7 @@
 #include "core/engine/active_validation.h"
 #include "core/engine/canonical_panorama.h"
 #include "core/engine/closure_choice.h"
+#include "core/engine/incremental_backend.h"
 #include "core/engine/scan_codec.h"
 #include "core/graph/optimizer/se2_problem.h"
 #include "core/graph/path_variance.h"
@@ -101,7 +102,29 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
   if (edit.odometry_edge) graph.edges.push_back(*edit.odometry_edge);
   if (edit.loop_edge) graph.edges.push_back(*edit.loop_edge);
   Correction correction;
-  if (options.backend == GraphBackend::kCeres) {
+  bool loop_chi2_known = false;
+  if (options.backend == GraphBackend::kIncremental) {
+    std::vector<GraphEdge> new_edges;
+    if (edit.odometry_edge) new_edges.push_back(*edit.odometry_edge);
+    if (edit.loop_edge) new_edges.push_back(*edit.loop_edge);
+    absl::StatusOr<IncrementalSolve> solve =
+        state.incremental_backend(options.incremental)
+            .Solve(state.graph(), state.graph_epoch(), edit.node.T_world_node, new_edges);
+    if (!solve.ok()) {
+      return absl::InternalError(
+          absl::StrFormat("correcting the graph after closure at node %d: %s", edit.node.id.value(),
+                          solve.status().message()));
+    }
+    if (absl::Status applied = ApplyPosesToPoseGraph(solve->poses, graph); !applied.ok()) {
+      return applied;
+    }
+    correction.iterations = 1 + solve->settle_updates;
+    correction.backend = absl::StrFormat(
+        "incremental%s, %d variables re-eliminated, %d relinearized",
+        solve->rebuilt ? " (rebuilt)" : "", solve->update.top_variables, solve->relinearized);
+    correction.loop_chi2 = solve->last_edge_chi2;
+    loop_chi2_known = edit.loop_edge.has_value();
+  } else if (options.backend == GraphBackend::kCeres) {
     Se2Problem problem = Se2ProblemFromPoseGraph(graph);
     problem.fixed = Anchors(graph);
     absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, options.optimizer);
@@ -119,7 +142,7 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
     correction.iterations = summary.iterations;
     correction.backend = "relaxation";
   }
-  if (edit.loop_edge) {
+  if (edit.loop_edge && !loop_chi2_known) {
     // Residual of the new loop at the solution, in g2o's convention.
     const Se2Problem solved = Se2ProblemFromPoseGraph(graph);
     correction.loop_chi2 = Se2EdgeChi2(solved.edges.back(), solved.poses);
@@ -455,6 +478,10 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
     edit.closure->state = ClosureState::kRejected;
     edit.closure->reason = why;
     edit.loop_edge.reset();
+    // The smoother holds the loop it was just solved with.
+    if (options.backend == GraphBackend::kIncremental) {
+      state.incremental_backend(options.incremental).Invalidate();
+    }
     edit.node.T_world_node = odometry_estimate;
     edit.version.cause += ": " + why;
     return absl::OkStatus();

@@ -141,7 +141,13 @@ RestorationPoint MapState::MakeRestorationPoint() const {
   point.poses.assign(graph_.nodes.begin(), graph_.nodes.end());
   return point;
 }
+IncrementalBackend& MapState::incremental_backend(const IncrementalBackendOptions& options) const {
+  if (!incremental_backend_) incremental_backend_.emplace(options);
+  return *incremental_backend_;
+}
+
 void MapState::Rewind(RestorationPoint&& point, bool drop_later_closures) {
+  ++graph_epoch_;
   for (size_t i = point.node_count; i < nodes_.size(); ++i) {
     // A kept node whose successor goes is a robot's last node again.
     const NodeId previous = previous_[i];

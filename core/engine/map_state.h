@@ -20,6 +20,7 @@
 #include "core/appearance/haar_index.h"
 #include "core/appearance/laser/scan_context_index.h"
 #include "core/detection/bayes_loop_filter.h"
+#include "core/engine/incremental_backend.h"
 #include "core/engine/keyframe_input.h"
 #include "core/graph/pose_graph.h"
 #include "core/map_edit.h"
@@ -60,6 +61,14 @@ class MapState {
   const std::string& name() const { return name_; }
   VersionId head() const { return head_; }
   const PoseGraph& graph() const { return graph_; }
+  // Bumped by every Rewind: a graph of another epoch is not an extension of
+  // this one even when it has more nodes and edges.
+  uint64_t graph_epoch() const { return graph_epoch_; }
+  // The incremental backend's smoother for this graph, created on first use
+  // with `options`. A cache, not state: it is mutable so that the const write
+  // path (ComputeKeyframeEdit) can keep it between keyframes, and it checks
+  // that it mirrors graph() before every use (incremental_backend.h).
+  IncrementalBackend& incremental_backend(const IncrementalBackendOptions& options) const;
   const NodeRecord& node(NodeId id) const { return nodes_[static_cast<size_t>(id.value())]; }
   size_t node_count() const { return nodes_.size(); }
   const HaarIndex& haar() const { return haar_; }
@@ -138,6 +147,8 @@ class MapState {
   VersionId head_;
   VersionId last_version_;
   PoseGraph graph_;
+  uint64_t graph_epoch_ = 0;
+  mutable std::optional<IncrementalBackend> incremental_backend_;  // Copies are cold.
   // Nodes below this id are in the scan and BoW indexes (see Rewind).
   int64_t indexed_until_ = 0;
   std::vector<NodeRecord> nodes_;

@@ -84,22 +84,25 @@ double Se2Chi2(const Se2Problem& problem, const std::vector<Pose2>& poses) {
   return chi2;
 }
 
+Se2Edge Se2EdgeFromGraphEdge(const GraphEdge& g, double min_sigma) {
+  Se2Edge e;
+  e.from = g.from;
+  e.to = g.to;
+  e.kind = g.kind;
+  e.T_from_to = g.T_from_to;
+  const double v = std::max(g.variance, min_sigma);
+  const double s = std::max(g.theta_sigma, min_sigma);
+  e.information = Eigen::Vector3d(1.0 / (v * v), 1.0 / (v * v), 1.0 / (s * s)).asDiagonal();
+  return e;
+}
+
 Se2Problem Se2ProblemFromPoseGraph(const PoseGraph& graph, double min_sigma) {
   Se2Problem problem;
   problem.poses.reserve(graph.nodes.size());
   for (const GraphNode& node : graph.nodes) problem.poses.push_back(node.T_world_node);
   problem.edges.reserve(graph.edges.size());
-  for (const GraphEdge& g : graph.edges) {
-    Se2Edge e;
-    e.from = g.from;
-    e.to = g.to;
-    e.kind = g.kind;
-    e.T_from_to = g.T_from_to;
-    const double v = std::max(g.variance, min_sigma);
-    const double s = std::max(g.theta_sigma, min_sigma);
-    e.information = Eigen::Vector3d(1.0 / (v * v), 1.0 / (v * v), 1.0 / (s * s)).asDiagonal();
-    problem.edges.push_back(e);
-  }
+  for (const GraphEdge& g : graph.edges)
+    problem.edges.push_back(Se2EdgeFromGraphEdge(g, min_sigma));
   if (!problem.poses.empty()) problem.fixed.push_back(NodeId(0));
   return problem;
 }

@@ -65,6 +65,9 @@ double Se2EdgeChi2(const Se2Edge& edge, const std::vector<Pose2>& poses);
 // lists (trajectory error against a reference solution); 0 when empty.
 double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b);
 
+// One engine edge as an optimiser edge, with the information below.
+Se2Edge Se2EdgeFromGraphEdge(const GraphEdge& edge, double min_sigma = 1e-6);
+
 // The engine's graph as an optimiser problem. Information per edge is
 // diag(1/v^2, 1/v^2, 1/theta_sigma^2) with v = edge.variance (a metre radius,
 // see pose_graph.h), floored at `min_sigma` so a zero variance stays finite.

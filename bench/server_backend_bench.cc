@@ -1,0 +1,255 @@
+// The server's write path (PrepareKeyframe, ComputeKeyframeEdit,
+// MapState::Apply: everything loopmapd does per keyframe but the gRPC and
+// SQLite around it) fed a standard pose graph the way `loopmap import` feeds
+// it: chained odometry, every loop edge a robot-proposed loop on its later
+// keyframe. Each backend runs the same stream in the same process:
+//   ceres        GraphBackend::kCeres, the warm-started Ceres solve of the
+//                whole graph after every closure (the baseline);
+//   incremental  GraphBackend::kIncremental, the iSAM2-style smoother kept
+//                between closures (core/engine/incremental_backend.h);
+//   relaxation   GraphBackend::kRelaxation, the paper's (opt-in: it does not
+//                converge on these graphs).
+// Prints per backend: closures accepted, the time of keyframes that closed a
+// loop (p50 / p99 / max) and of the whole stream, and the chi2 of the file's
+// own edges at the map's final poses next to the batch optimum of the same
+// prefix (the map keeps one loop per keyframe and isotropic information, so it
+// need not reach the file's optimum; the backends are compared to each other).
+// Progress on stderr. Data from LOOPMAP_DATA.
+//   server_backend_bench [--graph intel|M3500|city10000] [--limit N]
+//                        [--backends ceres,incremental[,relaxation]]
+//                        [--settle N] [--settle-variables N]
+//                        [--relinearize X (m and rad)] [--top-budget N]
+//   the last four set EngineOptions::incremental (incremental_backend.h).
+// Default: intel and M3500, all nodes, ceres and incremental (~1.5 min).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_split.h"
+#include "bench/percentile.h"
+#include "client/graph_io/graph_file_keyframes.h"
+#include "client/graph_io/se2_graph_io.h"
+#include "core/engine/engine_options.h"
+#include "core/engine/keyframe_processor.h"
+#include "core/engine/map_state.h"
+#include "core/engine/prepare_keyframe.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+
+namespace loopmap {
+namespace {
+
+struct Graph {
+  const char* name;
+  const char* path;  // Under LOOPMAP_DATA.
+};
+
+constexpr Graph kGraphs[] = {
+    {"intel", "pose-graphs/se-sync/intel.g2o"},
+    {"M3500", "pose-graphs/carlone/input_M3500_g2o.g2o"},
+    {"city10000", "pose-graphs/se-sync/city10000.g2o"},
+};
+
+double Ms(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+std::string Stats(const std::vector<double>& v) {
+  char out[128];
+  std::snprintf(out, sizeof(out), R"({"p50": %.3f, "p99": %.3f, "max": %.3f})", Percentile(v, 0.5),
+                Percentile(v, 0.99), v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
+  return out;
+}
+
+KeyframeInput Input(const GraphFileKeyframe& keyframe, size_t k) {
+  KeyframeInput input;
+  input.map = "bench";
+  input.robot_id = "bench";
+  input.seq = static_cast<int64_t>(k);
+  input.stamp = static_cast<double>(k);
+  input.T_odom_robot = keyframe.T_odom_robot;
+  if (k > 0) {
+    input.odometry_covariance.assign(keyframe.odometry_covariance.begin(),
+                                     keyframe.odometry_covariance.end());
+  }
+  for (const GraphFileLoop& loop : keyframe.loops) {
+    ProposedLoop proposed;
+    proposed.matched_stamp = static_cast<double>(loop.matched);
+    proposed.T_matched_query = loop.T_matched_query;
+    proposed.covariance = loop.covariance;
+    proposed.score = 1.0;
+    proposed.source = "graph_file";
+    input.proposed_loops.push_back(proposed);
+  }
+  return input;
+}
+
+struct Run {
+  int closures = 0;
+  std::vector<double> closure_ms;
+  double total_s = 0;
+  double chi2 = 0;  // Of the file's edges at the final map poses.
+  bool ok = false;
+};
+
+Run Stream(const char* name, const std::vector<GraphFileKeyframe>& keyframes,
+           const Se2Problem& prefix, GraphBackend backend,
+           const IncrementalBackendOptions& incremental) {
+  Run run;
+  EngineOptions options;
+  options.backend = backend;
+  options.incremental = incremental;
+  MapState state(MapId(1), "bench", options.haar.weight_set);
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(Input(keyframes[k], k), options);
+    if (!prepared.ok()) {
+      std::fprintf(stderr, "%s: keyframe %zu: %s\n", name, k, prepared.status().ToString().c_str());
+      return run;
+    }
+    const auto keyframe_start = std::chrono::steady_clock::now();
+    absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+    if (!computed.ok()) {
+      std::fprintf(stderr, "%s: keyframe %zu: %s\n", name, k, computed.status().ToString().c_str());
+      return run;
+    }
+    state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
+    if (computed->edit.loop_edge) {
+      run.closure_ms.push_back(Ms(keyframe_start));
+      ++run.closures;
+    }
+    if ((k + 1) % 1000 == 0) {
+      std::fprintf(stderr, "server_backend_bench: %s: keyframe %zu of %zu, %d closures, %.1f s\n",
+                   name, k + 1, keyframes.size(), run.closures, Ms(start) / 1e3);
+    }
+  }
+  run.total_s = Ms(start) / 1e3;
+  std::vector<Pose2> poses;
+  for (const GraphNode& node : state.graph().nodes) poses.push_back(node.T_world_node);
+  run.chi2 = Se2Chi2(prefix, poses);
+  run.ok = true;
+  return run;
+}
+
+// The file's first `n` nodes and the edges among them.
+Se2Problem Prefix(const Se2Problem& file, size_t n) {
+  Se2Problem prefix;
+  prefix.poses.assign(file.poses.begin(), file.poses.begin() + static_cast<std::ptrdiff_t>(n));
+  for (const Se2Edge& e : file.edges) {
+    if (static_cast<size_t>(std::max(e.from.value(), e.to.value())) < n) prefix.edges.push_back(e);
+  }
+  return prefix;
+}
+
+std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
+                     const std::vector<std::string>& backends,
+                     const IncrementalBackendOptions& incremental) {
+  absl::StatusOr<Se2GraphFile> file = ReadSe2GraphFile(data + "/" + g.path);
+  if (!file.ok()) {
+    std::fprintf(stderr, "%s: %s\n", g.name, file.status().ToString().c_str());
+    return "null";
+  }
+  absl::StatusOr<std::vector<GraphFileKeyframe>> keyframes = GraphFileKeyframes(*file);
+  if (!keyframes.ok()) return "null";
+  if (limit > 0 && limit < keyframes->size()) keyframes->resize(limit);
+  const Se2Problem prefix = Prefix(file->problem, keyframes->size());
+  absl::StatusOr<Se2OptimizerResult> optimum = OptimizeSe2(prefix, Se2OptimizerOptions{});
+  std::string out =
+      "{\"graph\": \"" + std::string(g.name) +
+      "\", \"keyframes\": " + std::to_string(keyframes->size()) +
+      ", \"file_loops\": " + std::to_string(prefix.edges.size() - (keyframes->size() - 1)) +
+      ", \"file_optimum_chi2\": " +
+      (optimum.ok() ? std::to_string(optimum->summary.final_chi2) : "null") + ", \"backends\": [";
+  std::vector<std::pair<std::string, Run>> runs;
+  for (const std::string& name : backends) {
+    const GraphBackend backend = name == "ceres"         ? GraphBackend::kCeres
+                                 : name == "incremental" ? GraphBackend::kIncremental
+                                                         : GraphBackend::kRelaxation;
+    std::fprintf(stderr, "server_backend_bench: %s with %s\n", g.name, name.c_str());
+    Run run = Stream((std::string(g.name) + "/" + name).c_str(), *keyframes, prefix, backend,
+                     incremental);
+    char line[512];
+    std::snprintf(line, sizeof(line),
+                  R"(%s{"backend": "%s", "ok": %s, "closures": %d, "closure_ms": %s, )"
+                  R"("total_s": %.2f, "chi2_file_edges": %.6g})",
+                  runs.empty() ? "" : ", ", name.c_str(), run.ok ? "true" : "false", run.closures,
+                  Stats(run.closure_ms).c_str(), run.total_s, run.chi2);
+    out += line;
+    runs.emplace_back(name, std::move(run));
+  }
+  out += "]";
+  // The baseline is the first backend listed (ceres by default).
+  for (size_t k = 1; k < runs.size(); ++k) {
+    const Run& base = runs[0].second;
+    const Run& other = runs[k].second;
+    if (!base.ok || !other.ok) continue;
+    char line[256];
+    std::snprintf(line, sizeof(line),
+                  R"(, "%s_vs_%s": {"closure_p50_speedup": %.1f, "closure_p99_speedup": %.1f, )"
+                  R"("total_speedup": %.1f, "chi2_ratio": %.6f})",
+                  runs[k].first.c_str(), runs[0].first.c_str(),
+                  Percentile(base.closure_ms, 0.5) / Percentile(other.closure_ms, 0.5),
+                  Percentile(base.closure_ms, 0.99) / Percentile(other.closure_ms, 0.99),
+                  base.total_s / other.total_s, other.chi2 / base.chi2);
+    out += line;
+  }
+  return out + "}";
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) {
+  using loopmap::kGraphs;
+  std::vector<std::string> graphs = {"intel", "M3500"};
+  std::vector<std::string> backends = {"ceres", "incremental"};
+  size_t limit = 0;
+  loopmap::IncrementalBackendOptions incremental;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--settle" && i + 1 < argc) {
+      incremental.max_settle_updates = std::atoi(argv[++i]);
+    } else if (arg == "--relinearize" && i + 1 < argc) {
+      incremental.smoother.relinearize_translation = std::atof(argv[++i]);
+      incremental.smoother.relinearize_rotation = incremental.smoother.relinearize_translation;
+    } else if (arg == "--settle-variables" && i + 1 < argc) {
+      incremental.max_settle_variables = std::atoi(argv[++i]);
+    } else if (arg == "--top-budget" && i + 1 < argc) {
+      incremental.smoother.relinearize_top_budget = std::atoi(argv[++i]);
+    } else if (arg == "--graph" && i + 1 < argc) {
+      graphs = {argv[++i]};
+    } else if (arg == "--limit" && i + 1 < argc) {
+      limit = static_cast<size_t>(std::atol(argv[++i]));
+    } else if (arg == "--backends" && i + 1 < argc) {
+      backends = absl::StrSplit(argv[++i], ',');
+    } else {
+      std::fprintf(stderr,
+                   "usage: server_backend_bench [--graph intel|M3500|city10000] [--limit N] "
+                   "[--backends ceres,incremental,relaxation] [--settle N] [--settle-variables N] "
+                   "[--relinearize X] [--top-budget N]\n");
+      return 2;
+    }
+  }
+  for (const std::string& b : backends) {
+    if (b != "ceres" && b != "incremental" && b != "relaxation") {
+      std::fprintf(stderr, "server_backend_bench: unknown backend %s\n", b.c_str());
+      return 2;
+    }
+  }
+  const char* env = std::getenv("LOOPMAP_DATA");
+  const std::string data = env != nullptr ? env : "../shared/data";
+  std::string out = "{\"benchmark\": \"server_backend\", \"graphs\": [";
+  bool first = true;
+  for (const std::string& name : graphs) {
+    for (const loopmap::Graph& g : kGraphs) {
+      if (name != g.name) continue;
+      out += (first ? "" : ", ") + loopmap::RunGraph(g, data, limit, backends, incremental);
+      first = false;
+    }
+  }
+  std::printf("%s]}\n", out.c_str());
+  return first ? 2 : 0;
+}
