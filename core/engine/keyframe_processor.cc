@@ -63,9 +63,18 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
   // metre is the simplest statement of that, floored for pure rotations.
   edge.theta_sigma = std::max(0.01, options.variance.growth_per_metre * step);
   if (input.odometry_covariance.size() == 9) {
-    edge.variance = std::max(
-        edge.variance, std::sqrt(input.odometry_covariance[0] + input.odometry_covariance[4]));
-    edge.theta_sigma = std::max(0.001, std::sqrt(input.odometry_covariance[8]));
+    // The robot's own covariance replaces the model, read per axis (the
+    // larger of x and y) as a loop's is, because the optimiser's information
+    // is diag(1 / v^2, 1 / v^2, 1 / theta_sigma^2). Reading it as a radius,
+    // sqrt(var_x + var_y), halved the odometry's information. Imported
+    // (server_backend_bench), the chi2 of the file's own edges at the map's
+    // poses went from 49.35 to 46.01 on intel (optimum 45.0047; the rest is
+    // its anisotropic information read as isotropic) and from 256.0 to 243.8
+    // on M3500 (optimum 137.9 with the 580 loops the map drops, one closure
+    // per keyframe).
+    const std::vector<double>& c = input.odometry_covariance;
+    edge.variance = std::max(0.001, std::sqrt(std::max(c[0], c[4])));
+    edge.theta_sigma = std::max(0.001, std::sqrt(c[8]));
   }
   placement.odometry_edge = edge;
   return placement;

@@ -16,9 +16,11 @@ namespace {
 class Driver {
  public:
   absl::StatusOr<KeyframeEdit> Step(Pose2 odom, int place = -1, double true_heading = 0,
-                                    std::optional<PositionPrior> prior = std::nullopt) {
+                                    std::optional<PositionPrior> prior = std::nullopt,
+                                    std::vector<double> odometry_covariance = {}) {
     KeyframeInput input;
     input.position_prior = prior;
+    input.odometry_covariance = std::move(odometry_covariance);
     input.map = "m";
     input.robot_id = "r";
     input.seq = ++seq_;
@@ -43,6 +45,23 @@ class Driver {
   MapState state{MapId(1), "m"};
   int64_t seq_ = 0;
 };
+
+// The robot's odometry covariance replaces the model, per axis as the
+// optimiser's information reads it: sigma_x = 0.2 m, sigma_y = 0.1 m gives
+// 0.2 m (not sqrt(0.04 + 0.01) = 0.22 m), sigma_theta 0.05 rad.
+TEST(KeyframeProcessorTest, StatedOdometryCovarianceSetsTheEdgeSigmasPerAxis) {
+  Driver driver;
+  ASSERT_TRUE(driver.Step({0, 0, 0}).ok());
+  auto second = driver.Step({1, 0, 0}, -1, 0, std::nullopt, {0.04, 0, 0, 0, 0.01, 0, 0, 0, 0.0025});
+  ASSERT_TRUE(second.ok()) << second.status();
+  ASSERT_TRUE(second->odometry_edge.has_value());
+  EXPECT_NEAR(second->odometry_edge->variance, 0.2, 1e-12);
+  EXPECT_NEAR(second->odometry_edge->theta_sigma, 0.05, 1e-12);
+  // Smaller than the model's 6 % of the step: the robot's word stands.
+  auto third = driver.Step({2, 0, 0}, -1, 0, std::nullopt, {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-6});
+  ASSERT_TRUE(third.ok()) << third.status();
+  EXPECT_NEAR(third->odometry_edge->variance, 0.01, 1e-12);
+}
 
 TEST(KeyframeProcessorTest, EveryKeyframeIsANewVersionWithAnOdometryEdge) {
   Driver driver;
