@@ -12,7 +12,9 @@
 // machine shared with other work). The *_cpu_ms fields are process CPU time
 // (std::clock) of the same calls, which other processes inflate less.
 // "incremental" is OutlierRejectionOptions::Method::kIncremental
-// (incremental_loop_gate.h); the gate+ configs are kGateRobust with that kernel.
+// (incremental_loop_gate.h); "incremental+ceres-final" the same with stage 4
+// solved on Ceres (reuse_factorisation = false; the same verdicts, poses
+// within ~1e-10 m); the gate+ configs are kGateRobust with that kernel.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -84,8 +86,9 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
       }
       for (const std::string& config : configs) {
         OutlierRejectionOptions options;
-        if (config == "incremental") {
+        if (config == "incremental" || config == "incremental+ceres-final") {
           options.method = OutlierRejectionOptions::Method::kIncremental;
+          options.reuse_factorisation = config == "incremental";
         } else if (config == "gate+dcs" || config == "gate+gnc-tls") {
           options.method = OutlierRejectionOptions::Method::kGateRobust;
           options.robust.kernel = config == "gate+dcs" ? RobustKernel::kDcs : RobustKernel::kGncTls;
@@ -127,7 +130,7 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             "%.2f, \"plain_ls_rmse_m\": %.4f, "
             "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"freed_nodes\": %lld, \"quarantined\": %d, "
             "\"variance_factor\": %.4g, \"pre_solve_readmitted\": %d, \"final_solves\": %d, "
-            "\"final_iterations\": %d, "
+            "\"final_iterations\": %d, \"final_pattern_reuses\": %d, "
             "\"total_cpu_ms\": %.2f, \"x_clean_cpu\": %.2f}",
             first ? "" : ",\n", mode_name.c_str(), count, config.c_str(),
             PositionRmse(r->poses, clean->poses), false_accepted, 100.0 * true_kept / true_loops,
@@ -136,7 +139,7 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             PositionRmse(plain.poses, clean->poses), plain.summary.solve_seconds * 1e3,
             r->incremental_resolves, static_cast<long long>(r->incremental_freed_nodes),
             r->quarantined, r->variance_factor, r->pre_solve_readmitted, r->final_solves,
-            r->final_iterations, cpu_ms, cpu_ms / clean_cpu_ms);
+            r->final_iterations, r->final_pattern_reuses, cpu_ms, cpu_ms / clean_cpu_ms);
         std::fflush(stdout);
         first = false;
       }

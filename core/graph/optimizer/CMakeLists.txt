@@ -29,6 +29,11 @@ loopmap_test(false_loop_injector_test SOURCES false_loop_injector_test.cc
 # outlier-rejection pipeline with per-loop verdicts. Real-data evals (M3500 in
 # client/graph_io, Bicocca and TUC corridor here) are LABELS eval.
 target_sources(loopmap_optimizer PRIVATE outlier_rejection.cc robust_se2_solver.cc)
+# Warm Gauss-Newton solves that keep the symbolic factorisation
+# (se2_gauss_newton.h), for stage 4 of outlier rejection and the walk.
+target_sources(loopmap_optimizer PRIVATE se2_gauss_newton.cc)
+loopmap_test(se2_gauss_newton_test SOURCES se2_gauss_newton_test.cc
+  LIBS loopmap::optimizer LABELS unit)
 loopmap_test(robust_se2_solver_test SOURCES robust_se2_solver_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(outlier_rejection_test SOURCES outlier_rejection_test.cc

@@ -4,15 +4,15 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <queue>
+#include <functional>
 #include <utility>
+#include <vector>
 
 #include "Eigen/Core"
 #include "Eigen/LU"
 #include "absl/strings/str_format.h"
-#include "ceres/ceres.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
-#include "core/graph/optimizer/se2_edge_cost.h"
+#include "core/graph/optimizer/se2_gauss_newton.h"
 
 namespace loopmap {
 namespace {
@@ -29,7 +29,7 @@ Eigen::Matrix3d Adjoint(const Pose2& T) {
 }
 
 // The walk's mutable state: estimate, adjacency of the accepted graph, the
-// incrementally grown Ceres problem.
+// re-solves' Se2GaussNewton, the search's scratch.
 class Walk {
  public:
   Walk(const Se2Problem& problem, const IncrementalLoopGateOptions& options)
@@ -52,18 +52,32 @@ class Walk {
     node_epoch_.assign(n, 0);
     ChainFrom(0);
     Changed(0);
-    parameters_.resize(n);
+    held_.assign(n, false);
     loop_window_epoch_.assign(problem.edges.size(), 0);
     edge_chi2_.assign(problem.edges.size(), 0.0);
-    world_cov_.resize(problem.edges.size());
-    world_epoch_.assign(problem.edges.size(), 0);
-    search_cov_.resize(n);
-    search_dist_.assign(n, 0.0);
-    search_epoch_.assign(n, 0);
-    search_done_.assign(n, 0);
+    world_.resize(problem.edges.size());
+    edge_from_.resize(problem.edges.size());
+    edge_to_.resize(problem.edges.size());
+    for (size_t k = 0; k < problem.edges.size(); ++k) {
+      edge_from_[k] = static_cast<int>(problem.edges[k].from.value());
+      edge_to_[k] = static_cast<int>(problem.edges[k].to.value());
+    }
+    search_.resize(n);
   }
 
+  // Valid up to the last EnsureChained: nodes past the solved graph follow
+  // odometry from its newest node, chained only when the walk reaches them
+  // (re-chaining the whole tail after each of ~70 re-solves was ~5 % of the
+  // walk on M3500).
   const std::vector<Pose2>& estimate() const { return estimate_; }
+  void EnsureChained(int upto) {
+    for (int k = chained_upto_ + 1; k <= upto; ++k) {
+      const int e = odometry_into_[k];
+      estimate_[k] =
+          e < 0 ? estimate_[k - 1] : Compose(estimate_[k - 1], problem_.edges[e].T_from_to);
+    }
+    chained_upto_ = std::max(chained_upto_, upto);
+  }
   int resolves() const { return resolves_; }
   int64_t freed_nodes() const { return freed_nodes_; }
   double variance_factor() const { return variance_factor_; }
@@ -79,36 +93,60 @@ class Walk {
   // key, the translation variance in the node's own frame, is
   // tr(W_tt) + 2 (p_x w_y - p_y w_x) + W_thth |p|^2 for the node at p, with
   // w = W_t,theta (the lever arm p couples heading into position).
+  //
+  // A search node keeps only the five entries of W the key reads and its
+  // predecessor; the winner's W is summed again along its path, in the same
+  // order, so it is bit for bit the W a search carrying all nine entries
+  // finds (a node then fits one cache line: ~1.6k nodes are settled per
+  // search for a false loop between far places on M3500).
   Eigen::Matrix3d PathCovariance(int f, int t, int newest) {
     ++epoch_;
+    // std::priority_queue's heap on a reused vector: the same order, no
+    // allocation per search.
     using Item = std::pair<double, int>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
-    search_epoch_[f] = epoch_;
-    search_done_[f] = 0;
-    search_cov_[f].setZero();
-    search_dist_[f] = 0.0;
-    queue.push({0.0, f});
+    std::vector<Item>& queue = queue_;
+    queue.clear();
+    const auto later = std::greater<Item>();
+    SearchNode& source = search_[f];
+    source.epoch = epoch_;
+    source.done = 0;
+    source.w00 = source.w11 = source.w02 = source.w12 = source.w22 = 0.0;
+    source.dist = 0.0;
+    source.parent_edge = -1;
+    queue.push_back({0.0, f});
     int pops = 0;
     while (!queue.empty()) {
-      const auto [dist, k] = queue.top();
-      queue.pop();
-      if (search_done_[k] == epoch_ || dist > search_dist_[k]) continue;
-      search_done_[k] = epoch_;
-      if (k == t) return InFrameOf(t, search_cov_[k]);
+      std::pop_heap(queue.begin(), queue.end(), later);
+      const auto [dist, k] = queue.back();
+      queue.pop_back();
+      SearchNode& node = search_[k];
+      if (node.done == epoch_ || dist > node.dist) continue;
+      node.done = epoch_;
+      if (k == t) return InFrameOf(t, PathW(f, t));
       if (++pops > options_.max_search_nodes) break;
       auto relax = [&](int edge_index, int next) {
         if (next > newest) return;
-        if (search_epoch_[next] == epoch_ && search_done_[next] == epoch_) return;
-        const Eigen::Matrix3d W = search_cov_[k] + WorldCovariance(edge_index);
+        SearchNode& to = search_[next];
+        if (to.epoch == epoch_ && to.done == epoch_) return;
+        const Eigen::Matrix3d& C = WorldCovariance(edge_index);
+        const double w00 = node.w00 + C(0, 0), w11 = node.w11 + C(1, 1);
+        const double w02 = node.w02 + C(0, 2), w12 = node.w12 + C(1, 2);
+        const double w22 = node.w22 + C(2, 2);
         const Pose2& p = estimate_[next];
-        const double d = W(0, 0) + W(1, 1) + 2.0 * (p.x * W(1, 2) - p.y * W(0, 2)) +
-                         W(2, 2) * (p.x * p.x + p.y * p.y);
-        if (search_epoch_[next] != epoch_ || d < search_dist_[next]) {
-          search_epoch_[next] = epoch_;
-          search_done_[next] = 0;
-          search_dist_[next] = d;
-          search_cov_[next] = W;
-          queue.push({d, next});
+        const double d = w00 + w11 + 2.0 * (p.x * w12 - p.y * w02) + w22 * (p.x * p.x + p.y * p.y);
+        if (to.epoch != epoch_ || d < to.dist) {
+          to.epoch = epoch_;
+          to.done = 0;
+          to.dist = d;
+          to.w00 = w00;
+          to.w11 = w11;
+          to.w02 = w02;
+          to.w12 = w12;
+          to.w22 = w22;
+          to.parent = k;
+          to.parent_edge = edge_index;
+          queue.push_back({d, next});
+          std::push_heap(queue.begin(), queue.end(), later);
         }
       };
       if (k > 0 && odometry_into_[k] >= 0) relax(odometry_into_[k], k - 1);
@@ -116,29 +154,41 @@ class Walk {
         relax(odometry_into_[k + 1], k + 1);
       }
       for (int edge_index : adjacency_[k]) {
-        const Se2Edge& edge = problem_.edges[edge_index];
         relax(edge_index,
-              static_cast<int>(edge.from.value() == k ? edge.to.value() : edge.from.value()));
+              edge_from_[edge_index] == k ? edge_to_[edge_index] : edge_from_[edge_index]);
       }
     }
     // Not reached within the cap (or disconnected): the odometry chain.
     return ChainCovariance(f, t);
   }
 
+  // The world-frame covariance of the search's path from f to t, summed
+  // from f as the search added it.
+  Eigen::Matrix3d PathW(int f, int t) {
+    path_.clear();
+    for (int k = t; k != f; k = search_[k].parent) path_.push_back(search_[k].parent_edge);
+    Eigen::Matrix3d W = Eigen::Matrix3d::Zero();
+    for (auto it = path_.rbegin(); it != path_.rend(); ++it) W = W + WorldCovariance(*it);
+    return W;
+  }
+
   // Covariance of X_f^-1 X_t along the odometry chain, in O(1): prefix sums
   // of the world-frame step covariances (see PathCovariance) at the current
-  // estimate, rebuilt after it changes.
+  // estimate, extended only as far as asked (a re-solve changes the whole
+  // suffix from its window on, and the walk asks only up to its newest node:
+  // rebuilding to the end after each of ~70 re-solves was ~10 % of the walk
+  // on M3500).
   Eigen::Matrix3d ChainCovariance(int f, int t) {
     const int lo = std::min(f, t), hi = std::max(f, t);
     if (segment_[lo] != segment_[hi]) return 1e12 * Eigen::Matrix3d::Identity();
-    if (prefix_valid_ < problem_.num_nodes()) {
-      prefix_.resize(problem_.num_nodes());
+    if (prefix_valid_ <= hi) {
+      if (prefix_.empty()) prefix_.resize(problem_.num_nodes());
       prefix_[0].setZero();
-      for (int k = std::max(prefix_valid_, 1); k < problem_.num_nodes(); ++k) {
+      for (int k = std::max(prefix_valid_, 1); k <= hi; ++k) {
         prefix_[k] = prefix_[k - 1];
         if (odometry_into_[k] >= 0) prefix_[k] += WorldCovariance(odometry_into_[k]);
       }
-      prefix_valid_ = problem_.num_nodes();
+      prefix_valid_ = hi + 1;
     }
     return InFrameOf(t, prefix_[hi] - prefix_[lo]);
   }
@@ -164,7 +214,7 @@ class Walk {
   // with the nodes before `oldest_free` (and node 0, the gauge) held
   // constant. The problem holds only the edges touching a free node, so its
   // cost (set-up, ordering, factorisation) scales with the free part.
-  void Resolve(int newest, int oldest_free, bool update_variance_factor) {
+  absl::Status Resolve(int newest, int oldest_free, bool update_variance_factor) {
     for (int k = solved_upto_ + 1; k <= newest; ++k) {  // Odometry joining the graph.
       if (odometry_into_[k] < 0) continue;
       ++graph_edges_;
@@ -173,48 +223,27 @@ class Walk {
     solved_upto_ = std::max(solved_upto_, newest);
     oldest_free = std::max(oldest_free, 1);
     freed_nodes_ += newest - oldest_free + 1;
-    ceres::Problem window;
-    std::vector<double*> held;
     std::vector<int> window_edges;
-    auto add = [&](int edge_index, int a, int b) {
-      window_edges.push_back(edge_index);
-      window.AddResidualBlock(new Se2EdgeAnalyticCost(problem_.edges[edge_index]), nullptr,
-                              parameters_[a].data(), parameters_[b].data());
-      for (int node : {a, b}) {
-        if (node >= oldest_free) continue;
-        parameters_[node] = {estimate_[node].x, estimate_[node].y, estimate_[node].theta};
-        held.push_back(parameters_[node].data());
-      }
-    };
     ++window_epoch_;
     for (int k = oldest_free; k <= newest; ++k) {
-      parameters_[k] = {estimate_[k].x, estimate_[k].y, estimate_[k].theta};
-    }
-    for (int k = oldest_free; k <= newest; ++k) {
-      if (odometry_into_[k] >= 0) add(odometry_into_[k], k - 1, k);
+      if (odometry_into_[k] >= 0) window_edges.push_back(odometry_into_[k]);
       for (int edge_index : adjacency_[k]) {
         if (loop_window_epoch_[edge_index] == window_epoch_) continue;
         loop_window_epoch_[edge_index] = window_epoch_;
-        const Se2Edge& edge = problem_.edges[edge_index];
-        add(edge_index, static_cast<int>(edge.from.value()), static_cast<int>(edge.to.value()));
+        window_edges.push_back(edge_index);
       }
     }
-    for (double* block : held) window.SetParameterBlockConstant(block);
-    ceres::Solver::Options solver;
-    solver.minimizer_type = ceres::TRUST_REGION;
-    solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver.initial_trust_region_radius = 1e12;
-    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    solver.max_num_iterations = options_.resolve_max_iterations;
+    std::fill(held_.begin(), held_.end(), false);
+    for (int k = 0; k < oldest_free; ++k) held_[k] = true;
+    Se2GaussNewtonOptions solver;
+    solver.max_iterations = options_.resolve_max_iterations;
     solver.function_tolerance = 1e-6;
-    solver.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, &window, &summary);
-    for (int k = oldest_free; k <= newest; ++k) {
-      if (!window.HasParameterBlock(parameters_[k].data())) continue;
-      estimate_[k] = {parameters_[k][0], parameters_[k][1], WrapAngle(parameters_[k][2])};
-    }
-    ChainFrom(solved_upto_);
+    solver.parameter_tolerance = 1e-8;  // Ceres' defaults, as before.
+    solver.gradient_tolerance = 1e-10;
+    absl::StatusOr<Se2GaussNewtonSummary> solved =
+        gauss_newton_.Solve(problem_.edges, window_edges, held_, solver, &estimate_);
+    if (!solved.ok()) return solved.status();
+    chained_upto_ = solved_upto_;  // The tail is chained again on demand.
     Changed(oldest_free);
     ++resolves_;
     // A posteriori variance factor over the whole accepted graph (the solve
@@ -232,10 +261,12 @@ class Walk {
       variance_factor_ = std::clamp((chi2 + k0 * options_.variance_factor_prior) / (dof + k0),
                                     options_.min_variance_factor, options_.variance_factor_prior);
     }
+    return absl::OkStatus();
   }
 
   void SetEstimate(const std::vector<Pose2>& poses) {
     estimate_ = poses;
+    chained_upto_ = problem_.num_nodes() - 1;
     Changed(0);
   }
   void AddAdjacency(int edge_index) {
@@ -243,13 +274,22 @@ class Walk {
     adjacency_[edge.from.value()].push_back(edge_index);
     adjacency_[edge.to.value()].push_back(edge_index);
   }
-  std::vector<Pose2> Snapshot() const { return estimate_; }
+  struct Saved {
+    std::vector<Pose2> poses;
+    int chained_upto = 0;
+  };
+  Saved Snapshot() const { return {estimate_, chained_upto_}; }
   // Back to a snapshot taken before the last Resolve (the graph's edges may
-  // have changed since: the cached chi2 is rebuilt).
-  void Restore(std::vector<Pose2> poses) {
+  // have changed since: the cached chi2 is rebuilt). Past the chained part
+  // both hold the same stale poses, so the first difference is the
+  // Resolve's.
+  void Restore(Saved saved) {
     int first = 0;  // The last Resolve changed a suffix.
-    while (first < problem_.num_nodes() && SamePose(poses[first], estimate_[first])) ++first;
-    estimate_ = std::move(poses);
+    while (first < problem_.num_nodes() && SamePose(saved.poses[first], estimate_[first])) {
+      ++first;
+    }
+    estimate_ = std::move(saved.poses);
+    chained_upto_ = saved.chained_upto;
     Changed(first);
     for (int k = 1; k <= solved_upto_; ++k) {
       if (odometry_into_[k] < 0) continue;
@@ -268,12 +308,13 @@ class Walk {
 
   // Ad(X_b) C_e Ad(X_b)^T for edge e = a -> b at the current estimate.
   const Eigen::Matrix3d& WorldCovariance(int edge_index) {
-    if (world_epoch_[edge_index] < node_epoch_[problem_.edges[edge_index].to.value()]) {
-      const Eigen::Matrix3d A = Adjoint(estimate_[problem_.edges[edge_index].to.value()]);
-      world_cov_[edge_index] = A * covariance_[edge_index] * A.transpose();
-      world_epoch_[edge_index] = estimate_epoch_;
+    WorldCov& world = world_[edge_index];
+    if (world.epoch < node_epoch_[edge_to_[edge_index]]) {
+      const Eigen::Matrix3d A = Adjoint(estimate_[edge_to_[edge_index]]);
+      world.W = A * covariance_[edge_index] * A.transpose();
+      world.epoch = estimate_epoch_;
     }
-    return world_cov_[edge_index];
+    return world.W;
   }
 
   // A world-frame covariance W expressed in node t's frame.
@@ -294,13 +335,10 @@ class Walk {
     return a.x == b.x && a.y == b.y && a.theta == b.theta;
   }
 
-  // Re-chains odometry after node `from` (the part no solve has seen).
+  // Chains odometry after node `from` (the part no solve has seen).
   void ChainFrom(int from) {
-    for (int k = from + 1; k < problem_.num_nodes(); ++k) {
-      const int e = odometry_into_[k];
-      estimate_[k] =
-          e < 0 ? estimate_[k - 1] : Compose(estimate_[k - 1], problem_.edges[e].T_from_to);
-    }
+    chained_upto_ = from;
+    EnsureChained(problem_.num_nodes() - 1);
   }
 
   const Se2Problem& problem_;
@@ -310,7 +348,9 @@ class Walk {
   std::vector<Eigen::Matrix3d> covariance_;
   std::vector<std::vector<int>> adjacency_;  // Accepted loops per node.
   std::vector<Pose2> estimate_;
-  std::vector<std::array<double, 3>> parameters_;
+  int chained_upto_ = 0;    // estimate_ is current for nodes <= this.
+  std::vector<bool> held_;  // Resolve's held nodes.
+  Se2GaussNewton gauss_newton_;
   std::vector<int> accepted_loops_;
   // e^T Omega e per edge of the accepted graph at the estimate, and its sum
   // (for the variance factor without a pass over the whole graph).
@@ -328,14 +368,30 @@ class Walk {
   // stamps is valid.
   int estimate_epoch_ = 0;
   std::vector<int> node_epoch_;
-  std::vector<Eigen::Matrix3d> world_cov_;  // Per edge (WorldCovariance).
-  std::vector<int> world_epoch_;
+  // Per edge (WorldCovariance), W and its epoch together so a search step
+  // touches one or two cache lines per edge, and the edge's nodes in compact
+  // arrays (a search reads no Se2Edge).
+  struct WorldCov {
+    Eigen::Matrix3d W;
+    int epoch = 0;
+  };
+  std::vector<WorldCov> world_;
+  std::vector<int> edge_from_, edge_to_;
   std::vector<Eigen::Matrix3d> prefix_;  // ChainCovariance's prefix sums.
   int prefix_valid_ = 0;                 // prefix_[k] is valid for k < prefix_valid_.
   // Dijkstra scratch, reused across searches (epoch-stamped).
-  std::vector<Eigen::Matrix3d> search_cov_;
-  std::vector<double> search_dist_;
-  std::vector<int> search_epoch_, search_done_;
+  // Per node: the key's entries of W and the key of the best path so far
+  // (valid when epoch == epoch_), settled when done == epoch_. One cache
+  // line: a relaxation touches it whole.
+  struct alignas(64) SearchNode {
+    double w00 = 0.0, w11 = 0.0, w02 = 0.0, w12 = 0.0, w22 = 0.0;  // Of W.
+    double dist = 0.0;
+    int epoch = 0, done = 0;
+    int parent = -1, parent_edge = -1;  // Predecessor on the best path.
+  };
+  std::vector<SearchNode> search_;
+  std::vector<std::pair<double, int>> queue_;
+  std::vector<int> path_;  // PathW's scratch.
   int epoch_ = 0;
 };
 
@@ -406,6 +462,7 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
       continue;
     }
     decisions[k].tested = true;
+    walk.EnsureChained(newest);
     const std::vector<Pose2>& x = walk.estimate();
     const Eigen::Vector3d e = Se2EdgeError(edge, x[edge.from.value()], x[edge.to.value()]);
     IncrementalLoopDecision& d = decisions[k];
@@ -472,8 +529,11 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
       moved.push_back(a);
       before.push_back(Se2EdgeChi2(problem.edges[a], walk.estimate()));
     }
-    std::vector<Pose2> snapshot = walk.Snapshot();
-    walk.Resolve(newest, oldest_free, /*update_variance_factor=*/full);
+    Walk::Saved snapshot = walk.Snapshot();
+    if (absl::Status s = walk.Resolve(newest, oldest_free, /*update_variance_factor=*/full);
+        !s.ok()) {
+      return s;
+    }
     bool breaks = false;
     for (size_t a = 0; a < moved.size() && !breaks; ++a) {
       const double after = Se2EdgeChi2(problem.edges[moved[a]], walk.estimate());
@@ -493,6 +553,7 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
   result.resolves = walk.resolves();
   result.freed_nodes = walk.freed_nodes();
   result.variance_factor = walk.variance_factor();
+  walk.EnsureChained(problem.num_nodes() - 1);
   result.poses = walk.estimate();
   for (int k : loops) result.decisions.push_back(decisions[k]);
   std::sort(result.decisions.begin(), result.decisions.end(),

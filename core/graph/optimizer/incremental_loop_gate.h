@@ -20,7 +20,11 @@
 // An accepted loop that moves the estimate (own chi2 >= resolve_chi2) is
 // followed by a warm least-squares re-solve over odometry up to its node plus
 // every accepted loop, so later loops are judged against a corrected
-// estimate. Most re-solves are windowed (IncrementalLoopGateOptions::
+// estimate. The re-solves run on Se2GaussNewton (se2_gauss_newton.h), which
+// takes Ceres' iterates without its per-solve set-up: on M3500 with 1000
+// false loops ~70 re-solves cost ~15 ms instead of ~45 ms, with the same
+// decisions (the walk is sensitive to where a capped solve stops, so the
+// solver follows Ceres step for step). Most re-solves are windowed (IncrementalLoopGateOptions::
 // windowed_resolves): only the nodes since the trajectory was last tied to
 // the map move, because the map behind them is held by the loops already
 // accepted; a full re-solve each time the solved graph doubles re-optimises

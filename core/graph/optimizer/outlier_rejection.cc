@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "absl/strings/str_format.h"
+#include "core/graph/optimizer/se2_gauss_newton.h"
 
 namespace loopmap {
 namespace {
@@ -260,13 +261,46 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
     return pending;
   };
   // One solve of odometry + the loops with result.keep, from and into poses.
+  // With reuse_factorisation every solve shares one Se2GaussNewton: a round
+  // that only quarantines keeps the symbolic factorisation, and one that
+  // readmits re-analyses into the memory the last one used. (Holding the
+  // loops a round may readmit in the first pattern did not pay: on M3500 the
+  // lonely true loops readmitted after the first solve score up to ~500 at
+  // the walk's estimate, so the pattern missed some at any useful bound.)
+  Se2GaussNewton gauss_newton;
+  std::vector<bool> held(problem.poses.size(), false);
+  if (problem.fixed.empty()) {
+    if (!held.empty()) held[0] = true;
+  } else {
+    for (NodeId id : problem.fixed) held[id.value()] = true;
+  }
   auto solve = [&](int max_iterations) -> absl::Status {
+    ++result.final_solves;
+    if (options.reuse_factorisation &&
+        options.final_solver.method == Se2OptimizerOptions::Method::kLevenbergMarquardt) {
+      std::vector<int> active;
+      for (size_t k = 0; k < num_edges; ++k) {
+        if (result.keep[k]) active.push_back(static_cast<int>(k));
+      }
+      Se2GaussNewtonOptions gn;
+      gn.max_iterations = max_iterations;
+      gn.function_tolerance = options.final_solver.function_tolerance;
+      gn.parameter_tolerance = options.final_solver.parameter_tolerance;
+      gn.gradient_tolerance = options.final_solver.gradient_tolerance;
+      gn.initial_trust_region_radius = options.final_solver.initial_trust_region_radius;
+      gn.max_trust_region_radius = std::max(1e16, gn.initial_trust_region_radius);
+      absl::StatusOr<Se2GaussNewtonSummary> solved =
+          gauss_newton.Solve(problem.edges, active, held, gn, &poses);
+      if (!solved.ok()) return solved.status();
+      result.final_iterations += solved->iterations;
+      result.final_pattern_reuses += solved->reused_pattern ? 1 : 0;
+      return absl::OkStatus();
+    }
     final_options.solver.max_iterations = max_iterations;
     absl::StatusOr<RobustSolveResult> solved =
         SolveSe2Robust(Subproblem(problem, result.keep), final_options, &poses);
     if (!solved.ok()) return solved.status();
     poses = std::move(solved->poses);
-    ++result.final_solves;
     result.final_iterations += solved->iterations;
     return absl::OkStatus();
   };

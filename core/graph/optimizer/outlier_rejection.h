@@ -17,13 +17,19 @@
 //     (1000 local kept 2 false loops, 0.024 m, before the sigma0^2
 //     quarantine). Bicocca threshold 0.0: ATE 0.930 m vs GPS, 0 false kept,
 //     81/247 non-false loops kept (0.925 m, 101/247 without that
-//     quarantine). With 1000 false loops (min of 3 runs interleaved with
-//     the previous build on a shared machine; clean solve 57 ms): 159 / 156
-//     / 219 ms random / local / grouped, 2.8x / 2.7x / 3.9x the clean solve
-//     (previous build 216 / 218 / 283 ms). The walk is ~1x the clean solve
-//     (no full re-solve once the graph cannot double again,
-//     incremental_loop_gate.h), stage 4 ~1.8x: two Ceres solves (6
-//     iterations), each paying ~15 ms of set-up and symbolic factorisation.
+//     quarantine). With 1000 false loops (robust_bench --repeat 5, min; two
+//     runs interleaved with the previous build on a shared machine, load
+//     1-2; clean solve 49-50 ms): 72 / 66 / 116 ms random / local /
+//     grouped, 1.47x / 1.33x / 2.33x the clean solve (previous build 154 /
+//     148 / 200 ms, 3.1x / 3.0x / 4.0x), with the same verdicts and poses
+//     within 5e-11 m of it. The walk is 26 / 26 / 66 ms: its ~70 re-solves
+//     ~15 ms (Se2GaussNewton, no Ceres set-up), the rest its path searches,
+//     ~50 ms at grouped, where ~320 false loops pass the odometry-chain
+//     pre-test and each search settles ~1500 nodes before it reaches the
+//     far end (incremental_loop_gate.h). Stage 4 is ~45 ms: two
+//     Se2GaussNewton solves (6 iterations; 7 factorisations of ~3.3 ms, the
+//     first into fresh memory ~7 ms; two analyses of ~3 ms) and ~7 ms of
+//     path tests for readmission.
 //   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
 //     1000 on M3500; 3.25 m on Bicocca 0.0). With 1000 false loops 5x
 //     (random), 16x (local) and 80-95x (grouped) the clean solve: the
@@ -136,6 +142,15 @@ struct OutlierRejectionOptions {
   int preview_max_iterations = 0;
   // Default Se2OptimizerOptions{} (warm-started from the robust solution).
   Se2OptimizerOptions final_solver;
+  // Default true. Stage 4's solves run on one Se2GaussNewton
+  // (se2_gauss_newton.h), which keeps the symbolic factorisation between
+  // them and takes Ceres' iterates for final_solver's Levenberg-Marquardt;
+  // its sparse_library and num_threads do not apply, and a
+  // final_solver.method of kDogleg solves on Ceres. False solves on Ceres.
+  // Measured on M3500 from the spanning tree: the same 4 iterations and
+  // chi2, poses within 1e-12 m, 28-35 ms against Ceres' 67-110 ms (loaded
+  // machine); in stage 4 at 1000 false loops ~45 ms against ~95 ms.
+  bool reuse_factorisation = true;
 
   absl::Status Validate() const;
 };
@@ -178,6 +193,9 @@ struct OutlierRejectionResult {
   int pre_solve_readmitted = 0;
   // Stage 4's solver work: solves and their Ceres iterations (deterministic).
   int final_solves = 0, final_iterations = 0;
+  // Of final_solves, those that reused the previous one's symbolic
+  // factorisation (reuse_factorisation).
+  int final_pattern_reuses = 0;
   // kIncremental: the walk's time is gate_seconds, robust_seconds is 0.
   double gate_seconds = 0.0, robust_seconds = 0.0, final_seconds = 0.0, total_seconds = 0.0;
 };
