@@ -166,6 +166,13 @@ struct EngineOptions {
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
   // see the same closures; Ceres converges where 20 relaxation sweeps leave
   // most of a long loop's error in place (numbers in the issue note).
+  // kIncremental is 10-20x faster per closure on large maps (M3500 through
+  // the write path: p50 1.3 ms against 30 ms, server_backend_bench) but not
+  // yet as good in closed loop, 20 seeds each (summed map RMSE, true
+  // closures revoked; Ceres first): aliased-near 13.5 / 14.8 m, 6 / 29 (17
+  // seeds identical; seed 9 took another validation match); loop 2.38 /
+  // 2.74 m, 34 / 43; aliased 2.01 / 1.76 m, 46 / 42. No false closure left
+  // by either, every map better than its odometry.
   GraphBackend backend = GraphBackend::kCeres;
   RelaxationOptions relaxation;  // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();

@@ -6,9 +6,13 @@
 //     estimate, variance + 6 % of the distance travelled;
 //  2. loop-closure detection (rank-based framework, §5.1);
 //  3. on an accepted closure: the robot pose corrected to the constraint and
-//     global relaxation (Duckett, 20 iterations); the corrected poses are the
-//     edit's pose updates.
-// The result is an edit to persist, never a mutation.
+//     the graph corrected by EngineOptions::backend (warm Ceres least squares
+//     by default, the incremental smoother, or Duckett's relaxation); the
+//     corrected poses are the edit's pose updates.
+// The result is an edit to persist, never a mutation of the map. One cache
+// is: with GraphBackend::kIncremental the map's smoother
+// (MapState::incremental_backend) moves on to the edit's graph, and rebuilds
+// itself if the edit is then not applied (incremental_backend.h).
 #ifndef LOOPMAP_CORE_ENGINE_KEYFRAME_PROCESSOR_H_
 #define LOOPMAP_CORE_ENGINE_KEYFRAME_PROCESSOR_H_
 

@@ -141,6 +141,7 @@ RestorationPoint MapState::MakeRestorationPoint() const {
   point.poses.assign(graph_.nodes.begin(), graph_.nodes.end());
   return point;
 }
+
 IncrementalBackend& MapState::incremental_backend(const IncrementalBackendOptions& options) const {
   if (!incremental_backend_) incremental_backend_.emplace(options);
   return *incremental_backend_;

@@ -2,7 +2,8 @@
 // parallel corridors painted alike, twins 1.6 m across and 3 m along, so the
 // detector is fooled into false closures), against one real loopmapd with
 // validation on: the issue 5 "done when" table. Prints it and writes it as
-// markdown to <build>/sim_eval_aliased_near.md. `make eval` only.
+// markdown to <build>/sim_eval_aliased_near.md (and _incremental.md for the
+// incremental backend). `make eval` only.
 //
 // Asserted (the issue's table): every run completes its keyframes and closes
 // loops; false closures are proposed in many seeds; none is left in any final
@@ -75,10 +76,20 @@ std::vector<std::string> RevokedIds(const std::filesystem::path& csv) {
   return ids;
 }
 
-TEST(SimEvalTest, AliasedNearWorldTwentySeeds) {
+// Once per graph backend: the default (ceres) and the incremental smoother,
+// whose closed-loop runs must meet the same bounds.
+class SimEvalTest : public ::testing::TestWithParam<std::string> {};
+
+INSTANTIATE_TEST_SUITE_P(Backends, SimEvalTest, ::testing::Values("ceres", "incremental"),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
+
+TEST_P(SimEvalTest, AliasedNearWorldTwentySeeds) {
   TempDir dir("loopmap-sim-eval");
   LoopmapdOptions options;
   options.db = dir / "loopmap.db";
+  options.extra_flags = {"--backend", GetParam()};
   absl::StatusOr<std::unique_ptr<LoopmapdProcess>> server = LoopmapdProcess::Start(options);
   ASSERT_TRUE(server.ok()) << server.status();
 
@@ -149,13 +160,17 @@ TEST(SimEvalTest, AliasedNearWorldTwentySeeds) {
       "invalidation.\n",
       runs_with_revocations, false_proposed, runs_with_false, false_revoked, false_left,
       runs_with_false_left, true_revoked, traced);
-  std::printf("closed-loop sim, world aliased-near, %d seeds, 150 keyframes each: %s%s", kSeeds,
-              totals.c_str(), table.c_str());
+  std::printf("closed-loop sim, world aliased-near, backend %s, %d seeds, 150 keyframes each: %s%s",
+              GetParam().c_str(), kSeeds, totals.c_str(), table.c_str());
   const std::filesystem::path bin = testing::BinaryPath("loopmap").parent_path();
-  std::ofstream md(bin.parent_path() / "sim_eval_aliased_near.md", std::ios::trunc);
-  md << "# loopmap sim: world aliased-near, seeds 1-" << kSeeds << "\n\n"
+  const std::string suffix = GetParam() == "ceres" ? "" : "_" + GetParam();
+  std::ofstream md(bin.parent_path() / ("sim_eval_aliased_near" + suffix + ".md"), std::ios::trunc);
+  md << "# loopmap sim: world aliased-near, seeds 1-" << kSeeds << ", backend " << GetParam()
+     << "\n\n"
      << "One loopmapd (default validation: pending below 100 inliers, judged by matches of >= "
-        "100), one fresh map per seed, `loopmap sim "
+        "100; `--backend "
+     << GetParam()
+     << "`), one fresh map per seed, `loopmap sim "
         "--world aliased-near --seed N` (150 keyframes, 1 m apart). A false closure joins nodes "
         "more than 1.2 m apart in truth (the twins are 1.6 m across); stretches are the "
         "distances driven between accepted closures (start and end included), Dmax = 25 m.\n\n"
