@@ -28,6 +28,76 @@ Eigen::Matrix3d Adjoint(const Pose2& T) {
   return ad;
 }
 
+// The search's frontier: an indexed 4-ary min-heap of nodes by (key, node),
+// one entry per node (a better key moves it up), so no stale entries are
+// popped and the heap stays the frontier's size. It pops the live (key,
+// node) pairs in the same order as a lazy std::priority_queue with
+// greater<> does, which skips its stale ones.
+class Frontier {
+ public:
+  // Empties it (of what the last search left) for nodes [0, num_nodes).
+  void Reset(int num_nodes) {
+    for (const auto& item : heap_) slot_[item.second] = -1;
+    heap_.clear();
+    if (static_cast<int>(slot_.size()) < num_nodes) slot_.resize(num_nodes, -1);
+  }
+  bool empty() const { return heap_.empty(); }
+  // Inserts `node` or lowers its key (the caller only ever lowers it).
+  void Push(int node, double key) {
+    int at = slot_[node];
+    if (at < 0) {
+      at = static_cast<int>(heap_.size());
+      heap_.push_back({key, node});
+    } else {
+      heap_[at].first = key;
+    }
+    SiftUp(at);
+  }
+  std::pair<double, int> Pop() {
+    const std::pair<double, int> top = heap_.front();
+    slot_[top.second] = -1;
+    const std::pair<double, int> last = heap_.back();
+    heap_.pop_back();
+    const int n = static_cast<int>(heap_.size());
+    if (n > 0) {
+      int at = 0;
+      for (;;) {
+        const int first = 4 * at + 1;
+        if (first >= n) break;
+        int best = first;
+        const int end = std::min(first + 4, n);
+        for (int c = first + 1; c < end; ++c) best = Less(heap_[c], heap_[best]) ? c : best;
+        if (!Less(heap_[best], last)) break;
+        Place(at, heap_[best]);
+        at = best;
+      }
+      Place(at, last);
+    }
+    return top;
+  }
+
+ private:
+  static bool Less(const std::pair<double, int>& a, const std::pair<double, int>& b) {
+    return a.first < b.first || (a.first == b.first && a.second < b.second);
+  }
+  void Place(int at, const std::pair<double, int>& item) {
+    heap_[at] = item;
+    slot_[item.second] = at;
+  }
+  void SiftUp(int at) {
+    const std::pair<double, int> item = heap_[at];
+    while (at > 0) {
+      const int parent = (at - 1) / 4;
+      if (!Less(item, heap_[parent])) break;
+      Place(at, heap_[parent]);
+      at = parent;
+    }
+    Place(at, item);
+  }
+  std::vector<std::pair<double, int>> heap_;
+  std::vector<int> slot_;  // Per node: index in heap_, or -1.
+};
+
 // The walk's mutable state: estimate, adjacency of the accepted graph, the
 // re-solves' Se2GaussNewton, the search's scratch.
 class Walk {
@@ -61,6 +131,7 @@ class Walk {
     for (size_t k = 0; k < problem.edges.size(); ++k) {
       edge_from_[k] = static_cast<int>(problem.edges[k].from.value());
       edge_to_[k] = static_cast<int>(problem.edges[k].to.value());
+      world_[k].to = edge_to_[k];
     }
     search_.resize(n);
   }
@@ -101,24 +172,18 @@ class Walk {
   // search for a false loop between far places on M3500).
   Eigen::Matrix3d PathCovariance(int f, int t, int newest) {
     ++epoch_;
-    // std::priority_queue's heap on a reused vector: the same order, no
-    // allocation per search.
-    using Item = std::pair<double, int>;
-    std::vector<Item>& queue = queue_;
-    queue.clear();
-    const auto later = std::greater<Item>();
+    Frontier& queue = frontier_;
+    queue.Reset(problem_.num_nodes());
     SearchNode& source = search_[f];
     source.epoch = epoch_;
     source.done = 0;
     source.w00 = source.w11 = source.w02 = source.w12 = source.w22 = 0.0;
     source.dist = 0.0;
     source.parent_edge = -1;
-    queue.push_back({0.0, f});
+    queue.Push(f, 0.0);
     int pops = 0;
     while (!queue.empty()) {
-      std::pop_heap(queue.begin(), queue.end(), later);
-      const auto [dist, k] = queue.back();
-      queue.pop_back();
+      const auto [dist, k] = queue.Pop();
       SearchNode& node = search_[k];
       if (node.done == epoch_ || dist > node.dist) continue;
       node.done = epoch_;
@@ -145,8 +210,7 @@ class Walk {
           to.w22 = w22;
           to.parent = k;
           to.parent_edge = edge_index;
-          queue.push_back({d, next});
-          std::push_heap(queue.begin(), queue.end(), later);
+          queue.Push(next, d);
         }
       };
       if (k > 0 && odometry_into_[k] >= 0) relax(odometry_into_[k], k - 1);
@@ -269,6 +333,9 @@ class Walk {
     chained_upto_ = problem_.num_nodes() - 1;
     Changed(0);
   }
+  void ClearAdjacency() {
+    for (std::vector<int>& list : adjacency_) list.clear();
+  }
   void AddAdjacency(int edge_index) {
     const Se2Edge& edge = problem_.edges[edge_index];
     adjacency_[edge.from.value()].push_back(edge_index);
@@ -309,8 +376,8 @@ class Walk {
   // Ad(X_b) C_e Ad(X_b)^T for edge e = a -> b at the current estimate.
   const Eigen::Matrix3d& WorldCovariance(int edge_index) {
     WorldCov& world = world_[edge_index];
-    if (world.epoch < node_epoch_[edge_to_[edge_index]]) {
-      const Eigen::Matrix3d A = Adjoint(estimate_[edge_to_[edge_index]]);
+    if (world.epoch < node_epoch_[world.to]) {
+      const Eigen::Matrix3d A = Adjoint(estimate_[world.to]);
       world.W = A * covariance_[edge_index] * A.transpose();
       world.epoch = estimate_epoch_;
     }
@@ -374,6 +441,7 @@ class Walk {
   struct WorldCov {
     Eigen::Matrix3d W;
     int epoch = 0;
+    int to = 0;  // The edge's `to` node, whose pose W depends on.
   };
   std::vector<WorldCov> world_;
   std::vector<int> edge_from_, edge_to_;
@@ -390,7 +458,7 @@ class Walk {
     int parent = -1, parent_edge = -1;  // Predecessor on the best path.
   };
   std::vector<SearchNode> search_;
-  std::vector<std::pair<double, int>> queue_;
+  Frontier frontier_;
   std::vector<int> path_;  // PathW's scratch.
   int epoch_ = 0;
 };
@@ -563,13 +631,25 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
   return result;
 }
 
-absl::StatusOr<std::vector<double>> PathChi2AtSolution(const Se2Problem& problem,
-                                                       const std::vector<bool>& keep,
-                                                       const std::vector<Pose2>& poses,
-                                                       double variance_factor,
-                                                       const std::vector<int>& edges,
-                                                       const IncrementalLoopGateOptions& options) {
-  if (absl::Status s = options.Validate(); !s.ok()) return s;
+struct PathChi2Tester::State {
+  State(const Se2Problem& p, const IncrementalLoopGateOptions& o)
+      : problem(p), options(o), walk(p, options) {}
+  const Se2Problem& problem;
+  const IncrementalLoopGateOptions options;
+  Walk walk;
+};
+
+PathChi2Tester::PathChi2Tester(const Se2Problem& problem, const IncrementalLoopGateOptions& options)
+    : state_(std::make_unique<State>(problem, options)) {}
+
+PathChi2Tester::~PathChi2Tester() = default;
+
+absl::StatusOr<std::vector<double>> PathChi2Tester::Chi2(const std::vector<bool>& keep,
+                                                         const std::vector<Pose2>& poses,
+                                                         double variance_factor,
+                                                         const std::vector<int>& edges) {
+  const Se2Problem& problem = state_->problem;
+  if (absl::Status s = state_->options.Validate(); !s.ok()) return s;
   if (keep.size() != problem.edges.size() || poses.size() != problem.poses.size() ||
       !(variance_factor > 0.0)) {
     return absl::InvalidArgumentError(absl::StrFormat(
@@ -578,8 +658,9 @@ absl::StatusOr<std::vector<double>> PathChi2AtSolution(const Se2Problem& problem
         static_cast<int>(keep.size()), static_cast<int>(problem.edges.size()),
         static_cast<int>(poses.size()), problem.num_nodes(), variance_factor));
   }
-  Walk walk(problem, options);
+  Walk& walk = state_->walk;
   walk.SetEstimate(poses);
+  walk.ClearAdjacency();
   for (size_t k = 0; k < problem.edges.size(); ++k) {
     if (keep[k] && !IsOdometryEdge(problem.edges[k])) walk.AddAdjacency(static_cast<int>(k));
   }
@@ -599,6 +680,16 @@ absl::StatusOr<std::vector<double>> PathChi2AtSolution(const Se2Problem& problem
     chi2.push_back(e.dot(S.inverse() * e) / variance_factor);
   }
   return chi2;
+}
+
+absl::StatusOr<std::vector<double>> PathChi2AtSolution(const Se2Problem& problem,
+                                                       const std::vector<bool>& keep,
+                                                       const std::vector<Pose2>& poses,
+                                                       double variance_factor,
+                                                       const std::vector<int>& edges,
+                                                       const IncrementalLoopGateOptions& options) {
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  return PathChi2Tester(problem, options).Chi2(keep, poses, variance_factor, edges);
 }
 
 }  // namespace loopmap

@@ -22,9 +22,14 @@
 // every accepted loop, so later loops are judged against a corrected
 // estimate. The re-solves run on Se2GaussNewton (se2_gauss_newton.h), which
 // takes Ceres' iterates without its per-solve set-up: on M3500 with 1000
-// false loops ~70 re-solves cost ~15 ms instead of ~45 ms, with the same
+// false loops ~70 re-solves cost ~13 ms instead of ~45 ms, with the same
 // decisions (the walk is sensitive to where a capped solve stops, so the
-// solver follows Ceres step for step). Most re-solves are windowed (IncrementalLoopGateOptions::
+// solver follows Ceres step for step). What is left of the walk's time is
+// mostly the searches: at 1000 grouped false loops ~320 of them pass the
+// chain pre-test and each settles ~1500 nodes before the far end, ~45 ms
+// (an indexed 4-ary frontier and 64-byte search nodes took it from ~55-65).
+//
+// Most re-solves are windowed (IncrementalLoopGateOptions::
 // windowed_resolves): only the nodes since the trajectory was last tied to
 // the map move, because the map behind them is held by the loops already
 // accepted; a full re-solve each time the solved graph doubles re-optimises
@@ -49,6 +54,7 @@
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_INCREMENTAL_LOOP_GATE_H_
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -154,6 +160,29 @@ absl::StatusOr<std::vector<double>> PathChi2AtSolution(
     const Se2Problem& problem, const std::vector<bool>& keep, const std::vector<Pose2>& poses,
     double variance_factor, const std::vector<int>& edges,
     const IncrementalLoopGateOptions& options = {});
+
+// PathChi2AtSolution for repeated calls on one problem (outlier rejection's
+// stage 4 calls it up to once per round): the per-edge covariances and the
+// search's scratch are built once (~1 ms on M3500). `problem` must outlive
+// it. Not thread-safe.
+class PathChi2Tester {
+ public:
+  explicit PathChi2Tester(const Se2Problem& problem,
+                          const IncrementalLoopGateOptions& options = {});
+  ~PathChi2Tester();
+  PathChi2Tester(const PathChi2Tester&) = delete;
+  PathChi2Tester& operator=(const PathChi2Tester&) = delete;
+
+  // As PathChi2AtSolution(problem, keep, poses, variance_factor, edges,
+  // options).
+  absl::StatusOr<std::vector<double>> Chi2(const std::vector<bool>& keep,
+                                           const std::vector<Pose2>& poses, double variance_factor,
+                                           const std::vector<int>& edges);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace loopmap
 

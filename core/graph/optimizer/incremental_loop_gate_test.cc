@@ -129,6 +129,37 @@ TEST(IncrementalLoopGateTest, PathChi2AtTheSolutionIsSmallForATrueLoopAndLargeFo
   EXPECT_FALSE(PathChi2AtSolution(g.problem, keep, g.truth, 1.0, {0}).ok());  // Kept edge.
 }
 
+// One tester over several keep sets and estimates must answer each call as
+// a fresh PathChi2AtSolution does (no adjacency or cached covariance left
+// from the previous call).
+TEST(IncrementalLoopGateTest, PathChi2TesterAnswersEachCallAsAFreshOne) {
+  const RobustTestGraph g = MakeTwoLapSquare();
+  std::vector<int> loops;
+  for (size_t k = 0; k < g.problem.edges.size(); ++k) {
+    if (!IsOdometryEdge(g.problem.edges[k])) loops.push_back(static_cast<int>(k));
+  }
+  PathChi2Tester tester(g.problem, TrustStated());
+  std::vector<Pose2> x = g.truth;
+  for (int round = 0; round < 3; ++round) {
+    // Round r keeps every loop but the first 10 * (r + 1) and tests those.
+    std::vector<bool> keep(g.problem.edges.size(), true);
+    std::vector<int> tested(loops.begin(), loops.begin() + 10 * (round + 1));
+    for (int k : tested) keep[k] = false;
+    x[50] = Compose(x[50], {0.05, 0.0, 0.02});  // A different estimate each round.
+    absl::StatusOr<std::vector<double>> reused = tester.Chi2(keep, x, 0.5, tested);
+    absl::StatusOr<std::vector<double>> fresh =
+        PathChi2AtSolution(g.problem, keep, x, 0.5, tested, TrustStated());
+    ASSERT_TRUE(reused.ok()) << reused.status();
+    ASSERT_TRUE(fresh.ok()) << fresh.status();
+    ASSERT_EQ(reused->size(), tested.size());
+    for (size_t i = 0; i < tested.size(); ++i) {
+      EXPECT_EQ((*reused)[i], (*fresh)[i]) << "round " << round << " loop " << tested[i];
+    }
+  }
+  std::vector<bool> keep(g.problem.edges.size(), true);
+  EXPECT_FALSE(tester.Chi2(keep, x, 0.5, {loops[0]}).ok());  // Kept edge.
+}
+
 TEST(IncrementalLoopGateTest, WindowedReSolvesDecideLikeFullOnesForLessWork) {
   RobustTestGraph g = DriftingSquare();
   const int true_edges = static_cast<int>(g.problem.edges.size());

@@ -208,6 +208,7 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
   // 1000 local on M3500) yet drops lonely true ones.
   const bool incremental = options.method == OutlierRejectionOptions::Method::kIncremental;
   const double readmit_chi2 = options.accept_chi2;
+  std::unique_ptr<PathChi2Tester> path_tester;  // Built on first use.
   // Readmits, by the path test at `poses`, the rejected loops whose own chi2
   // there (v.chi2, current) is below readmit_chi2. `where` names the estimate.
   auto readmit_by_path = [&](const std::vector<LoopVerdict*>& pending,
@@ -226,8 +227,11 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
       searched.push_back(p);
     }
     if (!edges.empty()) {
-      absl::StatusOr<std::vector<double>> path = PathChi2AtSolution(
-          problem, result.keep, poses, result.variance_factor, edges, options.incremental);
+      if (path_tester == nullptr) {
+        path_tester = std::make_unique<PathChi2Tester>(problem, options.incremental);
+      }
+      absl::StatusOr<std::vector<double>> path =
+          path_tester->Chi2(result.keep, poses, result.variance_factor, edges);
       if (!path.ok()) return path.status();
       for (size_t i = 0; i < searched.size(); ++i) chi2[searched[i]] = (*path)[i];
     }
@@ -383,7 +387,9 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
   }
   result.final_seconds = Seconds(final_start);
   result.poses = std::move(poses);
-  result.final_chi2 = Se2Chi2(Subproblem(problem, result.keep), result.poses);
+  for (size_t k = 0; k < num_edges; ++k) {
+    if (result.keep[k]) result.final_chi2 += Se2EdgeChi2(problem.edges[k], result.poses);
+  }
   for (const LoopVerdict& v : result.verdicts) result.kept += v.kept ? 1 : 0;
   result.total_seconds = Seconds(start);
   return result;

@@ -17,18 +17,19 @@
 //     (1000 local kept 2 false loops, 0.024 m, before the sigma0^2
 //     quarantine). Bicocca threshold 0.0: ATE 0.930 m vs GPS, 0 false kept,
 //     81/247 non-false loops kept (0.925 m, 101/247 without that
-//     quarantine). With 1000 false loops (robust_bench --repeat 5, min; two
-//     runs interleaved with the previous build on a shared machine, load
-//     1-2; clean solve 49-50 ms): 72 / 66 / 116 ms random / local /
-//     grouped, 1.47x / 1.33x / 2.33x the clean solve (previous build 154 /
-//     148 / 200 ms, 3.1x / 3.0x / 4.0x), with the same verdicts and poses
-//     within 5e-11 m of it. The walk is 26 / 26 / 66 ms: its ~70 re-solves
-//     ~15 ms (Se2GaussNewton, no Ceres set-up), the rest its path searches,
-//     ~50 ms at grouped, where ~320 false loops pass the odometry-chain
-//     pre-test and each search settles ~1500 nodes before it reaches the
-//     far end (incremental_loop_gate.h). Stage 4 is ~45 ms: two
+//     quarantine). With 1000 false loops (robust_bench --repeat 5, min;
+//     three runs interleaved with the previous build on a shared machine,
+//     load 2-3, so the clean solve read 49-69 ms wall, 53-57 ms CPU): 70-74
+//     / 72-73 / 114-115 ms random / local / grouped, in CPU time 1.34x /
+//     1.37x / 2.1x the clean solve (previous build 153 / 152-158 / 194-209
+//     ms, 2.8x / 2.7x / 3.6x), with the same verdicts and poses within
+//     5e-11 m of it. The walk is 24 / 25 / 65 ms: its ~70 re-solves ~13 ms
+//     (Se2GaussNewton, no Ceres set-up), the rest mostly path searches,
+//     ~45 ms at grouped, where ~320 false loops pass the odometry-chain
+//     pre-test and each search settles ~1500 of the ~3000 nodes before it
+//     reaches the far end (incremental_loop_gate.h). Stage 4 is ~47 ms: two
 //     Se2GaussNewton solves (6 iterations; 7 factorisations of ~3.3 ms, the
-//     first into fresh memory ~7 ms; two analyses of ~3 ms) and ~7 ms of
+//     first into fresh memory ~7 ms; two analyses of ~3 ms) and ~6 ms of
 //     path tests for readmission.
 //   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
 //     1000 on M3500; 3.25 m on Bicocca 0.0). With 1000 false loops 5x
