@@ -19,18 +19,19 @@
 //     81/247 non-false loops kept (0.925 m, 101/247 without that
 //     quarantine). With 1000 false loops (robust_bench --repeat 5, min;
 //     three runs interleaved with the previous build on a shared machine,
-//     load 2-3, so the clean solve read 49-69 ms wall, 53-57 ms CPU): 70-74
-//     / 72-73 / 114-115 ms random / local / grouped, in CPU time 1.34x /
-//     1.37x / 2.1x the clean solve (previous build 153 / 152-158 / 194-209
-//     ms, 2.8x / 2.7x / 3.6x), with the same verdicts and poses within
-//     5e-11 m of it. The walk is 24 / 25 / 65 ms: its ~70 re-solves ~13 ms
-//     (Se2GaussNewton, no Ceres set-up), the rest mostly path searches,
-//     ~45 ms at grouped, where ~320 false loops pass the odometry-chain
-//     pre-test and each search settles ~1500 of the ~3000 nodes before it
-//     reaches the far end (incremental_loop_gate.h). Stage 4 is ~47 ms: two
-//     Se2GaussNewton solves (6 iterations; 7 factorisations of ~3.3 ms, the
-//     first into fresh memory ~7 ms; two analyses of ~3 ms) and ~6 ms of
-//     path tests for readmission.
+//     load ~2; clean solve 50-52 ms): 68-72 / 67-70 / 108-113 ms random /
+//     local / grouped, 1.35-1.40x / 1.33-1.37x / 2.14-2.22x the clean solve
+//     (CPU time 1.24-1.29x / 1.22-1.26x / 1.96-2.03x; previous build 147-213
+//     / 145-198 / 196-203 ms, 2.9-4.3x / 2.9-4.0x / 4.0x), with the same
+//     verdicts and poses within 5e-11 m of it. The walk is 24 / 25 / 63-66
+//     ms: its ~70 re-solves ~13 ms (Se2GaussNewton, no Ceres set-up), the
+//     rest mostly path searches, ~45 ms at grouped, where ~320 false loops
+//     pass the odometry-chain pre-test and each search settles ~1500 of the
+//     ~3000 nodes before it reaches the far end (incremental_loop_gate.h).
+//     Stage 4 is ~44 ms: two Se2GaussNewton solves (6 iterations; 7
+//     factorisations of ~3.3 ms, the first writing the factor into fresh
+//     memory: ~500 page faults at ~18 us each on this VM; two analyses of
+//     ~3 ms) and ~6 ms of path tests for readmission.
 //   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
 //     1000 on M3500; 3.25 m on Bicocca 0.0). With 1000 false loops 5x
 //     (random), 16x (local) and 80-95x (grouped) the clean solve: the

@@ -24,6 +24,27 @@ namespace loopmap {
 // diagonal's slot is the list's length).
 namespace {
 
+// Gives `matrix` room for a quarter more entries when its storage was just
+// sized to fit them exactly (a first analysis, or growth past the room), so
+// that a slightly larger pattern later (outlier rejection readmits a few
+// loops after its first solve) fits without a reallocation: on this
+// machine a first touch of a fresh page costs ~18 us, and the factor and H
+// of M3500 reallocated cost ~900 page faults, ~7 ms (two factorisations).
+// Call it before the entries are written: they are not kept.
+void KeepHeadroom(Eigen::SparseMatrix<double>* matrix) {
+  const Eigen::Index size = matrix->data().size();
+  if (size == 0 || matrix->data().allocatedSize() > size) return;
+  matrix->data().resize(0);  // Nothing to copy: the new block stays untouched.
+  matrix->data().reserve(size + size / 4);
+  matrix->data().resize(size);
+}
+
+// Where one active edge adds into H: block positions (-1: held) and the slot
+// of its off-diagonal block.
+struct EdgeSlots {
+  int p_from = -1, p_to = -1, slot = -1;
+};
+
 // Eigen's LDL^T on a matrix already in its elimination order. Its
 // analyzePattern copies the matrix into full symmetric storage even with
 // NaturalOrdering (SimplicialCholeskyBase::ordering tests for
@@ -36,6 +57,7 @@ class PreorderedLdlt final : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<do
     m_P.resize(0);
     m_Pinv.resize(0);
     analyzePattern_preordered(upper, /*doLDLT=*/true);
+    KeepHeadroom(&m_matrix);  // The factor's entries are written by factorize.
   }
 };
 
@@ -49,6 +71,16 @@ struct Se2GaussNewton::Pattern {
   int num_vars = 0;
   Eigen::SparseMatrix<double> H;  // Upper triangle, compressed.
   PreorderedLdlt ldlt;
+  bool built = false;
+
+  // Solve's scratch, kept so that repeated solves allocate nothing (see
+  // KeepHeadroom: fresh pages are dear here).
+  std::vector<char> touched;
+  std::vector<EdgeSlots> slots;
+  std::vector<Se2EdgeLinearizer> linearizers;
+  std::vector<int> node_at;
+  std::vector<Pose2> candidate;
+  Eigen::VectorXd g, diagonal, scale, lm_diagonal, damping, step;
 
   // Slot of row block a in block column b (a < b), or -1.
   int Slot(int a, int b) const {
@@ -60,12 +92,6 @@ struct Se2GaussNewton::Pattern {
 };
 
 namespace {
-
-// Where one active edge adds into H: block positions (-1: held) and the slot
-// of its off-diagonal block.
-struct EdgeSlots {
-  int p_from = -1, p_to = -1, slot = -1;
-};
 
 double ActiveChi2(const std::vector<Se2Edge>& edges, const std::vector<int>& active,
                   const std::vector<Se2EdgeLinearizer>& linearizers,
@@ -128,7 +154,9 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
     }
     return absl::OkStatus();
   };
-  std::vector<char> touched(n, 0);
+  if (pattern_ == nullptr) pattern_ = std::make_unique<Pattern>();
+  std::vector<char>& touched = pattern_->touched;
+  touched.assign(n, 0);
   for (int k : active) {
     if (absl::Status s = check(k); !s.ok()) return s;
     for (int64_t node : {edges[k].from.value(), edges[k].to.value()}) {
@@ -139,7 +167,13 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
   // Reuse the pattern when it has exactly these variables and a block for
   // every active edge (an edge gone since leaves zeros behind).
   Se2GaussNewtonSummary summary;
-  std::vector<EdgeSlots> slots(active.size());
+  std::vector<EdgeSlots>& slots = pattern_->slots;
+  std::vector<Se2EdgeLinearizer>& linearizers = pattern_->linearizers;
+  if (slots.capacity() < active.size()) {  // With room, as KeepHeadroom.
+    slots.reserve(active.size() + active.size() / 4);
+    linearizers.reserve(active.size() + active.size() / 4);
+  }
+  slots.assign(active.size(), EdgeSlots{});
   auto fill_slots = [&]() {
     const Pattern& p = *pattern_;
     for (size_t k = 0; k < active.size(); ++k) {
@@ -154,7 +188,7 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
     }
     return true;
   };
-  bool reuse = pattern_ != nullptr && pattern_->held == held;
+  bool reuse = pattern_->built && pattern_->held == held;
   if (reuse) {
     for (int v = 0; v < n && reuse; ++v) reuse = (pattern_->position[v] >= 0) == (touched[v] != 0);
   }
@@ -163,7 +197,6 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
   if (!reuse) {
     // Rebuilt in place: the factor's storage is reused, and writing into
     // fresh memory doubled the first factorisation's time (page faults).
-    if (pattern_ == nullptr) pattern_ = std::make_unique<Pattern>();
     Pattern* p = pattern_.get();
     p->held = held;
     std::vector<int> var_of_node(n, -1), node_of_var;
@@ -201,6 +234,7 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
     const int64_t nnz = 9 * static_cast<int64_t>(blocks.size()) + 6 * p->num_vars;
     p->H.resize(dim, dim);
     p->H.resizeNonZeros(nnz);
+    KeepHeadroom(&p->H);
     int* outer = p->H.outerIndexPtr();
     int* inner = p->H.innerIndexPtr();
     int at = 0;
@@ -216,13 +250,13 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
     outer[dim] = at;
     std::fill(p->H.valuePtr(), p->H.valuePtr() + nnz, 0.0);
     p->ldlt.AnalyzePreordered(p->H);
+    p->built = true;
     fill_slots();
   }
   Pattern& p = *pattern_;
   summary.variables = p.num_vars;
 
-  std::vector<Se2EdgeLinearizer> linearizers;
-  linearizers.reserve(active.size());
+  linearizers.clear();
   for (int k : active) linearizers.emplace_back(edges[k].T_from_to);
   double chi2 = ActiveChi2(edges, active, linearizers, *poses);
   summary.initial_chi2 = chi2;
@@ -236,8 +270,12 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
   const int* outer = p.H.outerIndexPtr();
   double* value = p.H.valuePtr();
   const int64_t nnz = outer[dim];
-  Eigen::VectorXd g(dim), diagonal(dim);
-  std::vector<int> node_at(p.num_vars);
+  Eigen::VectorXd& g = p.g;
+  Eigen::VectorXd& diagonal = p.diagonal;
+  g.resize(dim);
+  diagonal.resize(dim);
+  std::vector<int>& node_at = p.node_at;
+  node_at.assign(p.num_vars, 0);
   for (int v = 0; v < n; ++v) {
     if (p.position[v] >= 0) node_at[p.position[v]] = v;
   }
@@ -296,14 +334,21 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
   constexpr double kMinRelativeDecrease = 1e-3, kMinRadius = 1e-32;
   constexpr int kMaxConsecutiveInvalidSteps = 5;
   linearize();
-  Eigen::VectorXd scale(dim), lm_diagonal(dim);
+  Eigen::VectorXd& scale = p.scale;
+  Eigen::VectorXd& lm_diagonal = p.lm_diagonal;
+  Eigen::VectorXd& damping = p.damping;
+  Eigen::VectorXd& step = p.step;
+  scale.resize(dim);
+  lm_diagonal.resize(dim);
+  damping.resize(dim);
   for (int col = 0; col < dim; ++col) scale[col] = 1.0 / (1.0 + std::sqrt(diagonal[col]));
   auto gradient_small = [&] { return g.cwiseAbs().maxCoeff() <= options.gradient_tolerance; };
   double radius = options.initial_trust_region_radius, decrease_factor = 2.0;
   double x_norm = -1.0;  // Ceres' x_norm_: unset until the first kept step.
   bool reuse_diagonal = false;
   int invalid_steps = 0;
-  std::vector<Pose2> candidate = *poses;
+  std::vector<Pose2>& candidate = p.candidate;
+  candidate = *poses;
   double cost = 0.5 * chi2;
   if (gradient_small()) summary.converged = true;
   while (!summary.converged && summary.iterations < options.max_iterations) {
@@ -313,13 +358,11 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
             std::clamp(scale[col] * scale[col] * diagonal[col], kMinDiagonal, kMaxDiagonal);
       }
     }
-    Eigen::VectorXd damping(dim);
     for (int col = 0; col < dim; ++col) {
       damping[col] = lm_diagonal[col] / (radius * scale[col] * scale[col]);
       value[diagonal_index(col)] = diagonal[col] + damping[col];
     }
     p.ldlt.factorize(p.H);
-    Eigen::VectorXd step;
     double model_cost_change = 0.0;
     if (p.ldlt.info() == Eigen::Success) {
       step = p.ldlt.solve(-g);
