@@ -12,12 +12,13 @@
 // Prints per backend: closures accepted, the time of keyframes that closed a
 // loop (p50 / p99 / max) and of the whole stream, and the chi2 of the file's
 // own edges at the map's final poses next to the batch optimum of the same
-// prefix (the map keeps one loop per keyframe and isotropic information, so it
-// need not reach the file's optimum; the backends are compared to each other).
+// prefix (the map reads each edge's information as isotropic, so it need not
+// reach the file's optimum exactly; the backends are compared to each other).
 // Progress on stderr. Data from LOOPMAP_DATA.
 //   server_backend_bench [--graph intel|M3500|city10000] [--limit N]
 //                        [--backends ceres,incremental[,relaxation]]
-//                        [--settle N] [--settle-variables N]
+//                        [--loops-per-keyframe N (default: the file's most, as
+//                         loopmap import sets it)] [--settle N] [--settle-variables N]
 //                        [--relinearize X (m and rad)] [--top-budget N]
 //   the last four set EngineOptions::incremental (incremental_backend.h).
 // Default: intel and M3500, all nodes, ceres and incremental (~1.5 min).
@@ -97,11 +98,12 @@ struct Run {
 
 Run Stream(const char* name, const std::vector<GraphFileKeyframe>& keyframes,
            const Se2Problem& prefix, GraphBackend backend,
-           const IncrementalBackendOptions& incremental) {
+           const IncrementalBackendOptions& incremental, int loops_per_keyframe) {
   Run run;
   EngineOptions options;
   options.backend = backend;
   options.incremental = incremental;
+  options.proposed_loops.max_accepted_per_keyframe = loops_per_keyframe;
   MapState state(MapId(1), "bench", options.haar.weight_set);
   const auto start = std::chrono::steady_clock::now();
   for (size_t k = 0; k < keyframes.size(); ++k) {
@@ -119,7 +121,7 @@ Run Stream(const char* name, const std::vector<GraphFileKeyframe>& keyframes,
     state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     if (computed->edit.loop_edge) {
       run.closure_ms.push_back(Ms(keyframe_start));
-      ++run.closures;
+      run.closures += 1 + static_cast<int>(computed->edit.additional_loops.size());
     }
     if ((k + 1) % 1000 == 0) {
       std::fprintf(stderr, "server_backend_bench: %s: keyframe %zu of %zu, %d closures, %.1f s\n",
@@ -146,7 +148,7 @@ Se2Problem Prefix(const Se2Problem& file, size_t n) {
 
 std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
                      const std::vector<std::string>& backends,
-                     const IncrementalBackendOptions& incremental) {
+                     const IncrementalBackendOptions& incremental, int loops_per_keyframe) {
   absl::StatusOr<Se2GraphFile> file = ReadSe2GraphFile(data + "/" + g.path);
   if (!file.ok()) {
     std::fprintf(stderr, "%s: %s\n", g.name, file.status().ToString().c_str());
@@ -156,11 +158,19 @@ std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
   if (!keyframes.ok()) return "null";
   if (limit > 0 && limit < keyframes->size()) keyframes->resize(limit);
   const Se2Problem prefix = Prefix(file->problem, keyframes->size());
+  // As `loopmap import` sets it: the file's most loops on one keyframe.
+  if (loops_per_keyframe == 0) {
+    loops_per_keyframe = 1;
+    for (const GraphFileKeyframe& k : *keyframes) {
+      loops_per_keyframe = std::max(loops_per_keyframe, static_cast<int>(k.loops.size()));
+    }
+  }
   absl::StatusOr<Se2OptimizerResult> optimum = OptimizeSe2(prefix, Se2OptimizerOptions{});
   std::string out =
       "{\"graph\": \"" + std::string(g.name) +
       "\", \"keyframes\": " + std::to_string(keyframes->size()) +
       ", \"file_loops\": " + std::to_string(prefix.edges.size() - (keyframes->size() - 1)) +
+      ", \"loops_per_keyframe\": " + std::to_string(loops_per_keyframe) +
       ", \"file_optimum_chi2\": " +
       (optimum.ok() ? std::to_string(optimum->summary.final_chi2) : "null") + ", \"backends\": [";
   std::vector<std::pair<std::string, Run>> runs;
@@ -170,7 +180,7 @@ std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
                                                          : GraphBackend::kRelaxation;
     std::fprintf(stderr, "server_backend_bench: %s with %s\n", g.name, name.c_str());
     Run run = Stream((std::string(g.name) + "/" + name).c_str(), *keyframes, prefix, backend,
-                     incremental);
+                     incremental, loops_per_keyframe);
     char line[512];
     std::snprintf(line, sizeof(line),
                   R"(%s{"backend": "%s", "ok": %s, "closures": %d, "closure_ms": %s, )"
@@ -208,6 +218,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> backends = {"ceres", "incremental"};
   size_t limit = 0;
   loopmap::IncrementalBackendOptions incremental;
+  int loops_per_keyframe = 0;  // The file's most, as `loopmap import`.
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--settle" && i + 1 < argc) {
@@ -215,6 +226,8 @@ int main(int argc, char** argv) {
     } else if (arg == "--relinearize" && i + 1 < argc) {
       incremental.smoother.relinearize_translation = std::atof(argv[++i]);
       incremental.smoother.relinearize_rotation = incremental.smoother.relinearize_translation;
+    } else if (arg == "--loops-per-keyframe" && i + 1 < argc) {
+      loops_per_keyframe = std::atoi(argv[++i]);
     } else if (arg == "--settle-variables" && i + 1 < argc) {
       incremental.max_settle_variables = std::atoi(argv[++i]);
     } else if (arg == "--top-budget" && i + 1 < argc) {
@@ -226,10 +239,11 @@ int main(int argc, char** argv) {
     } else if (arg == "--backends" && i + 1 < argc) {
       backends = absl::StrSplit(argv[++i], ',');
     } else {
-      std::fprintf(stderr,
-                   "usage: server_backend_bench [--graph intel|M3500|city10000] [--limit N] "
-                   "[--backends ceres,incremental,relaxation] [--settle N] [--settle-variables N] "
-                   "[--relinearize X] [--top-budget N]\n");
+      std::fprintf(
+          stderr,
+          "usage: server_backend_bench [--graph intel|M3500|city10000] [--limit N] "
+          "[--backends ceres,incremental,relaxation] [--loops-per-keyframe N] [--settle N] "
+          "[--settle-variables N] [--relinearize X] [--top-budget N]\n");
       return 2;
     }
   }
@@ -246,7 +260,8 @@ int main(int argc, char** argv) {
   for (const std::string& name : graphs) {
     for (const loopmap::Graph& g : kGraphs) {
       if (name != g.name) continue;
-      out += (first ? "" : ", ") + loopmap::RunGraph(g, data, limit, backends, incremental);
+      out += (first ? "" : ", ") +
+             loopmap::RunGraph(g, data, limit, backends, incremental, loops_per_keyframe);
       first = false;
     }
   }

@@ -23,11 +23,11 @@ namespace loopmap {
 struct NodeRecord {
   NodeId id;
   std::string robot_id;
-  int64_t seq = 0;       // The client's sequence number for this keyframe.
-  double stamp = 0.0;    // Client timestamp, seconds.
-  Pose2 T_odom_robot;    // Raw odometry pose as sent; the motion is derived from it.
-  Pose2 T_world_node;    // Estimate when created (later estimates are PoseUpdates).
-  double variance = 0.0; // Metres, see GraphNode::variance.
+  int64_t seq = 0;        // The client's sequence number for this keyframe.
+  double stamp = 0.0;     // Client timestamp, seconds.
+  Pose2 T_odom_robot;     // Raw odometry pose as sent; the motion is derived from it.
+  Pose2 T_world_node;     // Estimate when created (later estimates are PoseUpdates).
+  double variance = 0.0;  // Metres, see GraphNode::variance.
   VersionId created_version;
 };
 
@@ -38,18 +38,24 @@ struct DescriptorRecord {
   std::string data;  // Encoded by the descriptor's own codec.
 };
 
-enum class ClosureState { kCandidate = 1, kRejected = 2, kPending = 3, kAccepted = 4, kRevoked = 5 };
+enum class ClosureState {
+  kCandidate = 1,
+  kRejected = 2,
+  kPending = 3,
+  kAccepted = 4,
+  kRevoked = 5
+};
 const char* ClosureStateName(ClosureState state);
 
 // Scores and geometry behind one closure decision.
 struct ClosureEvidence {
-  double appearance_score = 0.0;  // Haar score, lower is better.
-  double distance_m = 0.0;        // Candidate to the robot's pre-closure estimate.
-  int matches = 0;                // Descriptor matches after the ratio test.
-  int inliers = 0;                // Geometrically consistent matches.
-  Pose2 T_matched_query;          // The constraint added to the graph.
+  double appearance_score = 0.0;       // Haar score, lower is better.
+  double distance_m = 0.0;             // Candidate to the robot's pre-closure estimate.
+  int matches = 0;                     // Descriptor matches after the ratio test.
+  int inliers = 0;                     // Geometrically consistent matches.
+  Pose2 T_matched_query;               // The constraint added to the graph.
   std::array<double, 9> covariance{};  // Row-major 3x3 over (x, y, theta).
-  std::string method;             // How T_matched_query was recovered.
+  std::string method;                  // How T_matched_query was recovered.
 };
 
 struct ClosureRecord {
@@ -111,8 +117,8 @@ struct ClosureStateChange {
 // follow in the same batch). Stored in the restorations table, which is also
 // how the forced inputs are known again after a restart.
 struct RestorationRecord {
-  ClosureId closure;           // The invalidated closure.
-  VersionId restored_version;  // The restoration point.
+  ClosureId closure;            // The invalidated closure.
+  VersionId restored_version;   // The restoration point.
   std::string forced_robot_id;  // The input forced to "no loop closure".
   int64_t forced_seq = 0;
   std::vector<ClosureStateChange> revocations;  // `closure` first.
@@ -121,6 +127,13 @@ struct RestorationRecord {
   int replayed_inputs = 0;
   VersionId new_head;  // The head after the replay (in the same batch).
   int64_t at_micros = 0;
+};
+
+// A loop closed by a keyframe besides its main closure: the closure record
+// and its loop edge (matched -> query).
+struct AdditionalLoop {
+  ClosureRecord closure;
+  GraphEdge edge;
 };
 
 // Everything one processed keyframe changes. Applied atomically or not at all.
@@ -132,10 +145,20 @@ struct KeyframeEdit {
   std::vector<CandidateAudit> audit;
   std::optional<ClosureRecord> closure;
   std::optional<GraphEdge> loop_edge;
+  // Further loops the keyframe closed at once (a robot proposing several,
+  // ProposedLoopOptions::max_accepted_per_keyframe), closure ids following
+  // `closure`'s. Only beside an accepted `closure`: the ack reports that one.
+  std::vector<AdditionalLoop> additional_loops;
   std::vector<PoseUpdate> pose_updates;  // From relaxation; includes the new node if corrected.
   // State changes of earlier closures this input caused (validation).
   std::vector<ClosureStateChange> closure_changes;
 };
+
+// The edit's graph edges in the order they are stored and applied: odometry,
+// loop, additional loops.
+std::vector<const GraphEdge*> EdgesOf(const KeyframeEdit& edit);
+// Its new closure records: `closure`, then the additional loops'.
+std::vector<const ClosureRecord*> ClosuresOf(const KeyframeEdit& edit);
 
 }  // namespace loopmap
 

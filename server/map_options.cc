@@ -1,25 +1,50 @@
 #include "server/map_options.h"
 
+#include <cstdint>
+#include <string>
 #include <vector>
 
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "base/status_macros.h"
 
 namespace loopmap {
 
+namespace {
+
+// Above this a request is surely a unit error, not a graph file.
+constexpr uint32_t kMaxProposedLoopsPerKeyframe = 1000;
+
+}  // namespace
+
 absl::StatusOr<std::string> MapOptionsText(const v1::MapOptions& options) {
+  std::vector<std::string> items;
   switch (options.framework()) {
     case v1::LOOP_FRAMEWORK_UNSPECIFIED:
-      return std::string();
+      break;
     case v1::LOOP_FRAMEWORK_RANK_BASED:
-      return std::string("framework=rank_based");
+      items.push_back("framework=rank_based");
+      break;
     case v1::LOOP_FRAMEWORK_BAYES:
-      return std::string("framework=bayes");
+      items.push_back("framework=bayes");
+      break;
     default:
       return absl::InvalidArgumentError(
           absl::StrFormat("options.framework: unknown value %d", options.framework()));
   }
+  if (options.proposed_loops_per_keyframe() > kMaxProposedLoopsPerKeyframe) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("options.proposed_loops_per_keyframe: %d is above %d",
+                        options.proposed_loops_per_keyframe(), kMaxProposedLoopsPerKeyframe));
+  }
+  if (options.proposed_loops_per_keyframe() > 0) {
+    items.push_back(
+        absl::StrCat("proposed_loops_per_keyframe=", options.proposed_loops_per_keyframe()));
+  }
+  return absl::StrJoin(items, ";");
 }
 
 absl::StatusOr<v1::MapOptions> ParseMapOptions(const std::string& text) {
@@ -30,6 +55,10 @@ absl::StatusOr<v1::MapOptions> ParseMapOptions(const std::string& text) {
       options.set_framework(v1::LOOP_FRAMEWORK_RANK_BASED);
     } else if (kv.size() == 2 && kv[0] == "framework" && kv[1] == "bayes") {
       options.set_framework(v1::LOOP_FRAMEWORK_BAYES);
+    } else if (uint32_t n = 0; kv.size() == 2 && kv[0] == "proposed_loops_per_keyframe" &&
+                               absl::SimpleAtoi(kv[1], &n) && n >= 1 &&
+                               n <= kMaxProposedLoopsPerKeyframe) {
+      options.set_proposed_loops_per_keyframe(n);
     } else {
       return absl::DataLossError(
           absl::StrFormat("map options \"%s\": unknown item \"%s\"", text, item));
@@ -45,6 +74,10 @@ absl::StatusOr<EngineOptions> ApplyMapOptions(const EngineOptions& base, const s
     engine.framework = LoopFramework::kRankBased;
   } else if (options.framework() == v1::LOOP_FRAMEWORK_BAYES) {
     engine.framework = LoopFramework::kBayes;
+  }
+  if (options.proposed_loops_per_keyframe() > 0) {
+    engine.proposed_loops.max_accepted_per_keyframe =
+        static_cast<int>(options.proposed_loops_per_keyframe());
   }
   return engine;
 }

@@ -28,6 +28,25 @@ TEST(MapOptionsTest, AnUnknownFrameworkInARequestNamesTheField) {
   EXPECT_NE(text.status().message().find("options.framework"), std::string::npos);
 }
 
+TEST(MapOptionsTest, ProposedLoopsPerKeyframeRoundTripsAndIsBounded) {
+  v1::MapOptions options;
+  options.set_framework(v1::LOOP_FRAMEWORK_RANK_BASED);
+  options.set_proposed_loops_per_keyframe(5);
+  absl::StatusOr<std::string> text = MapOptionsText(options);
+  ASSERT_TRUE(text.ok()) << text.status();
+  EXPECT_EQ(*text, "framework=rank_based;proposed_loops_per_keyframe=5");
+  absl::StatusOr<EngineOptions> engine = ApplyMapOptions(EngineOptions{}, *text);
+  ASSERT_TRUE(engine.ok()) << engine.status();
+  EXPECT_EQ(engine->proposed_loops.max_accepted_per_keyframe, 5);
+  EXPECT_EQ(ApplyMapOptions(EngineOptions{}, "")->proposed_loops.max_accepted_per_keyframe, 1);
+  options.set_proposed_loops_per_keyframe(100000);
+  text = MapOptionsText(options);
+  EXPECT_EQ(text.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(text.status().message().find("options.proposed_loops_per_keyframe"), std::string::npos);
+  EXPECT_EQ(ApplyMapOptions(EngineOptions{}, "proposed_loops_per_keyframe=0").status().code(),
+            absl::StatusCode::kDataLoss);
+}
+
 TEST(MapOptionsTest, StoredOptionsFromANewerServerAreDataLoss) {
   absl::StatusOr<EngineOptions> engine = ApplyMapOptions(EngineOptions{}, "framework=fancy");
   EXPECT_EQ(engine.status().code(), absl::StatusCode::kDataLoss);

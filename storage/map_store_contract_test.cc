@@ -267,6 +267,55 @@ TYPED_TEST(MapStoreContractTest, CommittedEditsAreReturnedByLoadMap) {
                                             std::pair<std::string, int64_t>("r2", 0)));
 }
 
+// A keyframe that closed two loops at once (additional_loops): both closures
+// and both loop edges are stored, in order, and come back from LoadMap.
+TYPED_TEST(MapStoreContractTest, AdditionalLoopsAreStoredWithTheirClosures) {
+  std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
+  KeyframeEdit& edit = batch[2].edit;
+  edit.loop_edge = GraphEdge{NodeId(0), NodeId(2), EdgeKind::kLoop, Pose2{0.1, 0, 0}, 0.4, 0.05};
+  edit.closure = Closure(1, 2, 0, ClosureState::kAccepted);
+  AdditionalLoop more;
+  more.closure = Closure(2, 2, 1, ClosureState::kAccepted);
+  more.closure.created_version = edit.version.id;
+  more.edge = GraphEdge{NodeId(1), NodeId(2), EdgeKind::kLoop, Pose2{0.9, 0, 0}, 0.3, 0.04};
+  edit.additional_loops.push_back(more);
+  this->CommitOk(batch);
+
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  ASSERT_THAT(loaded->edges, SizeIs(4));
+  EXPECT_EQ(loaded->edges[2].edge.from, NodeId(0));
+  EXPECT_EQ(loaded->edges[3].edge.from, NodeId(1));
+  EXPECT_EQ(loaded->edges[3].edge.T_from_to, (Pose2{0.9, 0, 0}));
+  EXPECT_DOUBLE_EQ(loaded->edges[3].edge.variance, 0.3);
+  ASSERT_THAT(loaded->closures, SizeIs(2));
+  EXPECT_EQ(loaded->closures[1].id, ClosureId(2));
+  EXPECT_EQ(loaded->closures[1].matched, NodeId(1));
+  EXPECT_EQ(loaded->closures[1].state, ClosureState::kAccepted);
+
+  // Additional loops beside a closure that is not accepted are misshapen,
+  // and the NaN check names them.
+  JournaledEdit pending = Keyframe(3);
+  pending.edit.closure = Closure(3, 3, 0, ClosureState::kPending);
+  pending.edit.closure->created_version = pending.edit.version.id;
+  more.closure = Closure(4, 3, 1, ClosureState::kAccepted);
+  more.closure.created_version = pending.edit.version.id;
+  more.edge.to = NodeId(3);
+  pending.edit.additional_loops = {more};
+  absl::Status status = this->store_->Commit(this->map_, {&pending, 1});
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status.message(), HasSubstr("additional loops"));
+  JournaledEdit nan = Keyframe(3);
+  nan.edit.closure = Closure(3, 3, 0, ClosureState::kAccepted);
+  nan.edit.closure->created_version = nan.edit.version.id;
+  more.edge.variance = std::nan("");
+  nan.edit.additional_loops = {more};
+  status = this->store_->Commit(this->map_, {&nan, 1});
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status.message(), HasSubstr("additional_loops[0]"));
+  ASSERT_THAT(this->store_->LoadMap(this->map_)->closures, SizeIs(2));  // Nothing changed.
+}
+
 TYPED_TEST(MapStoreContractTest, GraphAtOldVersionShowsOldPoses) {
   this->CommitKeyframes(3, 3);
   JournaledEdit relax = Keyframe(3);

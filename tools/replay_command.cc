@@ -1,6 +1,7 @@
 // `loopmap replay --map NAME DIR`: streams a keyframe log into the server like
 // a robot would, with progress, and a summary that always names the last
 // acked sequence number, even when the server dies mid-stream.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -32,6 +33,7 @@ struct ReplayInput {
   std::function<absl::Status(size_t, v1::Keyframe*)> fill;
   std::vector<KeyframeLogRow> rows;
   std::string description;
+  size_t most_proposed_loops = 0;  // On one keyframe.
 };
 
 absl::StatusOr<ReplayInput> OpenKeyframeLog(const CliArgs& args, const std::string& map,
@@ -201,6 +203,7 @@ absl::StatusOr<ReplayInput> OpenGraphFile(const std::string& path, const std::st
     input.rows.push_back({static_cast<int64_t>(k), static_cast<double>(k),
                           (*shared)[k].T_odom_robot, "", "", "", std::nullopt});
     loops += (*shared)[k].loops.size();
+    input.most_proposed_loops = std::max(input.most_proposed_loops, (*shared)[k].loops.size());
   }
   input.fill = [shared, map, robot](size_t k, v1::Keyframe* out) {
     const GraphFileKeyframe& keyframe = (*shared)[k];
@@ -362,7 +365,12 @@ absl::Status RunImport(MapClient& client, const CliArgs& args) {
   // The whole file is read and checked before the map is created, so a bad
   // file changes nothing on the server.
   LM_ASSIGN_OR_RETURN(ReplayInput input, OpenGraphFile(args.positional()[0], map, robot));
-  LM_ASSIGN_OR_RETURN(v1::MapInfo created, client.CreateMap(map));
+  // Every loop of the file may close, not only one per node: the map is to
+  // hold the file's graph (each loop still passes the server's gate).
+  v1::MapOptions options;
+  options.set_proposed_loops_per_keyframe(
+      static_cast<uint32_t>(std::max<size_t>(1, input.most_proposed_loops)));
+  LM_ASSIGN_OR_RETURN(v1::MapInfo created, client.CreateMap(map, options));
   std::fprintf(stderr, "created map \"%s\"\n", created.name().c_str());
   return Stream(client, args, map, input);
 }

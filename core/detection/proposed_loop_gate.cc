@@ -1,5 +1,6 @@
 #include "core/detection/proposed_loop_gate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -14,6 +15,11 @@ absl::Status ProposedLoopOptions::Validate() const {
       !(min_heading_sigma_rad > 0) || !(stamp_tolerance_s >= 0)) {
     return absl::InvalidArgumentError(
         "proposed_loops options: thresholds and sigmas must be positive");
+  }
+  if (max_accepted_per_keyframe < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("proposed_loops.max_accepted_per_keyframe must be >= 1, got %d",
+                        max_accepted_per_keyframe));
   }
   return absl::OkStatus();
 }
@@ -31,7 +37,12 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     const ProposedLoopOptions& options) {
   ProposedLoopDecision decision;
   const std::string thresholds = options.ThresholdsJson();
-  double best_mahalanobis = std::numeric_limits<double>::infinity();
+  struct Passing {
+    double mahalanobis_sq;
+    size_t audit;
+    ProposedLoopDecision::Accepted accepted;
+  };
+  std::vector<Passing> passing;
   for (size_t i = 0; i < proposals.size(); ++i) {
     const ProposedLoop& proposal = proposals[i];
     std::optional<NodeId> matched;
@@ -77,29 +88,31 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     audit.reason = absl::StrFormat("proposed by %s: Mahalanobis^2 %.2f <= %.2f",
                                    proposal.source.empty() ? "the robot" : proposal.source,
                                    mahalanobis_sq, options.max_mahalanobis_sq);
-    if (mahalanobis_sq < best_mahalanobis) {
-      best_mahalanobis = mahalanobis_sq;
-      AcceptedCandidate accepted;
-      accepted.matched = *matched;
-      accepted.evidence.appearance_score = proposal.score;
-      accepted.evidence.distance_m = audit.distance_m;
-      accepted.evidence.T_matched_query = proposal.T_matched_query;
-      accepted.evidence.covariance = proposal.covariance;
-      accepted.evidence.method =
-          "proposed:" + (proposal.source.empty() ? "robot" : proposal.source);
-      accepted.heading_sigma_rad = std::sqrt(proposal.covariance[8]);
-      decision.accepted = accepted;
-      decision.source = proposal.source;
-    }
+    AcceptedCandidate accepted;
+    accepted.matched = *matched;
+    accepted.evidence.appearance_score = proposal.score;
+    accepted.evidence.distance_m = audit.distance_m;
+    accepted.evidence.T_matched_query = proposal.T_matched_query;
+    accepted.evidence.covariance = proposal.covariance;
+    accepted.evidence.method = "proposed:" + (proposal.source.empty() ? "robot" : proposal.source);
+    accepted.heading_sigma_rad = std::sqrt(proposal.covariance[8]);
+    passing.push_back({mahalanobis_sq, decision.audit.size(), {accepted, proposal.source}});
     decision.audit.push_back(std::move(audit));
   }
-  if (decision.accepted) {
-    for (CandidateAudit& audit : decision.audit) {
-      if (audit.candidate == decision.accepted->matched && audit.outcome == "not_selected") {
-        audit.outcome = "accepted";
-        break;
-      }
-    }
+  // Most consistent first; the first proposal wins a tie, as before.
+  std::stable_sort(passing.begin(), passing.end(), [](const Passing& a, const Passing& b) {
+    return a.mahalanobis_sq < b.mahalanobis_sq;
+  });
+  for (Passing& p : passing) {
+    if (static_cast<int>(decision.accepted.size()) >= options.max_accepted_per_keyframe) break;
+    const bool node_taken =
+        std::any_of(decision.accepted.begin(), decision.accepted.end(),
+                    [&](const ProposedLoopDecision::Accepted& a) {
+                      return a.candidate.matched == p.accepted.candidate.matched;
+                    });
+    if (node_taken) continue;
+    decision.audit[p.audit].outcome = "accepted";
+    decision.accepted.push_back(std::move(p.accepted));
   }
   return decision;
 }

@@ -16,8 +16,8 @@
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/statusor.h"
-#include "core/detection/rank_based_detector.h"
 #include "core/detection/proposed_loop.h"
+#include "core/detection/rank_based_detector.h"
 
 namespace loopmap {
 
@@ -36,15 +36,27 @@ struct ProposedLoopOptions {
   double min_heading_sigma_rad = 0.05;
   // A matched_stamp names the node whose stamp is nearest, within this.
   double stamp_tolerance_s = 0.05;
+  // Default 1. How many passing proposals one keyframe may close, most
+  // consistent first, one per matched node. A pose-graph file has up to 5
+  // loops on one node (M3500: 1954 loops on 1374 nodes), so `loopmap import`
+  // raises it for its map (MapOptions.proposed_loops_per_keyframe); a live
+  // robot's proposals keep 1, the setting the TUC corridor numbers are for.
+  int max_accepted_per_keyframe = 1;
 
   absl::Status Validate() const;
   std::string ThresholdsJson() const;
 };
 
 struct ProposedLoopDecision {
-  std::vector<CandidateAudit> audit;   // One record per proposal.
-  std::optional<AcceptedCandidate> accepted;  // The most consistent passing one.
-  std::string source;                  // Of the accepted proposal.
+  struct Accepted {
+    AcceptedCandidate candidate;
+    std::string source;
+  };
+  std::vector<CandidateAudit> audit;  // One record per proposal.
+  // The passing proposals, most consistent first, at most
+  // max_accepted_per_keyframe and one per matched node; their audits say
+  // "accepted", other passing ones "not_selected".
+  std::vector<Accepted> accepted;
 };
 
 // `node_at_stamp` returns the node created from the keyframe with that stamp
@@ -56,8 +68,8 @@ struct ProposedLoopDecision {
 // 12 (3.6 m): short-range proposals hold the estimate where odometry alone
 // drifts, which keeps the chi-square gate sharp for the long-range ones.
 absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
-    const DetectionQuery& query, const std::vector<ProposedLoop>& proposals,
-    const PoseGraph& graph, absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
+    const DetectionQuery& query, const std::vector<ProposedLoop>& proposals, const PoseGraph& graph,
+    absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
     const ProposedLoopOptions& options);
 
 }  // namespace loopmap

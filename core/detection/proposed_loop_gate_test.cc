@@ -33,10 +33,12 @@ TEST(ProposedLoopGateTest, ConsistentProposalIsAcceptedWithItsOwnRelativePose) {
   const auto decision = GateProposedLoops(Query(NodeId(10), {2.3, 0.1, 0.02}, 0.6),
                                           {Proposal(2, {0.25, 0.05, 0.0})}, graph, NoStamps, {});
   ASSERT_TRUE(decision.ok()) << decision.status();
-  ASSERT_TRUE(decision->accepted.has_value());
-  EXPECT_EQ(decision->accepted->matched, NodeId(2));
-  EXPECT_EQ(decision->accepted->evidence.T_matched_query.x, 0.25);
-  EXPECT_EQ(decision->accepted->evidence.method, "proposed:scan_matcher");
+  ASSERT_EQ(decision->accepted.size(), 1u);
+  const AcceptedCandidate& accepted = decision->accepted[0].candidate;
+  EXPECT_EQ(accepted.matched, NodeId(2));
+  EXPECT_EQ(accepted.evidence.T_matched_query.x, 0.25);
+  EXPECT_EQ(accepted.evidence.method, "proposed:scan_matcher");
+  EXPECT_EQ(decision->accepted[0].source, "scan_matcher");
   ASSERT_EQ(decision->audit.size(), 1u);
   EXPECT_EQ(decision->audit[0].outcome, "accepted");
   EXPECT_EQ(decision->audit[0].stage, "proposed_gate");
@@ -48,7 +50,7 @@ TEST(ProposedLoopGateTest, ProposalFarFromTheEstimateIsRejectedAndAudited) {
   const auto decision = GateProposedLoops(Query(NodeId(10), {2.3, 0.1, 0.0}, 0.6),
                                           {Proposal(8, {0.0, 0.0, 0.0})}, graph, NoStamps, {});
   ASSERT_TRUE(decision.ok());
-  EXPECT_FALSE(decision->accepted.has_value());
+  EXPECT_TRUE(decision->accepted.empty());
   ASSERT_EQ(decision->audit.size(), 1u);
   EXPECT_EQ(decision->audit[0].outcome, "rejected");
   EXPECT_NE(decision->audit[0].reason.find("Mahalanobis"), std::string::npos);
@@ -61,8 +63,38 @@ TEST(ProposedLoopGateTest, TheMostConsistentOfSeveralIsChosen) {
       Query(NodeId(10), {3.0, 0.0, 0.0}, 0.6),
       {Proposal(2, {0.7, 0.0, 0.0}), Proposal(3, {0.02, 0.0, 0.0})}, graph, NoStamps, {});
   ASSERT_TRUE(decision.ok());
-  ASSERT_TRUE(decision->accepted.has_value());
-  EXPECT_EQ(decision->accepted->matched, NodeId(3));
+  ASSERT_EQ(decision->accepted.size(), 1u);  // One per keyframe by default.
+  EXPECT_EQ(decision->accepted[0].candidate.matched, NodeId(3));
+  EXPECT_EQ(decision->audit[0].outcome, "not_selected");
+  EXPECT_EQ(decision->audit[1].outcome, "accepted");
+}
+
+// With more allowed per keyframe (a pose-graph file's several loops on one
+// node), every passing proposal is accepted, most consistent first, one per
+// matched node; a failing one still is not.
+TEST(ProposedLoopGateTest, SeveralPassingProposalsAreAcceptedWhenAllowed) {
+  const PoseGraph graph = Line(10);
+  ProposedLoopOptions options;
+  options.max_accepted_per_keyframe = 3;
+  const auto decision = GateProposedLoops(
+      Query(NodeId(10), {3.0, 0.0, 0.0}, 0.6),
+      {Proposal(2, {0.7, 0.0, 0.0}), Proposal(3, {0.02, 0.0, 0.0}), Proposal(3, {0.01, 0, 0}),
+       Proposal(8, {0.0, 0.0, 0.0}), Proposal(4, {-1.05, 0.0, 0.0})},
+      graph, NoStamps, options);
+  ASSERT_TRUE(decision.ok()) << decision.status();
+  ASSERT_EQ(decision->accepted.size(), 3u);
+  EXPECT_EQ(decision->accepted[0].candidate.matched, NodeId(3));
+  EXPECT_EQ(decision->accepted[0].candidate.evidence.T_matched_query.x, 0.01);
+  EXPECT_EQ(decision->accepted[1].candidate.matched, NodeId(4));
+  EXPECT_EQ(decision->accepted[2].candidate.matched, NodeId(2));
+  ASSERT_EQ(decision->audit.size(), 5u);
+  EXPECT_EQ(decision->audit[0].outcome, "accepted");
+  EXPECT_EQ(decision->audit[1].outcome, "not_selected");  // Node 3 again, less consistent.
+  EXPECT_EQ(decision->audit[2].outcome, "accepted");
+  EXPECT_EQ(decision->audit[3].outcome, "rejected");
+  EXPECT_EQ(decision->audit[4].outcome, "accepted");
+  options.max_accepted_per_keyframe = 0;
+  EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST(ProposedLoopGateTest, UnknownNodeOrStampIsNotFound) {
@@ -81,7 +113,8 @@ TEST(ProposedLoopGateTest, UnknownNodeOrStampIsNotFound) {
       [](double stamp) { return stamp == 12.5 ? std::optional<NodeId>(NodeId(1)) : std::nullopt; },
       {});
   ASSERT_TRUE(stamp_found.ok());
-  EXPECT_EQ(stamp_found->accepted->matched, NodeId(1));
+  ASSERT_EQ(stamp_found->accepted.size(), 1u);
+  EXPECT_EQ(stamp_found->accepted[0].candidate.matched, NodeId(1));
 }
 
 }  // namespace

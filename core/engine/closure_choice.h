@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/appearance/haar_signature.h"
@@ -23,6 +24,9 @@ struct ClosureChoice {
   std::string detector;
   std::string reason;
   double loop_variance = 0.0;
+  // Further robot proposals the keyframe closes too (KeyframeEdit::
+  // additional_loops); their own `additional` is empty.
+  std::vector<ClosureChoice> additional;
 };
 
 // The map's own detector for the keyframe's sensor (camera, panorama, then
@@ -34,10 +38,12 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     const std::optional<HaarSignature>& signature, const EngineOptions& options, KeyframeEdit& edit,
     std::optional<BayesLoopFilter>& belief);
 
-// Records the closure and its loop edge, moves the robot by the constraint
-// and corrects the whole graph; the corrected poses are the edit's updates.
-// A closure the solved graph cannot agree with is quarantined (rejected)
-// instead, the edit keeping the odometry pose.
+// Records the closure and its loop edge (and the choice's additional ones,
+// when the closure is accepted rather than pending), moves the robot by the
+// constraint and corrects the whole graph; the corrected poses are the edit's
+// updates. When the solved graph cannot agree with one of the loops, the
+// closure is quarantined (rejected) instead, the additional ones dropped, and
+// the edit keeps the odometry pose.
 absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
                            ClosureState closure_state, const EngineOptions& options,
                            KeyframeEdit& edit);

@@ -115,8 +115,10 @@ absl::StatusOr<IncrementalSolve> IncrementalBackend::Solve(
     if (settle->relinearized == 0 && settle->deferred == 0) break;
   }
   solve.poses = smoother_->Estimate();
-  if (!new_edges.empty())
-    solve.last_edge_chi2 = Se2EdgeChi2(smoother_->edges().back(), solve.poses);
+  const std::vector<Se2Edge>& held = smoother_->edges();
+  for (size_t k = held.size() - new_edges.size(); k < held.size(); ++k) {
+    solve.new_edge_chi2.push_back(Se2EdgeChi2(held[k], solve.poses));
+  }
   return solve;
 }
 

@@ -1,5 +1,6 @@
 #include "core/engine/keyframe_processor.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -85,7 +86,9 @@ struct Correction {
   int iterations = 0;
   double max_correction_m = 0.0;
   std::string backend;
-  double loop_chi2 = 0.0;  // The new loop edge's e^T Omega e at the solution.
+  // e^T Omega e of each new loop edge at the solution: the closure's, then
+  // the additional ones.
+  std::vector<double> loop_chi2;
 };
 
 // Every node no odometry edge leads into (a robot's first node) holds its
@@ -108,14 +111,15 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
                                         const EngineOptions& options) {
   PoseGraph graph = state.graph();
   graph.nodes.push_back({edit.node.id, edit.node.T_world_node, edit.node.variance});
-  if (edit.odometry_edge) graph.edges.push_back(*edit.odometry_edge);
-  if (edit.loop_edge) graph.edges.push_back(*edit.loop_edge);
+  std::vector<GraphEdge> new_edges;
+  if (edit.odometry_edge) new_edges.push_back(*edit.odometry_edge);
+  if (edit.loop_edge) new_edges.push_back(*edit.loop_edge);
+  for (const AdditionalLoop& loop : edit.additional_loops) new_edges.push_back(loop.edge);
+  graph.edges.insert(graph.edges.end(), new_edges.begin(), new_edges.end());
+  const size_t loops = new_edges.size() - (edit.odometry_edge ? 1 : 0);
   Correction correction;
   bool loop_chi2_known = false;
   if (options.backend == GraphBackend::kIncremental) {
-    std::vector<GraphEdge> new_edges;
-    if (edit.odometry_edge) new_edges.push_back(*edit.odometry_edge);
-    if (edit.loop_edge) new_edges.push_back(*edit.loop_edge);
     absl::StatusOr<IncrementalSolve> solve =
         state.incremental_backend(options.incremental)
             .Solve(state.graph(), state.graph_epoch(), edit.node.T_world_node, new_edges);
@@ -131,8 +135,9 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
     correction.backend = absl::StrFormat(
         "incremental%s, %d variables re-eliminated, %d relinearized",
         solve->rebuilt ? " (rebuilt)" : "", solve->update.top_variables, solve->relinearized);
-    correction.loop_chi2 = solve->last_edge_chi2;
-    loop_chi2_known = edit.loop_edge.has_value();
+    correction.loop_chi2.assign(solve->new_edge_chi2.end() - static_cast<std::ptrdiff_t>(loops),
+                                solve->new_edge_chi2.end());
+    loop_chi2_known = true;
   } else if (options.backend == GraphBackend::kCeres) {
     Se2Problem problem = Se2ProblemFromPoseGraph(graph);
     problem.fixed = Anchors(graph);
@@ -151,10 +156,12 @@ absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdi
     correction.iterations = summary.iterations;
     correction.backend = "relaxation";
   }
-  if (edit.loop_edge && !loop_chi2_known) {
-    // Residual of the new loop at the solution, in g2o's convention.
+  if (loops > 0 && !loop_chi2_known) {
+    // Residuals of the new loops at the solution, in g2o's convention.
     const Se2Problem solved = Se2ProblemFromPoseGraph(graph);
-    correction.loop_chi2 = Se2EdgeChi2(solved.edges.back(), solved.poses);
+    for (size_t k = solved.edges.size() - loops; k < solved.edges.size(); ++k) {
+      correction.loop_chi2.push_back(Se2EdgeChi2(solved.edges[k], solved.poses));
+    }
   }
   AssignPathVariances(graph);
   for (size_t i = 0; i < graph.nodes.size(); ++i) {
@@ -429,24 +436,34 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     }
     edit.audit.push_back(std::move(audit));
   }
-  if (!choice && decision->accepted) {
-    choice = ClosureChoice{*decision->accepted,
-                           "proposed/" + (decision->source.empty() ? "robot" : decision->source),
+  if (!choice && !decision->accepted.empty()) {
+    auto proposed = [](const ProposedLoopDecision::Accepted& accepted) {
+      return ClosureChoice{accepted.candidate,
+                           "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
                            "robot proposal consistent with the map's estimate",
-                           TranslationSigma(decision->accepted->evidence)};
+                           TranslationSigma(accepted.candidate.evidence)};
+    };
+    choice = proposed(decision->accepted.front());
+    for (size_t k = 1; k < decision->accepted.size(); ++k) {
+      choice->additional.push_back(proposed(decision->accepted[k]));
+    }
   }
   return choice;
 }
 
-absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
-                           ClosureState closure_state, const EngineOptions& options,
-                           KeyframeEdit& edit) {
+namespace {
+
+// The closure record of `choice` with id `id` and its loop edge; the audit
+// record that accepted it is tied to it (and marked pending if it is).
+AdditionalLoop RecordClosure(const ClosureChoice& choice, ClosureId id, ClosureState state,
+                             KeyframeEdit& edit) {
   const AcceptedCandidate& accepted = choice.accepted;
-  ClosureRecord closure;
-  closure.id = state.next_closure_id();
+  AdditionalLoop loop;
+  ClosureRecord& closure = loop.closure;
+  closure.id = id;
   closure.query = edit.node.id;
   closure.matched = accepted.matched;
-  closure.state = closure_state;
+  closure.state = state;
   closure.evidence = accepted.evidence;
   closure.created_version = edit.version.id;
   closure.detector = choice.detector;
@@ -454,18 +471,42 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   for (CandidateAudit& audit : edit.audit) {
     if (audit.candidate == accepted.matched && audit.outcome == "accepted") {
       audit.closure = closure.id;
-      if (closure_state == ClosureState::kPending) audit.outcome = "pending";
+      if (state == ClosureState::kPending) audit.outcome = "pending";
     }
   }
-  GraphEdge loop;
-  loop.from = accepted.matched;
-  loop.to = edit.node.id;
-  loop.kind = EdgeKind::kLoop;
-  loop.T_from_to = accepted.evidence.T_matched_query;
-  loop.variance = choice.loop_variance;
-  loop.theta_sigma = accepted.heading_sigma_rad;
-  edit.loop_edge = loop;
-  edit.closure = closure;
+  GraphEdge& edge = loop.edge;
+  edge.from = accepted.matched;
+  edge.to = edit.node.id;
+  edge.kind = EdgeKind::kLoop;
+  edge.T_from_to = accepted.evidence.T_matched_query;
+  edge.variance = choice.loop_variance;
+  edge.theta_sigma = accepted.heading_sigma_rad;
+  return loop;
+}
+
+}  // namespace
+
+absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
+                           ClosureState closure_state, const EngineOptions& options,
+                           KeyframeEdit& edit) {
+  const AcceptedCandidate& accepted = choice.accepted;
+  AdditionalLoop main = RecordClosure(choice, state.next_closure_id(), closure_state, edit);
+  const ClosureRecord& closure = edit.closure.emplace(std::move(main.closure));
+  const GraphEdge& loop = edit.loop_edge.emplace(main.edge);
+  for (const ClosureChoice& more : choice.additional) {
+    if (closure_state != ClosureState::kAccepted) {
+      // Restoring a pending closure replays its keyframe with no closure at
+      // all, so only an accepted closure brings others along.
+      for (CandidateAudit& audit : edit.audit) {
+        if (audit.candidate != more.accepted.matched || audit.outcome != "accepted") continue;
+        audit.outcome = "not_selected";
+        audit.reason += "; the keyframe's closure is pending validation";
+      }
+      continue;
+    }
+    const ClosureId id(closure.id.value() + 1 + static_cast<int64_t>(edit.additional_loops.size()));
+    edit.additional_loops.push_back(RecordClosure(more, id, closure_state, edit));
+  }
 
   const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
   const Pose2 odometry_estimate = edit.node.T_world_node;
@@ -473,21 +514,32 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   absl::StatusOr<Correction> correction = CorrectGraph(state, edit, options);
   if (!correction.ok()) return correction.status();
   const double max_chi2 = options.quarantine.max_loop_chi2;
-  if (max_chi2 > 0 && correction->loop_chi2 > max_chi2) {
-    // The graph cannot agree with it: quarantined before it is published.
+  const auto worst = std::max_element(correction->loop_chi2.begin(), correction->loop_chi2.end());
+  if (max_chi2 > 0 && worst != correction->loop_chi2.end() && *worst > max_chi2) {
+    // The graph cannot agree with it: quarantined before it is published,
+    // and with it the loops closed alongside (they were solved together).
+    const size_t which = static_cast<size_t>(worst - correction->loop_chi2.begin());
     const std::string why = absl::StrFormat(
-        "quarantined after the solve: loop residual chi2 %.2f > %.2f (%s), max correction %.2f m",
-        correction->loop_chi2, max_chi2, correction->backend, correction->max_correction_m);
+        "quarantined after the solve: loop residual chi2 %.2f > %.2f%s (%s), max correction %.2f m",
+        *worst, max_chi2,
+        which == 0 ? ""
+                   : absl::StrFormat(" on the loop to node %d closed alongside",
+                                     edit.additional_loops[which - 1].edge.from.value()),
+        correction->backend, correction->max_correction_m);
     for (CandidateAudit& audit : edit.audit) {
-      if (audit.closure != closure.id) continue;
+      if (!audit.closure) continue;
+      const bool additional = *audit.closure != closure.id;
+      if (additional && audit.closure->value() <= closure.id.value()) continue;
       audit.stage = "backend";
       audit.outcome = "rejected";
       audit.reason = why;
+      if (additional) audit.closure.reset();  // Its record is not kept.
     }
     edit.closure->state = ClosureState::kRejected;
     edit.closure->reason = why;
     edit.loop_edge.reset();
-    // The smoother holds the loop it was just solved with.
+    edit.additional_loops.clear();
+    // The smoother holds the loops it was just solved with.
     if (options.backend == GraphBackend::kIncremental) {
       state.incremental_backend(options.incremental).Invalidate();
     }
@@ -497,11 +549,14 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   }
   edit.pose_updates = std::move(correction->updates);
   edit.version.cause += absl::StrFormat(
-      ": closure %d %s (node %d ~ node %d), corrected by %s in %d iterations, max "
+      ": closure %d %s (node %d ~ node %d)%s, corrected by %s in %d iterations, max "
       "correction %.2f m",
       closure.id.value(), ClosureStateName(closure_state), edit.node.id.value(),
-      accepted.matched.value(), correction->backend, correction->iterations,
-      correction->max_correction_m);
+      accepted.matched.value(),
+      edit.additional_loops.empty()
+          ? ""
+          : absl::StrFormat(" and %d more loops", edit.additional_loops.size()),
+      correction->backend, correction->iterations, correction->max_correction_m);
   return absl::OkStatus();
 }
 

@@ -63,6 +63,73 @@ TEST(KeyframeProcessorTest, StatedOdometryCovarianceSetsTheEdgeSigmasPerAxis) {
   EXPECT_NEAR(third->odometry_edge->variance, 0.01, 1e-12);
 }
 
+// A keyframe whose robot proposes loops to several nodes closes all that pass
+// the gate when the map allows it, each with its own closure and loop edge;
+// while its closure is pending, only that one.
+TEST(KeyframeProcessorTest, SeveralProposedLoopsCloseTogetherWhenAllowed) {
+  for (const bool pending : {false, true}) {
+    SCOPED_TRACE(pending ? "pending" : "accepted");
+    EngineOptions options;
+    options.proposed_loops.max_accepted_per_keyframe = 3;
+    if (pending) options.validation.proposed_uncertain_below_score = 1.0;
+    MapState state(MapId(1), "m");
+    for (int k = 0; k < 6; ++k) {
+      KeyframeInput input;
+      input.map = "m";
+      input.robot_id = "r";
+      input.seq = k;
+      input.stamp = k;
+      // Out along x and back: keyframe 5 stands where keyframe 1 stood.
+      input.T_odom_robot = {k <= 3 ? double(k) : 6.0 - k, 0.0, k <= 3 ? 0.0 : M_PI};
+      if (k == 5) {
+        for (int64_t matched : {1, 2}) {
+          ProposedLoop loop;
+          loop.matched_node = matched;
+          loop.T_matched_query = {1.0 - matched, 0.0, M_PI};
+          loop.covariance = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.001};
+          loop.score = 0.9;
+          input.proposed_loops.push_back(loop);
+        }
+      }
+      absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
+      ASSERT_TRUE(prepared.ok()) << prepared.status();
+      absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+      ASSERT_TRUE(computed.ok()) << computed.status();
+      if (k == 5) {
+        const KeyframeEdit& edit = computed->edit;
+        ASSERT_TRUE(edit.closure.has_value());
+        EXPECT_EQ(edit.closure->id, ClosureId(1));
+        int accepted = 0, not_selected = 0;
+        for (const CandidateAudit& audit : edit.audit) {
+          accepted += audit.outcome == "accepted" ? 1 : 0;
+          not_selected += audit.outcome == "not_selected" ? 1 : 0;
+        }
+        if (pending) {
+          EXPECT_EQ(edit.closure->state, ClosureState::kPending);
+          EXPECT_TRUE(edit.additional_loops.empty());
+          EXPECT_EQ(not_selected, 1);
+        } else {
+          EXPECT_EQ(edit.closure->state, ClosureState::kAccepted);
+          ASSERT_EQ(edit.additional_loops.size(), 1u);
+          const AdditionalLoop& more = edit.additional_loops[0];
+          EXPECT_EQ(more.closure.id, ClosureId(2));
+          // Both proposals are exact: either may be the main one.
+          EXPECT_EQ(edit.closure->matched.value() + more.closure.matched.value(), 3);
+          EXPECT_NE(edit.closure->matched, more.closure.matched);
+          EXPECT_EQ(more.edge.from, more.closure.matched);
+          EXPECT_EQ(more.edge.to, NodeId(5));
+          EXPECT_EQ(accepted, 2);
+          EXPECT_NE(edit.version.cause.find("and 1 more loops"), std::string::npos)
+              << edit.version.cause;
+        }
+      }
+      state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
+    }
+    EXPECT_EQ(state.closures().size(), pending ? 1u : 2u);
+    EXPECT_EQ(state.graph().edges.size(), pending ? 6u : 7u);
+  }
+}
+
 TEST(KeyframeProcessorTest, EveryKeyframeIsANewVersionWithAnOdometryEdge) {
   Driver driver;
   auto first = driver.Step({0, 0, 0});

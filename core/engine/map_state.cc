@@ -104,9 +104,8 @@ void MapState::AddNode(const NodeRecord& record, NodeDescriptors descriptors) {
 
 void MapState::Apply(const KeyframeEdit& edit, NodeDescriptors descriptors) {
   AddNode(edit.node, std::move(descriptors));
-  if (edit.odometry_edge) graph_.edges.push_back(*edit.odometry_edge);
-  if (edit.loop_edge) graph_.edges.push_back(*edit.loop_edge);
-  if (edit.closure) closures_.push_back(*edit.closure);
+  for (const GraphEdge* edge : EdgesOf(edit)) graph_.edges.push_back(*edge);
+  for (const ClosureRecord* closure : ClosuresOf(edit)) closures_.push_back(*closure);
   for (const ClosureStateChange& change : edit.closure_changes) ApplyClosureChange(change);
   for (const PoseUpdate& update : edit.pose_updates) {
     GraphNode& node = graph_.nodes[static_cast<size_t>(update.node.value())];

@@ -27,16 +27,21 @@ std::string FirstNaN(const JournaledEdit& item) {
   }
   if (edit.odometry_edge && HasNaN(*edit.odometry_edge)) return "odometry_edge";
   if (edit.loop_edge && HasNaN(*edit.loop_edge)) return "loop_edge";
+  for (size_t k = 0; k < edit.additional_loops.size(); ++k) {
+    if (HasNaN(edit.additional_loops[k].edge))
+      return absl::StrCat("additional_loops[", k, "].edge");
+  }
   for (const PoseUpdate& update : edit.pose_updates) {
     if (HasNaN(update.T_world_node) || std::isnan(update.variance)) {
       return absl::StrCat("pose update of node ", update.node.value());
     }
   }
-  if (edit.closure) {
-    const ClosureEvidence& evidence = edit.closure->evidence;
+  for (const ClosureRecord* closure : ClosuresOf(edit)) {
+    const ClosureEvidence& evidence = closure->evidence;
     if (std::isnan(evidence.appearance_score) || std::isnan(evidence.distance_m) ||
         HasNaN(evidence.T_matched_query)) {
-      return "closure.evidence";
+      return closure == &*edit.closure ? std::string("closure.evidence")
+                                       : absl::StrCat("evidence of closure ", closure->id.value());
     }
   }
   for (const CandidateAudit& audit : edit.audit) {
@@ -51,10 +56,10 @@ std::string FirstNaN(const JournaledEdit& item) {
 std::string FirstMisshapen(const KeyframeEdit& edit) {
   if (!edit.version.id.valid()) {
     if (edit.node.id.valid()) return "a node without a version";
-    if (edit.odometry_edge || edit.loop_edge) return "an edge without a version";
+    if (!EdgesOf(edit).empty()) return "an edge without a version";
     if (!edit.descriptors.empty()) return "descriptors without a version";
     if (!edit.pose_updates.empty()) return "pose updates without a version";
-    if (edit.closure) return "a closure without a version";
+    if (!ClosuresOf(edit).empty()) return "a closure without a version";
     if (!edit.closure_changes.empty()) return "closure changes without a version";
   }
   if (edit.node.id.valid() && !edit.node.created_version.valid()) {
@@ -66,11 +71,15 @@ std::string FirstMisshapen(const KeyframeEdit& edit) {
   for (const PoseUpdate& update : edit.pose_updates) {
     if (!update.node.valid()) return "a pose update without a node";
   }
-  if (edit.closure) {
-    if (!edit.closure->id.valid()) return "a closure without an id";
-    if (!edit.closure->created_version.valid()) {
-      return absl::StrCat("closure ", edit.closure->id.value(), " without a created_version");
+  for (const ClosureRecord* closure : ClosuresOf(edit)) {
+    if (!closure->id.valid()) return "a closure without an id";
+    if (!closure->created_version.valid()) {
+      return absl::StrCat("closure ", closure->id.value(), " without a created_version");
     }
+  }
+  if (!edit.additional_loops.empty() &&
+      (!edit.closure || edit.closure->state != ClosureState::kAccepted)) {
+    return "additional loops without an accepted closure";
   }
   for (const ClosureStateChange& change : edit.closure_changes) {
     if (!change.closure.valid()) return "a closure change without a closure";

@@ -240,13 +240,13 @@ absl::Status MemoryMapStore::ConflictsLocked(const MapData& data,
                                  edit.node.created_version.value(), " does not exist"));
       }
     }
-    if (edit.closure) {
-      if (!version_exists(edit.closure->created_version)) {
+    for (const ClosureRecord* closure : ClosuresOf(edit)) {
+      if (!version_exists(closure->created_version)) {
         return fail(absl::StatusCode::kInternal,
-                    absl::StrCat("closure ", edit.closure->id.value(), ": created_version ",
-                                 edit.closure->created_version.value(), " does not exist"));
+                    absl::StrCat("closure ", closure->id.value(), ": created_version ",
+                                 closure->created_version.value(), " does not exist"));
       }
-      closures.insert(edit.closure->id.value());
+      closures.insert(closure->id.value());
     }
     for (const ClosureStateChange& change : edit.closure_changes) {
       if (!closure_exists(change.closure)) {
@@ -308,17 +308,16 @@ void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> b
       data.poses[{node.id.value(), node.created_version.value()}] = {node.T_world_node,
                                                                      node.variance};
     }
-    for (const std::optional<GraphEdge>* edge : {&edit.odometry_edge, &edit.loop_edge}) {
-      if (!edge->has_value()) continue;
-      StoredEdge stored{next_edge_id, **edge, edit.version.id};
-      data.edges[next_edge_id++] = stored;
+    for (const GraphEdge* edge : EdgesOf(edit)) {
+      data.edges[next_edge_id] = StoredEdge{next_edge_id, *edge, edit.version.id};
+      ++next_edge_id;
     }
     for (const DescriptorRecord& descriptor : edit.descriptors) {
       data.descriptors.push_back({version, descriptor});
     }
     for (const CandidateAudit& audit : edit.audit) data.audit.push_back(audit);
-    if (edit.closure) {
-      const ClosureRecord& closure = *edit.closure;
+    for (const ClosureRecord* written : ClosuresOf(edit)) {
+      const ClosureRecord& closure = *written;
       std::optional<ClosureState> old_state;
       if (auto it = data.closures.find(closure.id.value()); it != data.closures.end()) {
         old_state = it->second.state;

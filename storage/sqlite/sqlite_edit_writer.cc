@@ -111,11 +111,10 @@ class BatchWriter {
       LM_RETURN_IF_ERROR(
           Annotate(WriteNode(edit.node), absl::StrCat("node ", edit.node.id.value())));
     }
-    for (const std::optional<GraphEdge>* edge : {&edit.odometry_edge, &edit.loop_edge}) {
-      if (!edge->has_value()) continue;
+    for (const GraphEdge* edge : EdgesOf(edit)) {
       LM_RETURN_IF_ERROR(
-          Annotate(WriteEdge(**edge, version),
-                   absl::StrCat("edge ", (*edge)->from.value(), " -> ", (*edge)->to.value())));
+          Annotate(WriteEdge(*edge, version),
+                   absl::StrCat("edge ", edge->from.value(), " -> ", edge->to.value())));
     }
     for (const DescriptorRecord& descriptor : edit.descriptors) {
       LM_RETURN_IF_ERROR(Annotate(WriteDescriptor(descriptor, version),
@@ -125,9 +124,9 @@ class BatchWriter {
       LM_RETURN_IF_ERROR(Annotate(WriteAudit(audit, edit.version.id),
                                   absl::StrCat("audit of candidate ", audit.candidate.value())));
     }
-    if (edit.closure) {
-      LM_RETURN_IF_ERROR(Annotate(WriteClosure(*edit.closure, edit.version),
-                                  absl::StrCat("closure ", edit.closure->id.value())));
+    for (const ClosureRecord* closure : ClosuresOf(edit)) {
+      LM_RETURN_IF_ERROR(Annotate(WriteClosure(*closure, edit.version),
+                                  absl::StrCat("closure ", closure->id.value())));
     }
     for (const ClosureStateChange& change : edit.closure_changes) {
       LM_RETURN_IF_ERROR(Annotate(

@@ -2,6 +2,7 @@
 // robot's keyframes, its loop edges proposed to the server and decided there.
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "absl/strings/str_format.h"
@@ -66,6 +67,36 @@ TEST_F(ImportTest, AGraphFileBecomesAMapWhoseLoopTheServerAccepted) {
     odometry = Compose(odometry, {1.0, 0.0, ((i + 1) % 4 == 0 ? M_PI / 2 : 0.0) + 0.02});
   }
   EXPECT_GT(std::hypot(odometry.x, odometry.y), 0.5);
+}
+
+// A node with several loop edges keeps them all: `loopmap import` lets its map
+// close as many loops per keyframe as the file has on one node, each still
+// gated by the server.
+TEST_F(ImportTest, EveryLoopOfANodeWithSeveralIsKept) {
+  const std::string g2o = SquareWithOneLoop() + "EDGE_SE2 1 16 -1 0 0 400 0 0 400 0 1600\n";
+  const CommandResult r = Run({"import", "--map", "square2", "--quiet", Write("two.g2o", g2o)});
+  ASSERT_TRUE(r.status.success()) << r.err;
+  const CommandResult closures = Run({"closures", "--map", "square2", "--json"});
+  ASSERT_TRUE(closures.status.success()) << closures.err;
+  const nlohmann::json list = nlohmann::json::parse(closures.out, nullptr, false);
+  ASSERT_TRUE(list.is_array()) << closures.out;
+  ASSERT_EQ(list.size(), 2u) << closures.out;
+  std::set<int64_t> matched;
+  for (const nlohmann::json& c : list) {
+    EXPECT_EQ(c.value("state", ""), "accepted") << c.dump();
+    EXPECT_EQ(c.value("query_node", -1), 16) << c.dump();
+    matched.insert(c.value("matched_node", int64_t{-1}));
+  }
+  EXPECT_EQ(matched, (std::set<int64_t>{0, 1}));
+  // Both loop edges are in the map, which satisfies both.
+  const CommandResult graph = Run({"graph", "--map", "square2", "--json"});
+  ASSERT_TRUE(graph.status.success()) << graph.err;
+  const nlohmann::json g = nlohmann::json::parse(graph.out, nullptr, false);
+  ASSERT_TRUE(g.is_object()) << graph.out.substr(0, 500);
+  ASSERT_EQ(g["nodes"].size(), 17u);
+  ASSERT_EQ(g["edges"].size(), 18u) << g["edges"].dump();
+  const nlohmann::json& last = g["nodes"][16]["pose"];
+  EXPECT_LT(std::hypot(last.value("x", 9.0), last.value("y", 9.0)), 0.05) << last.dump();
 }
 
 TEST_F(ImportTest, ABadFileNamesItsLineAndCreatesNoMap) {
