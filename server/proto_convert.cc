@@ -221,6 +221,7 @@ v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& 
     summary->set_matches(edit.closure->evidence.matches);
     summary->set_inliers(edit.closure->evidence.inliers);
     *summary->mutable_relative_pose() = ToProto(edit.closure->evidence.T_matched_query);
+    result.set_additional_closures(static_cast<int32_t>(edit.additional_loops.size()));
   } else if (!edit.audit.empty()) {
     result.set_loop_outcome(v1::LOOP_OUTCOME_CANDIDATES_REJECTED);
   } else {

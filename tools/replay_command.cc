@@ -285,7 +285,7 @@ absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& m
       [&](const v1::KeyframeResult& ack) {
         if (ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_ACCEPTED ||
             ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_PENDING) {
-          ++closures;
+          closures += 1 + ack.additional_closures();
           if (!args.has("quiet")) {
             std::fprintf(stderr, "  seq %lld: closure %lld node %lld ~ node %lld (%d inliers)\n",
                          static_cast<long long>(ack.acked_seq()),

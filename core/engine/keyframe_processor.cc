@@ -71,8 +71,8 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
     // (server_backend_bench), the chi2 of the file's own edges at the map's
     // poses went from 49.35 to 46.01 on intel (optimum 45.0047; the rest is
     // its anisotropic information read as isotropic) and from 256.0 to 243.8
-    // on M3500 (optimum 137.9 with the 580 loops the map drops, one closure
-    // per keyframe).
+    // on M3500, then 580 loops short (one closure per keyframe); with them
+    // (additional_loops) it is the optimum, 137.913.
     const std::vector<double>& c = input.odometry_covariance;
     edge.variance = std::max(0.001, std::sqrt(std::max(c[0], c[4])));
     edge.theta_sigma = std::max(0.001, std::sqrt(c[8]));

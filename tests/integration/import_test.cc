@@ -76,6 +76,8 @@ TEST_F(ImportTest, EveryLoopOfANodeWithSeveralIsKept) {
   const std::string g2o = SquareWithOneLoop() + "EDGE_SE2 1 16 -1 0 0 400 0 0 400 0 1600\n";
   const CommandResult r = Run({"import", "--map", "square2", "--quiet", Write("two.g2o", g2o)});
   ASSERT_TRUE(r.status.success()) << r.err;
+  EXPECT_NE(r.out.find("sent 17, acked 17, last acked seq 16, closures 2"), std::string::npos)
+      << r.out;
   const CommandResult closures = Run({"closures", "--map", "square2", "--json"});
   ASSERT_TRUE(closures.status.success()) << closures.err;
   const nlohmann::json list = nlohmann::json::parse(closures.out, nullptr, false);
