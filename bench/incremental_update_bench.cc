@@ -53,19 +53,6 @@ double ThreadCpuMs() {
   return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
-double Ms(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
-
-// {"p50": .., "p99": .., "max": ..} of `v`.
-std::string Stats(const std::vector<double>& v) {
-  char out[128];
-  std::snprintf(out, sizeof(out), R"({"p50": %.3f, "p99": %.3f, "max": %.3f})", Percentile(v, 0.5),
-                Percentile(v, 0.99), v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
-  return out;
-}
-
 int UnderTarget(const std::vector<double>& v, double target) {
   return static_cast<int>(
       std::count_if(v.begin(), v.end(), [&](double ms) { return ms <= target; }));
@@ -121,7 +108,7 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
     const double cpu_start = ThreadCpuMs();
     const auto start = std::chrono::steady_clock::now();
     absl::StatusOr<IncrementalUpdateSummary> summary = smoother->Update({guess}, edges);
-    const double ms = Ms(start);
+    const double ms = MsSince(start);
     const double cpu_ms = ThreadCpuMs() - cpu_start;
     if (!summary.ok()) {
       std::fprintf(stderr, "%s: node %zu: %s\n", g.name, n,
@@ -146,7 +133,7 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
   const double streamed_chi2 = Se2Chi2(file, smoother->Estimate());
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<IncrementalConvergeSummary> converged = smoother->Converge();
-  const double converge_ms = Ms(start);
+  const double converge_ms = MsSince(start);
   if (!converged.ok()) return "null";
   const double final_chi2 = Se2Chi2(file, smoother->Estimate());
   char out[2048];
@@ -157,9 +144,9 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
                 R"("loop_update_top_variables": {"p50": %.0f, "p99": %.0f, "max": %.0f}, )"
                 R"("streamed_chi2": %.6f, "streamed_relative_gap": %.3e, "converge_passes": %d, )"
                 R"("converge_ms": %.1f, "converged_chi2": %.6f, "converged_relative_gap": %.3e})",
-                loop_ms.size(), Stats(loop_ms).c_str(), UnderTarget(loop_ms, g.target_ms),
-                Stats(loop_cpu_ms).c_str(), UnderTarget(loop_cpu_ms, g.target_ms), node_ms.size(),
-                Stats(node_ms).c_str(), UnderTarget(node_ms, g.target_ms),
+                loop_ms.size(), PercentilesJson(loop_ms).c_str(), UnderTarget(loop_ms, g.target_ms),
+                PercentilesJson(loop_cpu_ms).c_str(), UnderTarget(loop_cpu_ms, g.target_ms),
+                node_ms.size(), PercentilesJson(node_ms).c_str(), UnderTarget(node_ms, g.target_ms),
                 Percentile(loop_top, 0.5), Percentile(loop_top, 0.99),
                 loop_top.empty() ? 0.0 : *std::max_element(loop_top.begin(), loop_top.end()),
                 streamed_chi2, (streamed_chi2 - batch_chi2) / batch_chi2, converged->passes,
@@ -190,7 +177,7 @@ std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int m
     }
     const auto start = std::chrono::steady_clock::now();
     absl::StatusOr<Se2OptimizerResult> solved = OptimizeSe2(growing, options);
-    const double ms = Ms(start);
+    const double ms = MsSince(start);
     if (!solved.ok()) {
       std::fprintf(stderr, "%s: node %zu: %s\n", g.name, n,
                    std::string(solved.status().message()).c_str());
@@ -212,7 +199,7 @@ std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int m
   std::snprintf(out, sizeof(out),
                 R"({"every": %d, "updates": %zu, "update_ms": %s, "updates_under_target": %d, )"
                 R"("streamed_final_chi2": %.6f})",
-                every, update_ms.size(), Stats(update_ms).c_str(),
+                every, update_ms.size(), PercentilesJson(update_ms).c_str(),
                 UnderTarget(update_ms, g.target_ms), Se2Chi2(file, growing.poses));
   return out;
 }
@@ -223,7 +210,7 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int bas
   Se2OptimizerOptions batch_options;  // The batch reference: spanning tree, LM.
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(file, batch_options);
-  const double batch_ms = Ms(start);
+  const double batch_ms = MsSince(start);
   const double batch_chi2 = batch.ok() ? batch->summary.final_chi2 : -1.0;
   std::vector<double> smoother_chi2, baseline_chi2;
   const std::string smoother =

@@ -53,18 +53,6 @@ constexpr Graph kGraphs[] = {
     {"city10000", "pose-graphs/se-sync/city10000.g2o"},
 };
 
-double Ms(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
-
-std::string Stats(const std::vector<double>& v) {
-  char out[128];
-  std::snprintf(out, sizeof(out), R"({"p50": %.3f, "p99": %.3f, "max": %.3f})", Percentile(v, 0.5),
-                Percentile(v, 0.99), v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
-  return out;
-}
-
 KeyframeInput Input(const GraphFileKeyframe& keyframe, size_t k) {
   KeyframeInput input;
   input.map = "bench";
@@ -120,15 +108,15 @@ Run Stream(const char* name, const std::vector<GraphFileKeyframe>& keyframes,
     }
     state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     if (computed->edit.loop_edge) {
-      run.closure_ms.push_back(Ms(keyframe_start));
+      run.closure_ms.push_back(MsSince(keyframe_start));
       run.closures += 1 + static_cast<int>(computed->edit.additional_loops.size());
     }
     if ((k + 1) % 1000 == 0) {
       std::fprintf(stderr, "server_backend_bench: %s: keyframe %zu of %zu, %d closures, %.1f s\n",
-                   name, k + 1, keyframes.size(), run.closures, Ms(start) / 1e3);
+                   name, k + 1, keyframes.size(), run.closures, MsSince(start) / 1e3);
     }
   }
-  run.total_s = Ms(start) / 1e3;
+  run.total_s = MsSince(start) / 1e3;
   std::vector<Pose2> poses;
   for (const GraphNode& node : state.graph().nodes) poses.push_back(node.T_world_node);
   run.chi2 = Se2Chi2(prefix, poses);
@@ -186,7 +174,7 @@ std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
                   R"(%s{"backend": "%s", "ok": %s, "closures": %d, "closure_ms": %s, )"
                   R"("total_s": %.2f, "chi2_file_edges": %.6g})",
                   runs.empty() ? "" : ", ", name.c_str(), run.ok ? "true" : "false", run.closures,
-                  Stats(run.closure_ms).c_str(), run.total_s, run.chi2);
+                  PercentilesJson(run.closure_ms).c_str(), run.total_s, run.chi2);
     out += line;
     runs.emplace_back(name, std::move(run));
   }

@@ -34,6 +34,8 @@ target_sources(loopmap_optimizer PRIVATE outlier_rejection.cc robust_se2_solver.
 target_sources(loopmap_optimizer PRIVATE se2_gauss_newton.cc)
 loopmap_test(se2_gauss_newton_test SOURCES se2_gauss_newton_test.cc
   LIBS loopmap::optimizer LABELS unit)
+loopmap_test(indexed_frontier_test SOURCES indexed_frontier_test.cc
+  LIBS loopmap::optimizer LABELS unit)
 loopmap_test(robust_se2_solver_test SOURCES robust_se2_solver_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(outlier_rejection_test SOURCES outlier_rejection_test.cc

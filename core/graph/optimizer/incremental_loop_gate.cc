@@ -11,6 +11,7 @@
 #include "Eigen/Core"
 #include "Eigen/LU"
 #include "absl/strings/str_format.h"
+#include "core/graph/optimizer/indexed_frontier.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
 #include "core/graph/optimizer/se2_gauss_newton.h"
 
@@ -27,76 +28,6 @@ Eigen::Matrix3d Adjoint(const Pose2& T) {
       0.0, 0.0, 1.0;
   return ad;
 }
-
-// The search's frontier: an indexed 4-ary min-heap of nodes by (key, node),
-// one entry per node (a better key moves it up), so no stale entries are
-// popped and the heap stays the frontier's size. It pops the live (key,
-// node) pairs in the same order as a lazy std::priority_queue with
-// greater<> does, which skips its stale ones.
-class Frontier {
- public:
-  // Empties it (of what the last search left) for nodes [0, num_nodes).
-  void Reset(int num_nodes) {
-    for (const auto& item : heap_) slot_[item.second] = -1;
-    heap_.clear();
-    if (static_cast<int>(slot_.size()) < num_nodes) slot_.resize(num_nodes, -1);
-  }
-  bool empty() const { return heap_.empty(); }
-  // Inserts `node` or lowers its key (the caller only ever lowers it).
-  void Push(int node, double key) {
-    int at = slot_[node];
-    if (at < 0) {
-      at = static_cast<int>(heap_.size());
-      heap_.push_back({key, node});
-    } else {
-      heap_[at].first = key;
-    }
-    SiftUp(at);
-  }
-  std::pair<double, int> Pop() {
-    const std::pair<double, int> top = heap_.front();
-    slot_[top.second] = -1;
-    const std::pair<double, int> last = heap_.back();
-    heap_.pop_back();
-    const int n = static_cast<int>(heap_.size());
-    if (n > 0) {
-      int at = 0;
-      for (;;) {
-        const int first = 4 * at + 1;
-        if (first >= n) break;
-        int best = first;
-        const int end = std::min(first + 4, n);
-        for (int c = first + 1; c < end; ++c) best = Less(heap_[c], heap_[best]) ? c : best;
-        if (!Less(heap_[best], last)) break;
-        Place(at, heap_[best]);
-        at = best;
-      }
-      Place(at, last);
-    }
-    return top;
-  }
-
- private:
-  static bool Less(const std::pair<double, int>& a, const std::pair<double, int>& b) {
-    return a.first < b.first || (a.first == b.first && a.second < b.second);
-  }
-  void Place(int at, const std::pair<double, int>& item) {
-    heap_[at] = item;
-    slot_[item.second] = at;
-  }
-  void SiftUp(int at) {
-    const std::pair<double, int> item = heap_[at];
-    while (at > 0) {
-      const int parent = (at - 1) / 4;
-      if (!Less(item, heap_[parent])) break;
-      Place(at, heap_[parent]);
-      at = parent;
-    }
-    Place(at, item);
-  }
-  std::vector<std::pair<double, int>> heap_;
-  std::vector<int> slot_;  // Per node: index in heap_, or -1.
-};
 
 // The walk's mutable state: estimate, adjacency of the accepted graph, the
 // re-solves' Se2GaussNewton, the search's scratch.
@@ -172,7 +103,7 @@ class Walk {
   // search for a false loop between far places on M3500).
   Eigen::Matrix3d PathCovariance(int f, int t, int newest) {
     ++epoch_;
-    Frontier& queue = frontier_;
+    IndexedFrontier& queue = frontier_;
     queue.Reset(problem_.num_nodes());
     SearchNode& source = search_[f];
     source.epoch = epoch_;
@@ -458,7 +389,7 @@ class Walk {
     int parent = -1, parent_edge = -1;  // Predecessor on the best path.
   };
   std::vector<SearchNode> search_;
-  Frontier frontier_;
+  IndexedFrontier frontier_;
   std::vector<int> path_;  // PathW's scratch.
   int epoch_ = 0;
 };
