@@ -3,6 +3,7 @@ add_library(loopmap_engine
   active_validation.cc
   canonical_panorama.cc
   engine_options.cc
+  graph_correction.cc
   incremental_backend.cc
   keyframe_processor.cc
   map_state.cc

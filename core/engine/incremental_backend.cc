@@ -115,10 +115,6 @@ absl::StatusOr<IncrementalSolve> IncrementalBackend::Solve(
     if (settle->relinearized == 0 && settle->deferred == 0) break;
   }
   solve.poses = smoother_->Estimate();
-  const std::vector<Se2Edge>& held = smoother_->edges();
-  for (size_t k = held.size() - new_edges.size(); k < held.size(); ++k) {
-    solve.new_edge_chi2.push_back(Se2EdgeChi2(held[k], solve.poses));
-  }
   return solve;
 }
 

@@ -74,8 +74,6 @@ struct IncrementalBackendOptions {
 struct IncrementalSolve {
   // The estimate of every node of the graph and then of the new node.
   std::vector<Pose2> poses;
-  // e^T Omega e of each new edge at `poses` (g2o's convention), in order.
-  std::vector<double> new_edge_chi2;
   bool rebuilt = false;             // The smoother was rebuilt from the whole graph.
   IncrementalUpdateSummary update;  // The closure's own update.
   int settle_updates = 0;           // Updates after it (max_settle_updates).

@@ -155,9 +155,22 @@ TEST(IncrementalBackendTest, RebuildsWhenTheGraphIsNotTheOneItMirrors) {
   ASSERT_TRUE(stream.Run(backend, g.truth.size() - 1));
   EXPECT_LT(PositionRmse(Poses(stream.graph()), BatchOptimum(stream.graph())), 2e-3);
 
-  // A copy is cold.
+  // A copy is cold: its first solve rebuilds, where the original extends.
   IncrementalBackend copy = backend;
-  EXPECT_EQ(copy.rebuilds(), 0);
+  PoseGraph& graph = stream.graph();
+  GraphEdge odometry;
+  odometry.from = NodeId(static_cast<int64_t>(graph.nodes.size()) - 1);
+  odometry.to = NodeId(static_cast<int64_t>(graph.nodes.size()));
+  odometry.T_from_to = {1.0, 0.0, 0.0};
+  odometry.variance = 0.1;
+  const Pose2 next = Compose(graph.nodes.back().T_world_node, odometry.T_from_to);
+  const absl::StatusOr<IncrementalSolve> cold = copy.Solve(graph, stream.epoch, next, {odometry});
+  ASSERT_TRUE(cold.ok()) << cold.status();
+  EXPECT_TRUE(cold->rebuilt);
+  const absl::StatusOr<IncrementalSolve> warm =
+      backend.Solve(graph, stream.epoch, next, {odometry});
+  ASSERT_TRUE(warm.ok()) << warm.status();
+  EXPECT_FALSE(warm->rebuilt);
 }
 
 TEST(IncrementalBackendTest, SecondRobotsFirstNodeIsFixedLikeTheBatchBackend) {

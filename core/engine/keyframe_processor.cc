@@ -13,19 +13,13 @@
 #include "core/engine/active_validation.h"
 #include "core/engine/canonical_panorama.h"
 #include "core/engine/closure_choice.h"
-#include "core/engine/incremental_backend.h"
+#include "core/engine/graph_correction.h"
 #include "core/engine/scan_codec.h"
-#include "core/graph/optimizer/se2_problem.h"
-#include "core/graph/path_variance.h"
-#include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
 #include "core/verification/feature_codec.h"
 
 namespace loopmap {
 namespace {
-
-// Poses that moved by less than this are not rewritten as a new pose row.
-constexpr double kPoseEpsilon = 1e-9;
 
 struct NodePlacement {
   Pose2 T_world_node;
@@ -79,105 +73,6 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
   }
   placement.odometry_edge = edge;
   return placement;
-}
-
-struct Correction {
-  std::vector<PoseUpdate> updates;
-  int iterations = 0;
-  double max_correction_m = 0.0;
-  std::string backend;
-  // e^T Omega e of each new loop edge at the solution: the closure's, then
-  // the additional ones.
-  std::vector<double> loop_chi2;
-};
-
-// Every node no odometry edge leads into (a robot's first node) holds its
-// robot's gauge.
-std::vector<NodeId> Anchors(const PoseGraph& graph) {
-  std::vector<bool> has_parent(graph.nodes.size(), false);
-  for (const GraphEdge& edge : graph.edges) {
-    if (edge.kind == EdgeKind::kOdometry) has_parent[static_cast<size_t>(edge.to.value())] = true;
-  }
-  std::vector<NodeId> anchors;
-  for (size_t i = 0; i < has_parent.size(); ++i) {
-    if (!has_parent[i]) anchors.push_back(NodeId(static_cast<int64_t>(i)));
-  }
-  return anchors;
-}
-
-// Corrects the graph with the edit's node and edges added, by the configured
-// backend, and returns every node whose estimate changed.
-absl::StatusOr<Correction> CorrectGraph(const MapState& state, const KeyframeEdit& edit,
-                                        const EngineOptions& options) {
-  PoseGraph graph = state.graph();
-  graph.nodes.push_back({edit.node.id, edit.node.T_world_node, edit.node.variance});
-  std::vector<GraphEdge> new_edges;
-  if (edit.odometry_edge) new_edges.push_back(*edit.odometry_edge);
-  if (edit.loop_edge) new_edges.push_back(*edit.loop_edge);
-  for (const AdditionalLoop& loop : edit.additional_loops) new_edges.push_back(loop.edge);
-  graph.edges.insert(graph.edges.end(), new_edges.begin(), new_edges.end());
-  const size_t loops = new_edges.size() - (edit.odometry_edge ? 1 : 0);
-  Correction correction;
-  bool loop_chi2_known = false;
-  if (options.backend == GraphBackend::kIncremental) {
-    absl::StatusOr<IncrementalSolve> solve =
-        state.incremental_backend(options.incremental)
-            .Solve(state.graph(), state.graph_epoch(), edit.node.T_world_node, new_edges);
-    if (!solve.ok()) {
-      return absl::InternalError(
-          absl::StrFormat("correcting the graph after closure at node %d: %s", edit.node.id.value(),
-                          solve.status().message()));
-    }
-    if (absl::Status applied = ApplyPosesToPoseGraph(solve->poses, graph); !applied.ok()) {
-      return applied;
-    }
-    correction.iterations = 1 + solve->settle_updates;
-    correction.backend = absl::StrFormat(
-        "incremental%s, %d variables re-eliminated, %d relinearized",
-        solve->rebuilt ? " (rebuilt)" : "", solve->update.top_variables, solve->relinearized);
-    correction.loop_chi2.assign(solve->new_edge_chi2.end() - static_cast<std::ptrdiff_t>(loops),
-                                solve->new_edge_chi2.end());
-    loop_chi2_known = true;
-  } else if (options.backend == GraphBackend::kCeres) {
-    Se2Problem problem = Se2ProblemFromPoseGraph(graph);
-    problem.fixed = Anchors(graph);
-    absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, options.optimizer);
-    if (!result.ok()) {
-      return absl::InternalError(absl::StrFormat("optimising after closure at node %d: %s",
-                                                 edit.node.id.value(), result.status().message()));
-    }
-    absl::Status applied = ApplyPosesToPoseGraph(result->poses, graph);
-    if (!applied.ok()) return applied;
-    correction.iterations = result->summary.iterations;
-    correction.backend = absl::StrFormat("ceres, chi2 %.3g -> %.3g", result->summary.initial_chi2,
-                                         result->summary.final_chi2);
-  } else {
-    const RelaxationSummary summary = Relax(graph, options.relaxation);
-    correction.iterations = summary.iterations;
-    correction.backend = "relaxation";
-  }
-  if (loops > 0 && !loop_chi2_known) {
-    // Residuals of the new loops at the solution, in g2o's convention.
-    const Se2Problem solved = Se2ProblemFromPoseGraph(graph);
-    for (size_t k = solved.edges.size() - loops; k < solved.edges.size(); ++k) {
-      correction.loop_chi2.push_back(Se2EdgeChi2(solved.edges[k], solved.poses));
-    }
-  }
-  AssignPathVariances(graph);
-  for (size_t i = 0; i < graph.nodes.size(); ++i) {
-    const GraphNode& after = graph.nodes[i];
-    const bool is_new = i + 1 == graph.nodes.size();
-    const Pose2 before = is_new ? edit.node.T_world_node : state.graph().nodes[i].T_world_node;
-    const double before_variance = is_new ? edit.node.variance : state.graph().nodes[i].variance;
-    correction.max_correction_m =
-        std::max(correction.max_correction_m, Distance(before, after.T_world_node));
-    if (Distance(before, after.T_world_node) > kPoseEpsilon ||
-        std::abs(WrapAngle(before.theta - after.T_world_node.theta)) > kPoseEpsilon ||
-        std::abs(before_variance - after.variance) > kPoseEpsilon) {
-      correction.updates.push_back({after.id, after.T_world_node, after.variance});
-    }
-  }
-  return correction;
 }
 
 // The new node's estimate once the edit is applied: the correction's, if it
@@ -334,8 +229,8 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                   double loop_variance) {
     for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
     if (detection.accepted && !choice) {
-      choice =
-          ClosureChoice{*detection.accepted, std::move(detector), std::move(reason), loop_variance};
+      choice = ClosureChoice{
+          *detection.accepted, std::move(detector), std::move(reason), loop_variance, {}};
     }
   };
   // Recent nodes of the same robot are linked by odometry: excluded by the
@@ -441,7 +336,8 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
       return ClosureChoice{accepted.candidate,
                            "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
                            "robot proposal consistent with the map's estimate",
-                           TranslationSigma(accepted.candidate.evidence)};
+                           TranslationSigma(accepted.candidate.evidence),
+                           {}};
     };
     choice = proposed(decision->accepted.front());
     for (size_t k = 1; k < decision->accepted.size(); ++k) {
@@ -511,7 +407,7 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   const GraphNode& matched = state.graph().nodes[static_cast<size_t>(accepted.matched.value())];
   const Pose2 odometry_estimate = edit.node.T_world_node;
   edit.node.T_world_node = Compose(matched.T_world_node, loop.T_from_to);
-  absl::StatusOr<Correction> correction = CorrectGraph(state, edit, options);
+  absl::StatusOr<GraphCorrection> correction = CorrectGraph(state, edit, options);
   if (!correction.ok()) return correction.status();
   const double max_chi2 = options.quarantine.max_loop_chi2;
   const auto worst = std::max_element(correction->loop_chi2.begin(), correction->loop_chi2.end());
@@ -539,10 +435,7 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
     edit.closure->reason = why;
     edit.loop_edge.reset();
     edit.additional_loops.clear();
-    // The smoother holds the loops it was just solved with.
-    if (options.backend == GraphBackend::kIncremental) {
-      state.incremental_backend(options.incremental).Invalidate();
-    }
+    DiscardCorrection(state, options);
     edit.node.T_world_node = odometry_estimate;
     edit.version.cause += ": " + why;
     return absl::OkStatus();
