@@ -128,7 +128,8 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             "\"rmse_to_clean_m\": %.5f, \"false_accepted\": %d, \"true_kept_pct\": %.2f, "
             "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"first_stage_ms\": %.2f, \"final_ms\": "
             "%.2f, \"plain_ls_rmse_m\": %.4f, "
-            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"freed_nodes\": %lld, \"quarantined\": %d, "
+            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"freed_nodes\": %lld, \"searches\": %d, "
+            "\"nearby_path_rejected\": %d, \"quarantined\": %d, "
             "\"variance_factor\": %.4g, \"pre_solve_readmitted\": %d, \"final_solves\": %d, "
             "\"final_iterations\": %d, \"final_pattern_reuses\": %d, "
             "\"total_cpu_ms\": %.2f, \"x_clean_cpu\": %.2f}",
@@ -138,8 +139,9 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
             (r->gate_seconds + r->robust_seconds) * 1e3, r->final_seconds * 1e3,
             PositionRmse(plain.poses, clean->poses), plain.summary.solve_seconds * 1e3,
             r->incremental_resolves, static_cast<long long>(r->incremental_freed_nodes),
-            r->quarantined, r->variance_factor, r->pre_solve_readmitted, r->final_solves,
-            r->final_iterations, r->final_pattern_reuses, cpu_ms, cpu_ms / clean_cpu_ms);
+            r->incremental_searches, r->incremental_nearby_path_rejected, r->quarantined,
+            r->variance_factor, r->pre_solve_readmitted, r->final_solves, r->final_iterations,
+            r->final_pattern_reuses, cpu_ms, cpu_ms / clean_cpu_ms);
         std::fflush(stdout);
         first = false;
       }

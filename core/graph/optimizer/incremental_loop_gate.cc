@@ -45,6 +45,10 @@ class Walk {
         odometry_into_[edge.to.value()] = static_cast<int>(k);
       }
     }
+    in_graph_.assign(problem.edges.size(), 0);
+    for (int k = 1; k < n; ++k) {
+      if (odometry_into_[k] >= 0) in_graph_[odometry_into_[k]] = 1;
+    }
     segment_.assign(n, 0);
     for (int k = 1; k < n; ++k) segment_[k] = segment_[k - 1] + (odometry_into_[k] < 0 ? 1 : 0);
     adjacency_.resize(n);
@@ -118,7 +122,11 @@ class Walk {
       SearchNode& node = search_[k];
       if (node.done == epoch_ || dist > node.dist) continue;
       node.done = epoch_;
-      if (k == t) return InFrameOf(t, PathW(f, t));
+      if (k == t) {
+        const Eigen::Matrix3d W = PathW(f, t);
+        Remember(f, t);
+        return InFrameOf(t, W);
+      }
       if (++pops > options_.max_search_nodes) break;
       auto relax = [&](int edge_index, int next) {
         if (next > newest) return;
@@ -174,18 +182,41 @@ class Walk {
   // rebuilding to the end after each of ~70 re-solves was ~10 % of the walk
   // on M3500).
   Eigen::Matrix3d ChainCovariance(int f, int t) {
-    const int lo = std::min(f, t), hi = std::max(f, t);
-    if (segment_[lo] != segment_[hi]) return 1e12 * Eigen::Matrix3d::Identity();
-    if (prefix_valid_ <= hi) {
-      if (prefix_.empty()) prefix_.resize(problem_.num_nodes());
-      prefix_[0].setZero();
-      for (int k = std::max(prefix_valid_, 1); k <= hi; ++k) {
-        prefix_[k] = prefix_[k - 1];
-        if (odometry_into_[k] >= 0) prefix_[k] += WorldCovariance(odometry_into_[k]);
+    Eigen::Matrix3d W;
+    if (!ChainW(f, t, &W)) return 1e12 * Eigen::Matrix3d::Identity();
+    return InFrameOf(t, W);
+  }
+
+  // Calls rejects(Sigma_ft) with the covariance of X_f^-1 X_t along each
+  // remembered search path whose ends are within kNearbyNodes of f and t,
+  // extended to them along odometry, until it returns true; returns whether
+  // it did. Why: any path's covariance bounds the relative pose's marginal
+  // covariance from above (to first order: more independent edges only
+  // shrink it), so a loop inconsistent with one path is inconsistent with
+  // the graph, and the search for the least-uncertain path can be skipped.
+  // The members of a group of false loops (consecutive pairs between two
+  // places) each needed that search, ~1.5k nodes settled apiece on M3500;
+  // the path found for one member, extended by a step at each end, rejects
+  // the next.
+  template <typename Rejects>
+  bool RejectedByNearbyPath(int f, int t, Rejects rejects) {
+    for (const RememberedPath& path : remembered_) {
+      if (path.edges.empty()) continue;
+      for (const bool flipped : {false, true}) {
+        const int from = flipped ? path.to : path.from, to = flipped ? path.from : path.to;
+        if (std::abs(from - f) > kNearbyNodes || std::abs(to - t) > kNearbyNodes) continue;
+        Eigen::Matrix3d head, tail;
+        if (!ChainW(f, from, &head) || !ChainW(to, t, &tail)) continue;
+        bool in_graph = true;
+        Eigen::Matrix3d W = head + tail;
+        for (int edge_index : path.edges) {
+          in_graph = in_graph && in_graph_[edge_index];
+          W += WorldCovariance(edge_index);
+        }
+        if (in_graph && rejects(InFrameOf(t, W))) return true;
       }
-      prefix_valid_ = hi + 1;
     }
-    return InFrameOf(t, prefix_[hi] - prefix_[lo]);
+    return false;
   }
 
   void AddLoop(int edge_index) {
@@ -195,6 +226,7 @@ class Walk {
   }
 
   void RemoveLoop(int edge_index) {
+    in_graph_[edge_index] = 0;
     const Se2Edge& edge = problem_.edges[edge_index];
     for (int node : {static_cast<int>(edge.from.value()), static_cast<int>(edge.to.value())}) {
       auto& list = adjacency_[node];
@@ -265,9 +297,13 @@ class Walk {
     Changed(0);
   }
   void ClearAdjacency() {
-    for (std::vector<int>& list : adjacency_) list.clear();
+    for (std::vector<int>& list : adjacency_) {
+      for (int edge_index : list) in_graph_[edge_index] = 0;
+      list.clear();
+    }
   }
   void AddAdjacency(int edge_index) {
+    in_graph_[edge_index] = 1;
     const Se2Edge& edge = problem_.edges[edge_index];
     adjacency_[edge.from.value()].push_back(edge_index);
     adjacency_[edge.to.value()].push_back(edge_index);
@@ -299,6 +335,33 @@ class Walk {
   }
 
  private:
+  // World-frame covariance of the odometry chain between a and b (prefix
+  // sums, see ChainCovariance); false when no chain joins them.
+  bool ChainW(int a, int b, Eigen::Matrix3d* W) {
+    const int lo = std::min(a, b), hi = std::max(a, b);
+    if (segment_[lo] != segment_[hi]) return false;
+    if (prefix_valid_ <= hi) {
+      if (prefix_.empty()) prefix_.resize(problem_.num_nodes());
+      prefix_[0].setZero();
+      for (int k = std::max(prefix_valid_, 1); k <= hi; ++k) {
+        prefix_[k] = prefix_[k - 1];
+        if (odometry_into_[k] >= 0) prefix_[k] += WorldCovariance(odometry_into_[k]);
+      }
+      prefix_valid_ = hi + 1;
+    }
+    *W = prefix_[hi] - prefix_[lo];
+    return true;
+  }
+
+  // Keeps the path the search just found (path_) in place of the oldest.
+  void Remember(int f, int t) {
+    RememberedPath& slot = remembered_[next_remembered_];
+    next_remembered_ = (next_remembered_ + 1) % kRememberedPaths;
+    slot.from = f;
+    slot.to = t;
+    slot.edges = path_;  // Reuses the slot's memory.
+  }
+
   void SetEdgeChi2(int edge_index, double chi2) {
     chi2_total_ += chi2 - edge_chi2_[edge_index];
     edge_chi2_[edge_index] = chi2;
@@ -345,6 +408,8 @@ class Walk {
   std::vector<int> segment_;        // Odometry-connected run of each node.
   std::vector<Eigen::Matrix3d> covariance_;
   std::vector<std::vector<int>> adjacency_;  // Accepted loops per node.
+  // Per edge: a search may cross it (odometry into a node, accepted loops).
+  std::vector<char> in_graph_;
   std::vector<Pose2> estimate_;
   int chained_upto_ = 0;    // estimate_ is current for nodes <= this.
   std::vector<bool> held_;  // Resolve's held nodes.
@@ -391,6 +456,19 @@ class Walk {
   std::vector<SearchNode> search_;
   IndexedFrontier frontier_;
   std::vector<int> path_;  // PathW's scratch.
+  // The last searches' paths (RejectedByNearbyPath). Four: a group of false
+  // loops arrives together; a slot's memory is reused.
+  static constexpr int kRememberedPaths = 4;
+  // How far a loop's ends may be from a remembered path's to try it: the
+  // odometry added at both ends loosens the test, and a group's members are
+  // consecutive pairs.
+  static constexpr int kNearbyNodes = 20;
+  struct RememberedPath {
+    int from = -1, to = -1;
+    std::vector<int> edges;
+  };
+  std::array<RememberedPath, kRememberedPaths> remembered_;
+  int next_remembered_ = 0;
   int epoch_ = 0;
 };
 
@@ -471,21 +549,24 @@ absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     d.chi2 = d.own_chi2 / scale;
     if (d.chi2 >= options.accept_chi2) {
       const Eigen::Matrix3d loop_cov = edge.information.inverse();
+      const int f = static_cast<int>(edge.from.value()), t = static_cast<int>(edge.to.value());
+      auto path_rejects = [&](const Eigen::Matrix3d& path_cov) {
+        d.chi2 = e.dot((loop_cov + path_cov).inverse() * e) / scale;
+        return d.chi2 >= options.accept_chi2;
+      };
       // The odometry chain is one of the paths the search weighs, and the
       // most uncertain one a connected graph offers, so a loop failing with
       // its covariance fails with the least-uncertain path too (exactly when
       // the path's covariance is below the chain's in the PSD order; the
-      // search minimises translation variance, close to that).
-      const Eigen::Matrix3d chain = walk.ChainCovariance(static_cast<int>(edge.from.value()),
-                                                         static_cast<int>(edge.to.value()));
-      d.chi2 = e.dot((loop_cov + chain).inverse() * e) / scale;
-      if (d.chi2 < options.accept_chi2) {
-        ++result.searches;
-        const Eigen::Matrix3d cov = walk.PathCovariance(static_cast<int>(edge.from.value()),
-                                                        static_cast<int>(edge.to.value()), newest);
-        d.chi2 = e.dot((loop_cov + cov).inverse() * e) / scale;
-      } else {
+      // search minimises translation variance, close to that). A nearby
+      // remembered path is tried next (Walk::RejectedByNearbyPath).
+      if (path_rejects(walk.ChainCovariance(f, t))) {
         ++result.chain_rejected;
+      } else if (walk.RejectedByNearbyPath(f, t, path_rejects)) {
+        ++result.nearby_path_rejected;
+      } else {
+        ++result.searches;
+        path_rejects(walk.PathCovariance(f, t, newest));
       }
     }
     if (d.chi2 >= options.accept_chi2) {

@@ -13,9 +13,13 @@
 // already tied together, the whole odometry chain when they are not). A loop
 // whose own chi2 e^T Omega e already passes needs no path (the fast path);
 // one that fails even with the odometry chain's covariance (the most
-// uncertain path, O(1) from prefix sums) needs no search either. The search
-// propagates covariances as sums in world perturbations (no trigonometry
-// per step; the same first-order recurrence).
+// uncertain path, O(1) from prefix sums) needs no search either, nor one
+// that fails along a recent search's path extended by odometry to its ends
+// (any path's covariance bounds the graph's from above, so failing along one
+// path is failing; the members of a group of false loops, consecutive pairs
+// between two places, each cost a search of ~1.5k nodes on M3500 before).
+// The search propagates covariances as sums in world perturbations (no
+// trigonometry per step; the same first-order recurrence).
 //
 // An accepted loop that moves the estimate (own chi2 >= resolve_chi2) is
 // followed by a warm least-squares re-solve over odometry up to its node plus
@@ -26,8 +30,9 @@
 // decisions (the walk is sensitive to where a capped solve stops, so the
 // solver follows Ceres step for step). What is left of the walk's time is
 // mostly the searches: at 1000 grouped false loops ~320 of them pass the
-// chain pre-test and each settles ~1500 nodes before the far end, ~45 ms
-// (an indexed 4-ary frontier and 64-byte search nodes took it from ~55-65).
+// chain pre-test, a remembered path rejects ~230 of those and each of the
+// other ~90 settles ~1.5-3k nodes before the far end (the walk: 66 -> 38 ms;
+// random false loops: 25 ms).
 //
 // Most re-solves are windowed (IncrementalLoopGateOptions::
 // windowed_resolves): only the nodes since the trajectory was last tied to
@@ -137,6 +142,9 @@ struct IncrementalLoopGateResult {
   std::vector<IncrementalLoopDecision> decisions;  // One per loop, edge order.
   int resolves = 0, searches = 0, bursts_rejected = 0;
   int chain_rejected = 0;  // Rejected by the odometry-chain pre-test (no search).
+  // Rejected along a recent search's path extended to its ends (no search;
+  // counted apart from chain_rejected and searches).
+  int nearby_path_rejected = 0;
   int full_resolves = 0;   // Of `resolves`, those over the whole solved graph.
   // Free nodes summed over all re-solves: the walk's solver work, a
   // deterministic stand-in for its time.

@@ -47,7 +47,9 @@ TEST(IncrementalLoopGateTest, TrueLoopsAreAcceptedAndALonelyFalseOneRejected) {
     EXPECT_EQ(d.accepted, d.edge < static_cast<int>(true_edges)) << d.edge << " chi2 " << d.chi2;
   }
   for (size_t k = 0; k < true_edges; ++k) {
-    if (IsOdometryEdge(g.problem.edges[k])) EXPECT_TRUE(r->keep[k]);
+    if (IsOdometryEdge(g.problem.edges[k])) {
+      EXPECT_TRUE(r->keep[k]);
+    }
   }
   EXPECT_GT(r->decisions.back().chi2, 100.0);
 }
@@ -97,6 +99,36 @@ TEST(IncrementalLoopGateTest, AConsistentGroupContradictingTheGraphIsRejectedWho
   for (const IncrementalLoopDecision& d : r->decisions) {
     EXPECT_EQ(d.accepted, d.edge < static_cast<int>(true_edges)) << d.edge << " chi2 " << d.chi2;
   }
+}
+
+TEST(IncrementalLoopGateTest, AGroupsMembersAreRejectedAlongAnEarlierMembersPath) {
+  RobustTestGraph g = MakeTwoLapSquare();
+  absl::StatusOr<IncrementalLoopGateResult> clean =
+      GateLoopsIncrementally(g.problem, TrustStated());
+  ASSERT_TRUE(clean.ok()) << clean.status();
+  const size_t true_edges = g.problem.edges.size();
+  // Eight consecutive pairs beside the true loops 70 -> 30 ... 77 -> 37,
+  // claiming a 1 m shift: each passes the covariance of the 40 odometry
+  // steps between its ends, but the true loops tie the two places closer.
+  for (int k = 0; k < 8; ++k) {
+    Pose2 z = Between(g.truth[70 + k], g.truth[30 + k]);
+    z.x += 1.0;
+    g.problem.edges.push_back(RobustTestEdge(70 + k, 30 + k, z, 100.0, 1000.0));
+  }
+  absl::StatusOr<IncrementalLoopGateResult> r = GateLoopsIncrementally(g.problem, TrustStated());
+  ASSERT_TRUE(r.ok()) << r.status();
+  for (const IncrementalLoopDecision& d : r->decisions) {
+    EXPECT_EQ(d.accepted, d.edge < static_cast<int>(true_edges)) << d.edge << " chi2 " << d.chi2;
+    if (d.edge >= static_cast<int>(true_edges)) {
+      EXPECT_GE(d.chi2, 16.27) << d.edge;
+    }
+  }
+  EXPECT_EQ(r->chain_rejected, clean->chain_rejected);
+  // A search's path, one or two odometry steps longer at each end, rejects
+  // the next members; only every third needs a search of its own.
+  EXPECT_EQ(clean->nearby_path_rejected, 0);
+  EXPECT_EQ(r->nearby_path_rejected, 5);
+  EXPECT_EQ(r->searches - clean->searches, 3);
 }
 
 TEST(IncrementalLoopGateTest, ASmallerVarianceFactorPriorRejectsTheDriftedLapClosure) {

@@ -111,6 +111,8 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
     result.keep = walk->keep;
     result.incremental_resolves = walk->resolves;
     result.incremental_freed_nodes = walk->freed_nodes;
+    result.incremental_searches = walk->searches;
+    result.incremental_nearby_path_rejected = walk->nearby_path_rejected;
     result.variance_factor = walk->variance_factor;
     for (const IncrementalLoopDecision& d : walk->decisions) {
       LoopVerdict v;

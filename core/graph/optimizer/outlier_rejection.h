@@ -13,22 +13,22 @@
 //     back: 583 of ~820 at M3500 1000 random), and a kept loop is also
 //     quarantined in the graph's own noise units (chi2 / sigma0^2).
 //     Measured (M3500, seed 1, 10/100/1000 random/local/grouped): exact
-//     (RMSE <= 1.4e-4 m, 0 false, 100 % true kept) in all 9 configurations
+//     (RMSE <= 3.4e-4 m, 0 false, 100 % true kept) in all 9 configurations
 //     (1000 local kept 2 false loops, 0.024 m, before the sigma0^2
 //     quarantine). Bicocca threshold 0.0: ATE 0.930 m vs GPS, 0 false kept,
 //     81/247 non-false loops kept (0.925 m, 101/247 without that
 //     quarantine). With 1000 false loops (robust_bench --repeat 5, min;
-//     three runs interleaved with the previous build on a shared machine,
-//     load ~2; clean solve 50-52 ms): 68-72 / 67-70 / 108-113 ms random /
-//     local / grouped, 1.35-1.40x / 1.33-1.37x / 2.14-2.22x the clean solve
-//     (CPU time 1.24-1.29x / 1.22-1.26x / 1.96-2.03x; previous build 147-213
-//     / 145-198 / 196-203 ms, 2.9-4.3x / 2.9-4.0x / 4.0x), with the same
-//     verdicts and poses within 5e-11 m of it. The walk is 24 / 25 / 63-66
-//     ms: its ~70 re-solves ~13 ms (Se2GaussNewton, no Ceres set-up), the
-//     rest mostly path searches, ~45 ms at grouped, where ~320 false loops
-//     pass the odometry-chain pre-test and each search settles ~1500 of the
-//     ~3000 nodes before it reaches the far end (incremental_loop_gate.h).
-//     Stage 4 is ~44 ms: two Se2GaussNewton solves (6 iterations; 7
+//     runs interleaved with the previous build, clean solve 50-51 ms):
+//     71-72 / 71-72 / 84 ms random / local / grouped, 1.39-1.43x /
+//     1.40-1.44x / 1.68x the clean solve (CPU time 1.28-1.32x / 1.29-1.32x /
+//     1.54x; the previous build, without the walk's remembered paths: 71 /
+//     71 / 112 ms, 2.23x, CPU 2.04x). The walk is 25 / 26 / 38 ms: its ~70
+//     re-solves ~13 ms (Se2GaussNewton, no Ceres set-up), the rest mostly
+//     path searches (incremental_loop_gate.h: at grouped ~320 false loops
+//     pass the odometry-chain pre-test, ~230 of them fail along a path
+//     remembered from their group, ~90 need a search that settles
+//     ~1.5-3k of the ~3.5k nodes).
+//     Stage 4 is ~45 ms: two Se2GaussNewton solves (6 iterations; 7
 //     factorisations of ~3.3 ms, the first writing the factor into fresh
 //     memory: ~500 page faults at ~18 us each on this VM; two analyses of
 //     ~3 ms) and ~6 ms of path tests for readmission.
@@ -186,6 +186,9 @@ struct OutlierRejectionResult {
   int loops = 0, kept = 0, gate_rejected = 0, robust_rejected = 0, quarantined = 0;
   int incremental_rejected = 0, incremental_resolves = 0;  // kIncremental only.
   int64_t incremental_freed_nodes = 0;  // The walk's solver work (incremental_loop_gate.h).
+  // The walk's path searches, and the loops a remembered path rejected
+  // without one (incremental_loop_gate.h).
+  int incremental_searches = 0, incremental_nearby_path_rejected = 0;
   // kIncremental: the walk's sigma0^2 (incremental_loop_gate.h); stage 4
   // readmits only below variance_factor * incremental.accept_chi2.
   double variance_factor = 1.0;

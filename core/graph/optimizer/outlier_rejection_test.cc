@@ -25,10 +25,14 @@ TEST(OutlierRejectionTest, FalseLoopsAreRejectedWithReasonsAndTrueOnesKept) {
     EXPECT_FALSE(v.reason.empty());
     const bool is_false = v.edge >= static_cast<int>(true_edges);
     EXPECT_EQ(v.kept, !is_false) << v.edge << ": " << v.reason;
-    if (is_false) EXPECT_GT(v.chi2, 100.0) << v.edge;
+    if (is_false) {
+      EXPECT_GT(v.chi2, 100.0) << v.edge;
+    }
   }
   for (size_t k = 0; k < true_edges; ++k) {
-    if (IsOdometryEdge(g.problem.edges[k])) EXPECT_TRUE(result->keep[k]);
+    if (IsOdometryEdge(g.problem.edges[k])) {
+      EXPECT_TRUE(result->keep[k]);
+    }
   }
   EXPECT_EQ(result->kept, 40);
   // The solution is the least-squares optimum of the true graph (to the
