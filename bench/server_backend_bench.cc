@@ -10,7 +10,8 @@
 //   relaxation   GraphBackend::kRelaxation, the paper's (opt-in: it does not
 //                converge on these graphs).
 // Prints per backend: closures accepted, the time of keyframes that closed a
-// loop (p50 / p99 / max) and of the whole stream, and the chi2 of the file's
+// loop (p50 / p99 / max), of those that closed none but resumed an
+// interrupted correction, and of the whole stream, and the chi2 of the file's
 // own edges at the map's final poses next to the batch optimum of the same
 // prefix (the map reads each edge's information as isotropic, so it need not
 // reach the file's optimum exactly; the backends are compared to each other).
@@ -20,7 +21,8 @@
 //                        [--loops-per-keyframe N (default: the file's most, as
 //                         loopmap import sets it)] [--settle N] [--settle-variables N]
 //                        [--relinearize X (m and rad)] [--top-budget N]
-//   the last four set EngineOptions::incremental (incremental_backend.h).
+//                        [--resume 0|1]
+//   the last five set EngineOptions::incremental (incremental_backend.h).
 // Default: intel and M3500, all nodes, ceres and incremental (~1.5 min).
 #include <algorithm>
 #include <chrono>
@@ -79,6 +81,9 @@ KeyframeInput Input(const GraphFileKeyframe& keyframe, size_t k) {
 struct Run {
   int closures = 0;
   std::vector<double> closure_ms;
+  // Keyframes without a closure whose edit still moved poses: an interrupted
+  // correction resumed (IncrementalBackendOptions::resume_settling).
+  std::vector<double> resumed_ms;
   double total_s = 0;
   double chi2 = 0;  // Of the file's edges at the final map poses.
   bool ok = false;
@@ -110,6 +115,8 @@ Run Stream(const char* name, const std::vector<GraphFileKeyframe>& keyframes,
     if (computed->edit.loop_edge) {
       run.closure_ms.push_back(MsSince(keyframe_start));
       run.closures += 1 + static_cast<int>(computed->edit.additional_loops.size());
+    } else if (!computed->edit.pose_updates.empty()) {
+      run.resumed_ms.push_back(MsSince(keyframe_start));
     }
     if ((k + 1) % 1000 == 0) {
       std::fprintf(stderr, "server_backend_bench: %s: keyframe %zu of %zu, %d closures, %.1f s\n",
@@ -172,9 +179,11 @@ std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
     char line[512];
     std::snprintf(line, sizeof(line),
                   R"(%s{"backend": "%s", "ok": %s, "closures": %d, "closure_ms": %s, )"
+                  R"("resumed_keyframes": %zu, "resumed_ms": %s, )"
                   R"("total_s": %.2f, "chi2_file_edges": %.6g})",
                   runs.empty() ? "" : ", ", name.c_str(), run.ok ? "true" : "false", run.closures,
-                  PercentilesJson(run.closure_ms).c_str(), run.total_s, run.chi2);
+                  PercentilesJson(run.closure_ms).c_str(), run.resumed_ms.size(),
+                  PercentilesJson(run.resumed_ms).c_str(), run.total_s, run.chi2);
     out += line;
     runs.emplace_back(name, std::move(run));
   }
@@ -220,6 +229,8 @@ int main(int argc, char** argv) {
       incremental.max_settle_variables = std::atoi(argv[++i]);
     } else if (arg == "--top-budget" && i + 1 < argc) {
       incremental.smoother.relinearize_top_budget = std::atoi(argv[++i]);
+    } else if (arg == "--resume" && i + 1 < argc) {
+      incremental.resume_settling = std::atoi(argv[++i]) != 0;
     } else if (arg == "--graph" && i + 1 < argc) {
       graphs = {argv[++i]};
     } else if (arg == "--limit" && i + 1 < argc) {
@@ -231,7 +242,7 @@ int main(int argc, char** argv) {
           stderr,
           "usage: server_backend_bench [--graph intel|M3500|city10000] [--limit N] "
           "[--backends ceres,incremental,relaxation] [--loops-per-keyframe N] [--settle N] "
-          "[--settle-variables N] [--relinearize X] [--top-budget N]\n");
+          "[--settle-variables N] [--relinearize X] [--top-budget N] [--resume 0|1]\n");
       return 2;
     }
   }

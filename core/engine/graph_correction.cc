@@ -49,9 +49,8 @@ absl::StatusOr<GraphCorrection> CorrectGraph(const MapState& state, const Keyfra
         state.incremental_backend(options.incremental)
             .Solve(state.graph(), state.graph_epoch(), edit.node.T_world_node, new_edges);
     if (!solve.ok()) {
-      return absl::InternalError(
-          absl::StrFormat("correcting the graph after closure at node %d: %s", edit.node.id.value(),
-                          solve.status().message()));
+      return absl::InternalError(absl::StrFormat("correcting the graph at node %d: %s",
+                                                 edit.node.id.value(), solve.status().message()));
     }
     if (absl::Status applied = ApplyPosesToPoseGraph(solve->poses, graph); !applied.ok()) {
       return applied;
@@ -101,6 +100,12 @@ absl::StatusOr<GraphCorrection> CorrectGraph(const MapState& state, const Keyfra
     }
   }
   return correction;
+}
+
+bool CorrectionInterrupted(const MapState& state, const EngineOptions& options) {
+  return options.backend == GraphBackend::kIncremental &&
+         state.incremental_backend(options.incremental)
+             .Unsettled(state.graph(), state.graph_epoch());
 }
 
 void DiscardCorrection(const MapState& state, const EngineOptions& options) {

@@ -37,6 +37,13 @@ absl::StatusOr<GraphCorrection> CorrectGraph(const MapState& state, const Keyfra
 // quarantined): the incremental smoother, which holds its edges, is dropped.
 void DiscardCorrection(const MapState& state, const EngineOptions& options);
 
+// Whether the last correction stopped at its work bounds with work left
+// (the incremental backend's settling, IncrementalBackendOptions::
+// resume_settling) on the graph `state` still has, so that a keyframe
+// without a closure should correct the graph too (CorrectGraph of its edit
+// goes on where the last one stopped).
+bool CorrectionInterrupted(const MapState& state, const EngineOptions& options);
+
 }  // namespace loopmap::engine_internal
 
 #endif  // LOOPMAP_CORE_ENGINE_GRAPH_CORRECTION_H_

@@ -53,6 +53,7 @@ absl::StatusOr<IncrementalSolve> IncrementalBackend::Solve(
     const PoseGraph& graph, uint64_t epoch, const Pose2& new_node,
     const std::vector<GraphEdge>& new_edges) {
   IncrementalSolve solve;
+  unsettled_ = false;
   if (graph.nodes.empty()) {
     return absl::InvalidArgumentError("the incremental backend needs a graph with a first node");
   }
@@ -100,6 +101,9 @@ absl::StatusOr<IncrementalSolve> IncrementalBackend::Solve(
   edges_ = graph.edges.size() + new_edges.size();
   solve.update = *update;
   solve.relinearized = update->relinearized;
+  // With max_settle_updates 0 iSAM2's single step is what is published,
+  // now and later: nothing to resume.
+  solve.unsettled = options_.max_settle_updates > 0;
   while (solve.settle_updates < options_.max_settle_updates &&
          (options_.max_settle_variables == 0 ||
           solve.settle_variables < options_.max_settle_variables)) {
@@ -112,8 +116,12 @@ absl::StatusOr<IncrementalSolve> IncrementalBackend::Solve(
     ++solve.settle_updates;
     solve.settle_variables += settle->top_variables;
     solve.relinearized += settle->relinearized;
-    if (settle->relinearized == 0 && settle->deferred == 0) break;
+    if (settle->relinearized == 0 && settle->deferred == 0) {
+      solve.unsettled = false;
+      break;
+    }
   }
+  unsettled_ = solve.unsettled;
   solve.poses = smoother_->Estimate();
   return solve;
 }

@@ -67,6 +67,13 @@ struct IncrementalBackendOptions {
   // in the large corrections after node 2600, when most of the graph passes
   // the thresholds for many closures in a row.
   int max_settle_variables = 400;
+  // Default true. Settling cut short by the two bounds above goes on at the
+  // map's next keyframes, closure or not, within the same bounds each time,
+  // until an update finds nothing to relinearize (Unsettled): the solve is
+  // interrupted, not abandoned, and each step is published as the version
+  // of the keyframe that paid for it. False leaves the rest for the next
+  // closure's update.
+  bool resume_settling = true;
 
   absl::Status Validate() const;
 };
@@ -79,6 +86,8 @@ struct IncrementalSolve {
   int settle_updates = 0;           // Updates after it (max_settle_updates).
   int settle_variables = 0;         // Variables they re-eliminated.
   int relinearized = 0;             // Variables relinearized, all updates.
+  // The settle updates stopped at a bound with work left (Unsettled).
+  bool unsettled = false;
 };
 
 class IncrementalBackend {
@@ -108,6 +117,14 @@ class IncrementalBackend {
   // The last Solve's edit will not be applied as solved.
   void Invalidate() { smoother_.reset(); }
 
+  // Whether the last Solve's settling stopped at a bound with work left
+  // while the smoother still mirrors `graph`, and resume_settling is on:
+  // the next keyframe's Solve, even one with only its odometry edge, goes on
+  // with it. O(1) when settled, O(nodes) otherwise (the mirror check).
+  bool Unsettled(const PoseGraph& graph, uint64_t epoch) const {
+    return options_.resume_settling && unsettled_ && Mirrors(graph, epoch);
+  }
+
   // Rebuilds so far (the first Solve of an epoch included), for diagnostics.
   int64_t rebuilds() const { return rebuilds_; }
 
@@ -118,7 +135,8 @@ class IncrementalBackend {
   IncrementalBackendOptions options_;
   std::optional<IncrementalSmoother> smoother_;
   uint64_t epoch_ = 0;
-  size_t edges_ = 0;  // Graph edges the smoother holds (nodes: num_nodes()).
+  size_t edges_ = 0;        // Graph edges the smoother holds (nodes: num_nodes()).
+  bool unsettled_ = false;  // The last Solve's IncrementalSolve::unsettled.
   int64_t rebuilds_ = 0;
 };
 

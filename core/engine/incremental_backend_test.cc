@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "core/graph/optimizer/robust_se2_solver.h"
 #include "core/graph/optimizer/robust_test_graph.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/optimizer/se2_problem.h"
@@ -47,7 +48,8 @@ class EngineLikeStream {
           guess = Compose(graph_.nodes[k - 1].T_world_node, e.T_from_to);
         loop = loop || e.kind == EdgeKind::kLoop;
       }
-      if (loop) {
+      if (loop || (resume && backend.Unsettled(graph_, epoch))) {
+        resumed += loop ? 0 : 1;
         absl::StatusOr<IncrementalSolve> solve = backend.Solve(graph_, epoch, guess, edges);
         if (!solve.ok()) {
           ADD_FAILURE() << "node " << k << ": " << solve.status();
@@ -72,6 +74,10 @@ class EngineLikeStream {
 
   PoseGraph& graph() { return graph_; }
   uint64_t epoch = 0;
+  // Solve a node without a loop too while the backend is Unsettled, as the
+  // engine does (keyframe_processor.cc), counting those in `resumed`.
+  bool resume = false;
+  int resumed = 0;
   IncrementalSolve last_solve;
 
  private:
@@ -171,6 +177,45 @@ TEST(IncrementalBackendTest, RebuildsWhenTheGraphIsNotTheOneItMirrors) {
       backend.Solve(graph, stream.epoch, next, {odometry});
   ASSERT_TRUE(warm.ok()) << warm.status();
   EXPECT_FALSE(warm->rebuilt);
+}
+
+TEST(IncrementalBackendTest, SettlingCutShortIsResumedUntilNothingIsLeft) {
+  // One lap closure (60 -> 20) on odometry turning 0.01 rad per step too far:
+  // the correction moves most of the graph by metres.
+  RobustTestGraph g = MakeTwoLapSquare();
+  for (Se2Edge& e : g.problem.edges) {
+    if (IsOdometryEdge(e)) e.T_from_to.theta = WrapAngle(e.T_from_to.theta + 0.01);
+  }
+  std::erase_if(g.problem.edges,
+                [](const Se2Edge& e) { return !IsOdometryEdge(e) && e.from.value() != 60; });
+  IncrementalBackendOptions options;
+  options.max_settle_updates = 1;
+  double rmse[2] = {0.0, 0.0};  // Without, with resume_settling.
+  for (const bool resume : {true, false}) {
+    SCOPED_TRACE(resume ? "resume" : "no resume");
+    options.resume_settling = resume;
+    IncrementalBackend backend(options);
+    EngineLikeStream stream(g);
+    stream.resume = true;
+    ASSERT_TRUE(stream.Run(backend, 60));
+    EXPECT_TRUE(stream.last_solve.unsettled);
+    EXPECT_EQ(backend.Unsettled(stream.graph(), stream.epoch), resume);
+    EXPECT_FALSE(backend.Unsettled(stream.graph(), stream.epoch + 1));  // Not its graph.
+    ASSERT_TRUE(stream.Run(backend, g.truth.size() - 1));
+    rmse[resume] = PositionRmse(Poses(stream.graph()), BatchOptimum(stream.graph()));
+    if (resume) {
+      // Each node after the closure paid for a step until one found nothing.
+      EXPECT_GT(stream.resumed, 0);
+      EXPECT_LT(stream.resumed, 20);
+      EXPECT_FALSE(stream.last_solve.unsettled);
+      EXPECT_FALSE(backend.Unsettled(stream.graph(), stream.epoch));
+    } else {
+      EXPECT_EQ(stream.resumed, 0);
+    }
+  }
+  // Resumed, the map ends at its graph's optimum; left, millimetres off.
+  EXPECT_GT(rmse[0], 1e-3);
+  EXPECT_LT(rmse[1], rmse[0] / 10);
 }
 
 TEST(IncrementalBackendTest, SecondRobotsFirstNodeIsFixedLikeTheBatchBackend) {

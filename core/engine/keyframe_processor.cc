@@ -472,9 +472,30 @@ NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyfra
   return descriptors;
 }
 
-absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
-    const MapState& state, const PreparedKeyframe& keyframe, const EngineOptions& options,
-    int64_t now_micros, const std::optional<std::string>& force_no_closure) {
+namespace {
+
+// A keyframe that closes nothing (and changes no closure) while the last
+// correction is interrupted pays for its next step: its edit carries the
+// poses that step moved, so the version it makes publishes them.
+absl::Status ResumeCorrection(const MapState& state, const EngineOptions& options,
+                              ComputedEdit& computed) {
+  KeyframeEdit& edit = computed.edit;
+  if (edit.closure || !edit.closure_changes.empty() || !edit.pose_updates.empty() ||
+      !engine_internal::CorrectionInterrupted(state, options)) {
+    return absl::OkStatus();
+  }
+  absl::StatusOr<engine_internal::GraphCorrection> correction =
+      engine_internal::CorrectGraph(state, edit, options);
+  if (!correction.ok()) return correction.status();
+  edit.pose_updates = std::move(correction->updates);
+  edit.version.cause += absl::StrFormat(": correction resumed by %s, max correction %.3g m",
+                                        correction->backend, correction->max_correction_m);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const PreparedKeyframe& keyframe,
+                                            const EngineOptions& options, int64_t now_micros,
+                                            const std::optional<std::string>& force_no_closure) {
   const KeyframeInput& input = keyframe.input;
   const NodeId id = state.next_node_id();
   absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
@@ -526,6 +547,20 @@ absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
     validation.max_attempts = options.validation.max_attempts;
     validation.undo_correction = Compose(before_commit, Inverse(NewNodePoseAfter(computed.edit)));
     computed.validation = std::move(validation);
+  }
+  return computed;
+}
+
+}  // namespace
+
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
+    const MapState& state, const PreparedKeyframe& keyframe, const EngineOptions& options,
+    int64_t now_micros, const std::optional<std::string>& force_no_closure) {
+  absl::StatusOr<ComputedEdit> computed =
+      DecideKeyframe(state, keyframe, options, now_micros, force_no_closure);
+  if (!computed.ok()) return computed;
+  if (absl::Status status = ResumeCorrection(state, options, *computed); !status.ok()) {
+    return status;
   }
   return computed;
 }

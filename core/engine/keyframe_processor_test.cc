@@ -4,6 +4,8 @@
 #include <numbers>
 
 #include "core/engine/prepare_keyframe.h"
+#include "core/graph/optimizer/se2_optimizer.h"
+#include "core/graph/optimizer/se2_problem.h"
 #include "core/verification/testing/synthetic_panorama.h"
 #include "gtest/gtest.h"
 #include "opencv2/imgcodecs.hpp"
@@ -227,6 +229,76 @@ TEST(KeyframeProcessorTest, PositionPriorRestrictsTheSearchToConsistentPlaces) {
   ASSERT_TRUE(contradicted.ok());
   EXPECT_FALSE(contradicted->closure.has_value());
   for (const CandidateAudit& audit : contradicted->audit) EXPECT_NE(audit.candidate, NodeId(0));
+}
+
+// The incremental backend's settling, cut short by its work bound at the
+// closure, goes on at the keyframes after it that close nothing: their
+// edits move poses and say so, and the map ends at the optimum of its graph.
+// With resume_settling off they move nothing and the map stays off it.
+TEST(KeyframeProcessorTest, AnInterruptedCorrectionGoesOnAtTheNextKeyframes) {
+  for (const bool resume : {true, false}) {
+    SCOPED_TRACE(resume ? "resume" : "no resume");
+    EngineOptions options;
+    options.backend = GraphBackend::kIncremental;
+    options.incremental.max_settle_updates = 1;
+    options.incremental.resume_settling = resume;
+    MapState state(MapId(1), "m");
+    // A lap of 40 1-m steps whose odometry turns 0.012 rad per step too far,
+    // closed at keyframe 40 by a proposed loop to keyframe 0, then 10 steps on.
+    const int lap = 40;
+    const double turn = 2 * std::numbers::pi / lap;
+    Pose2 odom{0, 0, 0};
+    int resumed = 0;
+    for (int k = 0; k <= lap + 10; ++k) {
+      if (k > 0) odom = Compose(odom, {1.0, 0.0, turn + 0.012});
+      KeyframeInput input;
+      input.map = "m";
+      input.robot_id = "r";
+      input.seq = k;
+      input.stamp = k;
+      input.T_odom_robot = odom;
+      if (k == lap) {
+        ProposedLoop loop;
+        loop.matched_node = 0;
+        loop.T_matched_query = {0.0, 0.0, 0.0};
+        loop.covariance = {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-5};
+        loop.score = 0.9;
+        input.proposed_loops.push_back(loop);
+      }
+      absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
+      ASSERT_TRUE(prepared.ok()) << prepared.status();
+      absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+      ASSERT_TRUE(computed.ok()) << computed.status();
+      const KeyframeEdit& edit = computed->edit;
+      if (k == lap) {
+        ASSERT_TRUE(edit.closure.has_value()) << edit.version.cause;
+        ASSERT_EQ(edit.closure->state, ClosureState::kAccepted) << edit.closure->reason;
+      } else if (k > lap && !edit.pose_updates.empty()) {
+        ++resumed;
+        EXPECT_NE(edit.version.cause.find("correction resumed by incremental"), std::string::npos)
+            << edit.version.cause;
+      }
+      state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
+    }
+    Se2Problem problem = Se2ProblemFromPoseGraph(state.graph());
+    problem.fixed = {NodeId(0)};
+    Se2OptimizerOptions tight;
+    tight.initialization = Se2Initialization::kFromProblem;
+    tight.function_tolerance = 1e-15;
+    tight.parameter_tolerance = 1e-14;
+    absl::StatusOr<Se2OptimizerResult> optimum = OptimizeSe2(problem, tight);
+    ASSERT_TRUE(optimum.ok()) << optimum.status();
+    std::vector<Pose2> poses;
+    for (const GraphNode& node : state.graph().nodes) poses.push_back(node.T_world_node);
+    const double rmse = PositionRmse(poses, optimum->poses);
+    if (resume) {
+      EXPECT_GT(resumed, 0);
+      EXPECT_LT(rmse, 1e-3);
+    } else {
+      EXPECT_EQ(resumed, 0);
+      EXPECT_GT(rmse, 5e-3);
+    }
+  }
 }
 
 }  // namespace
