@@ -12,9 +12,10 @@
 // Prints per backend: closures accepted, the time of keyframes that closed a
 // loop (p50 / p99 / max), of those that closed none but resumed an
 // interrupted correction, and of the whole stream, and the chi2 of the file's
-// own edges at the map's final poses next to the batch optimum of the same
-// prefix (the map reads each edge's information as isotropic, so it need not
-// reach the file's optimum exactly; the backends are compared to each other).
+// own edges at the map's final poses next to the file's optimum (each edge's
+// information reaches the map whole, as the keyframe's odometry covariance or
+// the proposed loop's, so Ceres' map is the file's optimum; the incremental
+// backend's is within its relinearization thresholds of it).
 // Progress on stderr. Data from LOOPMAP_DATA.
 //   server_backend_bench [--graph intel|M3500|city10000] [--limit N]
 //                        [--backends ceres,incremental[,relaxation]]
@@ -180,7 +181,7 @@ std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
     std::snprintf(line, sizeof(line),
                   R"(%s{"backend": "%s", "ok": %s, "closures": %d, "closure_ms": %s, )"
                   R"("resumed_keyframes": %zu, "resumed_ms": %s, )"
-                  R"("total_s": %.2f, "chi2_file_edges": %.6g})",
+                  R"("total_s": %.2f, "chi2_file_edges": %.9g})",
                   runs.empty() ? "" : ", ", name.c_str(), run.ok ? "true" : "false", run.closures,
                   PercentilesJson(run.closure_ms).c_str(), run.resumed_ms.size(),
                   PercentilesJson(run.resumed_ms).c_str(), run.total_s, run.chi2);

@@ -76,6 +76,9 @@ v1::GraphEdge ToProto(const GraphEdge& edge) {
   *out.mutable_measurement() = ToProto(edge.T_from_to);
   out.set_variance(edge.variance);
   out.set_theta_sigma(edge.theta_sigma);
+  if (edge.information) {
+    for (double value : *edge.information) out.add_information(value);
+  }
   return out;
 }
 

@@ -3,6 +3,8 @@
 // server tests use behaves like the real store.
 #include <unistd.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <set>
@@ -67,7 +69,8 @@ JournaledEdit Keyframe(int64_t n, const std::string& robot = "r1") {
   edit.node.created_version = VersionId(n);
   if (n > 0) {
     edit.odometry_edge =
-        GraphEdge{NodeId(n - 1), NodeId(n), EdgeKind::kOdometry, Pose2{1.0, 0.0, 0.0}, 0.1, 0.02};
+        GraphEdge{NodeId(n - 1), NodeId(n), EdgeKind::kOdometry, Pose2{1.0, 0.0, 0.0},
+                  0.1,           0.02,      std::nullopt};
   }
   edit.descriptors.push_back({NodeId(n), "haar", std::string("\0\1\2", 3) + std::to_string(n)});
   return item;
@@ -221,8 +224,8 @@ TYPED_TEST(MapStoreContractTest, CommittedEditsAreReturnedByLoadMap) {
   batch[3].edit.node.id = NodeId(3);
   batch[3].edit.node.created_version = VersionId(3);
   batch[3].edit.descriptors = {{NodeId(3), "orb", "orbdata"}};
-  batch[3].edit.loop_edge =
-      GraphEdge{NodeId(0), NodeId(3), EdgeKind::kLoop, Pose2{0.1, 0.2, 0.3}, 0.4, 0.05};
+  batch[3].edit.loop_edge = GraphEdge{NodeId(0), NodeId(3), EdgeKind::kLoop, Pose2{0.1, 0.2, 0.3},
+                                      0.4,       0.05,      std::nullopt};
   batch[3].edit.closure = Closure(0, 3, 0, ClosureState::kAccepted);
   this->CommitOk(batch);
 
@@ -272,12 +275,14 @@ TYPED_TEST(MapStoreContractTest, CommittedEditsAreReturnedByLoadMap) {
 TYPED_TEST(MapStoreContractTest, AdditionalLoopsAreStoredWithTheirClosures) {
   std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
   KeyframeEdit& edit = batch[2].edit;
-  edit.loop_edge = GraphEdge{NodeId(0), NodeId(2), EdgeKind::kLoop, Pose2{0.1, 0, 0}, 0.4, 0.05};
+  edit.loop_edge =
+      GraphEdge{NodeId(0), NodeId(2), EdgeKind::kLoop, Pose2{0.1, 0, 0}, 0.4, 0.05, std::nullopt};
   edit.closure = Closure(1, 2, 0, ClosureState::kAccepted);
   AdditionalLoop more;
   more.closure = Closure(2, 2, 1, ClosureState::kAccepted);
   more.closure.created_version = edit.version.id;
-  more.edge = GraphEdge{NodeId(1), NodeId(2), EdgeKind::kLoop, Pose2{0.9, 0, 0}, 0.3, 0.04};
+  more.edge =
+      GraphEdge{NodeId(1), NodeId(2), EdgeKind::kLoop, Pose2{0.9, 0, 0}, 0.3, 0.04, std::nullopt};
   edit.additional_loops.push_back(more);
   this->CommitOk(batch);
 
@@ -314,6 +319,34 @@ TYPED_TEST(MapStoreContractTest, AdditionalLoopsAreStoredWithTheirClosures) {
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(status.message(), HasSubstr("additional_loops[0]"));
   ASSERT_THAT(this->store_->LoadMap(this->map_)->closures, SizeIs(2));  // Nothing changed.
+}
+
+// An edge's stated information (a robot's covariance, an imported file's)
+// is stored bit for bit; an edge without one reads back without one; a NaN
+// in it is refused, named, and changes nothing.
+TYPED_TEST(MapStoreContractTest, StatedInformationIsStoredAndReadBack) {
+  std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
+  const std::array<double, 6> information = {44.72, -0.1, 0.3, 12.5, 1e-7, 4000.0 / 3.0};
+  batch[2].edit.odometry_edge->information = information;
+  this->CommitOk(batch);
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  ASSERT_THAT(loaded->edges, SizeIs(2));
+  EXPECT_FALSE(loaded->edges[0].edge.information.has_value());
+  ASSERT_TRUE(loaded->edges[1].edge.information.has_value());
+  EXPECT_EQ(*loaded->edges[1].edge.information, information);
+  auto page = this->store_->ReadGraph(this->map_, Page(VersionId(2)));
+  ASSERT_TRUE(page.ok()) << page.status();
+  ASSERT_THAT(page->edges, SizeIs(2));
+  EXPECT_EQ(page->edges[1].edge.information, information);
+
+  JournaledEdit nan = Keyframe(3);
+  nan.edit.odometry_edge->information = information;
+  (*nan.edit.odometry_edge->information)[4] = std::nan("");
+  absl::Status status = this->store_->Commit(this->map_, {&nan, 1});
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status.message(), HasSubstr("odometry_edge.information"));
+  EXPECT_THAT(this->store_->LoadMap(this->map_)->edges, SizeIs(2));  // Nothing changed.
 }
 
 TYPED_TEST(MapStoreContractTest, GraphAtOldVersionShowsOldPoses) {
@@ -620,8 +653,8 @@ void CommitRestorationBase(MapStore& store, MapId map) {
   std::vector<JournaledEdit> batch;
   for (int n = 0; n < 6; ++n) batch.push_back(Keyframe(n));
   batch[3].edit.closure = Closure(0, 3, 0, ClosureState::kAccepted);
-  batch[3].edit.loop_edge =
-      GraphEdge{NodeId(0), NodeId(3), EdgeKind::kLoop, Pose2{0.1, 0.0, 0.0}, 0.2, 0.05};
+  batch[3].edit.loop_edge = GraphEdge{NodeId(0), NodeId(3), EdgeKind::kLoop, Pose2{0.1, 0.0, 0.0},
+                                      0.2,       0.05,      std::nullopt};
   batch[5].edit.closure = Closure(1, 5, 1, ClosureState::kPending);
   batch[5].edit.pose_updates = {{NodeId(1), Pose2{9.0, 9.0, 0.5}, 0.9}};
   absl::Status status = store.Commit(map, batch);

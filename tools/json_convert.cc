@@ -39,12 +39,16 @@ nlohmann::json ToJson(const v1::GraphNode& node) {
 }
 
 nlohmann::json ToJson(const v1::GraphEdge& edge) {
-  return {{"from", edge.from()},
-          {"to", edge.to()},
-          {"kind", edge.kind() == v1::EDGE_KIND_LOOP ? "loop" : "odometry"},
-          {"measurement", ToJson(edge.measurement())},
-          {"variance", edge.variance()},
-          {"theta_sigma", edge.theta_sigma()}};
+  nlohmann::json json = {{"from", edge.from()},
+                         {"to", edge.to()},
+                         {"kind", edge.kind() == v1::EDGE_KIND_LOOP ? "loop" : "odometry"},
+                         {"measurement", ToJson(edge.measurement())},
+                         {"variance", edge.variance()},
+                         {"theta_sigma", edge.theta_sigma()}};
+  if (edge.information_size() > 0) {
+    json["information"] = std::vector<double>(edge.information().begin(), edge.information().end());
+  }
+  return json;
 }
 
 nlohmann::json ToJson(const v1::Closure& closure) {

@@ -1,4 +1,6 @@
 // Read-only commands: map list, graph, versions, closures, closure show.
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <iostream>
 
@@ -13,8 +15,8 @@ namespace {
 
 void PrintJson(const nlohmann::json& json) { std::cout << json.dump(2) << "\n"; }
 
-// g2o's EDGE_SE2 information from loopmap's translation variance (metres)
-// and heading sigma: isotropic in x, y.
+// g2o's EDGE_SE2 information: the edge's stated one, else from loopmap's
+// translation variance (metres) and heading sigma, isotropic in x, y.
 void PrintG2o(const FullGraph& graph) {
   for (const v1::GraphNode& node : graph.nodes) {
     std::printf("VERTEX_SE2 %lld %.9g %.9g %.9g\n", static_cast<long long>(node.id()),
@@ -23,10 +25,14 @@ void PrintG2o(const FullGraph& graph) {
   for (const v1::GraphEdge& edge : graph.edges) {
     const double v = std::max(edge.variance(), 1e-6);
     const double s = std::max(edge.theta_sigma(), 1e-6);
-    std::printf("EDGE_SE2 %lld %lld %.9g %.9g %.9g %.9g 0 0 %.9g 0 %.9g\n",
+    std::array<double, 6> info = {1.0 / (v * v), 0.0, 0.0, 1.0 / (v * v), 0.0, 1.0 / (s * s)};
+    if (edge.information_size() == 6) {
+      std::copy(edge.information().begin(), edge.information().end(), info.begin());
+    }
+    std::printf("EDGE_SE2 %lld %lld %.9g %.9g %.9g %.17g %.17g %.17g %.17g %.17g %.17g\n",
                 static_cast<long long>(edge.from()), static_cast<long long>(edge.to()),
-                edge.measurement().x(), edge.measurement().y(), edge.measurement().theta(),
-                1.0 / (v * v), 1.0 / (v * v), 1.0 / (s * s));
+                edge.measurement().x(), edge.measurement().y(), edge.measurement().theta(), info[0],
+                info[1], info[2], info[3], info[4], info[5]);
   }
 }
 

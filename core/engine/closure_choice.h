@@ -4,6 +4,7 @@
 #ifndef LOOPMAP_CORE_ENGINE_CLOSURE_CHOICE_H_
 #define LOOPMAP_CORE_ENGINE_CLOSURE_CHOICE_H_
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ struct ClosureChoice {
   std::string detector;
   std::string reason;
   double loop_variance = 0.0;
+  // The loop edge's information when its source stated a covariance (a
+  // robot's proposal; GraphEdge::information), else its sigmas are.
+  std::optional<std::array<double, 6>> loop_information;
   // Further robot proposals the keyframe closes too (KeyframeEdit::
   // additional_loops); their own `additional` is empty.
   std::vector<ClosureChoice> additional;

@@ -15,11 +15,16 @@
 #include "core/engine/closure_choice.h"
 #include "core/engine/graph_correction.h"
 #include "core/engine/scan_codec.h"
+#include "core/graph/optimizer/edge_information.h"
 #include "core/graph/variance_model.h"
 #include "core/verification/feature_codec.h"
 
 namespace loopmap {
 namespace {
+
+// A robot's stated sigmas are floored here (1 mm, 1 mrad): a stated zero is
+// "very sure", and the optimiser's information stays within 1e6.
+constexpr double kMinStatedSigma = 0.001;
 
 struct NodePlacement {
   Pose2 T_world_node;
@@ -58,18 +63,23 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
   // metre is the simplest statement of that, floored for pure rotations.
   edge.theta_sigma = std::max(0.01, options.variance.growth_per_metre * step);
   if (input.odometry_covariance.size() == 9) {
-    // The robot's own covariance replaces the model, read per axis (the
-    // larger of x and y) as a loop's is, because the optimiser's information
-    // is diag(1 / v^2, 1 / v^2, 1 / theta_sigma^2). Reading it as a radius,
-    // sqrt(var_x + var_y), halved the odometry's information. Imported
-    // (server_backend_bench), the chi2 of the file's own edges at the map's
-    // poses went from 49.35 to 46.01 on intel (optimum 45.0047; the rest is
-    // its anisotropic information read as isotropic) and from 256.0 to 243.8
-    // on M3500, then 580 loops short (one closure per keyframe); with them
-    // (additional_loops) it is the optimum, 137.913.
+    // The robot's own covariance replaces the model. Its sigmas, read per
+    // axis (the larger of x and y) as a loop's are, summarise it for
+    // relaxation and path variances (reading it as a radius, sqrt(var_x +
+    // var_y), had halved the information when they were all the optimiser
+    // saw). Imported (server_backend_bench, Ceres), the chi2 of the file's
+    // own edges at the map's poses went from 49.35 (radius) to 46.01 (per
+    // axis) to the optimum 45.0047 (the whole information) on intel, and
+    // from 256.0 to the optimum 137.913 on M3500 with every loop kept
+    // (additional_loops).
     const std::vector<double>& c = input.odometry_covariance;
-    edge.variance = std::max(0.001, std::sqrt(std::max(c[0], c[4])));
-    edge.theta_sigma = std::max(0.001, std::sqrt(c[8]));
+    edge.variance = std::max(kMinStatedSigma, std::sqrt(std::max(c[0], c[4])));
+    edge.theta_sigma = std::max(kMinStatedSigma, std::sqrt(c[8]));
+    // And the optimiser reads all of it, correlations too: intel imported
+    // with its sigmas only ended 2 % above its optimum (edge_information.h).
+    std::array<double, 9> covariance;
+    std::copy(c.begin(), c.end(), covariance.begin());
+    edge.information = InformationFromCovariance(covariance, kMinStatedSigma);
   }
   placement.odometry_edge = edge;
   return placement;
@@ -229,8 +239,8 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                   double loop_variance) {
     for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
     if (detection.accepted && !choice) {
-      choice = ClosureChoice{
-          *detection.accepted, std::move(detector), std::move(reason), loop_variance, {}};
+      choice = ClosureChoice{*detection.accepted, std::move(detector), std::move(reason),
+                             loop_variance,       std::nullopt,        {}};
     }
   };
   // Recent nodes of the same robot are linked by odometry: excluded by the
@@ -333,11 +343,13 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
   }
   if (!choice && !decision->accepted.empty()) {
     auto proposed = [](const ProposedLoopDecision::Accepted& accepted) {
-      return ClosureChoice{accepted.candidate,
-                           "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
-                           "robot proposal consistent with the map's estimate",
-                           TranslationSigma(accepted.candidate.evidence),
-                           {}};
+      return ClosureChoice{
+          accepted.candidate,
+          "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
+          "robot proposal consistent with the map's estimate",
+          TranslationSigma(accepted.candidate.evidence),
+          InformationFromCovariance(accepted.candidate.evidence.covariance, kMinStatedSigma),
+          {}};
     };
     choice = proposed(decision->accepted.front());
     for (size_t k = 1; k < decision->accepted.size(); ++k) {
@@ -377,6 +389,7 @@ AdditionalLoop RecordClosure(const ClosureChoice& choice, ClosureId id, ClosureS
   edge.T_from_to = accepted.evidence.T_matched_query;
   edge.variance = choice.loop_variance;
   edge.theta_sigma = accepted.heading_sigma_rad;
+  edge.information = choice.loop_information;
   return loop;
 }
 

@@ -50,7 +50,8 @@ class Driver {
 
 // The robot's odometry covariance replaces the model, per axis as the
 // optimiser's information reads it: sigma_x = 0.2 m, sigma_y = 0.1 m gives
-// 0.2 m (not sqrt(0.04 + 0.01) = 0.22 m), sigma_theta 0.05 rad.
+// 0.2 m (not sqrt(0.04 + 0.01) = 0.22 m), sigma_theta 0.05 rad, and its
+// inverse is the edge's information.
 TEST(KeyframeProcessorTest, StatedOdometryCovarianceSetsTheEdgeSigmasPerAxis) {
   Driver driver;
   ASSERT_TRUE(driver.Step({0, 0, 0}).ok());
@@ -59,6 +60,13 @@ TEST(KeyframeProcessorTest, StatedOdometryCovarianceSetsTheEdgeSigmasPerAxis) {
   ASSERT_TRUE(second->odometry_edge.has_value());
   EXPECT_NEAR(second->odometry_edge->variance, 0.2, 1e-12);
   EXPECT_NEAR(second->odometry_edge->theta_sigma, 0.05, 1e-12);
+  // The optimiser reads the whole covariance: its inverse.
+  ASSERT_TRUE(second->odometry_edge->information.has_value());
+  const std::array<double, 6>& information = *second->odometry_edge->information;
+  EXPECT_NEAR(information[0], 25.0, 1e-9);
+  EXPECT_NEAR(information[1], 0.0, 1e-9);
+  EXPECT_NEAR(information[3], 100.0, 1e-9);
+  EXPECT_NEAR(information[5], 400.0, 1e-9);
   // Smaller than the model's 6 % of the step: the robot's word stands.
   auto third = driver.Step({2, 0, 0}, -1, 0, std::nullopt, {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-6});
   ASSERT_TRUE(third.ok()) << third.status();

@@ -6,7 +6,9 @@
 #ifndef LOOPMAP_CORE_GRAPH_POSE_GRAPH_H_
 #define LOOPMAP_CORE_GRAPH_POSE_GRAPH_H_
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "base/strong_id.h"
@@ -33,6 +35,13 @@ struct GraphEdge {
   double variance = 0.0;
   // Uncertainty of the measurement's rotation, radians (1-sigma).
   double theta_sigma = 0.05;
+  // The measurement's full information matrix in its own frame, when its
+  // source stated one (a robot's odometry or loop covariance, an imported
+  // file), as g2o's upper triangle (xx, xy, xt, yy, yt, tt). The optimiser
+  // uses it in place of diag(1/v^2, 1/v^2, 1/theta_sigma^2); `variance` and
+  // `theta_sigma` still summarise it for relaxation and path variances.
+  // Absent: the sigmas are the information (edge_information.h).
+  std::optional<std::array<double, 6>> information;
 };
 
 struct PoseGraph {

@@ -53,6 +53,14 @@ absl::Status ValidatePoseGraph(const PoseGraph& graph) {
           absl::StrCat("edge ", e, " (", from, " -> ", to, ") has variance ", edge.variance,
                        " and theta_sigma ", edge.theta_sigma, "; both must be finite and >= 0"));
     }
+    if (edge.information) {
+      for (double value : *edge.information) {
+        if (!std::isfinite(value)) {
+          return absl::InvalidArgumentError(absl::StrCat("edge ", e, " (", from, " -> ", to,
+                                                         ") has a non-finite information entry"));
+        }
+      }
+    }
   }
   return absl::OkStatus();
 }

@@ -14,7 +14,9 @@ PoseGraph Straight(int n) {
   PoseGraph graph;
   for (int i = 0; i < n; ++i) {
     graph.nodes.push_back({NodeId(i), {double(i), 0, 0}, 0.06 * i});
-    if (i > 0) graph.edges.push_back({NodeId(i - 1), NodeId(i), EdgeKind::kOdometry, {1, 0, 0}});
+    if (i > 0)
+      graph.edges.push_back(
+          {NodeId(i - 1), NodeId(i), EdgeKind::kOdometry, {1, 0, 0}, 0.0, 0.05, std::nullopt});
   }
   return graph;
 }

@@ -1,6 +1,8 @@
 #include "storage/internal/batch_check.h"
 
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "absl/strings/str_cat.h"
 
@@ -11,8 +13,18 @@ bool HasNaN(const Pose2& pose) {
   return std::isnan(pose.x) || std::isnan(pose.y) || std::isnan(pose.theta);
 }
 
-bool HasNaN(const GraphEdge& edge) {
-  return HasNaN(edge.T_from_to) || std::isnan(edge.variance) || std::isnan(edge.theta_sigma);
+// Where `edge` has a NaN, as a suffix of its field name ("" for its
+// measurement and sigmas), or nullopt.
+std::optional<std::string> NaNIn(const GraphEdge& edge) {
+  if (HasNaN(edge.T_from_to) || std::isnan(edge.variance) || std::isnan(edge.theta_sigma)) {
+    return "";
+  }
+  if (edge.information) {
+    for (double value : *edge.information) {
+      if (std::isnan(value)) return ".information";
+    }
+  }
+  return std::nullopt;
 }
 
 // The name of the first NaN field of `edit`, or empty.
@@ -25,11 +37,18 @@ std::string FirstNaN(const JournaledEdit& item) {
     if (HasNaN(edit.node.T_world_node)) return "node.T_world_node";
     if (std::isnan(edit.node.variance)) return "node.variance";
   }
-  if (edit.odometry_edge && HasNaN(*edit.odometry_edge)) return "odometry_edge";
-  if (edit.loop_edge && HasNaN(*edit.loop_edge)) return "loop_edge";
+  if (edit.odometry_edge) {
+    if (std::optional<std::string> where = NaNIn(*edit.odometry_edge)) {
+      return "odometry_edge" + *where;
+    }
+  }
+  if (edit.loop_edge) {
+    if (std::optional<std::string> where = NaNIn(*edit.loop_edge)) return "loop_edge" + *where;
+  }
   for (size_t k = 0; k < edit.additional_loops.size(); ++k) {
-    if (HasNaN(edit.additional_loops[k].edge))
-      return absl::StrCat("additional_loops[", k, "].edge");
+    if (std::optional<std::string> where = NaNIn(edit.additional_loops[k].edge)) {
+      return absl::StrCat("additional_loops[", k, "].edge", *where);
+    }
   }
   for (const PoseUpdate& update : edit.pose_updates) {
     if (HasNaN(update.T_world_node) || std::isnan(update.variance)) {

@@ -29,7 +29,8 @@ constexpr char kUpsertPose[] =
     "x = excluded.x, y = excluded.y, theta = excluded.theta, variance = excluded.variance";
 constexpr char kInsertEdge[] =
     "INSERT INTO edges (map_id, edge_id, from_node, to_node, kind, x, y, theta, variance, "
-    "theta_sigma, created_version) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)";
+    "theta_sigma, created_version, information) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)";
 constexpr char kInsertDescriptor[] =
     "INSERT INTO descriptors (map_id, node_id, version, kind, data) VALUES (?1, ?2, ?3, ?4, ?5)";
 constexpr char kInsertAudit[] =
@@ -306,6 +307,13 @@ class BatchWriter {
     s->BindDouble(9, edge.variance);
     s->BindDouble(10, edge.theta_sigma);
     s->BindInt64(11, version);
+    // Bound without a copy: the bytes must outlive Run.
+    const std::string information = edge.information ? EncodeInformation(*edge.information) : "";
+    if (edge.information) {
+      s->BindBlob(12, information);
+    } else {
+      s->BindNull(12);
+    }
     LM_RETURN_IF_ERROR(s->Run());
     ++next_edge_id_;
     return absl::OkStatus();

@@ -42,7 +42,7 @@ constexpr char kSelectNodes[] =
     " ORDER BY n.node_id, n.created_version LIMIT ?5";
 constexpr char kSelectEdges[] =
     "SELECT e.edge_id, e.from_node, e.to_node, e.kind, e.x, e.y, e.theta, e.variance, "
-    "       e.theta_sigma, e.created_version "
+    "       e.theta_sigma, e.created_version, e.information "
     "FROM edges AS e "
     "WHERE e.map_id = ?1 AND e.edge_id > ?4 AND " LM_VISIBLE("e", "created_version")
     " ORDER BY e.edge_id LIMIT ?5";
@@ -220,6 +220,15 @@ absl::Status ReadEdges(Connection& db, MapId map, const VersionView& view, int64
     stored.edge.theta_sigma = s->Double(8);
     stored.created_version = VersionId(s->Int64(9));
     const std::string row_name = absl::StrCat("edge ", stored.edge_id);
+    if (!s->IsNull(10)) {
+      const std::string information = s->Blob(10);
+      stored.edge.information = DecodeInformation(information);
+      if (!stored.edge.information) {
+        return RowError(absl::DataLossError(absl::StrCat("information has ", information.size(),
+                                                         " bytes, want 48")),
+                        map, row_name);
+      }
+    }
     if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
     std::optional<EdgeKind> parsed = ParseEdgeKind(kind);
     if (!parsed) {

@@ -352,6 +352,40 @@ TEST_F(SqliteMapStoreTest, ReadsSeeCommitsImmediately) {
   }
 }
 
+// A v2 database's edges (before GraphEdge::information) read back with
+// their sigmas as the information, and new edges store theirs beside them.
+TEST_F(SqliteMapStoreTest, VersionTwoEdgesKeepTheirSigmasAfterTheMigration) {
+  {
+    auto db =
+        sqlite_internal::Connection::Open(path_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 1000);
+    ASSERT_TRUE(db.ok()) << db.status();
+    ASSERT_TRUE(
+        sqlite_internal::MigrateSchema(**db, sqlite_internal::EmbeddedMigrations().first(2)).ok());
+    ASSERT_EQ(*(*db)->QueryInt64("PRAGMA user_version"), 2);
+    ASSERT_TRUE(
+        (*db)
+            ->Exec("INSERT INTO maps (map_id, name, created_micros) VALUES (1, 'lab', 10);"
+                   "INSERT INTO map_versions (map_id, version, cause, created_micros) "
+                   "VALUES (1, 0, 'keyframe', 11);"
+                   "INSERT INTO map_versions (map_id, version, parent, cause, created_micros) "
+                   "VALUES (1, 1, 0, 'keyframe', 12);"
+                   "INSERT INTO nodes VALUES (1, 0, 0, 'r1', 0, 0.0, 0, 0, 0);"
+                   "INSERT INTO nodes VALUES (1, 1, 1, 'r1', 1, 0.5, 1, 0, 0);"
+                   "INSERT INTO node_poses VALUES (1, 0, 0, 0, 0, 0, 0);"
+                   "INSERT INTO node_poses VALUES (1, 1, 1, 1, 0, 0, 0.1);"
+                   "INSERT INTO edges VALUES (1, 0, 0, 1, 'odometry', 1, 0, 0, 0.1, 0.02, 1);")
+            .ok());
+  }
+  auto store = OpenOrDie();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), "3");
+  auto loaded = store->LoadMap(MapId(1));
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  ASSERT_THAT(loaded->edges, SizeIs(1));
+  EXPECT_FALSE(loaded->edges[0].edge.information.has_value());
+  EXPECT_DOUBLE_EQ(loaded->edges[0].edge.variance, 0.1);
+}
+
 TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
   {
     // A database as a v1 loopmapd left it: the 0001 schema and some rows.
@@ -380,7 +414,7 @@ TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
   RawDb raw(path_);
-  EXPECT_EQ(raw.Text("PRAGMA user_version"), "2");
+  EXPECT_EQ(raw.Text("PRAGMA user_version"), "3");
   EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'restorations'"), "1");
   EXPECT_EQ(raw.Text("SELECT IFNULL(restoration_id, 'NULL') FROM closure_transitions"), "NULL");
 

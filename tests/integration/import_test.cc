@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "absl/strings/str_format.h"
@@ -99,6 +100,41 @@ TEST_F(ImportTest, EveryLoopOfANodeWithSeveralIsKept) {
   ASSERT_EQ(g["edges"].size(), 18u) << g["edges"].dump();
   const nlohmann::json& last = g["nodes"][16]["pose"];
   EXPECT_LT(std::hypot(last.value("x", 9.0), last.value("y", 9.0)), 0.05) << last.dump();
+}
+
+// Anisotropic, correlated information (a scan matcher's, intel's) reaches
+// the map's edges through the keyframes' covariances and comes back out of
+// `loopmap graph --g2o` as the file stated it.
+TEST_F(ImportTest, AnEdgesFullInformationSurvivesImportAndExport) {
+  std::string g2o;
+  for (int i = 0; i < 16; ++i) {
+    const double turn = ((i + 1) % 4 == 0 ? M_PI / 2 : 0.0) + 0.02;
+    absl::StrAppendFormat(&g2o, "EDGE_SE2 %d %d 1 0 %.17g 100 20 -3 400 5 900\n", i, i + 1, turn);
+  }
+  g2o += "EDGE_SE2 0 16 0 0 0 400 -50 10 900 -20 1600\n";
+  const CommandResult r = Run({"import", "--map", "aniso", "--quiet", Write("aniso.g2o", g2o)});
+  ASSERT_TRUE(r.status.success()) << r.err;
+  EXPECT_NE(r.out.find("closures 1"), std::string::npos) << r.out;
+  const CommandResult graph = Run({"graph", "--map", "aniso", "--g2o"});
+  ASSERT_TRUE(graph.status.success()) << graph.err;
+  std::istringstream lines(graph.out);
+  std::string line;
+  int edges = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("EDGE_SE2 ", 0) != 0) continue;
+    std::istringstream fields(line.substr(9));
+    int from = 0, to = 0;
+    double x = 0, y = 0, theta = 0, info[6];
+    fields >> from >> to >> x >> y >> theta;
+    for (double& value : info) fields >> value;
+    ASSERT_TRUE(fields) << line;
+    const bool loop = to != from + 1;
+    const double want[6] = {loop ? 400.0 : 100.0, loop ? -50.0 : 20.0, loop ? 10.0 : -3.0,
+                            loop ? 900.0 : 400.0, loop ? -20.0 : 5.0,  loop ? 1600.0 : 900.0};
+    for (int k = 0; k < 6; ++k) EXPECT_NEAR(info[k], want[k], 1e-9 * std::abs(want[k])) << line;
+    ++edges;
+  }
+  EXPECT_EQ(edges, 17) << graph.out;
 }
 
 TEST_F(ImportTest, ABadFileNamesItsLineAndCreatesNoMap) {

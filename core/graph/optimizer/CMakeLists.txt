@@ -2,6 +2,7 @@
 # type, initial guesses, the analytic cost and the optimiser. Ceres is linked
 # PRIVATE; se2_edge_cost.h (tests, benchmarks) needs Ceres::ceres itself.
 add_library(loopmap_optimizer
+  edge_information.cc
   false_loop_injector.cc
   loop_consistency_gate.cc
   se2_initialization.cc
@@ -15,6 +16,8 @@ target_link_libraries(loopmap_optimizer
   PRIVATE Ceres::ceres absl::str_format)
 
 loopmap_test(se2_problem_test SOURCES se2_problem_test.cc
+  LIBS loopmap::optimizer LABELS unit)
+loopmap_test(edge_information_test SOURCES edge_information_test.cc
   LIBS loopmap::optimizer LABELS unit)
 loopmap_test(se2_edge_cost_test SOURCES se2_edge_cost_test.cc
   LIBS loopmap::optimizer Ceres::ceres LABELS unit)

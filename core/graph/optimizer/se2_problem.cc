@@ -5,6 +5,7 @@
 
 #include "Eigen/Cholesky"
 #include "absl/strings/str_format.h"
+#include "core/graph/optimizer/edge_information.h"
 
 namespace loopmap {
 namespace {
@@ -90,9 +91,7 @@ Se2Edge Se2EdgeFromGraphEdge(const GraphEdge& g, double min_sigma) {
   e.to = g.to;
   e.kind = g.kind;
   e.T_from_to = g.T_from_to;
-  const double v = std::max(g.variance, min_sigma);
-  const double s = std::max(g.theta_sigma, min_sigma);
-  e.information = Eigen::Vector3d(1.0 / (v * v), 1.0 / (v * v), 1.0 / (s * s)).asDiagonal();
+  e.information = EdgeInformation(g, min_sigma);
   return e;
 }
 

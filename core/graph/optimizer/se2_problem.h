@@ -68,9 +68,10 @@ double PositionRmse(const std::vector<Pose2>& a, const std::vector<Pose2>& b);
 // One engine edge as an optimiser edge, with the information below.
 Se2Edge Se2EdgeFromGraphEdge(const GraphEdge& edge, double min_sigma = 1e-6);
 
-// The engine's graph as an optimiser problem. Information per edge is
-// diag(1/v^2, 1/v^2, 1/theta_sigma^2) with v = edge.variance (a metre radius,
-// see pose_graph.h), floored at `min_sigma` so a zero variance stays finite.
+// The engine's graph as an optimiser problem. Information per edge is the
+// stated one, else diag(1/v^2, 1/v^2, 1/theta_sigma^2) with v = edge.variance
+// (a metre radius, see pose_graph.h), floored at `min_sigma` so a zero
+// variance stays finite (EdgeInformation, edge_information.h).
 // Poses start at the nodes' current estimates; node 0 is fixed.
 Se2Problem Se2ProblemFromPoseGraph(const PoseGraph& graph, double min_sigma = 1e-6);
 

@@ -62,7 +62,7 @@ TEST(Se2ProblemValidateTest, AcceptsWellFormedProblem) {
 TEST(Se2ProblemFromPoseGraphTest, InformationIsInverseSquaredSigmas) {
   PoseGraph graph;
   graph.nodes = {{NodeId(0), {0, 0, 0}, 0.0}, {NodeId(1), {1, 0, 0}, 0.1}};
-  graph.edges = {{NodeId(0), NodeId(1), EdgeKind::kLoop, {1, 0, 0}, 0.5, 0.1}};
+  graph.edges = {{NodeId(0), NodeId(1), EdgeKind::kLoop, {1, 0, 0}, 0.5, 0.1, std::nullopt}};
   const Se2Problem problem = Se2ProblemFromPoseGraph(graph);
   ASSERT_EQ(problem.edges.size(), 1u);
   EXPECT_EQ(problem.edges[0].kind, EdgeKind::kLoop);
