@@ -239,8 +239,12 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                   double loop_variance) {
     for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
     if (detection.accepted && !choice) {
-      choice = ClosureChoice{*detection.accepted, std::move(detector), std::move(reason),
-                             loop_variance,       std::nullopt,        {}};
+      choice = ClosureChoice{.accepted = *detection.accepted,
+                             .detector = std::move(detector),
+                             .reason = std::move(reason),
+                             .loop_variance = loop_variance,
+                             .loop_information = std::nullopt,
+                             .additional = {}};
     }
   };
   // Recent nodes of the same robot are linked by odometry: excluded by the
@@ -344,12 +348,14 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
   if (!choice && !decision->accepted.empty()) {
     auto proposed = [](const ProposedLoopDecision::Accepted& accepted) {
       return ClosureChoice{
-          accepted.candidate,
-          "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
-          "robot proposal consistent with the map's estimate",
-          TranslationSigma(accepted.candidate.evidence),
-          InformationFromCovariance(accepted.candidate.evidence.covariance, kMinStatedSigma),
-          {}};
+          .accepted = accepted.candidate,
+          .detector = "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
+          .reason = "robot proposal consistent with the map's estimate",
+          .loop_variance = TranslationSigma(accepted.candidate.evidence),
+          // The robot stated the loop's covariance: the optimiser reads it whole.
+          .loop_information =
+              InformationFromCovariance(accepted.candidate.evidence.covariance, kMinStatedSigma),
+          .additional = {}};
     };
     choice = proposed(decision->accepted.front());
     for (size_t k = 1; k < decision->accepted.size(); ++k) {
