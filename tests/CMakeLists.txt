@@ -33,6 +33,13 @@ loopmap_test(import_test
   LABELS integration)
 add_dependencies(import_test loopmapd loopmap)
 
+# `loopmap optimize --robust` of a g2o file with false loops (no server use).
+loopmap_test(optimize_test
+  SOURCES integration/optimize_test.cc
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::str_format
+  LABELS integration)
+add_dependencies(optimize_test loopmap)
+
 # The paper's Experiments 1 and 2, pinned to worlds and seeds.
 loopmap_test(paper_experiments_test
   SOURCES integration/paper_experiments_test.cc

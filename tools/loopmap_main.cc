@@ -40,7 +40,7 @@ constexpr char kUsage[] =
     "  sim --map NAME [--world loop|aliased] [--seed N] [--steps K] [--out DIR] [--robot ID]\n"
     "                                      closed-loop simulated robot obeying the server\n"
     "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n"
-    "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]\n"
+    "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust]\n"
     "                                      optimise a g2o/TORO file (no server needed)\n";
 
 int Fail(const absl::Status& status) {
@@ -56,7 +56,7 @@ int Fail(const absl::Status& status) {
 int main(int argc, char** argv) {
   std::vector<std::string> argv_list(argv + 1, argv + argc);
   absl::StatusOr<loopmap::CliArgs> parsed = loopmap::CliArgs::Parse(
-      argv_list, {"json", "g2o", "no-panoramic", "help", "quiet", "dry-run"});
+      argv_list, {"json", "g2o", "no-panoramic", "help", "quiet", "dry-run", "robust"});
   if (!parsed.ok()) return Fail(parsed.status());
   loopmap::CliArgs args = *std::move(parsed);
   std::vector<std::string> words = args.positional();
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   absl::Status known = args.OnlyKnown(
       {"server",       "json",    "g2o",      "map",    "version", "out",       "gt",    "robot",
        "no-panoramic", "world",   "seed",     "help",   "format",  "min-score", "quiet", "steps",
-       "closure",      "dry-run", "operator", "reason", "init",    "framework"});
+       "closure",      "dry-run", "operator", "reason", "init",    "framework", "robust"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.

@@ -1,4 +1,4 @@
-// loopmap optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]
+// loopmap optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust]
 //
 // Offline SE(2) optimisation of a g2o or TORO file with loopmap's optimiser
 // (no server). Prints initial/final chi2 (g2o's convention), iterations and
@@ -14,6 +14,15 @@
 // file of "x y theta" lines (line k = vertex k; Vertigo's
 // groundTruth_nodes.dat), or of "id x y theta" lines (Vertigo's
 // groundTruth_poses.txt).
+//
+// --robust decides every loop edge first (RejectOutlierLoops, its default
+// incremental method: outlier_rejection.h) and reports the solution over the
+// loops it keeps, with how many it rejected and where; --json lists each
+// rejected loop by its file ids with the reason. For files whose loops may be
+// false (Bicocca's at a low threshold, a front end's raw output); --init does
+// not apply.
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -27,6 +36,8 @@
 #include "absl/strings/str_split.h"
 #include "base/status_macros.h"
 #include "client/graph_io/se2_graph_io.h"
+#include "core/graph/optimizer/outlier_rejection.h"
+#include "core/graph/optimizer/robust_se2_solver.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "nlohmann/json.hpp"
 #include "tools/commands.h"
@@ -129,15 +140,105 @@ TrajectoryErrors Compare(const std::vector<Pose2>& estimate, const std::vector<i
   return out;
 }
 
+nlohmann::json ErrorsJson(const TrajectoryErrors& before, const TrajectoryErrors& after) {
+  return {{"compared", after.compared},
+          {"initial_anchored_rmse_m", before.anchored_rmse_m},
+          {"initial_aligned_rmse_m", before.aligned_rmse_m},
+          {"anchored_rmse_m", after.anchored_rmse_m},
+          {"aligned_rmse_m", after.aligned_rmse_m}};
+}
+
+void PrintErrors(const TrajectoryErrors& before, const TrajectoryErrors& after) {
+  std::printf(
+      "trajectory RMSE over %d poses: anchored at first pose %.4f m (initial %.4f m), "
+      "rigidly aligned %.4f m (initial %.4f m)\n",
+      after.compared, after.anchored_rmse_m, before.anchored_rmse_m, after.aligned_rmse_m,
+      before.aligned_rmse_m);
+}
+
+// --robust: the loops decided, then the solution over the kept ones. The
+// initial guess the errors compare against is chained odometry.
+absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
+                       const std::optional<TruthById>& truth, bool json) {
+  const auto start = std::chrono::steady_clock::now();
+  LM_ASSIGN_OR_RETURN(OutlierRejectionResult r, RejectOutlierLoops(graph.problem));
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  std::vector<const LoopVerdict*> rejected;
+  for (const LoopVerdict& v : r.verdicts) {
+    if (!v.kept) rejected.push_back(&v);
+  }
+  std::optional<TrajectoryErrors> before, after;
+  if (truth) {
+    before = Compare(InitialSe2Poses(graph.problem, Se2Initialization::kOdometry), graph.file_ids,
+                     *truth);
+    after = Compare(r.poses, graph.file_ids, *truth);
+  }
+  auto file_id = [&](NodeId node) { return graph.file_ids[static_cast<size_t>(node.value())]; };
+  if (json) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const LoopVerdict* v : rejected) {
+      const Se2Edge& edge = graph.problem.edges[static_cast<size_t>(v->edge)];
+      list.push_back({{"from", file_id(edge.from)},
+                      {"to", file_id(edge.to)},
+                      {"stage", std::string(LoopStageName(v->stage))},
+                      {"reason", v->reason},
+                      {"chi2", v->chi2},
+                      {"error_m", v->error_m}});
+    }
+    nlohmann::json j = {{"file", path},
+                        {"nodes", graph.problem.num_nodes()},
+                        {"edges", graph.problem.edges.size()},
+                        {"loops", r.loops},
+                        {"kept", r.kept},
+                        {"rejected", rejected.size()},
+                        {"quarantined", r.quarantined},
+                        {"final_chi2", r.final_chi2},
+                        {"total_ms", ms},
+                        {"rejected_loops", std::move(list)}};
+    if (after) j["trajectory_error"] = ErrorsJson(*before, *after);
+    std::cout << j.dump(2) << "\n";
+    return absl::OkStatus();
+  }
+  std::printf("%s: %d nodes, %zu edges, %d loops\n", path.c_str(), graph.problem.num_nodes(),
+              graph.problem.edges.size(), r.loops);
+  std::printf(
+      "robust: %d loops kept, %zu rejected (%d by the gate, %d by the walk, %d quarantined); "
+      "chi2 over the kept edges %.6f; %.1f ms\n",
+      r.kept, rejected.size(), r.gate_rejected, r.incremental_rejected, r.quarantined, r.final_chi2,
+      ms);
+  constexpr size_t kListed = 10;
+  for (size_t k = 0; k < std::min(rejected.size(), kListed); ++k) {
+    const Se2Edge& edge = graph.problem.edges[static_cast<size_t>(rejected[k]->edge)];
+    std::printf("  rejected %lld -> %lld: %s\n", static_cast<long long>(file_id(edge.from)),
+                static_cast<long long>(file_id(edge.to)), rejected[k]->reason.c_str());
+  }
+  if (rejected.size() > kListed) {
+    std::printf("  ... and %zu more (--json lists them all)\n", rejected.size() - kListed);
+  }
+  if (after) PrintErrors(*before, *after);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status RunOptimize(const CliArgs& args) {
   if (args.positional().size() != 1) {
     return absl::InvalidArgumentError(
-        "usage: optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]");
+        "usage: optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust]");
   }
   const std::string path = args.positional()[0];
   LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
+  if (args.has("robust")) {
+    if (args.get("init")) {
+      return absl::InvalidArgumentError("optimize: --init does not apply with --robust");
+    }
+    std::optional<TruthById> truth;
+    if (std::optional<std::string> gt_path = args.get("gt")) {
+      LM_ASSIGN_OR_RETURN(truth, ReadTruth(*gt_path));
+    }
+    return RunRobust(path, graph, truth, args.has("json"));
+  }
   Se2OptimizerOptions options;
   LM_ASSIGN_OR_RETURN(options.initialization,
                       ParseSe2Initialization(args.get("init").value_or("tree")));
@@ -165,13 +266,7 @@ absl::Status RunOptimize(const CliArgs& args) {
                         {"iterations", s.iterations},
                         {"solve_ms", s.solve_seconds * 1e3},
                         {"termination", s.termination}};
-    if (after) {
-      j["trajectory_error"] = {{"compared", after->compared},
-                               {"initial_anchored_rmse_m", before->anchored_rmse_m},
-                               {"initial_aligned_rmse_m", before->aligned_rmse_m},
-                               {"anchored_rmse_m", after->anchored_rmse_m},
-                               {"aligned_rmse_m", after->aligned_rmse_m}};
-    }
+    if (after) j["trajectory_error"] = ErrorsJson(*before, *after);
     std::cout << j.dump(2) << "\n";
     return absl::OkStatus();
   }
@@ -180,13 +275,7 @@ absl::Status RunOptimize(const CliArgs& args) {
               std::string(Se2InitializationName(options.initialization)).c_str());
   std::printf("chi2 %.6f -> %.6f in %d iterations, %.1f ms (%s)\n", s.initial_chi2, s.final_chi2,
               s.iterations, s.solve_seconds * 1e3, s.termination.c_str());
-  if (after) {
-    std::printf(
-        "trajectory RMSE over %d poses: anchored at first pose %.4f m (initial %.4f m), "
-        "rigidly aligned %.4f m (initial %.4f m)\n",
-        after->compared, after->anchored_rmse_m, before->anchored_rmse_m, after->aligned_rmse_m,
-        before->aligned_rmse_m);
-  }
+  if (after) PrintErrors(*before, *after);
   return absl::OkStatus();
 }
 
