@@ -13,6 +13,10 @@
 //   loopmap            Se2Optimizer defaults (analytic Jacobian, LM with
 //                      initial trust radius 1e12, SuiteSparse, tight tolerances)
 //   loopmap_eigen      the same with Eigen's sparse Cholesky
+//   loopmap_gauss_newton  Se2GaussNewton (se2_gauss_newton.h): Ceres' LM
+//                      iterates with an analytic Jacobian, the normal equations
+//                      built in place and Eigen's simplicial LDL^T, no Ceres
+//                      set-up; solve_ms includes its one symbolic analysis
 //   ceres_default      AutoDiffCostFunction of Se2EdgeResidual, default
 //                      ceres::Solver::Options (LM, radius 1e4, tolerances 1e-6)
 //   ceres_tuned        the same with initial_trust_region_radius 1e12
@@ -31,6 +35,7 @@
 #include "ceres/ceres.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/se2_edge_cost.h"
+#include "core/graph/optimizer/se2_gauss_newton.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 
 namespace loopmap {
@@ -74,6 +79,40 @@ Run RunLoopmap(const Se2Problem& problem, const Se2OptimizerOptions& options) {
   run.final_chi2 = s.final_chi2;
   run.iterations = s.iterations;
   run.termination = s.termination;
+  return run;
+}
+
+// Se2GaussNewton over every edge from `initial` with Se2Optimizer's
+// tolerances, node 0 held; one analysis, as a first solve has.
+Run RunGaussNewton(const Se2Problem& problem, const std::vector<Pose2>& initial,
+                   const Se2OptimizerOptions& tolerances) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<int> active(problem.edges.size());
+  for (size_t k = 0; k < active.size(); ++k) active[k] = static_cast<int>(k);
+  std::vector<bool> held(initial.size(), false);
+  held[0] = true;
+  Se2GaussNewtonOptions options;
+  options.function_tolerance = tolerances.function_tolerance;
+  options.parameter_tolerance = tolerances.parameter_tolerance;
+  options.gradient_tolerance = tolerances.gradient_tolerance;
+  options.initial_trust_region_radius = tolerances.initial_trust_region_radius;
+  options.max_iterations = tolerances.max_iterations;
+  std::vector<Pose2> poses = initial;
+  Se2GaussNewton solver;
+  const auto solve_start = std::chrono::steady_clock::now();
+  absl::StatusOr<Se2GaussNewtonSummary> s =
+      solver.Solve(problem.edges, active, held, options, &poses);
+  Run run;
+  run.solve_s = Seconds(solve_start);
+  run.total_s = Seconds(start);
+  if (!s.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(s.status().message()).c_str());
+    std::exit(1);
+  }
+  run.initial_chi2 = s->initial_chi2;
+  run.final_chi2 = Se2Chi2(problem, poses);
+  run.iterations = s->iterations;
+  run.termination = s->converged ? "CONVERGENCE" : "NO_CONVERGENCE";
   return run;
 }
 
@@ -175,6 +214,7 @@ int Main(int argc, char** argv) {
     ours_eigen.sparse_library = Se2OptimizerOptions::SparseLibrary::kEigenSparse;
     const Run a = Median(repeats, [&] { return RunLoopmap(problem, ours); });
     const Run b = Median(repeats, [&] { return RunLoopmap(problem, ours_eigen); });
+    const Run g = Median(repeats, [&] { return RunGaussNewton(problem, initial, ours); });
     const Run c = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e4); });
     const Run e = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e12); });
 
@@ -184,10 +224,13 @@ int Main(int argc, char** argv) {
     std::printf("     \"initialisation\": \"tree\",\n     \"solvers\": {\n");
     PrintRun("loopmap", a, d.optimum_chi2, false);
     PrintRun("loopmap_eigen", b, d.optimum_chi2, false);
+    PrintRun("loopmap_gauss_newton", g, d.optimum_chi2, false);
     PrintRun("ceres_default", c, d.optimum_chi2, false);
     PrintRun("ceres_tuned", e, d.optimum_chi2, true);
-    std::printf("     },\n     \"ratio_vs_ceres_default\": %.2f, \"ratio_vs_ceres_tuned\": %.2f}",
-                c.solve_s / a.solve_s, e.solve_s / a.solve_s);
+    std::printf(
+        "     },\n     \"ratio_vs_ceres_default\": %.2f, \"ratio_vs_ceres_tuned\": %.2f, "
+        "\"gauss_newton_ratio_vs_ceres_tuned\": %.2f}",
+        c.solve_s / a.solve_s, e.solve_s / a.solve_s, e.solve_s / g.solve_s);
     first = false;
     std::fflush(stdout);
   }
