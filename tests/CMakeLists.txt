@@ -36,7 +36,8 @@ add_dependencies(import_test loopmapd loopmap)
 # `loopmap optimize --robust` of a g2o file with false loops (no server use).
 loopmap_test(optimize_test
   SOURCES integration/optimize_test.cc
-  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::str_format
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::str_format opencv_core
+       opencv_imgcodecs
   LABELS integration)
 add_dependencies(optimize_test loopmap)
 

@@ -40,7 +40,7 @@ constexpr char kUsage[] =
     "  sim --map NAME [--world loop|aliased] [--seed N] [--steps K] [--out DIR] [--robot ID]\n"
     "                                      closed-loop simulated robot obeying the server\n"
     "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n"
-    "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust]\n"
+    "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust [--out FILE.png]]\n"
     "                                      optimise a g2o/TORO file (no server needed)\n";
 
 int Fail(const absl::Status& status) {

@@ -84,18 +84,18 @@ absl::Status RenderMapPng(const FullGraph& graph, const std::vector<v1::Closure>
   const int legend_y = height - 35;
   auto legend = [&](int x, cv::Scalar colour, const std::string& text) {
     cv::line(image, {x, legend_y}, {x + 25, legend_y}, colour, 3);
-    cv::putText(image, text, {x + 30, legend_y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                {0, 0, 0}, 1, cv::LINE_AA);
+    cv::putText(image, text, {x + 30, legend_y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1,
+                cv::LINE_AA);
   };
   legend(10, {90, 90, 90}, "odometry");
   legend(130, StateColour(v1::CLOSURE_STATE_ACCEPTED), "accepted");
   legend(250, StateColour(v1::CLOSURE_STATE_PENDING), "pending");
   legend(360, StateColour(v1::CLOSURE_STATE_REVOKED), "revoked");
-  if (!options.ground_truth.empty()) legend(470, {230, 160, 60}, "ground truth");
+  legend(470, StateColour(v1::CLOSURE_STATE_REJECTED), "rejected");
+  if (!options.ground_truth.empty()) legend(580, {230, 160, 60}, "ground truth");
   cv::putText(image,
-              absl::StrFormat("%s  version %d, %d nodes, %d closures, 1 m = %.0f px",
-                              options.title, graph.version, graph.nodes.size(), closures.size(),
-                              scale),
+              absl::StrFormat("%s  version %d, %d nodes, %d closures, 1 m = %.0f px", options.title,
+                              graph.version, graph.nodes.size(), closures.size(), scale),
               {10, height - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
   try {
     if (!cv::imwrite(path, image)) {

@@ -1,4 +1,5 @@
-// loopmap optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust]
+// loopmap optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]
+//                       [--robust [--out FILE.png]]
 //
 // Offline SE(2) optimisation of a g2o or TORO file with loopmap's optimiser
 // (no server). Prints initial/final chi2 (g2o's convention), iterations and
@@ -18,13 +19,15 @@
 // --robust decides every loop edge first (RejectOutlierLoops, its default
 // incremental method: outlier_rejection.h) and reports the solution over the
 // loops it keeps, with how many it rejected and where; --json lists each
-// rejected loop by its file ids with the reason. For files whose loops may be
-// false (Bicocca's at a low threshold, a front end's raw output); --init does
-// not apply.
+// rejected loop by its file ids with the reason; --out FILE.png draws the
+// solution with its kept loops green and its rejected ones red. For files
+// whose loops may be false (Bicocca's at a low threshold, a front end's raw
+// output); --init does not apply.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -41,6 +44,7 @@
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "nlohmann/json.hpp"
 #include "tools/commands.h"
+#include "tools/map_render.h"
 
 namespace loopmap {
 namespace {
@@ -156,10 +160,44 @@ void PrintErrors(const TrajectoryErrors& before, const TrajectoryErrors& after) 
       before.aligned_rmse_m);
 }
 
+// The robust solution as a map picture: odometry, kept loops as accepted
+// closures, rejected ones as rejected closures.
+absl::Status RenderRobust(const Se2GraphFile& graph, const OutlierRejectionResult& r,
+                          const std::string& title, const std::string& png) {
+  FullGraph picture;
+  for (size_t k = 0; k < r.poses.size(); ++k) {
+    v1::GraphNode& node = picture.nodes.emplace_back();
+    node.set_id(static_cast<int64_t>(k));
+    node.mutable_pose()->set_x(r.poses[k].x);
+    node.mutable_pose()->set_y(r.poses[k].y);
+    node.mutable_pose()->set_theta(r.poses[k].theta);
+  }
+  std::vector<v1::Closure> loops;
+  for (size_t k = 0; k < graph.problem.edges.size(); ++k) {
+    const Se2Edge& edge = graph.problem.edges[k];
+    if (!IsOdometryEdge(edge)) continue;
+    v1::GraphEdge& drawn = picture.edges.emplace_back();
+    drawn.set_from(edge.from.value());
+    drawn.set_to(edge.to.value());
+    drawn.set_kind(v1::EDGE_KIND_ODOMETRY);
+  }
+  for (const LoopVerdict& v : r.verdicts) {
+    const Se2Edge& edge = graph.problem.edges[static_cast<size_t>(v.edge)];
+    v1::Closure& loop = loops.emplace_back();
+    loop.set_query_node(std::max(edge.from.value(), edge.to.value()));
+    loop.set_matched_node(std::min(edge.from.value(), edge.to.value()));
+    loop.set_state(v.kept ? v1::CLOSURE_STATE_ACCEPTED : v1::CLOSURE_STATE_REJECTED);
+  }
+  MapRenderOptions options;
+  options.title = title;
+  return RenderMapPng(picture, loops, options, png);
+}
+
 // --robust: the loops decided, then the solution over the kept ones. The
 // initial guess the errors compare against is chained odometry.
 absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
-                       const std::optional<TruthById>& truth, bool json) {
+                       const std::optional<TruthById>& truth, bool json,
+                       const std::optional<std::string>& png) {
   const auto start = std::chrono::steady_clock::now();
   LM_ASSIGN_OR_RETURN(OutlierRejectionResult r, RejectOutlierLoops(graph.problem));
   const double ms =
@@ -173,6 +211,13 @@ absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
     before = Compare(InitialSe2Poses(graph.problem, Se2Initialization::kOdometry), graph.file_ids,
                      *truth);
     after = Compare(r.poses, graph.file_ids, *truth);
+  }
+  if (png) {
+    LM_RETURN_IF_ERROR(RenderRobust(
+        graph, r,
+        absl::StrFormat("%s: %d loops kept, %zu rejected",
+                        std::filesystem::path(path).filename().string(), r.kept, rejected.size()),
+        *png));
   }
   auto file_id = [&](NodeId node) { return graph.file_ids[static_cast<size_t>(node.value())]; };
   if (json) {
@@ -225,10 +270,14 @@ absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
 absl::Status RunOptimize(const CliArgs& args) {
   if (args.positional().size() != 1) {
     return absl::InvalidArgumentError(
-        "usage: optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust]");
+        "usage: optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] "
+        "[--robust [--out FILE.png]]");
   }
   const std::string path = args.positional()[0];
   LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
+  if (args.get("out") && !args.has("robust")) {
+    return absl::InvalidArgumentError("optimize: --out needs --robust");
+  }
   if (args.has("robust")) {
     if (args.get("init")) {
       return absl::InvalidArgumentError("optimize: --init does not apply with --robust");
@@ -237,7 +286,7 @@ absl::Status RunOptimize(const CliArgs& args) {
     if (std::optional<std::string> gt_path = args.get("gt")) {
       LM_ASSIGN_OR_RETURN(truth, ReadTruth(*gt_path));
     }
-    return RunRobust(path, graph, truth, args.has("json"));
+    return RunRobust(path, graph, truth, args.has("json"), args.get("out"));
   }
   Se2OptimizerOptions options;
   LM_ASSIGN_OR_RETURN(options.initialization,

@@ -1,5 +1,6 @@
 // `loopmap optimize --robust`: an offline g2o file with false loops, each loop
-// decided before the solve (outlier_rejection.h), through the real CLI.
+// decided before the solve (outlier_rejection.h), through the real CLI, and
+// its picture.
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -9,6 +10,8 @@
 #include "absl/strings/str_format.h"
 #include "gtest/gtest.h"
 #include "nlohmann/json.hpp"
+#include "opencv2/core.hpp"
+#include "opencv2/imgcodecs.hpp"
 #include "tests/testing/server_test.h"
 
 namespace loopmap {
@@ -69,6 +72,16 @@ TEST_F(OptimizeTest, RobustRejectsTheFalseLoopsAndKeepsTheTrueOnes) {
   ASSERT_TRUE(text.status.success()) << text.err;
   EXPECT_NE(text.out.find("robust: 40 loops kept, 3 rejected"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("rejected 5 -> 65: "), std::string::npos) << text.out;
+  // The picture: the rejected loops are drawn in the rejected colour (red).
+  const std::string png = (dir_ / "robust.png").string();
+  ASSERT_TRUE(Run({"optimize", "--robust", "--out", png, path}).status.success());
+  const cv::Mat image = cv::imread(png, cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty()) << "OpenCV cannot decode " << png;
+  cv::Mat red;
+  cv::inRange(image, cv::Scalar(30, 30, 200), cv::Scalar(50, 50, 240), red);
+  EXPECT_GT(cv::countNonZero(red), 500);
+  EXPECT_EQ(Run({"optimize", "--out", png, path}).status.code, 2);  // --out needs --robust.
+
   const CommandResult init = Run({"optimize", "--robust", "--init", "tree", path});
   EXPECT_EQ(init.status.code, 2);
   EXPECT_NE(init.err.find("--init does not apply with --robust"), std::string::npos) << init.err;
