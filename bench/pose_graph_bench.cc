@@ -91,12 +91,7 @@ Run RunGaussNewton(const Se2Problem& problem, const std::vector<Pose2>& initial,
   for (size_t k = 0; k < active.size(); ++k) active[k] = static_cast<int>(k);
   std::vector<bool> held(initial.size(), false);
   held[0] = true;
-  Se2GaussNewtonOptions options;
-  options.function_tolerance = tolerances.function_tolerance;
-  options.parameter_tolerance = tolerances.parameter_tolerance;
-  options.gradient_tolerance = tolerances.gradient_tolerance;
-  options.initial_trust_region_radius = tolerances.initial_trust_region_radius;
-  options.max_iterations = tolerances.max_iterations;
+  const Se2GaussNewtonOptions options = Se2GaussNewtonOptions::From(tolerances);
   std::vector<Pose2> poses = initial;
   Se2GaussNewton solver;
   const auto solve_start = std::chrono::steady_clock::now();

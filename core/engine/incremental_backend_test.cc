@@ -7,6 +7,7 @@
 #include "core/graph/optimizer/robust_test_graph.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/optimizer/se2_problem.h"
+#include "core/graph/optimizer/testing/batch_optimum.h"
 #include "gtest/gtest.h"
 
 namespace loopmap {
@@ -86,18 +87,7 @@ class EngineLikeStream {
   std::vector<std::vector<Se2Edge>> arriving_;
 };
 
-// The converged batch solve of `graph`, first nodes of robots fixed.
-std::vector<Pose2> BatchOptimum(const PoseGraph& graph, std::vector<NodeId> fixed = {NodeId(0)}) {
-  Se2Problem problem = Se2ProblemFromPoseGraph(graph);
-  problem.fixed = std::move(fixed);
-  Se2OptimizerOptions tight;
-  tight.initialization = Se2Initialization::kFromProblem;
-  tight.function_tolerance = 1e-15;
-  tight.parameter_tolerance = 1e-14;
-  absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, tight);
-  EXPECT_TRUE(result.ok()) << result.status();
-  return result.ok() ? result->poses : std::vector<Pose2>{};
-}
+using testing::BatchOptimum;
 
 std::vector<Pose2> Poses(const PoseGraph& graph) {
   std::vector<Pose2> poses;

@@ -1,11 +1,12 @@
 #include "core/engine/keyframe_processor.h"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 
 #include "core/engine/prepare_keyframe.h"
-#include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/optimizer/se2_problem.h"
+#include "core/graph/optimizer/testing/batch_optimum.h"
 #include "core/verification/testing/synthetic_panorama.h"
 #include "gtest/gtest.h"
 #include "opencv2/imgcodecs.hpp"
@@ -47,6 +48,17 @@ class Driver {
   MapState state{MapId(1), "m"};
   int64_t seq_ = 0;
 };
+
+// A robot's proposal of a loop to `matched` with a confident score.
+ProposedLoop Proposal(int64_t matched, const Pose2& T_matched_query,
+                      const std::array<double, 9>& covariance) {
+  ProposedLoop loop;
+  loop.matched_node = matched;
+  loop.T_matched_query = T_matched_query;
+  loop.covariance = covariance;
+  loop.score = 0.9;
+  return loop;
+}
 
 // The robot's odometry covariance replaces the model, per axis as the
 // optimiser's information reads it: sigma_x = 0.2 m, sigma_y = 0.1 m gives
@@ -93,12 +105,8 @@ TEST(KeyframeProcessorTest, SeveralProposedLoopsCloseTogetherWhenAllowed) {
       input.T_odom_robot = {k <= 3 ? double(k) : 6.0 - k, 0.0, k <= 3 ? 0.0 : M_PI};
       if (k == 5) {
         for (int64_t matched : {1, 2}) {
-          ProposedLoop loop;
-          loop.matched_node = matched;
-          loop.T_matched_query = {1.0 - matched, 0.0, M_PI};
-          loop.covariance = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.001};
-          loop.score = 0.9;
-          input.proposed_loops.push_back(loop);
+          input.proposed_loops.push_back(
+              Proposal(matched, {1.0 - matched, 0.0, M_PI}, {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.001}));
         }
       }
       absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
@@ -266,12 +274,8 @@ TEST(KeyframeProcessorTest, AnInterruptedCorrectionGoesOnAtTheNextKeyframes) {
       input.stamp = k;
       input.T_odom_robot = odom;
       if (k == lap) {
-        ProposedLoop loop;
-        loop.matched_node = 0;
-        loop.T_matched_query = {0.0, 0.0, 0.0};
-        loop.covariance = {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-5};
-        loop.score = 0.9;
-        input.proposed_loops.push_back(loop);
+        input.proposed_loops.push_back(
+            Proposal(0, {0.0, 0.0, 0.0}, {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-5}));
       }
       absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
       ASSERT_TRUE(prepared.ok()) << prepared.status();
@@ -288,17 +292,9 @@ TEST(KeyframeProcessorTest, AnInterruptedCorrectionGoesOnAtTheNextKeyframes) {
       }
       state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     }
-    Se2Problem problem = Se2ProblemFromPoseGraph(state.graph());
-    problem.fixed = {NodeId(0)};
-    Se2OptimizerOptions tight;
-    tight.initialization = Se2Initialization::kFromProblem;
-    tight.function_tolerance = 1e-15;
-    tight.parameter_tolerance = 1e-14;
-    absl::StatusOr<Se2OptimizerResult> optimum = OptimizeSe2(problem, tight);
-    ASSERT_TRUE(optimum.ok()) << optimum.status();
     std::vector<Pose2> poses;
     for (const GraphNode& node : state.graph().nodes) poses.push_back(node.T_world_node);
-    const double rmse = PositionRmse(poses, optimum->poses);
+    const double rmse = PositionRmse(poses, testing::BatchOptimum(state.graph()));
     if (resume) {
       EXPECT_GT(resumed, 0);
       EXPECT_LT(rmse, 1e-3);

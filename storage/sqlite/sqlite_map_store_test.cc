@@ -70,6 +70,19 @@ class SqliteMapStoreTest : public ::testing::Test {
     return store.ok() ? std::move(*store) : nullptr;
   }
 
+  // A database as a loopmapd of schema `version` left it: the first
+  // `version` migrations, then `rows` (SQL).
+  void CreateOldDatabase(size_t version, const std::string& rows) {
+    auto db =
+        sqlite_internal::Connection::Open(path_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 1000);
+    ASSERT_TRUE(db.ok()) << db.status();
+    ASSERT_TRUE(
+        sqlite_internal::MigrateSchema(**db, sqlite_internal::EmbeddedMigrations().first(version))
+            .ok());
+    ASSERT_EQ(*(*db)->QueryInt64("PRAGMA user_version"), static_cast<int64_t>(version));
+    ASSERT_TRUE((*db)->Exec(rows).ok()) << rows;
+  }
+
   std::filesystem::path dir_;
   std::string path_;
 };
@@ -352,30 +365,21 @@ TEST_F(SqliteMapStoreTest, ReadsSeeCommitsImmediately) {
   }
 }
 
-// A v2 database's edges (before GraphEdge::information) read back with
-// their sigmas as the information, and new edges store theirs beside them.
+// A v2 database's edges (before GraphEdge::information) read back with no
+// stated information: their sigmas are it, as before.
 TEST_F(SqliteMapStoreTest, VersionTwoEdgesKeepTheirSigmasAfterTheMigration) {
-  {
-    auto db =
-        sqlite_internal::Connection::Open(path_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 1000);
-    ASSERT_TRUE(db.ok()) << db.status();
-    ASSERT_TRUE(
-        sqlite_internal::MigrateSchema(**db, sqlite_internal::EmbeddedMigrations().first(2)).ok());
-    ASSERT_EQ(*(*db)->QueryInt64("PRAGMA user_version"), 2);
-    ASSERT_TRUE(
-        (*db)
-            ->Exec("INSERT INTO maps (map_id, name, created_micros) VALUES (1, 'lab', 10);"
-                   "INSERT INTO map_versions (map_id, version, cause, created_micros) "
-                   "VALUES (1, 0, 'keyframe', 11);"
-                   "INSERT INTO map_versions (map_id, version, parent, cause, created_micros) "
-                   "VALUES (1, 1, 0, 'keyframe', 12);"
-                   "INSERT INTO nodes VALUES (1, 0, 0, 'r1', 0, 0.0, 0, 0, 0);"
-                   "INSERT INTO nodes VALUES (1, 1, 1, 'r1', 1, 0.5, 1, 0, 0);"
-                   "INSERT INTO node_poses VALUES (1, 0, 0, 0, 0, 0, 0);"
-                   "INSERT INTO node_poses VALUES (1, 1, 1, 1, 0, 0, 0.1);"
-                   "INSERT INTO edges VALUES (1, 0, 0, 1, 'odometry', 1, 0, 0, 0.1, 0.02, 1);")
-            .ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(CreateOldDatabase(
+      2,
+      "INSERT INTO maps (map_id, name, created_micros) VALUES (1, 'lab', 10);"
+      "INSERT INTO map_versions (map_id, version, cause, created_micros) "
+      "VALUES (1, 0, 'keyframe', 11);"
+      "INSERT INTO map_versions (map_id, version, parent, cause, created_micros) "
+      "VALUES (1, 1, 0, 'keyframe', 12);"
+      "INSERT INTO nodes VALUES (1, 0, 0, 'r1', 0, 0.0, 0, 0, 0);"
+      "INSERT INTO nodes VALUES (1, 1, 1, 'r1', 1, 0.5, 1, 0, 0);"
+      "INSERT INTO node_poses VALUES (1, 0, 0, 0, 0, 0, 0);"
+      "INSERT INTO node_poses VALUES (1, 1, 1, 1, 0, 0, 0.1);"
+      "INSERT INTO edges VALUES (1, 0, 0, 1, 'odometry', 1, 0, 0, 0.1, 0.02, 1);"));
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
   EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), "3");
@@ -387,28 +391,19 @@ TEST_F(SqliteMapStoreTest, VersionTwoEdgesKeepTheirSigmasAfterTheMigration) {
 }
 
 TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
-  {
-    // A database as a v1 loopmapd left it: the 0001 schema and some rows.
-    auto db =
-        sqlite_internal::Connection::Open(path_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, 1000);
-    ASSERT_TRUE(db.ok()) << db.status();
-    ASSERT_TRUE(
-        sqlite_internal::MigrateSchema(**db, sqlite_internal::EmbeddedMigrations().first(1)).ok());
-    ASSERT_EQ(*(*db)->QueryInt64("PRAGMA user_version"), 1);
-    ASSERT_TRUE(
-        (*db)
-            ->Exec("INSERT INTO maps (map_id, name, created_micros) VALUES (1, 'lab', 10);"
-                   "INSERT INTO map_versions (map_id, version, cause, created_micros) "
-                   "VALUES (1, 0, 'keyframe', 11);"
-                   "INSERT INTO map_versions (map_id, version, parent, cause, created_micros, "
-                   "state, abandoned_reason) VALUES (1, 1, 0, 'keyframe', 12, 'abandoned', 'old');"
-                   "INSERT INTO closures VALUES (1, 3, 1, 0, 'accepted', 1, 1, 1, 1, 0, 0, 0, "
-                   "zeroblob(72), 'm', 0, 'rank_based/haar', 'ok');"
-                   "INSERT INTO closure_transitions (map_id, closure_id, from_state, to_state, "
-                   "version, actor, reason, at_micros) "
-                   "VALUES (1, 3, NULL, 'accepted', 0, 'rank_based/haar', 'ok', 11);")
-            .ok());
-  }
+  // A database as a v1 loopmapd left it: the 0001 schema and some rows.
+  ASSERT_NO_FATAL_FAILURE(CreateOldDatabase(
+      1,
+      "INSERT INTO maps (map_id, name, created_micros) VALUES (1, 'lab', 10);"
+      "INSERT INTO map_versions (map_id, version, cause, created_micros) "
+      "VALUES (1, 0, 'keyframe', 11);"
+      "INSERT INTO map_versions (map_id, version, parent, cause, created_micros, "
+      "state, abandoned_reason) VALUES (1, 1, 0, 'keyframe', 12, 'abandoned', 'old');"
+      "INSERT INTO closures VALUES (1, 3, 1, 0, 'accepted', 1, 1, 1, 1, 0, 0, 0, "
+      "zeroblob(72), 'm', 0, 'rank_based/haar', 'ok');"
+      "INSERT INTO closure_transitions (map_id, closure_id, from_state, to_state, "
+      "version, actor, reason, at_micros) "
+      "VALUES (1, 3, NULL, 'accepted', 0, 'rank_based/haar', 'ok', 11);"));
   EXPECT_EQ(RawDb(path_).Text("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'restorations'"),
             "0");
   auto store = OpenOrDie();

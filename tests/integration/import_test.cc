@@ -1,7 +1,6 @@
 // `loopmap import`: a g2o pose graph streamed into a real loopmapd as one
 // robot's keyframes, its loop edges proposed to the server and decided there.
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
@@ -20,11 +19,6 @@ using ::loopmap::testing::CommandResult;
 class ImportTest : public testing::ServerTest {
  protected:
   ImportTest() : ServerTest("loopmap-import") {}
-  std::string Write(const std::string& name, const std::string& text) {
-    const std::string path = (dir_ / name).string();
-    std::ofstream(path) << text;
-    return path;
-  }
 };
 
 // A 4 x 4 m square whose odometry turns 0.02 rad too far at every metre, so
@@ -42,7 +36,7 @@ std::string SquareWithOneLoop() {
 
 TEST_F(ImportTest, AGraphFileBecomesAMapWhoseLoopTheServerAccepted) {
   const CommandResult r =
-      Run({"import", "--map", "square", "--quiet", Write("square.g2o", SquareWithOneLoop())});
+      Run({"import", "--map", "square", "--quiet", WriteFile("square.g2o", SquareWithOneLoop())});
   ASSERT_TRUE(r.status.success()) << r.err;
   EXPECT_NE(r.out.find("sent 17, acked 17"), std::string::npos) << r.out;
   const CommandResult closures = Run({"closures", "--map", "square", "--json"});
@@ -75,7 +69,7 @@ TEST_F(ImportTest, AGraphFileBecomesAMapWhoseLoopTheServerAccepted) {
 // gated by the server.
 TEST_F(ImportTest, EveryLoopOfANodeWithSeveralIsKept) {
   const std::string g2o = SquareWithOneLoop() + "EDGE_SE2 1 16 -1 0 0 400 0 0 400 0 1600\n";
-  const CommandResult r = Run({"import", "--map", "square2", "--quiet", Write("two.g2o", g2o)});
+  const CommandResult r = Run({"import", "--map", "square2", "--quiet", WriteFile("two.g2o", g2o)});
   ASSERT_TRUE(r.status.success()) << r.err;
   EXPECT_NE(r.out.find("sent 17, acked 17, last acked seq 16, closures 2"), std::string::npos)
       << r.out;
@@ -112,7 +106,7 @@ TEST_F(ImportTest, AnEdgesFullInformationSurvivesImportAndExport) {
     absl::StrAppendFormat(&g2o, "EDGE_SE2 %d %d 1 0 %.17g 100 20 -3 400 5 900\n", i, i + 1, turn);
   }
   g2o += "EDGE_SE2 0 16 0 0 0 400 -50 10 900 -20 1600\n";
-  const CommandResult r = Run({"import", "--map", "aniso", "--quiet", Write("aniso.g2o", g2o)});
+  const CommandResult r = Run({"import", "--map", "aniso", "--quiet", WriteFile("aniso.g2o", g2o)});
   ASSERT_TRUE(r.status.success()) << r.err;
   EXPECT_NE(r.out.find("closures 1"), std::string::npos) << r.out;
   const CommandResult graph = Run({"graph", "--map", "aniso", "--g2o"});
@@ -139,15 +133,15 @@ TEST_F(ImportTest, AnEdgesFullInformationSurvivesImportAndExport) {
 
 TEST_F(ImportTest, ABadFileNamesItsLineAndCreatesNoMap) {
   const CommandResult r = Run({"import", "--map", "broken",
-                               Write("bad.g2o",
-                                     "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
-                                     "EDGE_SE2 1 2 oops 0 0 1 0 0 1 0 1\n")});
+                               WriteFile("bad.g2o",
+                                         "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
+                                         "EDGE_SE2 1 2 oops 0 0 1 0 0 1 0 1\n")});
   EXPECT_EQ(r.status.code, 2) << r.err;
   EXPECT_NE(r.err.find("bad.g2o:2"), std::string::npos) << r.err;
   const CommandResult gap = Run({"import", "--map", "broken",
-                                 Write("gap.g2o",
-                                       "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
-                                       "EDGE_SE2 5 6 1 0 0 1 0 0 1 0 1\n")});
+                                 WriteFile("gap.g2o",
+                                           "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n"
+                                           "EDGE_SE2 5 6 1 0 0 1 0 0 1 0 1\n")});
   EXPECT_EQ(gap.status.code, 2) << gap.err;
   EXPECT_NE(gap.err.find("node 5 has no odometry edge from node 1"), std::string::npos) << gap.err;
   const CommandResult maps = Run({"map", "list", "--json"});
@@ -158,7 +152,7 @@ TEST_F(ImportTest, ABadFileNamesItsLineAndCreatesNoMap) {
 TEST_F(ImportTest, AnExistingMapIsNotOverwritten) {
   ASSERT_TRUE(Run({"map", "create", "taken"}).status.success());
   const CommandResult r =
-      Run({"import", "--map", "taken", Write("square.g2o", SquareWithOneLoop())});
+      Run({"import", "--map", "taken", WriteFile("square.g2o", SquareWithOneLoop())});
   EXPECT_FALSE(r.status.success());
   EXPECT_NE(r.err.find("taken"), std::string::npos) << r.err;
   const CommandResult maps = Run({"map", "list", "--json"});
@@ -166,7 +160,9 @@ TEST_F(ImportTest, AnExistingMapIsNotOverwritten) {
   const nlohmann::json list = nlohmann::json::parse(maps.out, nullptr, false);
   ASSERT_TRUE(list.is_array()) << maps.out;
   for (const nlohmann::json& m : list) {
-    if (m.value("name", "") == "taken") EXPECT_EQ(m.value("node_count", -1), 0) << m.dump();
+    if (m.value("name", "") == "taken") {
+      EXPECT_EQ(m.value("node_count", -1), 0) << m.dump();
+    }
   }
 }
 

@@ -2,7 +2,6 @@
 // decided before the solve (outlier_rejection.h), through the real CLI, and
 // its picture.
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <string>
 #include <utility>
@@ -22,11 +21,6 @@ using ::loopmap::testing::CommandResult;
 class OptimizeTest : public testing::ServerTest {
  protected:
   OptimizeTest() : ServerTest("loopmap-optimize") {}
-  std::string Write(const std::string& name, const std::string& text) {
-    const std::string path = (dir_ / name).string();
-    std::ofstream(path) << text;
-    return path;
-  }
 };
 
 // Two laps of a 10 x 10 m square (1 m steps), every second-lap node tied to
@@ -47,7 +41,7 @@ std::string TwoLapsWithFalseLoops() {
 }
 
 TEST_F(OptimizeTest, RobustRejectsTheFalseLoopsAndKeepsTheTrueOnes) {
-  const std::string path = Write("false.g2o", TwoLapsWithFalseLoops());
+  const std::string path = WriteFile("false.g2o", TwoLapsWithFalseLoops());
   const CommandResult r = Run({"optimize", "--robust", "--json", path});
   ASSERT_TRUE(r.status.success()) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out, nullptr, false);

@@ -4,6 +4,7 @@
 #ifndef LOOPMAP_TESTS_TESTING_SERVER_TEST_H_
 #define LOOPMAP_TESTS_TESTING_SERVER_TEST_H_
 
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,6 +35,13 @@ class ServerTest : public ::testing::Test {
     absl::StatusOr<CommandResult> r = RunLoopmap(server_->address(), args, dir_.path());
     EXPECT_TRUE(r.ok()) << r.status();
     return r.ok() ? *r : CommandResult{};
+  }
+
+  // Writes `text` to `name` in the test's directory; returns its path.
+  std::string WriteFile(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
   }
 
   TempDir dir_;

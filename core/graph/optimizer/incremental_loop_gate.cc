@@ -207,13 +207,15 @@ class Walk {
         if (std::abs(from - f) > kNearbyNodes || std::abs(to - t) > kNearbyNodes) continue;
         Eigen::Matrix3d head, tail;
         if (!ChainW(f, from, &head) || !ChainW(to, t, &tail)) continue;
-        bool in_graph = true;
-        Eigen::Matrix3d W = head + tail;
-        for (int edge_index : path.edges) {
-          in_graph = in_graph && in_graph_[edge_index];
-          W += WorldCovariance(edge_index);
+        // A loop of the path that has left the graph since (a burst
+        // rejection) makes it no path of the graph.
+        if (!std::all_of(path.edges.begin(), path.edges.end(),
+                         [&](int edge_index) { return in_graph_[edge_index] != 0; })) {
+          continue;
         }
-        if (in_graph && rejects(InFrameOf(t, W))) return true;
+        Eigen::Matrix3d W = head + tail;
+        for (int edge_index : path.edges) W += WorldCovariance(edge_index);
+        if (rejects(InFrameOf(t, W))) return true;
       }
     }
     return false;

@@ -9,6 +9,7 @@
 #include "Eigen/Cholesky"
 #include "core/graph/optimizer/robust_test_graph.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "core/graph/optimizer/testing/batch_optimum.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 
@@ -89,9 +90,9 @@ TEST(IncrementalSmootherTest, StreamedGraphReachesTheBatchOptimumAfterConverge) 
   Stream(g.problem, *smoother, 0.02, [](const IncrementalUpdateSummary&) {});
   // The reference solved tighter than Se2OptimizerOptions' defaults, whose
   // 1e-8 function tolerance leaves the poses ~1e-6 m short of the optimum.
-  Se2OptimizerOptions tight;
-  tight.function_tolerance = 1e-15;
-  tight.parameter_tolerance = 1e-14;
+  Se2OptimizerOptions tight;  // From the spanning tree: the problem's poses are zeros.
+  tight.function_tolerance = testing::TightOptimizerOptions().function_tolerance;
+  tight.parameter_tolerance = testing::TightOptimizerOptions().parameter_tolerance;
   absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(g.problem, tight);
   ASSERT_TRUE(batch.ok());
   absl::StatusOr<IncrementalConvergeSummary> converged = smoother->Converge();
@@ -153,12 +154,8 @@ TEST(IncrementalSmootherTest, AnchoredSecondRobotConvergesToTheBatchWithBothFixe
   }
   EXPECT_EQ(smoother->Estimate(NodeId(first_b)), g.truth[start]);  // Held bit for bit.
 
-  Se2OptimizerOptions tight;
-  tight.initialization = Se2Initialization::kFromProblem;
-  tight.function_tolerance = 1e-15;
-  tight.parameter_tolerance = 1e-14;
   full.poses = smoother->Estimate();
-  absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(full, tight);
+  absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(full, testing::TightOptimizerOptions());
   ASSERT_TRUE(batch.ok());
   ASSERT_TRUE(smoother->Converge().ok());
   EXPECT_NEAR(smoother->Chi2(), batch->summary.final_chi2, 1e-9 * batch->summary.final_chi2);

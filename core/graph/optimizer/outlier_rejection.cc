@@ -288,13 +288,8 @@ absl::StatusOr<OutlierRejectionResult> RejectOutlierLoops(const Se2Problem& prob
       for (size_t k = 0; k < num_edges; ++k) {
         if (result.keep[k]) active.push_back(static_cast<int>(k));
       }
-      Se2GaussNewtonOptions gn;
+      Se2GaussNewtonOptions gn = Se2GaussNewtonOptions::From(options.final_solver);
       gn.max_iterations = max_iterations;
-      gn.function_tolerance = options.final_solver.function_tolerance;
-      gn.parameter_tolerance = options.final_solver.parameter_tolerance;
-      gn.gradient_tolerance = options.final_solver.gradient_tolerance;
-      gn.initial_trust_region_radius = options.final_solver.initial_trust_region_radius;
-      gn.max_trust_region_radius = std::max(1e16, gn.initial_trust_region_radius);
       absl::StatusOr<Se2GaussNewtonSummary> solved =
           gauss_newton.Solve(problem.edges, active, held, gn, &poses);
       if (!solved.ok()) return solved.status();

@@ -111,6 +111,18 @@ double ActiveChi2(const std::vector<Se2Edge>& edges, const std::vector<int>& act
 
 }  // namespace
 
+Se2GaussNewtonOptions Se2GaussNewtonOptions::From(const Se2OptimizerOptions& options) {
+  Se2GaussNewtonOptions out;
+  out.max_iterations = options.max_iterations;
+  out.function_tolerance = options.function_tolerance;
+  out.parameter_tolerance = options.parameter_tolerance;
+  out.gradient_tolerance = options.gradient_tolerance;
+  out.initial_trust_region_radius = options.initial_trust_region_radius;
+  // Ceres' own cap, unless the start is already above it.
+  out.max_trust_region_radius = std::max(1e16, options.initial_trust_region_radius);
+  return out;
+}
+
 absl::Status Se2GaussNewtonOptions::Validate() const {
   if (max_iterations < 0) {
     return absl::InvalidArgumentError(absl::StrFormat(

@@ -39,6 +39,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/optimizer/se2_problem.h"
 
 namespace loopmap {
@@ -63,6 +64,11 @@ struct Se2GaussNewtonOptions {
 
   // INVALID_ARGUMENT naming the field when a value is out of range.
   absl::Status Validate() const;
+
+  // The Levenberg-Marquardt settings of `options` (iterations, tolerances,
+  // trust region), so a solve here stops where Se2Optimizer's would; its
+  // method, sparse library, threads and initialisation do not apply.
+  static Se2GaussNewtonOptions From(const Se2OptimizerOptions& options);
 };
 
 struct Se2GaussNewtonSummary {

@@ -77,6 +77,24 @@ TEST(Se2GaussNewtonTest, FollowsCeresThroughRejectedSteps) {
   }
 }
 
+TEST(Se2GaussNewtonTest, OptionsFromTheOptimisersAreItsLevenbergMarquardtSettings) {
+  Se2OptimizerOptions optimizer;
+  optimizer.max_iterations = 7;
+  optimizer.function_tolerance = 1e-5;
+  optimizer.parameter_tolerance = 1e-6;
+  optimizer.gradient_tolerance = 1e-7;
+  optimizer.initial_trust_region_radius = 1e4;
+  const Se2GaussNewtonOptions options = Se2GaussNewtonOptions::From(optimizer);
+  EXPECT_EQ(options.max_iterations, 7);
+  EXPECT_EQ(options.function_tolerance, 1e-5);
+  EXPECT_EQ(options.parameter_tolerance, 1e-6);
+  EXPECT_EQ(options.gradient_tolerance, 1e-7);
+  EXPECT_EQ(options.initial_trust_region_radius, 1e4);
+  EXPECT_EQ(options.max_trust_region_radius, 1e16);
+  optimizer.initial_trust_region_radius = 1e20;  // The cap never below the start.
+  EXPECT_EQ(Se2GaussNewtonOptions::From(optimizer).max_trust_region_radius, 1e20);
+}
+
 TEST(Se2GaussNewtonTest, HeldNodesKeepTheirPosesAndMatchCeresWithThemFixed) {
   RobustTestGraph g = MakeTwoLapSquare();
   const std::vector<Pose2> start = InitialSe2Poses(g.problem, Se2Initialization::kSpanningTree);
