@@ -17,6 +17,7 @@
 #include "absl/strings/str_split.h"
 #include "client/keyframe_log.h"
 #include "client/map_client.h"
+#include "core/appearance/laser/testing/synthetic_scans.h"
 #include "gtest/gtest.h"
 #include "nlohmann/json.hpp"
 #include "opencv2/core.hpp"
@@ -385,6 +386,66 @@ TEST_F(CliTest, UnknownFlagsAndCommandsAreUsageErrors) {
   absl::StatusOr<CommandResult> no_command = Cli({});
   ASSERT_TRUE(no_command.ok());
   EXPECT_FALSE(no_command->status.success()) << Describe(*no_command);
+}
+
+// A small CARMEN log: 90 scans 0.1 m apart along a line through the
+// simulator's irregular room, its ODOM the true poses.
+std::filesystem::path WriteCarmenLog(const std::filesystem::path& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  EXPECT_NE(f, nullptr);
+  for (int i = 0; i < 90; ++i) {
+    const Pose2 pose{-3.0 + 0.1 * i, 0.5, 0.05};
+    const double stamp = 0.2 * i;
+    std::fprintf(f, "ODOM %.4f %.4f %.4f 0 0 0 %.3f host %.3f\n", pose.x, pose.y, pose.theta, stamp,
+                 stamp);
+    const testing::SyntheticScan scan = testing::RayCast(testing::IrregularRoom(), pose);
+    std::fprintf(f, "FLASER %zu", scan.ranges.size());
+    for (float r : scan.ranges) std::fprintf(f, " %.3f", r > 0 ? r : 81.83f);
+    std::fprintf(f, " %.4f %.4f %.4f %.4f %.4f %.4f %.3f host %.3f\n", pose.x, pose.y, pose.theta,
+                 pose.x, pose.y, pose.theta, stamp, stamp);
+  }
+  std::fclose(f);
+  return path;
+}
+
+double OdometryRmse(const std::string& out) {
+  std::smatch m;
+  if (!std::regex_search(out, m, std::regex(R"(odometry RMSE ([0-9.]+) m)"))) return -1;
+  return std::stod(m[1]);
+}
+
+// --odometry-drift corrupts a CARMEN log's odometry like wheel odometry,
+// seeded; the log's own odometry is the truth here, so its error is zero
+// without drift. A level out of range is refused by name before anything is
+// streamed.
+TEST_F(CliTest, ReplayDriftsACarmenLogsOdometryBySeed) {
+  const std::filesystem::path log = WriteCarmenLog(shared_->dir->path() / "line.log");
+  CliOk({"map", "create", "carmen-given"});
+  const std::string given =
+      CliOk({"replay", "--map", "carmen-given", "--format", "carmen", "--quiet", log.string()});
+  EXPECT_NEAR(OdometryRmse(given), 0.0, 1e-3) << given;
+  CliOk({"map", "create", "carmen-drift"});
+  absl::StatusOr<CommandResult> drifted =
+      Cli({"replay", "--map", "carmen-drift", "--format", "carmen", "--quiet", "--odometry-drift",
+           "0.05", "--seed", "2", log.string()});
+  ASSERT_TRUE(drifted.ok() && drifted->status.success()) << Describe(*drifted);
+  EXPECT_GT(OdometryRmse(drifted->out), 0.005) << drifted->out;
+  EXPECT_NE(drifted->err.find("odometry drift 0.05, seed 2"), std::string::npos) << drifted->err;
+
+  CliOk({"map", "create", "carmen-bad"});
+  absl::StatusOr<CommandResult> bad = Cli({"replay", "--map", "carmen-bad", "--format", "carmen",
+                                           "--odometry-drift", "0.9", log.string()});
+  ASSERT_TRUE(bad.ok());
+  EXPECT_FALSE(bad->status.success()) << Describe(*bad);
+  EXPECT_NE(bad->err.find("odometry drift"), std::string::npos) << Describe(*bad);
+  const nlohmann::json maps = ParseJson(CliOk({"map", "list", "--json"}));
+  bool found = false;
+  for (const nlohmann::json& map : maps) {
+    if (map.value("name", "") != "carmen-bad") continue;
+    found = true;
+    EXPECT_EQ(map.value("node_count", -1), 0) << map.dump();
+  }
+  EXPECT_TRUE(found) << maps.dump();
 }
 
 // ---------------------------------------------------------------------------

@@ -22,7 +22,9 @@ constexpr char kUsage[] =
     "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
     "  replay --map NAME DIR [--robot ID] [--no-panoramic] [--quiet]\n"
     "                                      stream a keyframe-log directory\n"
-    "  replay --map NAME --format carmen LOG[.gz]   stream a CARMEN laser log\n"
+    "  replay --map NAME --format carmen LOG[.gz] [--odometry-drift F --seed N]\n"
+    "                                      stream a CARMEN laser log, its odometry\n"
+    "                                      drifted like wheel odometry at level F\n"
     "  replay --map NAME --format tuc INPUT.txt [--gt GT.txt] [--min-score S]\n"
     "                                      stream the TUC SLAM dataset, its loop\n"
     "                                      candidates as robot-proposed loops\n"
@@ -67,7 +69,7 @@ int main(int argc, char** argv) {
   absl::Status known = args.OnlyKnown(
       {"server",       "json",    "g2o",      "map",    "version", "out",       "gt",    "robot",
        "no-panoramic", "world",   "seed",     "help",   "format",  "min-score", "quiet", "steps",
-       "closure",      "dry-run", "operator", "reason", "init",    "framework", "robust"});
+       "closure",      "dry-run", "operator", "reason", "init",    "framework", "robust", "odometry-drift"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.

@@ -14,6 +14,7 @@
 #include "client/datasets/carmen_reader.h"
 #include "client/datasets/keyframe_selector.h"
 #include "client/datasets/kitti_reader.h"
+#include "client/datasets/odometry_drift.h"
 #include "client/graph_io/graph_file_keyframes.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "client/keyframe_log_source.h"
@@ -97,14 +98,34 @@ absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
 
 // A CARMEN laser log: scans with odometry interpolated at their stamps, a
 // keyframe every 0.5 m / 0.35 rad, the corrected poses as ground truth.
+// --odometry-drift F [--seed N] corrupts the keyframes' odometry like wheel
+// odometry at level F (odometry_drift.h).
 absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& map,
                                        const std::string& robot) {
+  OdometryDriftOptions drift;
+  if (std::optional<std::string> level = args.get("odometry-drift")) {
+    if (!absl::SimpleAtod(*level, &drift.level)) {
+      return absl::InvalidArgumentError("--odometry-drift must be a number");
+    }
+  }
+  if (std::optional<std::string> seed = args.get("seed")) {
+    if (!absl::SimpleAtoi(*seed, &drift.seed)) {
+      return absl::InvalidArgumentError("--seed must be a non-negative integer");
+    }
+  }
+  LM_RETURN_IF_ERROR(drift.Validate());
   LM_ASSIGN_OR_RETURN(CarmenLog log, ReadCarmenLog(args.positional()[0]));
   std::vector<Pose2> odometry;
   for (const CarmenScan& scan : log.scans) odometry.push_back(scan.T_odom_robot);
   const std::vector<size_t> selected = SelectKeyframes(odometry);
   auto shared = std::make_shared<std::vector<CarmenScan>>();
   for (size_t i : selected) shared->push_back(std::move(log.scans[i]));
+  // Keyframes are selected on the log's odometry; the motions between them
+  // are then corrupted (odometry_drift.h), as a robot's wheels would report.
+  std::vector<Pose2> keyframe_odometry;
+  for (const CarmenScan& scan : *shared) keyframe_odometry.push_back(scan.T_odom_robot);
+  LM_ASSIGN_OR_RETURN(keyframe_odometry, DriftOdometry(keyframe_odometry, drift));
+  for (size_t k = 0; k < shared->size(); ++k) (*shared)[k].T_odom_robot = keyframe_odometry[k];
   ReplayInput input;
   input.size = shared->size();
   for (size_t k = 0; k < shared->size(); ++k) {
@@ -126,8 +147,10 @@ absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& m
     out->mutable_scan()->mutable_ranges()->Assign(scan.scan.ranges.begin(), scan.scan.ranges.end());
     return absl::OkStatus();
   };
-  input.description = absl::StrFormat("%s (%d of %d scans as keyframes)", args.positional()[0],
-                                      shared->size(), odometry.size());
+  input.description = absl::StrFormat(
+      "%s (%d of %d scans as keyframes%s)", args.positional()[0], shared->size(), odometry.size(),
+      drift.level > 0 ? absl::StrFormat(", odometry drift %g, seed %d", drift.level, drift.seed)
+                      : "");
   return input;
 }
 
@@ -261,6 +284,48 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
         "accepted closures with ground truth: %d, false (> 2 m apart in truth): %d, "
         "true (< 1 m): %d, largest true distance %.2f m\n",
         judged, far, near, worst);
+  }
+  // Revisit recall: keyframes within 1 m (in truth) of an earlier one at
+  // least 8 m back along the true path (the detector's recent exclusion), and
+  // how many of them closed an accepted loop that is not false.
+  std::vector<double> travelled(rows.size(), 0.0);
+  for (size_t i = 1; i < rows.size(); ++i) {
+    travelled[i] = travelled[i - 1];
+    if (rows[i].ground_truth && rows[i - 1].ground_truth) {
+      travelled[i] += Distance(*rows[i].ground_truth, *rows[i - 1].ground_truth);
+    }
+  }
+  absl::flat_hash_map<int64_t, bool> closed;  // By seq: an accepted loop <= 2 m.
+  for (const v1::Closure& closure : *closures) {
+    if (closure.state() != v1::CLOSURE_STATE_ACCEPTED) continue;
+    const auto query = static_cast<size_t>(closure.query_node());
+    const auto matched = static_cast<size_t>(closure.matched_node());
+    if (query >= graph.nodes.size() || matched >= graph.nodes.size()) continue;
+    auto a = by_seq.find(graph.nodes[query].seq());
+    auto b = by_seq.find(graph.nodes[matched].seq());
+    if (a == by_seq.end() || b == by_seq.end() || !a->second->ground_truth ||
+        !b->second->ground_truth) {
+      continue;
+    }
+    if (Distance(*a->second->ground_truth, *b->second->ground_truth) <= 2.0) {
+      closed[graph.nodes[query].seq()] = true;
+    }
+  }
+  int revisits = 0, revisits_closed = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (!rows[i].ground_truth) continue;
+    bool revisit = false;
+    for (size_t j = 0; j < i && !revisit; ++j) {
+      revisit = rows[j].ground_truth && travelled[i] - travelled[j] >= 8.0 &&
+                Distance(*rows[i].ground_truth, *rows[j].ground_truth) < 1.0;
+    }
+    if (!revisit) continue;
+    ++revisits;
+    if (closed.contains(rows[i].seq)) ++revisits_closed;
+  }
+  if (revisits > 0) {
+    std::printf("revisits in truth: %d keyframes, %d closed: recall %.3f\n", revisits,
+                revisits_closed, static_cast<double>(revisits_closed) / revisits);
   }
 }
 

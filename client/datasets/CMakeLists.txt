@@ -8,6 +8,7 @@ add_library(loopmap_datasets
   carmen_reader.cc
   carmen_keyframe_log.cc
   keyframe_selector.cc
+  odometry_drift.cc
   kitti_reader.cc
   text_fields.cc
   velodyne_scan.cc)
@@ -19,6 +20,8 @@ target_link_libraries(loopmap_datasets
 loopmap_test(carmen_reader_test SOURCES carmen_reader_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(keyframe_selector_test SOURCES keyframe_selector_test.cc
+  LIBS loopmap::datasets LABELS unit)
+loopmap_test(odometry_drift_test SOURCES odometry_drift_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(carmen_keyframe_log_test SOURCES carmen_keyframe_log_test.cc
   LIBS loopmap::datasets LABELS unit)
