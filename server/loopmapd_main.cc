@@ -38,6 +38,7 @@ struct Flags {
   double max_loop_chi2 = loopmap::QuarantineOptions{}.max_loop_chi2;
   double absence_margin_m = loopmap::ValidationOptions{}.absence_margin_m;
   std::string closure_pose = "metric";
+  std::string scan_odometry = "on";
 };
 
 [[noreturn]] void Usage(const std::string& error) {
@@ -52,6 +53,8 @@ struct Flags {
                "the closure's absence by more than X m; negative = off)\n"
                "                [--closure-pose metric|position]  (panorama closures with "
                "depth: registered relative pose, or position-only)\n"
+               "                [--scan-odometry on|off]  (consecutive laser scans registered "
+               "into the odometry edge, or odometry alone)\n"
                "                [--max-loop-chi2 X]  (quarantine a closure whose residual chi2 "
                "after the solve exceeds X; 0 = never)\n",
                error.c_str());
@@ -101,6 +104,11 @@ Flags ParseFlags(int argc, char** argv) {
       flags.closure_pose = value();
       if (flags.closure_pose != "metric" && flags.closure_pose != "position") {
         Usage("--closure-pose must be metric or position");
+      }
+    } else if (arg == "--scan-odometry") {
+      flags.scan_odometry = value();
+      if (flags.scan_odometry != "on" && flags.scan_odometry != "off") {
+        Usage("--scan-odometry must be on or off");
       }
     } else if (arg == "--max-loop-chi2") {
       if (!absl::SimpleAtod(value(), &flags.max_loop_chi2) || !(flags.max_loop_chi2 >= 0)) {
@@ -153,6 +161,7 @@ int main(int argc, char** argv) {
   session_options.engine.validation.absence_margin_m = flags.absence_margin_m;
   session_options.engine.quarantine.max_loop_chi2 = flags.max_loop_chi2;
   session_options.engine.detection.metric_from_depth = flags.closure_pose == "metric";
+  session_options.engine.scan_odometry.enabled = flags.scan_odometry == "on";
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});
 

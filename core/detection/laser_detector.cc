@@ -46,18 +46,6 @@ struct Seeded {
   std::string seed;
 };
 
-// The query's returns, every k-th when there are more than max_points.
-LaserPoints Decimate(const LaserPoints& in, int max_points) {
-  if (max_points <= 0 || static_cast<int>(in.points.size()) <= max_points) return in;
-  const size_t step = (in.points.size() + max_points - 1) / max_points;
-  LaserPoints out;
-  for (size_t i = 0; i < in.points.size(); i += step) {
-    out.points.push_back(in.points[i]);
-    out.beam.push_back(in.beam[i]);
-  }
-  return out;
-}
-
 }  // namespace
 
 Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
@@ -132,7 +120,7 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
     }
   }
 
-  const LaserPoints sensor = Decimate(*query.points, options.max_query_points);
+  const LaserPoints sensor = DecimatePoints(*query.points, options.max_query_points);
   const double sector = 2.0 * std::numbers::pi / options.descriptor.num_sectors;
   int registrations = 0;
   std::optional<size_t> best;

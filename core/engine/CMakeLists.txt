@@ -8,7 +8,8 @@ add_library(loopmap_engine
   keyframe_processor.cc
   map_state.cc
   prepare_keyframe.cc
-  scan_codec.cc)
+  scan_codec.cc
+  scan_odometry.cc)
 add_library(loopmap::engine ALIAS loopmap_engine)
 target_link_libraries(loopmap_engine
   PUBLIC loopmap::detection loopmap::appearance loopmap::verification loopmap::graph
@@ -19,6 +20,7 @@ loopmap_test(prepare_keyframe_test SOURCES prepare_keyframe_test.cc
   LIBS loopmap::engine opencv_imgcodecs LABELS unit)
 loopmap_test(keyframe_processor_test SOURCES keyframe_processor_test.cc
   LIBS loopmap::engine opencv_imgcodecs LABELS unit)
+loopmap_test(scan_odometry_test SOURCES scan_odometry_test.cc LIBS loopmap::engine LABELS unit)
 loopmap_test(scan_codec_test SOURCES scan_codec_test.cc LIBS loopmap::engine LABELS unit)
 loopmap_test(incremental_backend_test SOURCES incremental_backend_test.cc
   LIBS loopmap::engine LABELS unit)

@@ -53,6 +53,7 @@ absl::Status EngineOptions::Validate() const {
   LM_RETURN_IF_ERROR(verifier.Validate());
   LM_RETURN_IF_ERROR(detection.Validate());
   LM_RETURN_IF_ERROR(proposed_loops.Validate());
+  LM_RETURN_IF_ERROR(scan_odometry.Validate());
   LM_RETURN_IF_ERROR(laser.Validate());
   LM_RETURN_IF_ERROR(camera.Validate());
   LM_RETURN_IF_ERROR(planner.Validate());

@@ -12,6 +12,7 @@
 #include "core/detection/proposed_loop_gate.h"
 #include "core/detection/rank_based_options.h"
 #include "core/engine/incremental_backend.h"
+#include "core/engine/scan_odometry.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
@@ -158,6 +159,7 @@ struct EngineOptions {
   int bayes_retrieved = 20;            // Candidates scored per keyframe for the filter.
   ProposedLoopOptions proposed_loops;  // Chi-square gate on robots' own candidates.
   LaserDetectorOptions laser;          // Scan Context + point-to-line ICP for scans.
+  ScanOdometryOptions scan_odometry;   // Consecutive scans registered into the odometry edge.
   BowDetectorOptions camera;           // ORB bag of words + perspective RANSAC.
   PlannerOptions planner;              // Active loop closing: D_max 25 m, D_I 7 m.
   ValidationOptions validation;        // Pending below 35 inliers, 3 attempts, 1.25 n x.

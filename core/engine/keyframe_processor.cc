@@ -1,9 +1,11 @@
 #include "core/engine/keyframe_processor.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <utility>
 
+#include "Eigen/LU"
 #include "absl/strings/str_format.h"
 #include "core/appearance/haar_signature.h"
 #include "core/detection/bow_detector.h"
@@ -15,6 +17,7 @@
 #include "core/engine/closure_choice.h"
 #include "core/engine/graph_correction.h"
 #include "core/engine/scan_codec.h"
+#include "core/engine/scan_odometry.h"
 #include "core/graph/optimizer/edge_information.h"
 #include "core/graph/variance_model.h"
 #include "core/verification/feature_codec.h"
@@ -32,8 +35,32 @@ struct NodePlacement {
   std::optional<GraphEdge> odometry_edge;
 };
 
-absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInput& input,
+// The odometry edge's motion and information fused with the registration of
+// the keyframe's scan against the previous node's (scan_odometry.h).
+void FuseScans(const MapState& state, const PreparedKeyframe& keyframe, const RobotTrack& track,
+               const EngineOptions& options, GraphEdge& edge) {
+  const LaserPoints* previous = state.scan_points(track.last_node);
+  if (!options.scan_odometry.enabled || previous == nullptr || !keyframe.scan_points) return;
+  MotionEstimate odometry;
+  odometry.T_prev_robot = edge.T_from_to;
+  odometry.covariance = EdgeInformation(edge, kMinStatedSigma).inverse();
+  const ScanOdometryResult fused =
+      FuseScanOdometry(*previous, *keyframe.scan_points, odometry, options.scan_odometry);
+  if (!fused.fused) return;
+  const Eigen::Matrix3d& c = fused.fused->covariance;
+  edge.T_from_to = fused.fused->T_prev_robot;
+  edge.variance = std::max(kMinStatedSigma, std::sqrt(std::max(c(0, 0), c(1, 1))));
+  edge.theta_sigma = std::max(kMinStatedSigma, std::sqrt(c(2, 2)));
+  std::array<double, 9> covariance;
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) covariance[3 * r + k] = c(r, k);
+  }
+  edge.information = InformationFromCovariance(covariance, kMinStatedSigma);
+}
+
+absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const PreparedKeyframe& keyframe,
                                         NodeId id, const EngineOptions& options) {
+  const KeyframeInput& input = keyframe.input;
   NodePlacement placement;
   const RobotTrack* track = state.robot(input.robot_id);
   if (track == nullptr) return placement;  // First node of this robot: origin, variance 0.
@@ -81,6 +108,8 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const KeyframeInp
     std::copy(c.begin(), c.end(), covariance.begin());
     edge.information = InformationFromCovariance(covariance, kMinStatedSigma);
   }
+  FuseScans(state, keyframe, *track, options, edge);
+  placement.T_world_node = Compose(previous.T_world_node, edge.T_from_to);
   placement.odometry_edge = edge;
   return placement;
 }
@@ -517,7 +546,7 @@ absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const Prepare
                                             const std::optional<std::string>& force_no_closure) {
   const KeyframeInput& input = keyframe.input;
   const NodeId id = state.next_node_id();
-  absl::StatusOr<NodePlacement> placement = PlaceNode(state, input, id, options);
+  absl::StatusOr<NodePlacement> placement = PlaceNode(state, keyframe, id, options);
   if (!placement.ok()) return placement.status();
   ComputedEdit computed = NewNodeEdit(state, input, id, *placement, now_micros);
   if (absl::Status status = AddDescriptors(keyframe, options, computed); !status.ok()) {

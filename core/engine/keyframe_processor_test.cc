@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/appearance/laser/testing/synthetic_scans.h"
 #include "core/engine/prepare_keyframe.h"
 #include "core/graph/optimizer/se2_problem.h"
 #include "core/graph/optimizer/testing/batch_optimum.h"
@@ -83,6 +84,63 @@ TEST(KeyframeProcessorTest, StatedOdometryCovarianceSetsTheEdgeSigmasPerAxis) {
   auto third = driver.Step({2, 0, 0}, -1, 0, std::nullopt, {1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-6});
   ASSERT_TRUE(third.ok()) << third.status();
   EXPECT_NEAR(third->odometry_edge->variance, 0.01, 1e-12);
+}
+
+// A laser keyframe's odometry edge is the odometry fused with the scan
+// registration against the previous node (scan_odometry.h): drifted wheel
+// odometry moves most of the way to the true motion, the edge states the
+// fused information, and the node is placed by it. Off, or against a robot's
+// confident stated covariance, the odometry stands.
+TEST(KeyframeProcessorTest, LaserKeyframesFuseTheirScanRegistrationIntoTheOdometryEdge) {
+  const Pose2 a{0.0, 0.0, 0.1}, b{0.45, 0.2, 0.25};
+  const Pose2 truth = Between(a, b);
+  const Pose2 odometry_b = Compose(a, {truth.x + 0.04, truth.y - 0.03, truth.theta + 0.04});
+  auto run = [&](bool enabled, std::vector<double> covariance) -> absl::StatusOr<KeyframeEdit> {
+    EngineOptions options;
+    options.scan_odometry.enabled = enabled;
+    MapState state{MapId(1), "m"};
+    absl::StatusOr<KeyframeEdit> last;
+    int seq = 0;
+    for (const auto& [odom, pose] : {std::pair{a, a}, std::pair{odometry_b, b}}) {
+      KeyframeInput input;
+      input.map = "m";
+      input.robot_id = "r";
+      input.seq = ++seq;
+      input.T_odom_robot = odom;
+      if (seq == 2) input.odometry_covariance = covariance;
+      const testing::SyntheticScan scan =
+          testing::RayCast(testing::IrregularRoom(), pose, 30.0, 0.01, seq);
+      input.scan_ranges = scan.ranges;
+      input.scan_angle_min = scan.angle_min;
+      input.scan_angle_increment = scan.angle_increment;
+      absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
+      if (!prepared.ok()) return prepared.status();
+      absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+      if (!computed.ok()) return computed.status();
+      state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
+      last = computed->edit;
+    }
+    return last;
+  };
+  auto error = [&](const KeyframeEdit& edit) {
+    const Pose2 e = Between(truth, edit.odometry_edge->T_from_to);
+    return std::hypot(e.x, e.y) + std::abs(e.theta);
+  };
+  const double odometry_error = 0.05 + 0.04;
+  auto fused = run(true, {});
+  ASSERT_TRUE(fused.ok()) << fused.status();
+  ASSERT_TRUE(fused->odometry_edge && fused->odometry_edge->information);
+  EXPECT_LT(error(*fused), 0.5 * odometry_error);
+  EXPECT_GT((*fused->odometry_edge->information)[5], 1.0 / (0.03 * 0.03));  // Surer in heading.
+  const Pose2 placed = fused->odometry_edge->T_from_to;  // The first node sits at the origin.
+  EXPECT_NEAR(fused->node.T_world_node.x, placed.x, 1e-9);
+  auto off = run(false, {});
+  ASSERT_TRUE(off.ok()) << off.status();
+  EXPECT_NEAR(error(*off), odometry_error, 0.01);
+  EXPECT_FALSE(off->odometry_edge->information.has_value());
+  auto stated = run(true, {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6});  // 1 mm, 1 mrad.
+  ASSERT_TRUE(stated.ok()) << stated.status();
+  EXPECT_NEAR(error(*stated), odometry_error, 0.01);
 }
 
 // A keyframe whose robot proposes loops to several nodes closes all that pass

@@ -414,4 +414,15 @@ ScanAgreement AgreementAlongBeams(const LaserPoints& viewer, const LaserPoints& 
   return out;
 }
 
+LaserPoints DecimatePoints(const LaserPoints& in, int max_points) {
+  if (max_points <= 0 || static_cast<int>(in.points.size()) <= max_points) return in;
+  const size_t step = (in.points.size() + max_points - 1) / max_points;
+  LaserPoints out;
+  for (size_t i = 0; i < in.points.size(); i += step) {
+    out.points.push_back(in.points[i]);
+    out.beam.push_back(in.beam[i]);
+  }
+  return out;
+}
+
 }  // namespace loopmap

@@ -65,6 +65,11 @@ struct LaserPoints {
 LaserPoints ScanToPoints(double angle_min, double angle_increment, absl::Span<const float> ranges,
                          double max_range_m = 40.0);
 
+// Every k-th point of `in`, the smallest k leaving at most max_points (all
+// of them when max_points <= 0 or there are no more). A 360-beam scan costs
+// ICP twice what a 180-beam one does for the same fit.
+LaserPoints DecimatePoints(const LaserPoints& in, int max_points);
+
 struct Icp2dOptions {
   // Default 100. Iterations over all levels.
   int max_iterations = 100;
