@@ -34,7 +34,8 @@ struct CarmenRun {
   std::string error;
   int closures = 0;
   int false_closures = 0;
-  double recall = 0.0;
+  double recall = 0.0;         // Of every revisit in truth.
+  double facing_recall = 0.0;  // Of those facing the earlier pass.
   double odometry_rmse_m = 0.0;
   double map_rmse_m = 0.0;
   double seconds = 0.0;
@@ -75,12 +76,14 @@ void Replay(const std::string& address, const std::filesystem::path& log,
   run.closures = static_cast<int>(Number(out, R"(closures ([0-9]+)\n)"));
   run.false_closures = static_cast<int>(Number(out, R"(false \(> 2 m apart in truth\): ([0-9]+))"));
   if (run.closures == 0) run.false_closures = 0;
-  run.recall = Number(out, R"(recall ([0-9.]+))");
+  run.recall = Number(out, R"(revisits in truth: .*recall ([0-9.]+))");
+  run.facing_recall = Number(out, R"(revisits facing .*recall ([0-9.]+))");
   run.odometry_rmse_m = Number(out, R"(after rigid alignment: odometry RMSE ([0-9.]+) m)");
   run.map_rmse_m =
       Number(out, R"(after rigid alignment: odometry RMSE [0-9.]+ m, map RMSE ([0-9.]+))");
   run.ok = run.keyframes > 0 && run.closures >= 0 && run.false_closures >= 0 &&
-           run.odometry_rmse_m >= 0 && run.map_rmse_m >= 0;
+           run.odometry_rmse_m >= 0 && run.map_rmse_m >= 0 && run.recall >= 0 &&
+           run.facing_recall >= 0;
   if (!run.ok) run.error = "summary not understood:\n" + out;
 }
 
@@ -134,16 +137,17 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
 
   std::string table =
       "| log | odometry drift | seed | keyframes | closures | false (> 2 m) | revisit recall | "
-      "odometry RMSE (m) | map RMSE (m) | map / odometry | replay (s) |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "facing revisit recall | odometry RMSE (m) | map RMSE (m) | map / odometry | replay (s) "
+      "|\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const CarmenRun& run : runs) {
     ASSERT_TRUE(run.ok) << run.log << " drift " << run.drift << " seed " << run.seed << ": "
                         << run.error;
     table += absl::StrFormat(
-        "| %s | %s | %d | %d | %d | %d | %.2f | %.3f | %.3f | %.2f | %.1f |\n", run.log,
+        "| %s | %s | %d | %d | %d | %d | %.2f | %.2f | %.3f | %.3f | %.2f | %.1f |\n", run.log,
         run.drift == 0 ? "as given" : absl::StrFormat("%g", run.drift), run.seed, run.keyframes,
-        run.closures, run.false_closures, run.recall, run.odometry_rmse_m, run.map_rmse_m,
-        run.map_rmse_m / run.odometry_rmse_m, run.seconds);
+        run.closures, run.false_closures, run.recall, run.facing_recall, run.odometry_rmse_m,
+        run.map_rmse_m, run.map_rmse_m / run.odometry_rmse_m, run.seconds);
   }
   std::printf("%s", table.c_str());
   const std::filesystem::path bin = BinaryPath("loopmap").parent_path();
@@ -152,7 +156,9 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
      << "One loopmapd (defaults), one map per run, `loopmap replay --format carmen LOG "
         "--odometry-drift F --seed N`. RMSE after rigid alignment to the corrected poses; a "
         "false closure joins keyframes > 2 m apart in them; revisit recall: keyframes within 1 m "
-        "of one >= 8 m back along the true path that closed a loop (<= 2 m).\n\n"
+        "of one >= 8 m back along the true path that closed a loop (<= 2 m); facing: those "
+        "whose heading is within 90 degrees of such an earlier pass (a 180-degree laser shares "
+        "no view with a pass in the opposite direction).\n\n"
      << table;
 
   for (const CarmenRun& run : runs) {
@@ -165,13 +171,21 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
       }
       continue;
     }
-    // Drifted odometry is metres off; the map is corrected. (Issue 18 asks
-    // for a fifth of the odometry's and < 0.5 m; the table says where that
-    // is not met yet: aces, whose revisits are few and far apart.)
+    // Drifted odometry is metres off; the map is corrected. Issue 18 asks
+    // for < 0.5 m, a fifth of the odometry's and a recall >= 0.5 on every
+    // log; intel and freiburg-079 meet it. aces does not yet in every run
+    // (few revisits, 120-170 m apart, one seed's loops come back farther off
+    // than the gate): its floors here are what it holds, so that a
+    // regression fails.
     EXPECT_GT(run.odometry_rmse_m, 1.0);
-    EXPECT_LT(run.map_rmse_m, run.odometry_rmse_m / 3);
-    if (run.log != "aces") {
+    if (run.log == "aces") {
+      EXPECT_LT(run.map_rmse_m, run.odometry_rmse_m / 3);
+      EXPECT_GE(run.facing_recall, 0.4);
+    } else {
+      EXPECT_LT(run.map_rmse_m, 0.5);
+      EXPECT_LT(run.map_rmse_m, run.odometry_rmse_m / 5);
       EXPECT_GE(run.recall, 0.5);
+      EXPECT_GE(run.facing_recall, 0.7);
     }
   }
 }

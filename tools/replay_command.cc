@@ -311,21 +311,39 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
       closed[graph.nodes[query].seq()] = true;
     }
   }
-  int revisits = 0, revisits_closed = 0;
+  // A revisit "facing" the earlier pass has a heading within 90 degrees of
+  // it: a front laser's half-circle then shares at least half its view. One
+  // in the opposite direction sees other walls (aces: 45 of its 103).
+  int revisits = 0, revisits_closed = 0, facing = 0, facing_closed = 0;
   for (size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].ground_truth) continue;
-    bool revisit = false;
-    for (size_t j = 0; j < i && !revisit; ++j) {
-      revisit = rows[j].ground_truth && travelled[i] - travelled[j] >= 8.0 &&
-                Distance(*rows[i].ground_truth, *rows[j].ground_truth) < 1.0;
+    bool revisit = false, faces = false;
+    for (size_t j = 0; j < i; ++j) {
+      if (!rows[j].ground_truth || travelled[i] - travelled[j] < 8.0 ||
+          Distance(*rows[i].ground_truth, *rows[j].ground_truth) >= 1.0) {
+        continue;
+      }
+      revisit = true;
+      faces =
+          faces ||
+          std::abs(WrapAngle(rows[i].ground_truth->theta - rows[j].ground_truth->theta)) < M_PI / 2;
     }
     if (!revisit) continue;
+    const bool was_closed = closed.contains(rows[i].seq);
     ++revisits;
-    if (closed.contains(rows[i].seq)) ++revisits_closed;
+    revisits_closed += was_closed;
+    facing += faces;
+    facing_closed += faces && was_closed;
   }
   if (revisits > 0) {
     std::printf("revisits in truth: %d keyframes, %d closed: recall %.3f\n", revisits,
                 revisits_closed, static_cast<double>(revisits_closed) / revisits);
+  }
+  if (facing > 0) {
+    std::printf(
+        "revisits facing the earlier pass (within 90 deg): %d keyframes, %d closed: "
+        "recall %.3f\n",
+        facing, facing_closed, static_cast<double>(facing_closed) / facing);
   }
 }
 

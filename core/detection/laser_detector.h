@@ -33,7 +33,17 @@ struct LaserDetectorOptions {
   // Candidates farther in Scan Context distance are not registered.
   double max_descriptor_distance = 0.35;
   // Variance gate, as in the image path: max(min radius, scale * variance).
-  double gate_variance_scale = 1.0;
+  // 1.5: with scan-registered odometry edges (scan_odometry.h) a node's
+  // variance grows by the fused sigmas, while the chain still drifts in
+  // heading; at 1.0 a 170 m loop on aces with drifted odometry came back
+  // 11-13 m off against a 10.6 m gate and missed its revisit. Through
+  // loopmapd (make eval's carmen table, 21 runs: as given, drift 0.02 and
+  // 0.05, seeds 1-3) 1.5 lifts the revisits closed facing the earlier pass
+  // on aces to 0.63-0.67 (from 0.35-0.67) and accepts no false closure; with
+  // the odometry alone (--scan-odometry off) it let one through on aces
+  // (drift 0.05, seed 2), as it had let 2 and 5 through before the free-space
+  // check below.
+  double gate_variance_scale = 1.5;
   double gate_min_radius_m = 2.0;
   // The registered relative pose must agree with the map's prediction
   // (PoseConsistency): chi2(3) at 0.99, prediction sigmas as for proposals.
@@ -99,9 +109,10 @@ struct LaserDetectorOptions {
   //    259/0, 33/0, 238/0 (floor 0.03 m / 0.01 rad: 248/0, 29/0, 237/0;
   //    0.05 / 0.015: 253/0, 31/0, 238/0; 0.12 / 0.03: 260/0, 33/0, 238/0);
   //    free-space <= 0.12 (the default): 259/0, 30/0, 238/0.
-  // Widening the variance gate instead (scale 1.5) let 2 false closures
-  // through on aces and 5 on freiburg-079: past the gate the estimate no
-  // longer protects a fit of a look-alike room.
+  // Widening the variance gate instead (scale 1.5; the odometry alone, before
+  // scan-registered edges) let 2 false closures through on aces and 5 on
+  // freiburg-079: past the gate the estimate no longer protects a fit of a
+  // look-alike room.
   // Covariance floor 0.08 m / 0.02 rad (was 0.01 m / 0.002 rad): accepted
   // registrations are off by up to 0.07-0.11 m and 1.0-1.3 degrees against
   // the corrected poses (loopmap_laser_eval, mean 0.02-0.05 m, 0.3-0.4
