@@ -74,3 +74,11 @@ target_link_libraries(incremental_update_bench PRIVATE loopmap::graph_io loopmap
 add_executable(server_backend_bench server_backend_bench.cc)
 target_link_libraries(server_backend_bench PRIVATE loopmap::graph_io loopmap::engine
                       absl::strings)
+
+# The engine's keyframe step on a real CARMEN log, with scan-registered
+# odometry edges and (baseline, same run) with the odometry alone.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/laser_keyframe_bench.cc)
+  add_executable(laser_keyframe_bench laser_keyframe_bench.cc)
+  target_link_libraries(laser_keyframe_bench PRIVATE loopmap::datasets loopmap::engine
+                        absl::strings absl::str_format)
+endif()

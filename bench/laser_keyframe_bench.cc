@@ -1,0 +1,166 @@
+// The engine's whole keyframe step (PrepareKeyframe, ComputeKeyframeEdit,
+// MapState::Apply: Scan Context, the gates, ICP verification, the graph
+// correction) for every keyframe of a real CARMEN log, with scan-registered
+// odometry edges (the default) and, as the baseline in the same run, with
+// the odometry alone (ScanOdometryOptions::enabled = false). No storage or
+// gRPC: what the map's writer thread spends per keyframe.
+//
+//   laser_keyframe_bench [--log intel|aces|freiburg-079] [--drift F] [--seed N]
+//
+// Prints one JSON object: per configuration the keyframes, closures, the
+// per-keyframe wall time p50 / p99 / max and the total, and the scan
+// registration's own share (one FuseScanOdometry per keyframe, timed apart).
+// Data from LOOPMAP_DATA (default ../shared/data).
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "bench/percentile.h"
+#include "client/datasets/carmen_reader.h"
+#include "client/datasets/keyframe_selector.h"
+#include "client/datasets/odometry_drift.h"
+#include "core/engine/keyframe_processor.h"
+#include "core/engine/prepare_keyframe.h"
+#include "core/engine/scan_odometry.h"
+
+namespace loopmap {
+namespace {
+
+struct Result {
+  int keyframes = 0;
+  int closures = 0;
+  std::vector<double> step_ms;
+  double total_ms = 0.0;
+};
+
+Result Stream(const std::vector<const CarmenScan*>& scans, const std::vector<Pose2>& odometry,
+              bool scan_odometry) {
+  EngineOptions options;
+  options.scan_odometry.enabled = scan_odometry;
+  MapState state{MapId(1), "bench"};
+  Result result;
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t k = 0; k < scans.size(); ++k) {
+    KeyframeInput input;
+    input.map = "bench";
+    input.robot_id = "robot-1";
+    input.seq = static_cast<int64_t>(k);
+    input.stamp = scans[k]->stamp;
+    input.T_odom_robot = odometry[k];
+    input.scan_ranges = scans[k]->scan.ranges;
+    input.scan_angle_min = scans[k]->scan.angle_min;
+    input.scan_angle_increment = scans[k]->scan.angle_increment;
+    const auto step = std::chrono::steady_clock::now();
+    absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
+    if (!prepared.ok()) {
+      std::fprintf(stderr, "keyframe %zu: %s\n", k, prepared.status().ToString().c_str());
+      std::exit(1);
+    }
+    absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+    if (!computed.ok()) {
+      std::fprintf(stderr, "keyframe %zu: %s\n", k, computed.status().ToString().c_str());
+      std::exit(1);
+    }
+    if (computed->edit.closure && computed->edit.closure->state == ClosureState::kAccepted) {
+      ++result.closures;
+    }
+    state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
+    result.step_ms.push_back(MsSince(step));
+    ++result.keyframes;
+    if (k % 200 == 0)
+      std::fprintf(stderr, "  %s: keyframe %zu of %zu\n",
+                   scan_odometry ? "scan odometry" : "odometry alone", k, scans.size());
+  }
+  result.total_ms = MsSince(start);
+  return result;
+}
+
+// One FuseScanOdometry per consecutive pair, as the engine calls it.
+std::vector<double> FusionTimes(const std::vector<const CarmenScan*>& scans,
+                                const std::vector<Pose2>& odometry) {
+  std::vector<double> ms;
+  const ScanOdometryOptions options;
+  for (size_t k = 1; k < scans.size(); ++k) {
+    const LaserPoints previous =
+        ScanToPoints(scans[k - 1]->scan.angle_min, scans[k - 1]->scan.angle_increment,
+                     scans[k - 1]->scan.ranges);
+    const LaserPoints current = ScanToPoints(scans[k]->scan.angle_min,
+                                             scans[k]->scan.angle_increment, scans[k]->scan.ranges);
+    MotionEstimate motion;
+    motion.T_prev_robot = Between(odometry[k - 1], odometry[k]);
+    motion.covariance = Eigen::Vector3d(9e-4, 9e-4, 9e-4).asDiagonal();
+    const auto start = std::chrono::steady_clock::now();
+    const ScanOdometryResult fused = FuseScanOdometry(previous, current, motion, options);
+    ms.push_back(MsSince(start));
+    if (fused.chi2 < 0) std::fprintf(stderr, "impossible\n");  // Keeps the call.
+  }
+  return ms;
+}
+
+std::string ResultJson(const Result& r) {
+  return absl::StrFormat(
+      R"({"keyframes": %d, "closures_accepted": %d, "per_keyframe_ms": %s, "total_ms": %.1f, "mean_ms": %.3f})",
+      r.keyframes, r.closures, PercentilesJson(r.step_ms), r.total_ms,
+      r.keyframes > 0 ? r.total_ms / r.keyframes : 0.0);
+}
+
+int Main(int argc, char** argv) {
+  std::string log_name = "intel";
+  OdometryDriftOptions drift;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    const char* value = i + 1 < argc ? argv[i + 1] : nullptr;
+    if (flag == "--log" && value != nullptr) {
+      log_name = value;
+    } else if (flag == "--drift" && value != nullptr && absl::SimpleAtod(value, &drift.level)) {
+    } else if (flag == "--seed" && value != nullptr && absl::SimpleAtoi(value, &drift.seed)) {
+    } else {
+      std::fprintf(stderr,
+                   "usage: laser_keyframe_bench [--log intel|aces|freiburg-079] [--drift F] "
+                   "[--seed N]\nunknown or malformed flag %s\n",
+                   flag.c_str());
+      return 2;
+    }
+    ++i;
+  }
+  const char* data = std::getenv("LOOPMAP_DATA");
+  const std::string path = absl::StrFormat("%s/laser/carmen/%s-corrected.log.gz",
+                                           data ? data : "../shared/data", log_name);
+  absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
+  if (!log.ok()) {
+    std::fprintf(stderr, "%s (set LOOPMAP_DATA)\n", log.status().ToString().c_str());
+    return 1;
+  }
+  std::vector<Pose2> all;
+  for (const CarmenScan& scan : log->scans) all.push_back(scan.T_odom_robot);
+  std::vector<const CarmenScan*> scans;
+  std::vector<Pose2> odometry;
+  for (size_t i : SelectKeyframes(all)) {
+    scans.push_back(&log->scans[i]);
+    odometry.push_back(log->scans[i].T_odom_robot);
+  }
+  absl::StatusOr<std::vector<Pose2>> drifted = DriftOdometry(odometry, drift);
+  if (!drifted.ok()) {
+    std::fprintf(stderr, "%s\n", drifted.status().ToString().c_str());
+    return 2;
+  }
+  const Result baseline = Stream(scans, *drifted, false);
+  const Result fused = Stream(scans, *drifted, true);
+  const std::vector<double> fusion = FusionTimes(scans, *drifted);
+  std::printf(
+      "{\"log\": \"%s\", \"drift\": %g, \"seed\": %d,\n \"odometry_alone\": %s,\n "
+      "\"scan_odometry\": %s,\n \"fuse_scan_odometry_ms\": %s,\n \"mean_ratio\": %.3f}\n",
+      log_name.c_str(), drift.level, static_cast<int>(drift.seed), ResultJson(baseline).c_str(),
+      ResultJson(fused).c_str(), PercentilesJson(fusion).c_str(),
+      baseline.total_ms > 0 ? fused.total_ms / baseline.total_ms : 0.0);
+  return 0;
+}
+
+}  // namespace
+}  // namespace loopmap
+
+int main(int argc, char** argv) { return loopmap::Main(argc, argv); }
