@@ -46,6 +46,14 @@ struct Seeded {
   std::string seed;
 };
 
+// Both estimates are uncertain: each node's variance is its radius from the
+// map's anchor, so the two can be off from each other by their sum.
+double PairGateRadius(double query_variance, double node_variance,
+                      const LaserDetectorOptions& options) {
+  return std::max(options.gate_min_radius_m,
+                  options.gate_variance_scale * (query_variance + node_variance));
+}
+
 }  // namespace
 
 Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
@@ -78,10 +86,12 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
       audit.stage = "retrieval";
       audit.reason = absl::StrFormat("scan context distance %.3f > %.3f", match.distance,
                                      options.max_descriptor_distance);
-    } else if (audit.distance_m > gate_radius) {
+    } else if (const double gate = PairGateRadius(query.variance, node.variance, options);
+               audit.distance_m > gate) {
       audit.stage = "gate";
-      audit.reason =
-          absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m, gate_radius);
+      audit.reason = absl::StrFormat(
+          "distance %.2f m > variance gate %.2f m (%.1f x (%.2f m + %.2f m))", audit.distance_m,
+          gate, options.gate_variance_scale, query.variance, node.variance);
     } else if (static_cast<int>(candidates.size()) >= options.verify_candidates) {
       audit.stage = "verification";
       audit.reason = "not registered: verification budget spent on better candidates";

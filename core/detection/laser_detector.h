@@ -32,17 +32,23 @@ struct LaserDetectorOptions {
   int verify_candidates = 10;  // ... of which this many are registered.
   // Candidates farther in Scan Context distance are not registered.
   double max_descriptor_distance = 0.35;
-  // Variance gate, as in the image path: max(min radius, scale * variance).
-  // 1.5: with scan-registered odometry edges (scan_odometry.h) a node's
-  // variance grows by the fused sigmas, while the chain still drifts in
-  // heading; at 1.0 a 170 m loop on aces with drifted odometry came back
-  // 11-13 m off against a 10.6 m gate and missed its revisit. Through
-  // loopmapd (make eval's carmen table, 21 runs: as given, drift 0.02 and
-  // 0.05, seeds 1-3) 1.5 lifts the revisits closed facing the earlier pass
-  // on aces to 0.63-0.67 (from 0.35-0.67) and accepts no false closure; with
-  // the odometry alone (--scan-odometry off) it let one through on aces
-  // (drift 0.05, seed 2), as it had let 2 and 5 through before the free-space
-  // check below.
+  // Variance gate: a retrieved candidate farther from the query's estimate
+  // than max(gate_min_radius_m, scale * (query variance + candidate
+  // variance)) is not registered. The candidate's variance counts too (the
+  // image path uses the query's alone): each is a radius from the map's
+  // anchor, and with scan-registered odometry edges (scan_odometry.h) a
+  // node's variance grows by the fused sigmas while the chain still drifts
+  // in heading. Through loopmapd (make eval's carmen table, 21 runs: as
+  // given, drift 0.02 and 0.05, seeds 1-3), query variance only at 1.0 ->
+  // 1.5 -> the pair at 1.5: aces at drift 0.05 came back from a 170 m loop
+  // 11-13 m off against a 10.6 m gate (1.0), and from 120 m loops whose
+  // closures had cut the query's variance to 2.5 m, 7-8 m off against 3.8 m
+  // (1.5); with the pair its map RMSE is 0.84 / 0.47 / 0.50 m (was 0.97 /
+  // 0.67 / 2.76 at 1.0) and no run accepts a false closure. With the
+  // odometry alone (--scan-odometry off) the query's gate at 1.5 let one
+  // through on aces (drift 0.05, seed 2), as it had let 2 and 5 through
+  // before the free-space check below. More candidates pass: aces replays
+  // in ~3.2 s instead of ~1.6 s, freiburg-079 in ~12 s instead of ~9 s.
   double gate_variance_scale = 1.5;
   double gate_min_radius_m = 2.0;
   // The registered relative pose must agree with the map's prediction
