@@ -49,7 +49,8 @@ double Number(const std::string& text, const std::string& pattern) {
 }
 
 void Replay(const std::string& address, const std::filesystem::path& log,
-            const std::filesystem::path& scratch, CarmenRun& run) {
+            const std::filesystem::path& scratch, const std::filesystem::path& picture,
+            CarmenRun& run) {
   const std::string map = absl::StrFormat("%s-%g-%d", run.log, run.drift, run.seed);
   absl::StatusOr<CommandResult> created = RunLoopmap(address, {"map", "create", map}, scratch);
   if (!created.ok() || !created->status.success()) {
@@ -57,11 +58,12 @@ void Replay(const std::string& address, const std::filesystem::path& log,
     return;
   }
   const auto start = std::chrono::steady_clock::now();
-  absl::StatusOr<CommandResult> replay = RunLoopmap(
-      address,
-      {"replay", "--map", map, "--format", "carmen", "--quiet", "--odometry-drift",
-       absl::StrFormat("%g", run.drift), "--seed", std::to_string(run.seed), log.string()},
-      scratch, std::chrono::minutes(10));
+  absl::StatusOr<CommandResult> replay =
+      RunLoopmap(address,
+                 {"replay", "--map", map, "--format", "carmen", "--quiet", "--odometry-drift",
+                  absl::StrFormat("%g", run.drift), "--seed", std::to_string(run.seed), "--out",
+                  picture.string(), log.string()},
+                 scratch, std::chrono::minutes(10));
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!replay.ok()) {
     run.error = replay.status().ToString();
@@ -113,12 +115,18 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
   auto server = LoopmapdProcess::Start(options);
   ASSERT_TRUE(server.ok()) << server.status();
   const std::string address = (*server)->address();
+  // Each run's final map over the corrected poses, beside the table.
+  const std::filesystem::path build = BinaryPath("loopmap").parent_path().parent_path();
+  auto picture = [&](const CarmenRun& run) {
+    return build / absl::StrFormat("carmen_%s_drift_%g_seed_%d.png", run.log, run.drift, run.seed);
+  };
   // Two replays at a time (one per core); each map has its own writer.
   for (size_t i = 0; i < runs.size(); i += 2) {
     std::vector<std::future<void>> running;
     for (size_t k = i; k < std::min(runs.size(), i + 2); ++k) {
       running.push_back(std::async(std::launch::async, [&, k] {
-        Replay(address, dir / (runs[k].log + "-corrected.log.gz"), temp.path(), runs[k]);
+        Replay(address, dir / (runs[k].log + "-corrected.log.gz"), temp.path(), picture(runs[k]),
+               runs[k]);
       }));
     }
     for (std::future<void>& f : running) f.get();
@@ -150,8 +158,7 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
         run.map_rmse_m, run.map_rmse_m / run.odometry_rmse_m, run.seconds);
   }
   std::printf("%s", table.c_str());
-  const std::filesystem::path bin = BinaryPath("loopmap").parent_path();
-  std::ofstream md(bin.parent_path() / "carmen_drift_eval.md", std::ios::trunc);
+  std::ofstream md(build / "carmen_drift_eval.md", std::ios::trunc);
   md << "# loopmap replay --format carmen: dev logs as given and with drifted odometry\n\n"
      << "One loopmapd (defaults), one map per run, `loopmap replay --format carmen LOG "
         "--odometry-drift F --seed N`. RMSE after rigid alignment to the corrected poses; a "
@@ -161,8 +168,11 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
         "no view with a pass in the opposite direction).\n\n"
      << table;
 
+  md << "\nPictures: `carmen_LOG_drift_F_seed_N.png` beside this file (the final map, closures "
+        "by state, the corrected poses in blue).\n";
   for (const CarmenRun& run : runs) {
     SCOPED_TRACE(absl::StrFormat("%s drift %g seed %d", run.log, run.drift, run.seed));
+    EXPECT_GT(std::filesystem::file_size(picture(run)), 10000u);
     // Precision stays 1.0, with any odometry.
     EXPECT_EQ(run.false_closures, 0);
     if (run.drift == 0.0) {

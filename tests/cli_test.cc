@@ -416,19 +416,23 @@ double OdometryRmse(const std::string& out) {
 
 // --odometry-drift corrupts a CARMEN log's odometry like wheel odometry,
 // seeded; the log's own odometry is the truth here, so its error is zero
-// without drift. A level out of range is refused by name before anything is
-// streamed.
-TEST_F(CliTest, ReplayDriftsACarmenLogsOdometryBySeed) {
+// without drift; --out draws the map. A level out of range is refused by
+// name before anything is streamed.
+TEST_F(CliTest, ReplayDriftsACarmenLogsOdometryBySeedAndDrawsTheMap) {
   const std::filesystem::path log = WriteCarmenLog(shared_->dir->path() / "line.log");
   CliOk({"map", "create", "carmen-given"});
   const std::string given =
       CliOk({"replay", "--map", "carmen-given", "--format", "carmen", "--quiet", log.string()});
   EXPECT_NEAR(OdometryRmse(given), 0.0, 1e-3) << given;
   CliOk({"map", "create", "carmen-drift"});
-  absl::StatusOr<CommandResult> drifted =
-      Cli({"replay", "--map", "carmen-drift", "--format", "carmen", "--quiet", "--odometry-drift",
-           "0.05", "--seed", "2", log.string()});
+  absl::StatusOr<CommandResult> drifted = Cli(
+      {"replay", "--map", "carmen-drift", "--format", "carmen", "--quiet", "--odometry-drift",
+       "0.05", "--seed", "2", "--out", (shared_->dir->path() / "line.png").string(), log.string()});
   ASSERT_TRUE(drifted.ok() && drifted->status.success()) << Describe(*drifted);
+  // --out draws the final map over the log's poses.
+  const cv::Mat picture = cv::imread((shared_->dir->path() / "line.png").string());
+  ASSERT_FALSE(picture.empty()) << Describe(*drifted);
+  EXPECT_GT(picture.cols, 100);
   EXPECT_GT(OdometryRmse(drifted->out), 0.005) << drifted->out;
   EXPECT_NE(drifted->err.find("odometry drift 0.05, seed 2"), std::string::npos) << drifted->err;
 

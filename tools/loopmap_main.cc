@@ -22,7 +22,7 @@ constexpr char kUsage[] =
     "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
     "  replay --map NAME DIR [--robot ID] [--no-panoramic] [--quiet]\n"
     "                                      stream a keyframe-log directory\n"
-    "  replay --map NAME --format carmen LOG[.gz] [--odometry-drift F --seed N]\n"
+    "  replay --map NAME --format carmen LOG[.gz] [--odometry-drift F --seed N] [--out MAP.png]\n"
     "                                      stream a CARMEN laser log, its odometry\n"
     "                                      drifted like wheel odometry at level F\n"
     "  replay --map NAME --format tuc INPUT.txt [--gt GT.txt] [--min-score S]\n"
@@ -66,10 +66,11 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, words.empty() && !args.has("help") ? stderr : stdout);
     return words.empty() && !args.has("help") ? 2 : 0;
   }
-  absl::Status known = args.OnlyKnown(
-      {"server",       "json",    "g2o",      "map",    "version", "out",       "gt",    "robot",
-       "no-panoramic", "world",   "seed",     "help",   "format",  "min-score", "quiet", "steps",
-       "closure",      "dry-run", "operator", "reason", "init",    "framework", "robust", "odometry-drift"});
+  absl::Status known = args.OnlyKnown({"server", "json",      "g2o",     "map",           "version",
+                                       "out",    "gt",        "robot",   "no-panoramic",  "world",
+                                       "seed",   "help",      "format",  "min-score",     "quiet",
+                                       "steps",  "closure",   "dry-run", "operator",      "reason",
+                                       "init",   "framework", "robust",  "odometry-drift"});
   if (!known.ok()) return Fail(known);
 
   // Commands are one or two words; the rest are their positional arguments.

@@ -21,6 +21,7 @@
 #include "client/tuc/tuc_run.h"
 #include "tools/commands.h"
 #include "tools/json_convert.h"
+#include "tools/map_render.h"
 #include "tools/trajectory_error.h"
 
 namespace loopmap {
@@ -406,6 +407,15 @@ absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& m
                   error.odometry_aligned_rmse_m, error.map_aligned_rmse_m);
     }
     PrintClosureTruth(client, map, source.rows, *graph);
+    if (std::optional<std::string> out = args.get("out")) {
+      // The final map over its ground truth, closures coloured by state.
+      LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(map));
+      MapRenderOptions options;
+      options.title = absl::StrFormat("map \"%s\" after %s", map, source.description);
+      if (error.compared > 0) options.ground_truth = GroundTruthByNode(source.rows, *graph);
+      LM_RETURN_IF_ERROR(RenderMapPng(*graph, closures, options, *out));
+      std::printf("wrote %s\n", out->c_str());
+    }
   }
   return absl::OkStatus();
 }
