@@ -39,6 +39,7 @@ struct Flags {
   double absence_margin_m = loopmap::ValidationOptions{}.absence_margin_m;
   std::string closure_pose = "metric";
   std::string scan_odometry = "on";
+  double laser_doubtful_correction_m = loopmap::ValidationOptions{}.laser_doubtful_correction_m;
 };
 
 [[noreturn]] void Usage(const std::string& error) {
@@ -55,6 +56,8 @@ struct Flags {
                "depth: registered relative pose, or position-only)\n"
                "                [--scan-odometry on|off]  (consecutive laser scans registered "
                "into the odometry edge, or odometry alone)\n"
+               "                [--laser-doubtful-correction-m X]  (a laser closure moving the "
+               "robot more than X m is pending until the next scans agree; 0 = never)\n"
                "                [--max-loop-chi2 X]  (quarantine a closure whose residual chi2 "
                "after the solve exceeds X; 0 = never)\n",
                error.c_str());
@@ -104,6 +107,11 @@ Flags ParseFlags(int argc, char** argv) {
       flags.closure_pose = value();
       if (flags.closure_pose != "metric" && flags.closure_pose != "position") {
         Usage("--closure-pose must be metric or position");
+      }
+    } else if (arg == "--laser-doubtful-correction-m") {
+      if (!absl::SimpleAtod(value(), &flags.laser_doubtful_correction_m) ||
+          !(flags.laser_doubtful_correction_m >= 0)) {
+        Usage("--laser-doubtful-correction-m must be a non-negative number");
       }
     } else if (arg == "--scan-odometry") {
       flags.scan_odometry = value();
@@ -162,6 +170,7 @@ int main(int argc, char** argv) {
   session_options.engine.quarantine.max_loop_chi2 = flags.max_loop_chi2;
   session_options.engine.detection.metric_from_depth = flags.closure_pose == "metric";
   session_options.engine.scan_odometry.enabled = flags.scan_odometry == "on";
+  session_options.engine.validation.laser_doubtful_correction_m = flags.laser_doubtful_correction_m;
   auto registry = std::make_unique<loopmap::MapRegistry>(store->get(), session_options, &clock);
   loopmap::MapServiceImpl service(registry.get(), {});
 

@@ -357,6 +357,49 @@ TEST_F(MapSessionTest, LaserRevisitClosesWithTheRegisteredRelativePoseAndSurvive
   EXPECT_EQ(revisit->closure().matched_node(), 1);
 }
 
+// With laser_doubtful_correction_m set, a laser closure that moves the robot
+// farther is pending until the next keyframes' registrations agree: driving
+// on past the start, they match the first pass where the closure put the
+// robot, and it is accepted by the validator.
+TEST_F(MapSessionTest, ADoubtfulLaserClosureIsPendingUntilTheNextScansAgree) {
+  options_.engine.validation.laser_doubtful_correction_m = 0.05;
+  Reopen();
+  std::vector<Pose2> truth = RoomLoop();
+  for (const Pose2& on : {Pose2{-2.5, -2, 0}, Pose2{-2, -2, 0}, Pose2{-1.5, -2, 0}}) {
+    truth.push_back(on);
+  }
+  // Odometry 8 % long: the loop comes back ~1 m off.
+  Pose2 odom = truth[0];
+  std::vector<Pose2> odometry = {odom};
+  for (size_t i = 1; i < truth.size(); ++i) {
+    Pose2 motion = Between(truth[i - 1], truth[i]);
+    motion.x *= 1.08;
+    motion.y *= 1.08;
+    odom = Compose(odom, motion);
+    odometry.push_back(odom);
+  }
+  std::optional<int64_t> pending;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    absl::StatusOr<v1::KeyframeResult> ack =
+        Send(ScanInput(static_cast<int64_t>(i + 1), truth[i], odometry[i]));
+    ASSERT_TRUE(ack.ok()) << ack.status();
+    if (!pending && ack->loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_PENDING) {
+      pending = ack->closure().closure_id();
+    }
+  }
+  ASSERT_TRUE(pending.has_value()) << "no laser closure was held";
+  absl::StatusOr<std::vector<ClosureRecord>> closures = store_.ListClosures(map_.id);
+  ASSERT_TRUE(closures.ok());
+  bool found = false;
+  for (const ClosureRecord& closure : *closures) {
+    if (closure.id.value() != *pending) continue;
+    found = true;
+    EXPECT_EQ(closure.state, ClosureState::kAccepted) << closure.reason;
+    EXPECT_NE(closure.reason.find("validated at attempt"), std::string::npos) << closure.reason;
+  }
+  EXPECT_TRUE(found);
+}
+
 // A 4 x 4 m square driven with a slight heading bias; on returning to the
 // start the robot sees the first place again and the loop is closed, by
 // either backend.

@@ -17,6 +17,8 @@ EngineOptions LookEverywhere(const EngineOptions& options) {
   relaxed.detection.gate_min_radius_m = kEverywhere;
   relaxed.detection.max_selection_distance_m = kEverywhere;
   relaxed.camera.gate_min_radius_m = kEverywhere;
+  relaxed.laser.gate_min_radius_m = kEverywhere;
+  relaxed.laser.max_mahalanobis_sq = kEverywhere;
   return relaxed;
 }
 
@@ -24,9 +26,18 @@ EngineOptions LookEverywhere(const EngineOptions& options) {
 
 // Why a closure needs validation, or nullopt when it does not.
 std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& choice,
-                                 const std::vector<CandidateAudit>& audit,
+                                 const std::vector<CandidateAudit>& audit, const Pose2& estimate,
                                  const ValidationOptions& options) {
   const ClosureEvidence& evidence = choice.accepted.evidence;
+  if (choice.detector.starts_with("scan_context")) {
+    if (options.laser_doubtful_correction_m <= 0) return std::nullopt;
+    const Pose2& matched =
+        state.graph().nodes[static_cast<size_t>(choice.accepted.matched.value())].T_world_node;
+    const double correction = Distance(Compose(matched, evidence.T_matched_query), estimate);
+    if (correction <= options.laser_doubtful_correction_m) return std::nullopt;
+    return absl::StrFormat("it moves the robot %.2f m > %.2f m", correction,
+                           options.laser_doubtful_correction_m);
+  }
   if (choice.detector.starts_with("proposed/")) {
     if (evidence.appearance_score >= options.proposed_uncertain_below_score) return std::nullopt;
     return absl::StrFormat("robot score %.2f < %.2f", evidence.appearance_score,
@@ -69,7 +80,10 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
   if (!choice.ok()) return choice.status();
   const CandidateAudit* best = nullptr;
   const CandidateAudit* weak = nullptr;  // The strongest match too weak to judge.
-  const int min_inliers = options.validation.ValidatingMinInliers();
+  // A laser keyframe's matches are ICP registrations, each accepted by its
+  // own tests; the inlier band is the image verifier's.
+  const bool laser = keyframe.scan_points.has_value() && keyframe.image.empty();
+  const int min_inliers = laser ? 0 : options.validation.ValidatingMinInliers();
   for (const CandidateAudit& audit : edit.audit) {
     if (audit.stage != "selection" || audit.outcome == "rejected") continue;
     const CandidateAudit*& slot = audit.inliers >= min_inliers ? best : weak;

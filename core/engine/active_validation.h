@@ -14,8 +14,9 @@
 namespace loopmap::engine_internal {
 
 // Why a closure needs validation, or nullopt when it does not.
+// `estimate` is the robot's pose before the closure.
 std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& choice,
-                                 const std::vector<CandidateAudit>& audit,
+                                 const std::vector<CandidateAudit>& audit, const Pose2& estimate,
                                  const ValidationOptions& options);
 
 // One keyframe of a robot whose closure is pending: the strongest confident

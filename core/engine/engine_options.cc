@@ -35,6 +35,9 @@ absl::Status ValidationOptions::Validate() const {
   if (!(radius_per_attempt > 0)) {
     return absl::InvalidArgumentError("validation.radius_per_attempt must be > 0");
   }
+  if (!(laser_doubtful_correction_m >= 0)) {
+    return absl::InvalidArgumentError("validation.laser_doubtful_correction_m must be >= 0");
+  }
   return absl::OkStatus();
 }
 

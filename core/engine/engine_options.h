@@ -68,6 +68,15 @@ struct ValidationOptions {
   // revoked 45 vs 44; validation still confirms most of them because the
   // look-alike corridor goes on matching (their true place is unvisited).
   double doubtful_correction_m = 0.5;
+  // A laser closure that would move the robot farther than this from its
+  // estimate is pending until the next keyframes' registrations agree (the
+  // rules below, any accepted registration judging); 0 (default) never.
+  // Through loopmapd on the dev CARMEN logs (make eval's 21 runs) at 1.0 m it
+  // caught nothing (no false closure is accepted without it) and cost aces
+  // revisits (facing recall 0.51-0.61 against 0.63-0.67, drift 0.05 seed 3
+  // map 0.84 m against 0.50): validation there takes the keyframes that would
+  // have closed the next loops. For a robot that is sent to look again.
+  double laser_doubtful_correction_m = 0.0;
   // Robot proposals whose own score is below this are pending; 0 (default)
   // never, for the reason above. For a robot that does obey navigation.
   double proposed_uncertain_below_score = 0.0;

@@ -574,8 +574,8 @@ absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const Prepare
     computed.edit.version.cause += ": forced to no loop closure (" + *force_no_closure + ")";
     return computed;
   }
-  const std::optional<std::string> doubt =
-      Doubt(state, **choice, computed.edit.audit, options.validation);
+  const std::optional<std::string> doubt = Doubt(
+      state, **choice, computed.edit.audit, computed.edit.node.T_world_node, options.validation);
   const bool uncertain = doubt.has_value();
   if (uncertain) (*choice)->reason += "; pending validation: " + *doubt;
   const Pose2 before_commit = computed.edit.node.T_world_node;
