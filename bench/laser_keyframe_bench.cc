@@ -1,9 +1,10 @@
 // The engine's whole keyframe step (PrepareKeyframe, ComputeKeyframeEdit,
 // MapState::Apply: Scan Context, the gates, ICP verification, the graph
 // correction) for every keyframe of a real CARMEN log, with scan-registered
-// odometry edges (the default) and, as the baseline in the same run, with
-// the odometry alone (ScanOdometryOptions::enabled = false). No storage or
-// gRPC: what the map's writer thread spends per keyframe.
+// odometry edges and the gate over both nodes' variances (the default) and,
+// as the baseline in the same run, as before them (the odometry alone, the
+// query's variance gate at 1.0), with each change on its own between. No
+// storage or gRPC: what the map's writer thread spends per keyframe.
 //
 //   laser_keyframe_bench [--log intel|aces|freiburg-079] [--drift F] [--seed N]
 //
@@ -37,10 +38,9 @@ struct Result {
   double total_ms = 0.0;
 };
 
+// The pipeline as configured by `options`.
 Result Stream(const std::vector<const CarmenScan*>& scans, const std::vector<Pose2>& odometry,
-              bool scan_odometry) {
-  EngineOptions options;
-  options.scan_odometry.enabled = scan_odometry;
+              const EngineOptions& options, const char* name) {
   MapState state{MapId(1), "bench"};
   Result result;
   const auto start = std::chrono::steady_clock::now();
@@ -71,9 +71,7 @@ Result Stream(const std::vector<const CarmenScan*>& scans, const std::vector<Pos
     state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     result.step_ms.push_back(MsSince(step));
     ++result.keyframes;
-    if (k % 200 == 0)
-      std::fprintf(stderr, "  %s: keyframe %zu of %zu\n",
-                   scan_odometry ? "scan odometry" : "odometry alone", k, scans.size());
+    if (k % 200 == 0) std::fprintf(stderr, "  %s: keyframe %zu of %zu\n", name, k, scans.size());
   }
   result.total_ms = MsSince(start);
   return result;
@@ -148,15 +146,30 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", drifted.status().ToString().c_str());
     return 2;
   }
-  const Result baseline = Stream(scans, *drifted, false);
-  const Result fused = Stream(scans, *drifted, true);
+  // Before scan-registered edges: the odometry alone, the query's variance
+  // gate at 1.0. Then each change on its own, then the default.
+  EngineOptions before;
+  before.scan_odometry.enabled = false;
+  before.laser.gate_variance_scale = 1.0;
+  before.laser.gate_on_both_variances = false;
+  EngineOptions scan_odometry = before;
+  scan_odometry.scan_odometry.enabled = true;
+  EngineOptions wider = scan_odometry;
+  wider.laser.gate_variance_scale = 1.5;
+  const EngineOptions now;
+  const Result baseline = Stream(scans, *drifted, before, "before");
+  const Result fused = Stream(scans, *drifted, scan_odometry, "+ scan odometry");
+  const Result gate = Stream(scans, *drifted, wider, "+ gate 1.5");
+  const Result pair = Stream(scans, *drifted, now, "+ both variances (default)");
   const std::vector<double> fusion = FusionTimes(scans, *drifted);
   std::printf(
-      "{\"log\": \"%s\", \"drift\": %g, \"seed\": %d,\n \"odometry_alone\": %s,\n "
-      "\"scan_odometry\": %s,\n \"fuse_scan_odometry_ms\": %s,\n \"mean_ratio\": %.3f}\n",
+      "{\"log\": \"%s\", \"drift\": %g, \"seed\": %d,\n \"before\": %s,\n "
+      "\"scan_odometry\": %s,\n \"scan_odometry_gate_1_5\": %s,\n \"default\": %s,\n "
+      "\"fuse_scan_odometry_ms\": %s,\n \"default_over_before\": %.3f}\n",
       log_name.c_str(), drift.level, static_cast<int>(drift.seed), ResultJson(baseline).c_str(),
-      ResultJson(fused).c_str(), PercentilesJson(fusion).c_str(),
-      baseline.total_ms > 0 ? fused.total_ms / baseline.total_ms : 0.0);
+      ResultJson(fused).c_str(), ResultJson(gate).c_str(), ResultJson(pair).c_str(),
+      PercentilesJson(fusion).c_str(),
+      baseline.total_ms > 0 ? pair.total_ms / baseline.total_ms : 0.0);
   return 0;
 }
 

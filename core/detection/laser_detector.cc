@@ -50,8 +50,9 @@ struct Seeded {
 // map's anchor, so the two can be off from each other by their sum.
 double PairGateRadius(double query_variance, double node_variance,
                       const LaserDetectorOptions& options) {
-  return std::max(options.gate_min_radius_m,
-                  options.gate_variance_scale * (query_variance + node_variance));
+  const double variance =
+      options.gate_on_both_variances ? query_variance + node_variance : query_variance;
+  return std::max(options.gate_min_radius_m, options.gate_variance_scale * variance);
 }
 
 }  // namespace

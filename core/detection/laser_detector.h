@@ -50,6 +50,9 @@ struct LaserDetectorOptions {
   // before the free-space check below. More candidates pass: aces replays
   // in ~3.2 s instead of ~1.6 s, freiburg-079 in ~12 s instead of ~9 s.
   double gate_variance_scale = 1.5;
+  // False: the query's variance alone, as the image path gates (and this
+  // detector did before; bench/laser_keyframe_bench's baseline).
+  bool gate_on_both_variances = true;
   double gate_min_radius_m = 2.0;
   // The registered relative pose must agree with the map's prediction
   // (PoseConsistency): chi2(3) at 0.99, prediction sigmas as for proposals.
