@@ -263,6 +263,7 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
   for (const KeyframeLogRow& row : rows) by_seq[row.seq] = &row;
   int judged = 0, far = 0, near = 0;
   double worst = 0;
+  absl::flat_hash_map<int64_t, bool> closed;  // By query seq: an accepted loop <= 2 m.
   for (const v1::Closure& closure : *closures) {
     if (closure.state() != v1::CLOSURE_STATE_ACCEPTED) continue;
     const auto query = static_cast<size_t>(closure.query_node());
@@ -279,6 +280,7 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
     worst = std::max(worst, d);
     if (d > 2.0) ++far;
     if (d < 1.0) ++near;
+    if (d <= 2.0) closed[graph.nodes[query].seq()] = true;
   }
   if (judged > 0) {
     std::printf(
@@ -294,22 +296,6 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
     travelled[i] = travelled[i - 1];
     if (rows[i].ground_truth && rows[i - 1].ground_truth) {
       travelled[i] += Distance(*rows[i].ground_truth, *rows[i - 1].ground_truth);
-    }
-  }
-  absl::flat_hash_map<int64_t, bool> closed;  // By seq: an accepted loop <= 2 m.
-  for (const v1::Closure& closure : *closures) {
-    if (closure.state() != v1::CLOSURE_STATE_ACCEPTED) continue;
-    const auto query = static_cast<size_t>(closure.query_node());
-    const auto matched = static_cast<size_t>(closure.matched_node());
-    if (query >= graph.nodes.size() || matched >= graph.nodes.size()) continue;
-    auto a = by_seq.find(graph.nodes[query].seq());
-    auto b = by_seq.find(graph.nodes[matched].seq());
-    if (a == by_seq.end() || b == by_seq.end() || !a->second->ground_truth ||
-        !b->second->ground_truth) {
-      continue;
-    }
-    if (Distance(*a->second->ground_truth, *b->second->ground_truth) <= 2.0) {
-      closed[graph.nodes[query].seq()] = true;
     }
   }
   // A revisit "facing" the earlier pass has a heading within 90 degrees of
