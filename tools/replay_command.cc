@@ -398,7 +398,10 @@ absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& m
       LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(map));
       MapRenderOptions options;
       options.title = absl::StrFormat("map \"%s\" after %s", map, source.description);
-      if (error.compared > 0) options.ground_truth = GroundTruthByNode(source.rows, *graph);
+      // Truth rigidly aligned to the map: its shape error, as the aligned
+      // RMSE above (anchored at the first pose, a heading error there would
+      // turn the whole picture).
+      if (error.compared > 0) options.ground_truth = GroundTruthAlignedToMap(source.rows, *graph);
       LM_RETURN_IF_ERROR(RenderMapPng(*graph, closures, options, *out));
       std::printf("wrote %s\n", out->c_str());
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "Eigen/Core"
 #include "absl/container/flat_hash_map.h"
 
 namespace loopmap {
@@ -26,31 +27,46 @@ Anchors FirstAnchors(const std::vector<KeyframeLogRow>& rows) {
   return anchors;
 }
 
-// RMSE of `estimate` against `truth` after the best rigid 2-D alignment
-// (closed-form Procrustes: centroids, then the rotation of the cross terms).
-double AlignedRmse(const std::vector<Pose2>& estimate, const std::vector<Pose2>& truth) {
-  const size_t n = estimate.size();
-  if (n == 0) return 0.0;
-  double ex = 0, ey = 0, tx = 0, ty = 0;
-  for (size_t i = 0; i < n; ++i) {
-    ex += estimate[i].x, ey += estimate[i].y, tx += truth[i].x, ty += truth[i].y;
+// The rigid 2-D motion that best maps `from` onto `to` (closed-form
+// Procrustes: centroids, then the rotation of the cross terms), as
+// to ~ R(angle) (from - from_centroid) + to_centroid.
+struct RigidFit {
+  double angle = 0, fx = 0, fy = 0, tx = 0, ty = 0;
+  Eigen::Vector2d Apply(double x, double y) const {
+    const double c = std::cos(angle), s = std::sin(angle);
+    const double ax = x - fx, ay = y - fy;
+    return {c * ax - s * ay + tx, s * ax + c * ay + ty};
   }
-  ex /= n, ey /= n, tx /= n, ty /= n;
+};
+
+RigidFit FitRigid(const std::vector<Pose2>& from, const std::vector<Pose2>& to) {
+  RigidFit fit;
+  const size_t n = from.size();
+  if (n == 0) return fit;
+  for (size_t i = 0; i < n; ++i) {
+    fit.fx += from[i].x, fit.fy += from[i].y, fit.tx += to[i].x, fit.ty += to[i].y;
+  }
+  fit.fx /= n, fit.fy /= n, fit.tx /= n, fit.ty /= n;
   double sxx = 0, sxy = 0;  // sum of dot and cross products of centred points
   for (size_t i = 0; i < n; ++i) {
-    const double ax = estimate[i].x - ex, ay = estimate[i].y - ey;
-    const double bx = truth[i].x - tx, by = truth[i].y - ty;
+    const double ax = from[i].x - fit.fx, ay = from[i].y - fit.fy;
+    const double bx = to[i].x - fit.tx, by = to[i].y - fit.ty;
     sxx += ax * bx + ay * by;
     sxy += ax * by - ay * bx;
   }
-  const double angle = std::atan2(sxy, sxx);
-  const double c = std::cos(angle), s = std::sin(angle);
+  fit.angle = std::atan2(sxy, sxx);
+  return fit;
+}
+
+// RMSE of `estimate` against `truth` after the best rigid 2-D alignment.
+double AlignedRmse(const std::vector<Pose2>& estimate, const std::vector<Pose2>& truth) {
+  const size_t n = estimate.size();
+  if (n == 0) return 0.0;
+  const RigidFit fit = FitRigid(estimate, truth);
   double sum_sq = 0;
   for (size_t i = 0; i < n; ++i) {
-    const double ax = estimate[i].x - ex, ay = estimate[i].y - ey;
-    const double dx = c * ax - s * ay - (truth[i].x - tx);
-    const double dy = s * ax + c * ay - (truth[i].y - ty);
-    sum_sq += dx * dx + dy * dy;
+    const Eigen::Vector2d moved = fit.Apply(estimate[i].x, estimate[i].y);
+    sum_sq += std::pow(moved.x() - truth[i].x, 2) + std::pow(moved.y() - truth[i].y, 2);
   }
   return std::sqrt(sum_sq / n);
 }
@@ -68,6 +84,25 @@ std::vector<Pose2> GroundTruthByNode(const std::vector<KeyframeLogRow>& rows,
     auto it = by_seq.find(node.seq());
     if (it == by_seq.end() || !it->second->ground_truth) continue;
     truth.push_back(Compose(anchors.T_gt0_inv, *it->second->ground_truth));
+  }
+  return truth;
+}
+
+std::vector<Pose2> GroundTruthAlignedToMap(const std::vector<KeyframeLogRow>& rows,
+                                           const FullGraph& graph) {
+  std::vector<Pose2> truth = GroundTruthByNode(rows, graph);
+  absl::flat_hash_map<int64_t, const KeyframeLogRow*> by_seq;
+  for (const KeyframeLogRow& row : rows) by_seq[row.seq] = &row;
+  std::vector<Pose2> estimates;
+  for (const v1::GraphNode& node : graph.nodes) {
+    auto it = by_seq.find(node.seq());
+    if (it == by_seq.end() || !it->second->ground_truth) continue;
+    estimates.push_back({node.pose().x(), node.pose().y(), node.pose().theta()});
+  }
+  const RigidFit fit = FitRigid(truth, estimates);
+  for (Pose2& pose : truth) {
+    const Eigen::Vector2d moved = fit.Apply(pose.x, pose.y);
+    pose = {moved.x(), moved.y(), WrapAngle(pose.theta + fit.angle)};
   }
   return truth;
 }

@@ -33,6 +33,11 @@ TrajectoryError ComputeTrajectoryError(const std::vector<KeyframeLogRow>& rows,
 std::vector<Pose2> GroundTruthByNode(const std::vector<KeyframeLogRow>& rows,
                                      const FullGraph& graph);
 
+// The same, moved by the rigid motion that best fits it to the map's
+// estimate: the picture of the shape error the aligned RMSE measures.
+std::vector<Pose2> GroundTruthAlignedToMap(const std::vector<KeyframeLogRow>& rows,
+                                           const FullGraph& graph);
+
 }  // namespace loopmap
 
 #endif  // LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
