@@ -77,11 +77,14 @@ Result Stream(const std::vector<const CarmenScan*>& scans, const std::vector<Pos
   return result;
 }
 
-// One FuseScanOdometry per consecutive pair, as the engine calls it.
+// One FuseScanOdometry per consecutive pair, as the engine calls it, from
+// the 6 %/m model's sigmas at 0.5 m (3 cm, 0.03 rad); `fused` counts the
+// pairs whose registration was fused.
 std::vector<double> FusionTimes(const std::vector<const CarmenScan*>& scans,
-                                const std::vector<Pose2>& odometry) {
+                                const std::vector<Pose2>& odometry, int& fused) {
   std::vector<double> ms;
   const ScanOdometryOptions options;
+  fused = 0;
   for (size_t k = 1; k < scans.size(); ++k) {
     const LaserPoints previous =
         ScanToPoints(scans[k - 1]->scan.angle_min, scans[k - 1]->scan.angle_increment,
@@ -92,9 +95,9 @@ std::vector<double> FusionTimes(const std::vector<const CarmenScan*>& scans,
     motion.T_prev_robot = Between(odometry[k - 1], odometry[k]);
     motion.covariance = Eigen::Vector3d(9e-4, 9e-4, 9e-4).asDiagonal();
     const auto start = std::chrono::steady_clock::now();
-    const ScanOdometryResult fused = FuseScanOdometry(previous, current, motion, options);
+    const ScanOdometryResult result = FuseScanOdometry(previous, current, motion, options);
     ms.push_back(MsSince(start));
-    if (fused.chi2 < 0) std::fprintf(stderr, "impossible\n");  // Keeps the call.
+    fused += result.fused.has_value();
   }
   return ms;
 }
@@ -161,14 +164,16 @@ int Main(int argc, char** argv) {
   const Result fused = Stream(scans, *drifted, scan_odometry, "+ scan odometry");
   const Result gate = Stream(scans, *drifted, wider, "+ gate 1.5");
   const Result pair = Stream(scans, *drifted, now, "+ both variances (default)");
-  const std::vector<double> fusion = FusionTimes(scans, *drifted);
+  int fused_pairs = 0;
+  const std::vector<double> fusion = FusionTimes(scans, *drifted, fused_pairs);
   std::printf(
       "{\"log\": \"%s\", \"drift\": %g, \"seed\": %d,\n \"before\": %s,\n "
       "\"scan_odometry\": %s,\n \"scan_odometry_gate_1_5\": %s,\n \"default\": %s,\n "
-      "\"fuse_scan_odometry_ms\": %s,\n \"default_over_before\": %.3f}\n",
+      "\"fuse_scan_odometry_ms\": %s, \"fused_pairs\": %d, \"pairs\": %d,\n "
+      "\"default_over_before\": %.3f}\n",
       log_name.c_str(), drift.level, static_cast<int>(drift.seed), ResultJson(baseline).c_str(),
       ResultJson(fused).c_str(), ResultJson(gate).c_str(), ResultJson(pair).c_str(),
-      PercentilesJson(fusion).c_str(),
+      PercentilesJson(fusion).c_str(), fused_pairs, static_cast<int>(fusion.size()),
       baseline.total_ms > 0 ? pair.total_ms / baseline.total_ms : 0.0);
   return 0;
 }

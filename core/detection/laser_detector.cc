@@ -31,12 +31,13 @@ absl::Status LaserDetectorOptions::Validate() const {
 std::string LaserDetectorOptions::ThresholdsJson() const {
   return absl::StrFormat(
       R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
-      R"("gate_variance_scale":%g,"gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g,)"
+      R"("gate_variance_scale":%g,"gate_on_both_variances":%s,"gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g,)"
       R"("min_information_condition":%g,"spatial_candidates":%d,"max_registrations":%d,)"
       R"("max_free_space_violation":%g})",
-      top_k, verify_candidates, max_descriptor_distance, gate_variance_scale, gate_min_radius_m,
-      icp.min_overlap, icp.max_mean_residual_m, icp.min_information_condition, spatial_candidates,
-      max_registrations, max_free_space_violation);
+      top_k, verify_candidates, max_descriptor_distance, gate_variance_scale,
+      gate_on_both_variances ? "true" : "false", gate_min_radius_m, icp.min_overlap,
+      icp.max_mean_residual_m, icp.min_information_condition, spatial_candidates, max_registrations,
+      max_free_space_violation);
 }
 
 namespace {

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <utility>
 
-#include "Eigen/LU"
 #include "absl/strings/str_format.h"
 #include "core/appearance/haar_signature.h"
 #include "core/detection/bow_detector.h"
@@ -34,29 +33,6 @@ struct NodePlacement {
   double variance = 0.0;
   std::optional<GraphEdge> odometry_edge;
 };
-
-// The odometry edge's motion and information fused with the registration of
-// the keyframe's scan against the previous node's (scan_odometry.h).
-void FuseScans(const MapState& state, const PreparedKeyframe& keyframe, const RobotTrack& track,
-               const EngineOptions& options, GraphEdge& edge) {
-  const LaserPoints* previous = state.scan_points(track.last_node);
-  if (!options.scan_odometry.enabled || previous == nullptr || !keyframe.scan_points) return;
-  MotionEstimate odometry;
-  odometry.T_prev_robot = edge.T_from_to;
-  odometry.covariance = EdgeInformation(edge, kMinStatedSigma).inverse();
-  const ScanOdometryResult fused =
-      FuseScanOdometry(*previous, *keyframe.scan_points, odometry, options.scan_odometry);
-  if (!fused.fused) return;
-  const Eigen::Matrix3d& c = fused.fused->covariance;
-  edge.T_from_to = fused.fused->T_prev_robot;
-  edge.variance = std::max(kMinStatedSigma, std::sqrt(std::max(c(0, 0), c(1, 1))));
-  edge.theta_sigma = std::max(kMinStatedSigma, std::sqrt(c(2, 2)));
-  std::array<double, 9> covariance;
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) covariance[3 * r + k] = c(r, k);
-  }
-  edge.information = InformationFromCovariance(covariance, kMinStatedSigma);
-}
 
 absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const PreparedKeyframe& keyframe,
                                         NodeId id, const EngineOptions& options) {
@@ -99,16 +75,20 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const PreparedKey
     // axis) to the optimum 45.0047 (the whole information) on intel, and
     // from 256.0 to the optimum 137.913 on M3500 with every loop kept
     // (additional_loops).
-    const std::vector<double>& c = input.odometry_covariance;
-    edge.variance = std::max(kMinStatedSigma, std::sqrt(std::max(c[0], c[4])));
-    edge.theta_sigma = std::max(kMinStatedSigma, std::sqrt(c[8]));
     // And the optimiser reads all of it, correlations too: intel imported
     // with its sigmas only ended 2 % above its optimum (edge_information.h).
     std::array<double, 9> covariance;
-    std::copy(c.begin(), c.end(), covariance.begin());
-    edge.information = InformationFromCovariance(covariance, kMinStatedSigma);
+    std::copy(input.odometry_covariance.begin(), input.odometry_covariance.end(),
+              covariance.begin());
+    SetEdgeCovariance(covariance, kMinStatedSigma, edge);
   }
-  FuseScans(state, keyframe, *track, options, edge);
+  // A laser keyframe's edge is the odometry fused with the registration of
+  // its scan against the previous node's (scan_odometry.h).
+  const LaserPoints* previous_scan = state.scan_points(track->last_node);
+  if (options.scan_odometry.enabled && previous_scan != nullptr && keyframe.scan_points) {
+    FuseScanIntoEdge(*previous_scan, *keyframe.scan_points, options.scan_odometry, kMinStatedSigma,
+                     edge);
+  }
   placement.T_world_node = Compose(previous.T_world_node, edge.T_from_to);
   placement.odometry_edge = edge;
   return placement;

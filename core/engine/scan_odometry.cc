@@ -1,5 +1,6 @@
 #include "core/engine/scan_odometry.h"
 
+#include <array>
 #include <cmath>
 
 #include "Eigen/Cholesky"
@@ -8,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
+#include "core/graph/optimizer/edge_information.h"
 
 namespace loopmap {
 
@@ -97,6 +99,22 @@ ScanOdometryResult FuseScanOdometry(const LaserPoints& previous, const LaserPoin
   out.reason = absl::StrFormat("fused with the scan registration: overlap %.2f, chi2 %.2f",
                                icp.overlap_ratio, out.chi2);
   return out;
+}
+
+ScanOdometryResult FuseScanIntoEdge(const LaserPoints& previous, const LaserPoints& current,
+                                    const ScanOdometryOptions& options, double min_sigma,
+                                    GraphEdge& edge) {
+  MotionEstimate odometry;
+  odometry.T_prev_robot = edge.T_from_to;
+  odometry.covariance = EdgeInformation(edge, min_sigma).inverse();
+  ScanOdometryResult result = FuseScanOdometry(previous, current, odometry, options);
+  if (!result.fused) return result;
+  edge.T_from_to = result.fused->T_prev_robot;
+  std::array<double, 9> covariance;
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(covariance.data()) =
+      result.fused->covariance;
+  SetEdgeCovariance(covariance, min_sigma, edge);
+  return result;
 }
 
 }  // namespace loopmap

@@ -25,6 +25,7 @@
 
 #include "Eigen/Core"
 #include "absl/status/status.h"
+#include "core/graph/pose_graph.h"
 #include "core/types.h"
 #include "core/verification/laser/icp2d.h"
 
@@ -92,6 +93,13 @@ struct ScanOdometryResult {
 ScanOdometryResult FuseScanOdometry(const LaserPoints& previous, const LaserPoints& current,
                                     const MotionEstimate& odometry,
                                     const ScanOdometryOptions& options);
+
+// The same on an odometry edge: its motion and information (stated, or from
+// its sigmas, floored at min_sigma) are the odometry; when fused, the edge
+// takes the fused motion and covariance (SetEdgeCovariance).
+ScanOdometryResult FuseScanIntoEdge(const LaserPoints& previous, const LaserPoints& current,
+                                    const ScanOdometryOptions& options, double min_sigma,
+                                    GraphEdge& edge);
 
 }  // namespace loopmap
 

@@ -39,4 +39,10 @@ std::optional<std::array<double, 6>> InformationFromCovariance(
                                information(1, 1), information(1, 2), information(2, 2)};
 }
 
+void SetEdgeCovariance(const std::array<double, 9>& covariance, double min_sigma, GraphEdge& edge) {
+  edge.variance = std::max(min_sigma, std::sqrt(std::max(covariance[0], covariance[4])));
+  edge.theta_sigma = std::max(min_sigma, std::sqrt(covariance[8]));
+  edge.information = InformationFromCovariance(covariance, min_sigma);
+}
+
 }  // namespace loopmap

@@ -31,6 +31,13 @@ Eigen::Matrix3d EdgeInformation(const GraphEdge& edge, double min_sigma);
 std::optional<std::array<double, 6>> InformationFromCovariance(
     const std::array<double, 9>& covariance, double min_sigma);
 
+// States `covariance` (row-major, over x, y, theta) on `edge`: its sigmas,
+// read per axis (the larger of x and y), summarise it for relaxation and path
+// variances, each floored at min_sigma, and the optimiser reads it whole
+// (InformationFromCovariance; absent when that refuses it, so the sigmas
+// stand).
+void SetEdgeCovariance(const std::array<double, 9>& covariance, double min_sigma, GraphEdge& edge);
+
 }  // namespace loopmap
 
 #endif  // LOOPMAP_CORE_GRAPH_OPTIMIZER_EDGE_INFORMATION_H_

@@ -48,3 +48,24 @@ TEST(EdgeInformationTest, ZeroVarianceIsFlooredAndBadCovariancesRefused) {
 
 }  // namespace
 }  // namespace loopmap
+
+namespace loopmap {
+namespace {
+
+// A stated covariance on an edge: per-axis sigmas (the larger of x and y),
+// floored, and its whole inverse; a refused covariance leaves the sigmas.
+TEST(SetEdgeCovarianceTest, StatesSigmasPerAxisAndTheWholeInformation) {
+  GraphEdge edge;
+  SetEdgeCovariance({0.04, 0.01, 0, 0.01, 0.01, 0, 0, 0, 1e-10}, 0.001, edge);
+  EXPECT_NEAR(edge.variance, 0.2, 1e-12);
+  EXPECT_NEAR(edge.theta_sigma, 0.001, 1e-12);  // Floored.
+  ASSERT_TRUE(edge.information.has_value());
+  EXPECT_NEAR((*edge.information)[1], -0.01 / (0.04 * 0.01 - 0.01 * 0.01), 1e-6);
+  GraphEdge bad;
+  SetEdgeCovariance({0.04, 0.02, 0, 0, 0.01, 0, 0, 0, 0.01}, 0.001, bad);  // Not symmetric.
+  EXPECT_FALSE(bad.information.has_value());
+  EXPECT_NEAR(bad.variance, 0.2, 1e-12);
+}
+
+}  // namespace
+}  // namespace loopmap
