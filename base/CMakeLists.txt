@@ -1,4 +1,4 @@
-add_library(loopmap_base clock.cc)
+add_library(loopmap_base clock.cc fault_injection.cc)
 add_library(loopmap::base ALIAS loopmap_base)
 target_include_directories(loopmap_base PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(loopmap_base PUBLIC absl::status absl::statusor absl::strings absl::str_format absl::hash)

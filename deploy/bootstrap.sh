@@ -9,7 +9,8 @@ packages=(
   libsqlite3-dev sqlite3
   libeigen3-dev libopencv-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev zlib1g-dev
+  nlohmann-json3-dev zlib1g-dev libcli11-dev
+  clang libclang-rt-14-dev  # make fuzz, make clang
 )
 
 missing=()

@@ -7,13 +7,15 @@ add_library(loopmap_server
   map_session.cc
   ordered_acks.cc
   proto_convert.cc
-  restoration.cc)
+  restoration.cc
+  loopmapd.cc)
 add_library(loopmap::server ALIAS loopmap_server)
 target_link_libraries(loopmap_server
-  PUBLIC loopmap::engine loopmap::storage loopmap::proto loopmap::base Threads::Threads)
+  PUBLIC loopmap::engine loopmap::storage loopmap::proto loopmap::base Threads::Threads
+  PRIVATE CLI11::CLI11)
 
 add_executable(loopmapd loopmapd_main.cc)
-target_link_libraries(loopmapd PRIVATE loopmap::server)
+target_link_libraries(loopmapd PRIVATE loopmap::server CLI11::CLI11)
 
 loopmap_test(map_session_test
   SOURCES map_session_test.cc

@@ -1,8 +1,6 @@
 #include "server/map_session.h"
 
 #include <cmath>
-#include <csignal>
-#include <cstdlib>
 #include <future>
 #include <utility>
 
@@ -261,11 +259,10 @@ absl::StatusOr<std::optional<v1::KeyframeResult>> MapSession::Restore(
   const RestorationRequest request{closure, actor, reason, trigger, std::move(trigger_bytes)};
   absl::StatusOr<RestorationOutcome> outcome =
       RestoreAndReplay(*state_, restoration_points_, forced_, context, request);
-  if (outcome.ok() && std::getenv("LOOPMAP_TEST_KILL_IN_RESTORATION") != nullptr) {
-    // Tests: die with the replay computed and nothing committed.
-    std::raise(SIGKILL);
-  }
-  absl::Status status = outcome.ok() ? store_->Commit(map_.id, outcome->batch) : outcome.status();
+  absl::Status status = outcome.ok()
+                            ? InjectFault(options_.faults, FaultPoint::kRestorationComputed)
+                            : outcome.status();
+  if (status.ok()) status = store_->Commit(map_.id, outcome->batch);
   if (!status.ok()) {
     // Memory is rewound and replayed but the disk is not: refuse writes.
     latched_ = absl::UnavailableError(absl::StrFormat(

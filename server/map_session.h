@@ -26,6 +26,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "base/clock.h"
+#include "base/fault_injection.h"
 #include "core/engine/engine_options.h"
 #include "core/engine/keyframe_input.h"
 #include "core/engine/map_state.h"
@@ -42,6 +43,12 @@ struct MapSessionOptions {
   // fsync (the dominant cost of a durable ack) at the price of ack latency
   // under load; an idle session commits whatever is queued at once.
   int max_batch = 256;
+
+  // Tests' fault seam (base/fault_injection.h): kRestorationComputed is
+  // consulted once a restoration's replay is computed, before its commit; an
+  // error there fails the restoration like a failed commit. Not owned;
+  // nullptr (the default) injects nothing.
+  FaultInjector* faults = nullptr;
 
   absl::Status Validate() const;
 };

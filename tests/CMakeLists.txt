@@ -15,7 +15,7 @@ foreach(test durability_test bad_input_test cli_test restoration_crash_test)
          nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs absl::strings
          absl::str_format
     LABELS integration)
-  add_dependencies(${test} loopmapd loopmap)
+  add_dependencies(${test} loopmapd loopmap faulty_loopmapd)
 endforeach()
 
 # The closed-loop simulated robot (`loopmap sim`) against the real server.

@@ -1,10 +1,12 @@
-// Restoration through the real loopmapd on a SQLite file: `kill -9` while a
-// rollback + replay is computed leaves the map at the old state, the robot's
-// re-sent keyframe restores it after the restart, and the result is the one
-// an uninterrupted server reaches. The operator CLI (versions, diff,
-// rollback --dry-run) reads and rolls back the same map.
+// Crashes aimed at the write path's fault points (base/fault_injection.h)
+// through the real loopmapd on a SQLite file, killed by faulty_loopmapd's
+// injector exactly there: `kill -9` while a rollback + replay is computed
+// leaves the map at the old state, the robot's re-sent keyframe restores it
+// after the restart, and the result is the one an uninterrupted server
+// reaches; `kill -9` after a commit but before its ack loses nothing, and the
+// re-sent keyframe gets its stored ack back. The operator CLI (versions,
+// diff, rollback --dry-run) reads and rolls back the same map.
 #include <signal.h>
-#include <stdlib.h>
 
 #include <chrono>
 #include <cmath>
@@ -91,11 +93,15 @@ std::vector<std::array<double, 4>> HeadPoses(MapClient& client, const std::strin
 
 class RestorationCrashTest : public ::testing::Test {
  protected:
-  absl::StatusOr<std::unique_ptr<LoopmapdProcess>> Start(const std::string& db) {
+  // `faults`: faulty_loopmapd's flags (--crash-at POINT ...); empty: loopmapd.
+  absl::StatusOr<std::unique_ptr<LoopmapdProcess>> Start(const std::string& db,
+                                                         std::vector<std::string> faults = {}) {
     LoopmapdOptions options;
     options.db = dir_.path() / db;
+    if (!faults.empty()) options.binary = testing::BinaryPath("faulty_loopmapd");
     // Every closure is pending; any verified match (the detector's 20) judges it.
     options.extra_flags = {"--uncertain-below-inliers", "100000", "--validating-min-inliers", "20"};
+    options.extra_flags.insert(options.extra_flags.end(), faults.begin(), faults.end());
     return LoopmapdProcess::Start(options);
   }
   TempDir dir_;
@@ -116,9 +122,7 @@ TEST_F(RestorationCrashTest, KillDuringReplayLeavesTheOldMapAndTheResentKeyframe
   const auto reference_poses = HeadPoses(reference_client, "lab");
 
   // The crash: the server dies once the replay is computed, before it commits.
-  setenv("LOOPMAP_TEST_KILL_IN_RESTORATION", "1", 1);
-  auto server = Start("crash.db");
-  unsetenv("LOOPMAP_TEST_KILL_IN_RESTORATION");
+  auto server = Start("crash.db", {"--crash-at", "restoration_computed"});
   ASSERT_TRUE(server.ok()) << server.status();
   {
     MapClient client((*server)->NewChannel());
@@ -134,8 +138,10 @@ TEST_F(RestorationCrashTest, KillDuringReplayLeavesTheOldMapAndTheResentKeyframe
   ASSERT_TRUE(exit.ok()) << exit.status();
   EXPECT_EQ(exit->signal, SIGKILL) << exit->ToString();
 
-  // After the restart: the old state, whole (closure pending, nothing abandoned).
-  ASSERT_TRUE((*server)->Restart().ok());
+  // After the restart (a plain loopmapd): the old state, whole (closure
+  // pending, nothing abandoned).
+  server = Start("crash.db");
+  ASSERT_TRUE(server.ok()) << server.status();
   MapClient client((*server)->NewChannel());
   auto closures = client.ListClosures("lab");
   ASSERT_TRUE(closures.ok()) << closures.status();
@@ -166,6 +172,47 @@ TEST_F(RestorationCrashTest, KillDuringReplayLeavesTheOldMapAndTheResentKeyframe
       RunLoopmap((*server)->address(), {"diff", "--map", "lab", restored, "--json"}, dir_.path());
   ASSERT_TRUE(diff.ok() && diff->status.success()) << (diff.ok() ? diff->err : "");
   EXPECT_NE(diff->out.find("\"nodes_added\": \"2\""), std::string::npos) << diff->out;
+}
+
+TEST_F(RestorationCrashTest, KillAfterACommitBeforeItsAckLosesNothingAndTheResendGetsTheAck) {
+  std::vector<v1::Keyframe> keyframes = SquareWithAFalseRevisit("lab");
+  keyframes.resize(8);
+  auto reference = Start("reference.db");
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  MapClient reference_client((*reference)->NewChannel());
+  ASSERT_TRUE(reference_client.CreateMap("lab").ok());
+  const std::vector<v1::KeyframeResult> reference_acks =
+      Stream(reference_client, keyframes, 0, keyframes.size());
+  ASSERT_EQ(reference_acks.size(), keyframes.size());
+
+  // One keyframe in flight, so one commit per keyframe: the map's creation is
+  // not a batch commit, and the fifth keyframe's commit is durable when the
+  // server dies, its ack never sent.
+  auto server = Start("crash.db", {"--crash-at", "after_commit", "--crash-after", "4"});
+  ASSERT_TRUE(server.ok()) << server.status();
+  {
+    MapClient client((*server)->NewChannel());
+    ASSERT_TRUE(client.CreateMap("lab").ok());
+    StreamSummary summary;
+    EXPECT_EQ(Stream(client, keyframes, 0, keyframes.size(), &summary).size(), 4u)
+        << summary.status;
+  }
+  absl::StatusOr<testing::ExitStatus> exit = (*server)->Wait(std::chrono::seconds(30));
+  ASSERT_TRUE(exit.ok()) << exit.status();
+  EXPECT_EQ(exit->signal, SIGKILL) << exit->ToString();
+
+  server = Start("crash.db");
+  ASSERT_TRUE(server.ok()) << server.status();
+  MapClient client((*server)->NewChannel());
+  EXPECT_EQ(HeadPoses(client, "lab").size(), 5u) << "the unacked commit is durable";
+  // The robot re-sends from its first unacked keyframe: the stored one is
+  // answered from the journal (same node), the rest are new.
+  const std::vector<v1::KeyframeResult> resent = Stream(client, keyframes, 4, keyframes.size());
+  ASSERT_EQ(resent.size(), keyframes.size() - 4);
+  for (size_t i = 0; i < resent.size(); ++i) {
+    EXPECT_EQ(resent[i].node_id(), reference_acks[4 + i].node_id()) << i;
+  }
+  EXPECT_EQ(HeadPoses(client, "lab"), HeadPoses(reference_client, "lab"));
 }
 
 TEST_F(RestorationCrashTest, RollbackDryRunThroughTheCliChangesNothing) {

@@ -51,7 +51,8 @@ absl::Status SqliteOptions::Validate() const {
   return absl::OkStatus();
 }
 
-SqliteMapStore::SqliteMapStore(const SqliteOptions& options) : clock_(options.clock) {
+SqliteMapStore::SqliteMapStore(const SqliteOptions& options)
+    : clock_(options.clock), faults_(options.faults) {
   if (clock_ == nullptr) {
     owned_clock_ = std::make_unique<SystemClock>();
     clock_ = owned_clock_.get();
@@ -132,8 +133,11 @@ absl::Status SqliteMapStore::Commit(MapId map, std::span<const JournaledEdit> ba
   if (batch.empty()) return absl::OkStatus();
   absl::MutexLock lock(&writer_.mu);
   Connection& db = *writer_.db;
-  return Annotate(db.Transaction(TransactionMode::kImmediate,
-                                 [&] { return sqlite_internal::WriteBatch(db, map, batch); }),
+  const absl::Status committed = db.Transaction(TransactionMode::kImmediate, [&] {
+    LM_RETURN_IF_ERROR(sqlite_internal::WriteBatch(db, map, batch));
+    return InjectFault(faults_, FaultPoint::kBeforeCommit);
+  });
+  return Annotate(committed.ok() ? InjectFault(faults_, FaultPoint::kAfterCommit) : committed,
                   absl::StrCat("commit of ", batch.size(), " inputs to map ", map.value()));
 }
 

@@ -42,6 +42,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "base/clock.h"
+#include "base/fault_injection.h"
 #include "storage/map_store.h"
 
 namespace loopmap {
@@ -72,6 +73,11 @@ struct SqliteOptions {
   // Time source for MapRecord::created_micros. Not owned; nullptr means the
   // system clock. Must outlive the store.
   const Clock* clock = nullptr;
+
+  // Tests' fault seam (base/fault_injection.h): kBeforeCommit fails a commit
+  // with nothing written, kAfterCommit fails it after it is durable. Not
+  // owned; nullptr (the default) injects nothing. Must outlive the store.
+  FaultInjector* faults = nullptr;
 
   absl::Status Validate() const;
 };
@@ -113,6 +119,7 @@ class SqliteMapStore final : public MapStore {
 
   const Clock* clock_;
   std::unique_ptr<Clock> owned_clock_;
+  FaultInjector* const faults_;
   Guarded writer_;
   std::unique_ptr<Guarded> reader_;  // Null: reads use writer_.
 };

@@ -215,6 +215,62 @@ TEST_F(SqliteMapStoreTest, ReopenedFileKeepsCommittedData) {
   EXPECT_EQ(page->edges[0].edge_id, 2);
 }
 
+// Fails at one fault point, once.
+class FailOnceAt final : public FaultInjector {
+ public:
+  explicit FailOnceAt(FaultPoint point) : point_(point) {}
+  absl::Status At(FaultPoint point) override {
+    if (point != point_ || fired_) return absl::OkStatus();
+    fired_ = true;
+    return absl::UnavailableError(absl::StrCat("injected at ", std::string(FaultPointName(point))));
+  }
+
+ private:
+  const FaultPoint point_;
+  bool fired_ = false;
+};
+
+TEST_F(SqliteMapStoreTest, FaultBeforeCommitFailsTheCommitAndWritesNothing) {
+  FailOnceAt faults(FaultPoint::kBeforeCommit);
+  SqliteOptions options;
+  options.faults = &faults;
+  auto store = OpenOrDie(options);
+  auto map = store->CreateMap("lab", "{}");
+  ASSERT_TRUE(map.ok());
+  std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1)};
+  const absl::Status failed = store->Commit(map->id, batch);
+  EXPECT_EQ(failed.code(), absl::StatusCode::kUnavailable) << failed;
+  EXPECT_THAT(failed.message(), HasSubstr("injected at before_commit"));
+  auto loaded = store->LoadMap(map->id);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_THAT(loaded->nodes, SizeIs(0));
+  // The same batch commits once the fault is gone: nothing half-written.
+  ASSERT_TRUE(store->Commit(map->id, batch).ok());
+  EXPECT_THAT(store->LoadMap(map->id)->nodes, SizeIs(2));
+}
+
+TEST_F(SqliteMapStoreTest, FaultAfterCommitFailsTheCallButTheBatchIsDurable) {
+  FailOnceAt faults(FaultPoint::kAfterCommit);
+  SqliteOptions options;
+  options.faults = &faults;
+  MapId map;
+  {
+    auto store = OpenOrDie(options);
+    auto created = store->CreateMap("lab", "{}");
+    ASSERT_TRUE(created.ok());
+    map = created->id;
+    std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1)};
+    EXPECT_THAT(store->Commit(map, batch).message(), HasSubstr("injected at after_commit"));
+  }
+  auto store = OpenOrDie();
+  auto loaded = store->LoadMap(map);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_THAT(loaded->nodes, SizeIs(2));
+  auto journal = store->FindJournal(map, "r1", 1);
+  ASSERT_TRUE(journal.ok()) << journal.status();
+  EXPECT_TRUE(journal->has_value());
+}
+
 TEST_F(SqliteMapStoreTest, FileUsesWalAndPassesIntegrityCheck) {
   auto store = OpenOrDie();
   auto map = store->CreateMap("lab", "");

@@ -22,3 +22,7 @@ protobuf_generate(TARGET loopmap_integration_testing LANGUAGE grpc
   GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+
+# loopmapd with a fault injector that kills it at a named point.
+add_executable(faulty_loopmapd faulty_loopmapd_main.cc)
+target_link_libraries(faulty_loopmapd PRIVATE loopmap::server CLI11::CLI11)

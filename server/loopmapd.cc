@@ -1,0 +1,146 @@
+#include "server/loopmapd.h"
+
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "CLI/CLI.hpp"
+#include "base/clock.h"
+#include "grpcpp/grpcpp.h"
+#include "grpcpp/health_check_service_interface.h"
+#include "server/map_registry.h"
+#include "server/map_service.h"
+
+namespace loopmap {
+namespace {
+
+// A flag whose words map onto a typed value; --help shows the word of the
+// value `target` holds now.
+template <typename T>
+CLI::Option* AddChoice(CLI::App& app, const std::string& name, T& target,
+                       const std::map<std::string, T>& words, const std::string& help) {
+  std::string current;
+  for (const auto& [word, value] : words) {
+    if (value == target) current = word;
+  }
+  return app
+      .add_option_function<std::string>(
+          name, [&target, words](const std::string& word) { target = words.at(word); }, help)
+      ->check(CLI::IsMember(words))
+      ->default_str(current);
+}
+
+}  // namespace
+
+void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
+  EngineOptions& engine = config.session.engine;
+  app.add_option("--db", config.db, "SQLite map database, created and migrated on first start")
+      ->required();
+  app.add_option("--listen", config.listen, "HOST:PORT to serve on (port 0: any free port)")
+      ->capture_default_str();
+  app.add_option("--max-batch", config.session.max_batch,
+                 "most keyframes persisted per transaction (group commit)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  AddChoice(app, "--sync", config.sync,
+            {{"full", SqliteOptions::Synchronous::kFull},
+             {"normal", SqliteOptions::Synchronous::kNormal}},
+            "full: fsync every commit (survives power loss); normal: survives kill -9 only");
+  AddChoice(app, "--backend", engine.backend,
+            {{"ceres", GraphBackend::kCeres},
+             {"incremental", GraphBackend::kIncremental},
+             {"relaxation", GraphBackend::kRelaxation}},
+            "graph correction after a closure");
+  app.add_option("--uncertain-below-inliers", engine.validation.uncertain_below_inliers,
+                 "image closures verified by fewer inliers are pending until validated; 0 = never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--validating-min-inliers", engine.validation.validating_min_inliers,
+                 "inliers a match judging a pending closure needs (default -1: the band's edge)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--absence-margin-m", engine.validation.absence_margin_m,
+                 "a validating match must not favour the closure's absence by more than this; "
+                 "negative = off")
+      ->capture_default_str();
+  AddChoice(app, "--closure-pose", engine.detection.metric_from_depth,
+            {{"metric", true}, {"position", false}},
+            "panorama closures with depth: registered relative pose, or position only");
+  AddChoice(app, "--scan-odometry", engine.scan_odometry.enabled, {{"on", true}, {"off", false}},
+            "consecutive laser scans registered into the odometry edge, or odometry alone");
+  app.add_option("--laser-doubtful-correction-m", engine.validation.laser_doubtful_correction_m,
+                 "a laser closure moving the robot more than this is pending until the next "
+                 "scans agree; 0 = never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--max-loop-chi2", engine.quarantine.max_loop_chi2,
+                 "quarantine a closure whose residual chi2 after the solve exceeds this; 0 = never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
+int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
+  // Block the stop signals in every thread gRPC will start; one thread waits
+  // for them synchronously, so shutdown runs in ordinary code, not a handler.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  SystemClock clock;
+  SqliteOptions store_options;
+  store_options.clock = &clock;
+  store_options.synchronous = config.sync;
+  store_options.faults = faults;
+  absl::StatusOr<std::unique_ptr<SqliteMapStore>> store =
+      SqliteMapStore::Open(config.db, store_options);
+  if (!store.ok()) {
+    std::fprintf(stderr, "loopmapd: cannot open %s: %s\n", config.db.c_str(),
+                 store.status().ToString().c_str());
+    return 1;
+  }
+
+  MapSessionOptions session_options = config.session;
+  session_options.faults = faults;
+  auto registry = std::make_unique<MapRegistry>(store->get(), session_options, &clock);
+  MapServiceImpl service(registry.get(), {});
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  builder.SetMaxReceiveMessageSize(64 << 20);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    std::fprintf(stderr, "loopmapd: cannot listen on %s\n", config.listen.c_str());
+    return 1;
+  }
+  const std::string host = config.listen.substr(0, config.listen.rfind(':'));
+  std::printf("loopmapd listening on %s:%d db=%s\n", host.c_str(), port, config.db.c_str());
+  std::fflush(stdout);
+
+  std::thread stopper([&] {
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    std::fprintf(stderr, "loopmapd: signal %d, shutting down\n", signal);
+    server->GetHealthCheckService()->Shutdown();
+    // Calls in flight get a few seconds to finish; their sessions then drain.
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  });
+  server->Wait();
+  stopper.join();
+  registry->CloseAll();  // Every queued keyframe is committed or refused.
+  registry.reset();
+  store->reset();  // Closes the database.
+  std::fprintf(stderr, "loopmapd: stopped cleanly\n");
+  return 0;
+}
+
+}  // namespace loopmap
