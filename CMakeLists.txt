@@ -38,6 +38,10 @@ include(GoogleTest)
 
 # loopmap_test(NAME SOURCES... LIBS ... [LABELS ...]) adds one GoogleTest binary.
 # Labels: "unit" (pure, fast), "integration" (real sockets/processes), "eval" (real data, slow).
+# Test cases whose name contains "RealData" read datasets under LOOPMAP_DATA:
+# whatever the binary's labels, they are listed as "eval" (`make eval`, which
+# fails when the data is absent), so `make test` needs nothing outside the
+# repository and never passes by skipping.
 function(loopmap_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -56,12 +60,30 @@ function(loopmap_test name)
   # only the first variable would arrive.
   set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR
     "${CMAKE_COMMAND};-E;env;LOOPMAP_DATA=${LOOPMAP_DATA_DIR};LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_MODE ${_discovery}
-    PROPERTIES LABELS "${ARG_LABELS}"
-    DISCOVERY_TIMEOUT 30)
+  if("eval" IN_LIST ARG_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_MODE ${_discovery}
+      PROPERTIES LABELS "${ARG_LABELS}"
+      DISCOVERY_TIMEOUT 30)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_MODE ${_discovery}
+      TEST_FILTER "-*RealData*"
+      PROPERTIES LABELS "${ARG_LABELS}"
+      DISCOVERY_TIMEOUT 30)
+    gtest_discover_tests(${name} DISCOVERY_MODE ${_discovery}
+      TEST_FILTER "*RealData*"
+      PROPERTIES LABELS eval
+      DISCOVERY_TIMEOUT 30)
+  endif()
 endfunction()
 
-set(LOOPMAP_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real evaluation datasets")
+# The real datasets `make eval` reads: the LOOPMAP_DATA environment variable
+# at configure time if set, else a folder beside the checkout.
+if(DEFINED ENV{LOOPMAP_DATA})
+  set(_default_data "$ENV{LOOPMAP_DATA}")
+else()
+  set(_default_data "${CMAKE_SOURCE_DIR}/../shared/data")
+endif()
+set(LOOPMAP_DATA_DIR "${_default_data}" CACHE PATH "Real evaluation datasets")
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_subdirectory(proto)

@@ -159,11 +159,11 @@ TEST_F(MapSessionTest, AcksCarryTheNavigationTargetAndThePlannerSurvivesReopen) 
 
 // Real camera images (RTAB-Map samples): a 4 x 4 m square of places 1..16,
 // then back at the start the robot sees image 41, a true revisit of image 1.
-TEST_F(MapSessionTest, CameraRevisitClosesThroughTheBagOfWords) {
+TEST_F(MapSessionTest, CameraRevisitClosesThroughTheBagOfWordsOnRealData) {
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::filesystem::path dir =
       std::filesystem::path(data ? data : "") / "images/rtabmap-samples-lcd/images";
-  if (!std::filesystem::exists(dir / "41.jpg")) GTEST_SKIP() << "no RTAB-Map images";
+  if (!std::filesystem::exists(dir / "41.jpg")) GTEST_FAIL() << "no RTAB-Map images";
   // The detector alone: no validation (the 0.4 m of drift would make the
   // closure pending, and this log cannot be sent to look again).
   options_.engine.validation.uncertain_below_inliers = 0;

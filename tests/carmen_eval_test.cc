@@ -95,7 +95,7 @@ TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) 
   std::vector<CarmenRun> runs;
   for (const char* log : {"intel", "aces", "freiburg-079"}) {
     if (!std::filesystem::exists(dir / (std::string(log) + "-corrected.log.gz"))) {
-      GTEST_SKIP() << "no " << log << " under " << dir << " (LOOPMAP_DATA)";
+      GTEST_FAIL() << "no " << log << " under " << dir << " (LOOPMAP_DATA)";
     }
     auto add = [&](double drift, int seed) {
       CarmenRun run;

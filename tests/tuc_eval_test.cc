@@ -38,7 +38,7 @@ TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
   const std::filesystem::path dir =
       std::filesystem::path(data ? data : "") / "false-loops/tuc-corridor";
   if (!std::filesystem::exists(dir / "Corridor_Input.txt")) {
-    GTEST_SKIP() << "no TUC corridor data under LOOPMAP_DATA";
+    GTEST_FAIL() << "no TUC corridor data under LOOPMAP_DATA";
   }
   TempDir temp("loopmap-tuc");
   auto server = LoopmapdProcess::Start({.db = temp / "map.db"});

@@ -91,12 +91,12 @@ TEST(CarmenReaderTest, ReadsPlainTextFiles) {
   EXPECT_EQ(log->scans.size(), 2u);
 }
 
-TEST(CarmenReaderTest, ReadsTheRealIntelLog) {
+TEST(CarmenReaderTest, ReadsTheRealDataIntelLog) {
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::filesystem::path path =
       std::filesystem::path(data ? data : "") / "laser/carmen/intel-corrected.log.gz";
   if (data == nullptr || !std::filesystem::exists(path)) {
-    GTEST_SKIP() << "intel log not found at " << path << " (set LOOPMAP_DATA)";
+    GTEST_FAIL() << "intel log not found at " << path << " (set LOOPMAP_DATA)";
   }
   absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
   ASSERT_TRUE(log.ok()) << log.status();

@@ -153,7 +153,7 @@ TEST(KittiReaderTest, VelodyneSitsBehindTheCamera) {
 
 TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
   const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
   for (const auto& [seq, frames] :
        std::vector<std::pair<std::string, size_t>>{{"00", 4541}, {"08", 4071}, {"06", 1101}}) {
     absl::StatusOr<KittiPoses> poses =
@@ -170,7 +170,7 @@ TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
 
 TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
   const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/00.txt");
   ASSERT_TRUE(poses.ok()) << poses.status();
   absl::StatusOr<std::vector<KittiPair>> pairs =
@@ -222,7 +222,7 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
 // Seq 08 drives its loops in reverse; SSC's demo pair 720 / 1500 is one.
 TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
   const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
   ASSERT_TRUE(poses.ok()) << poses.status();
   absl::StatusOr<std::vector<KittiRevisit>> revisits = FindKittiRevisits(poses->T_world_robot);
@@ -247,7 +247,7 @@ TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
 // by FindKittiRevisits, every negative far away.
 TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
   const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
   const std::vector<std::pair<std::string, int>> readme_positives = {
       {"00", 7555}, {"02", 1684}, {"05", 4785}, {"06", 1578}, {"07", 1833}, {"08", 1994}};
   for (const auto& [seq, expected_positives] : readme_positives) {

@@ -22,7 +22,7 @@ absl::StatusOr<CarmenLog> RealLog(const std::string& name) {
 
 void ExpectLogMeetsTargets(const std::string& name) {
   absl::StatusOr<CarmenLog> log = RealLog(name);
-  if (absl::IsNotFound(log.status())) GTEST_SKIP() << "no data: " << log.status();
+  if (absl::IsNotFound(log.status())) GTEST_FAIL() << "no data: " << log.status();
   ASSERT_TRUE(log.ok()) << log.status();
   const LaserLoopEvalReport r = EvaluateLaserLoops(*log, name);
   std::printf("%s\n", LaserLoopEvalReportJson(r).c_str());

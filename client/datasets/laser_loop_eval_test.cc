@@ -22,9 +22,9 @@ absl::StatusOr<CarmenLog> RealLog(const std::string& name) {
 
 // The fast slice: the first 300 intel scans hold the first loop around the
 // lab (measured: ~60 queries with a true loop).
-TEST(LaserLoopEvalTest, IntelSliceClosesLoopsWithoutFalseClosures) {
+TEST(LaserLoopEvalTest, RealDataIntelSliceClosesLoopsWithoutFalseClosures) {
   absl::StatusOr<CarmenLog> log = RealLog("intel");
-  if (absl::IsNotFound(log.status())) GTEST_SKIP() << "no data: " << log.status();
+  if (absl::IsNotFound(log.status())) GTEST_FAIL() << "no data: " << log.status();
   ASSERT_TRUE(log.ok()) << log.status();
   LaserLoopEvalOptions options;
   options.max_scans = 300;
@@ -36,9 +36,9 @@ TEST(LaserLoopEvalTest, IntelSliceClosesLoopsWithoutFalseClosures) {
   EXPECT_LT(r.translation_error_median_m, 0.1);
 }
 
-TEST(LaserLoopEvalTest, ConsecutiveIntelScansRegisterWithSmallResidual) {
+TEST(LaserLoopEvalTest, RealDataConsecutiveIntelScansRegisterWithSmallResidual) {
   absl::StatusOr<CarmenLog> log = RealLog("intel");
-  if (absl::IsNotFound(log.status())) GTEST_SKIP() << "no data: " << log.status();
+  if (absl::IsNotFound(log.status())) GTEST_FAIL() << "no data: " << log.status();
   ASSERT_TRUE(log.ok()) << log.status();
   // Every 9th pair of consecutive scans (they are >= 0.5 m or 0.35 rad apart:
   // the intel log is already thinned), seeded by odometry.

@@ -80,14 +80,14 @@ TEST(VelodyneScanTest, InvalidOptionsAreRejected) {
 // KITTI seq 08 frames 720 and 1500: the same street driven in opposite
 // directions (README: 3.64 m apart). The planar scans of the two Velodyne
 // clouds must register into the ground-truth relative pose of the Velodynes.
-class KittiLoopPairTest : public ::testing::Test {
+class KittiLoopPairRealDataTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const char* data = std::getenv("LOOPMAP_DATA");
     const std::filesystem::path dir =
         std::filesystem::path(data ? data : "") / "kitti";
     if (data == nullptr || !std::filesystem::exists(dir / "lidar-loop-pairs-ssc/scans_seq08")) {
-      GTEST_SKIP() << "no kitti/ under LOOPMAP_DATA";
+      GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
     }
     absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
     ASSERT_TRUE(poses.ok()) << poses.status();
@@ -121,7 +121,7 @@ class KittiLoopPairTest : public ::testing::Test {
   std::vector<LaserScan> scans_;  // 720, 1500.
 };
 
-TEST_F(KittiLoopPairTest, GroundTruthIsAReverseDirectionRevisit) {
+TEST_F(KittiLoopPairRealDataTest, GroundTruthIsAReverseDirectionRevisit) {
   // README: 3.64 m apart (in 3-D); the road climbs 1.14 m between the two
   // passes, so on the ground plane they are 3.45 m apart.
   EXPECT_NEAR(camera_distance_3d_m_, 3.64, 0.01);
@@ -137,7 +137,7 @@ TEST_F(KittiLoopPairTest, GroundTruthIsAReverseDirectionRevisit) {
   EXPECT_NEAR(T_720_1500_truth_.y, -2.043, 0.001);
 }
 
-TEST_F(KittiLoopPairTest, ScanContextAndPlicpRecoverTheGroundTruthPoseWithinHalfAMetre) {
+TEST_F(KittiLoopPairRealDataTest, ScanContextAndPlicpRecoverTheGroundTruthPoseWithinHalfAMetre) {
   int returns[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     for (float r : scans_[k].ranges) returns[k] += r > 0.f;

@@ -69,9 +69,9 @@ TEST(GraphFileKeyframesTest, AGapInTheChainNamesTheNode) {
       << keyframes.status();
 }
 
-TEST(GraphFileKeyframesTest, IntelBecomesOneChainWithItsLoopsProposed) {
+TEST(GraphFileKeyframesTest, RealDataIntelBecomesOneChainWithItsLoopsProposed) {
   const std::string path = testing::DataPath("pose-graphs/se-sync/intel.g2o");
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present (set LOOPMAP_DATA)";
+  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present (set LOOPMAP_DATA)";
   absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<std::vector<GraphFileKeyframe>> keyframes = GraphFileKeyframes(*graph);

@@ -31,7 +31,7 @@ TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseL
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
   absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);

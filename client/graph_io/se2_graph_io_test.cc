@@ -110,11 +110,11 @@ TEST(WriteSe2GraphTest, G2oAndToroRoundTripExactly) {
   }
 }
 
-TEST(ReadSe2GraphFileTest, ReadsTheRealIntelGraph) {
+TEST(ReadSe2GraphFileTest, ReadsTheRealDataIntelGraph) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/se-sync/intel.g2o";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
   absl::StatusOr<Se2GraphFile> g = ReadSe2GraphFile(path);
   ASSERT_TRUE(g.ok()) << g.status();
   EXPECT_EQ(g->problem.num_nodes(), 1728);
@@ -122,11 +122,11 @@ TEST(ReadSe2GraphFileTest, ReadsTheRealIntelGraph) {
   EXPECT_TRUE(g->has_vertices);
 }
 
-TEST(ReadSe2GraphFileTest, ReadsTheEdgesOnlyManhattanGraph) {
+TEST(ReadSe2GraphFileTest, ReadsTheEdgesOnlyRealDataManhattanGraph) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/se-sync/manhattan.g2o";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
   absl::StatusOr<Se2GraphFile> g = ReadSe2GraphFile(path);
   ASSERT_TRUE(g.ok()) << g.status();
   EXPECT_EQ(g->problem.num_nodes(), 3500);

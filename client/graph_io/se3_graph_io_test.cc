@@ -87,7 +87,7 @@ TEST(ReadSe3GraphFileTest, Sphere2500IsReadAndOptimised) {
   const char* root = std::getenv("LOOPMAP_DATA");
   const std::string path =
       std::string(root ? root : "../shared/data") + "/pose-graphs/se-sync/sphere2500.g2o";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
   absl::StatusOr<Se3GraphFile> g = ReadSe3GraphFile(path);
   ASSERT_TRUE(g.ok()) << g.status();
   EXPECT_EQ(g->problem.num_nodes(), 2500);

@@ -8,15 +8,15 @@ namespace {
 
 using ::loopmap::testing::ExpectOptimum;
 
-TEST(StandardGraphsTest, IntelReachesItsOptimumFromTheSpanningTree) {
+TEST(StandardGraphsRealDataTest, IntelReachesItsOptimumFromTheSpanningTree) {
   ExpectOptimum("pose-graphs/se-sync/intel.g2o", 45.004696, Se2Initialization::kSpanningTree);
 }
 
-TEST(StandardGraphsTest, IntelReachesItsOptimumFromTheFileVertices) {
+TEST(StandardGraphsRealDataTest, IntelReachesItsOptimumFromTheFileVertices) {
   ExpectOptimum("pose-graphs/se-sync/intel.g2o", 45.004696, Se2Initialization::kFromProblem);
 }
 
-TEST(StandardGraphsTest, M3500ReachesItsOptimumFromTheSpanningTree) {
+TEST(StandardGraphsRealDataTest, M3500ReachesItsOptimumFromTheSpanningTree) {
   ExpectOptimum("pose-graphs/carlone/input_M3500_g2o.g2o", 137.912951,
                 Se2Initialization::kSpanningTree);
 }

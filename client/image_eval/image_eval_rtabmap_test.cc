@@ -13,7 +13,7 @@ namespace {
 TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples) {
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string dir = data == nullptr ? "" : std::string(data) + "/images/rtabmap-samples-lcd";
-  if (dir.empty() || !std::filesystem::exists(dir)) GTEST_SKIP() << "LOOPMAP_DATA not set";
+  if (dir.empty() || !std::filesystem::exists(dir)) GTEST_FAIL() << "LOOPMAP_DATA not set";
   ImageEvalOptions options;
   options.dir = dir;
   auto report = RunImageEval(options);

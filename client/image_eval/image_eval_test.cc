@@ -26,9 +26,9 @@ TEST(ImageEvalTest, RejectsInvalidOptions) {
   EXPECT_EQ(RunImageEval(options).status().code(), absl::StatusCode::kNotFound);
 }
 
-TEST(ImageEvalTest, RevisitsOfTheFirstImagesAreFoundOnASmallSubset) {
+TEST(ImageEvalTest, RevisitsOfTheFirstImagesAreFoundOnASmallRealDataSubset) {
   const std::string dir = DatasetDir();
-  if (dir.empty() || !std::filesystem::exists(dir)) GTEST_SKIP() << "LOOPMAP_DATA not set";
+  if (dir.empty() || !std::filesystem::exists(dir)) GTEST_FAIL() << "LOOPMAP_DATA not set";
   ImageEvalOptions options;
   options.dir = dir;
   options.image_ids = {1, 2, 3, 4, 41, 42, 43, 44};

@@ -43,12 +43,12 @@ TEST(TucRunTest, BadLinesNameTheFileAndLine) {
   EXPECT_NE(run.status().message().find(":2:"), std::string::npos) << run.status();
 }
 
-TEST(TucRunTest, RealCorridorRunHasItsCandidates) {
+TEST(TucRunTest, RealDataCorridorRunHasItsCandidates) {
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::filesystem::path dir =
       std::filesystem::path(data ? data : "") / "false-loops/tuc-corridor";
   if (!std::filesystem::exists(dir / "Corridor_Input.txt")) {
-    GTEST_SKIP() << "no TUC corridor data under LOOPMAP_DATA";
+    GTEST_FAIL() << "no TUC corridor data under LOOPMAP_DATA";
   }
   auto run = ReadTucRun(dir / "Corridor_Input.txt", dir / "Corridor_GT.txt", {});
   ASSERT_TRUE(run.ok()) << run.status();

@@ -286,10 +286,10 @@ std::vector<std::filesystem::path> RealImagePaths() {
   return paths;
 }
 
-TEST(HaarSignatureRealImagesTest, EachImageScoresItselfBestOverTheSet) {
+TEST(HaarSignatureRealDataTest, EachImageScoresItselfBestOverTheSet) {
   const std::vector<std::filesystem::path> paths = RealImagePaths();
   if (paths.empty()) {
-    GTEST_SKIP() << "set LOOPMAP_DATA to a directory holding "
+    GTEST_FAIL() << "set LOOPMAP_DATA to a directory holding "
                     "images/rtabmap-samples-lcd/images/*.jpg to run this test";
   }
   std::vector<HaarSignature> signatures;

@@ -143,16 +143,16 @@ TEST(DescriptorMatcherTest, RejectsIncompatibleInputs) {
 
 // Real images: RTAB-Map's 84-image loop-closure sample (512 x 384 corridor
 // images, ground truth as "query matched" pairs, 1-based; see its README.txt).
-class DescriptorMatcherRealImagesTest : public ::testing::Test {
+class DescriptorMatcherRealDataTest : public ::testing::Test {
  protected:
   static constexpr int kImages = 84;
 
   void SetUp() override {
     const char* data = std::getenv("LOOPMAP_DATA");
-    if (data == nullptr || *data == '\0') GTEST_SKIP() << "LOOPMAP_DATA is not set";
+    if (data == nullptr || *data == '\0') GTEST_FAIL() << "LOOPMAP_DATA is not set";
     root_ = std::filesystem::path(data) / "images" / "rtabmap-samples-lcd";
     if (!std::filesystem::exists(root_ / "gt_pairs_DERIVED.txt")) {
-      GTEST_SKIP() << root_ << " has no gt_pairs_DERIVED.txt";
+      GTEST_FAIL() << root_ << " has no gt_pairs_DERIVED.txt";
     }
     std::ifstream gt(root_ / "gt_pairs_DERIVED.txt");
     for (std::string line; std::getline(gt, line);) {
@@ -232,7 +232,7 @@ class DescriptorMatcherRealImagesTest : public ::testing::Test {
   std::vector<cv::Mat> images_;
 };
 
-TEST_F(DescriptorMatcherRealImagesTest, LoopPairsGetMoreMatchesThanNonLoopPairs) {
+TEST_F(DescriptorMatcherRealDataTest, LoopPairsGetMoreMatchesThanNonLoopPairs) {
   const Means perspective = MeanMatches(PerspectiveFeatureOptions(), "perspective-tuned");
   EXPECT_GT(perspective.loop, 20.0);
   EXPECT_GT(perspective.loop, 3.0 * perspective.non_loop);  // Measured ~4.9x.

@@ -46,9 +46,9 @@ TEST(PerspectiveVerifierTest, TooFewFeaturesIsARejectionNotAnError) {
 }
 
 // 41 closes a loop with 1 (samples_GT.bmp); 41 and 20 are different places.
-TEST(PerspectiveVerifierTest, AcceptsARealRevisitAndRejectsADifferentPlace) {
+TEST(PerspectiveVerifierTest, AcceptsARealDataRevisitAndRejectsADifferentPlace) {
   auto q = SampleFeatures(41), loop = SampleFeatures(1), other = SampleFeatures(20);
-  if (!q.ok() || !loop.ok() || !other.ok()) GTEST_SKIP() << "sample images unavailable";
+  if (!q.ok() || !loop.ok() || !other.ok()) GTEST_FAIL() << "sample images unavailable";
   for (PerspectiveModel model : {PerspectiveModel::kFundamental, PerspectiveModel::kHomography}) {
     PerspectiveVerifierOptions options;
     options.model = model;

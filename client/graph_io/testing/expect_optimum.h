@@ -20,7 +20,7 @@ inline std::string DataPath(const std::string& relative) {
 
 inline void ExpectOptimum(const std::string& relative, double optimum_chi2, Se2Initialization init) {
   const std::string path = DataPath(relative);
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present (set LOOPMAP_DATA)";
+  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present (set LOOPMAP_DATA)";
   absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
   ASSERT_TRUE(graph.ok()) << graph.status();
   Se2OptimizerOptions options;

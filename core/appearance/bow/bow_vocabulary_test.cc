@@ -128,16 +128,16 @@ TEST(BowVocabularyTest, CellLookupIsExactWhenEveryCellIsProbedAndBoundedOtherwis
 
 // On real images the vocabulary grows with new views and saturates when the
 // same images come again.
-TEST(BowVocabularyTest, GrowsOnNewImagesThenSaturatesOnRepeatedOnes) {
+TEST(BowVocabularyTest, GrowsOnNewRealDataImagesThenSaturatesOnRepeatedOnes) {
   const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr) GTEST_SKIP() << "LOOPMAP_DATA not set";
+  if (data == nullptr) GTEST_FAIL() << "LOOPMAP_DATA not set";
   BowVocabulary vocabulary;
   std::vector<cv::Mat> descriptors;
   for (int i : {1, 2, 3}) {
     const std::string path =
         std::string(data) + "/images/rtabmap-samples-lcd/images/" + std::to_string(i) + ".jpg";
     const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-    if (image.empty()) GTEST_SKIP() << "missing " << path;
+    if (image.empty()) GTEST_FAIL() << "missing " << path;
     auto features = ExtractFeatures(image, PerspectiveFeatureOptions());
     ASSERT_TRUE(features.ok()) << features.status();
     descriptors.push_back(features->descriptors);

@@ -120,7 +120,7 @@ struct Row {
 };
 
 TEST(RobustBicoccaEvalTest, RobustPipelineAtThresholdZeroMatchesTheCleanGraph) {
-  if (!std::filesystem::exists(Dir() + "/B25b_0.000.g2o")) GTEST_SKIP() << Dir() << " not present";
+  if (!std::filesystem::exists(Dir() + "/B25b_0.000.g2o")) GTEST_FAIL() << Dir() << " not present";
   const auto labels = LoadLabels();
   std::map<std::string, Row> rows;
   std::optional<Truth> truth;
