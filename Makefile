@@ -4,7 +4,7 @@ BUILD_DIR ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
 
-.PHONY: all bootstrap build test eval bench demo tsan clean
+.PHONY: all bootstrap build test eval fuzz clang bench demo tsan clean
 
 all: build
 
@@ -22,6 +22,19 @@ test: build
 
 eval: build
 	cd $(BUILD_DIR) && ctest -L eval --output-on-failure --timeout 3600
+
+# The libFuzzer targets (tests/fuzz), built by clang in build-fuzz with every
+# library instrumented, each run for T seconds from its seed corpus.
+T ?= 60
+fuzz: bootstrap
+	cmake --preset fuzz
+	cmake --build --preset fuzz
+	./tests/fuzz/run_fuzzers.sh build-fuzz $(T)
+
+# The whole tree built by clang (the fuzzers need it to keep compiling).
+clang: bootstrap
+	cmake --preset clang
+	cmake --build --preset clang
 
 bench: build
 	./bench/run_all.sh $(BUILD_DIR)

@@ -151,8 +151,9 @@ std::string WriteSe2Graph(const Se2GraphFile& graph, const std::vector<Pose2>& p
     absl::StrAppendFormat(&out, "%s %d %.17g %.17g %.17g\n", g2o ? "VERTEX_SE2" : "VERTEX2",
                           graph.file_ids[k], poses[k].x, poses[k].y, poses[k].theta);
   }
+  // TORO has no gauge line of its own; FIX in either vocabulary keeps it.
   for (NodeId id : graph.problem.fixed) {
-    if (g2o) absl::StrAppendFormat(&out, "FIX %d\n", graph.file_ids[id.value()]);
+    absl::StrAppendFormat(&out, "FIX %d\n", graph.file_ids[id.value()]);
   }
   for (const Se2Edge& e : graph.problem.edges) {
     const Eigen::Matrix3d& I = e.information;

@@ -49,7 +49,8 @@ enum class Se2FileFormat { kG2o = 1, kToro = 2 };
 
 // Text of `graph` with poses `poses` (usually the optimised ones; pass
 // graph.problem.poses for the input), using graph.file_ids as ids. Numbers are
-// written with 17 significant digits, so Parse(Write(g)) reproduces g exactly.
+// written with 17 significant digits and the gauge as FIX lines (in TORO
+// too), so Parse(Write(g)) reproduces g exactly.
 std::string WriteSe2Graph(const Se2GraphFile& graph, const std::vector<Pose2>& poses,
                           Se2FileFormat format);
 absl::Status WriteSe2GraphFile(const std::string& path, const Se2GraphFile& graph,

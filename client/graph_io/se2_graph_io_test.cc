@@ -107,6 +107,9 @@ TEST(WriteSe2GraphTest, G2oAndToroRoundTripExactly) {
       EXPECT_EQ(back->problem.edges[k].T_from_to, g->problem.edges[k].T_from_to) << k;
     }
     EXPECT_EQ(back->problem.poses, g->problem.poses);
+    // The gauge too (found by se2_graph_fuzzer: TORO output dropped it).
+    ASSERT_FALSE(g->problem.fixed.empty());
+    EXPECT_EQ(back->problem.fixed, g->problem.fixed);
   }
 }
 

@@ -21,13 +21,6 @@ loopmap_test(descriptor_matcher_test SOURCES descriptor_matcher_test.cc
 loopmap_test(panorama_verifier_test SOURCES panorama_verifier_test.cc
   LIBS loopmap::verification opencv_imgproc LABELS unit)
 
-# libFuzzer needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ to build it.
-if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(feature_codec_fuzzer feature_codec_fuzzer.cc)
-  target_compile_options(feature_codec_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(feature_codec_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(feature_codec_fuzzer PRIVATE loopmap::verification)
-endif()
 add_subdirectory(laser)
 
 # Geometric verification of ordinary (perspective) camera images: ratio-test

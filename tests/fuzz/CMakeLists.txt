@@ -1,17 +1,23 @@
-# libFuzzer targets for request validation and the keyframe-log reader.
-# libFuzzer needs clang: configure a separate build with
-#   -DCMAKE_CXX_COMPILER=clang++ -DLOOPMAP_SANITIZE="fuzzer-no-link;address;undefined"
-# (the second flag instruments the libraries too, so coverage guides the
-# fuzzer through them), then run e.g.
-#   build-fuzz/bin/keyframe_request_fuzzer -max_total_time=60 CORPUS_DIR
+# libFuzzer targets: request validation, the decoder of stored feature blobs,
+# the keyframe-log reader and the two real-file readers (g2o / TORO pose
+# graphs, CARMEN laser logs). libFuzzer
+# needs clang, so they build only in a clang tree; `make fuzz` configures one
+# (the `fuzz` preset: every library instrumented with
+# -fsanitize=fuzzer-no-link,address,undefined so coverage guides the fuzzer
+# through them) and runs each target from its seed corpus in corpus/NAME.
+# `make test` runs them for a bounded time too (tests/fuzz/run_fuzzers.sh).
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(keyframe_request_fuzzer keyframe_request_fuzzer.cc)
-  target_compile_options(keyframe_request_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(keyframe_request_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(keyframe_request_fuzzer PRIVATE loopmap::server absl::strings)
-
-  add_executable(keyframe_log_fuzzer keyframe_log_fuzzer.cc)
-  target_compile_options(keyframe_log_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(keyframe_log_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(keyframe_log_fuzzer PRIVATE loopmap::keyframe_log)
+  add_custom_target(fuzzers)
+  function(loopmap_fuzzer name)
+    add_executable(${name} ${name}.cc)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(${name} PRIVATE ${ARGN})
+    add_dependencies(fuzzers ${name})
+  endfunction()
+  loopmap_fuzzer(keyframe_request_fuzzer loopmap::server absl::strings)
+  loopmap_fuzzer(feature_codec_fuzzer loopmap::verification)
+  loopmap_fuzzer(keyframe_log_fuzzer loopmap::keyframe_log)
+  loopmap_fuzzer(se2_graph_fuzzer loopmap::graph_io absl::strings)
+  loopmap_fuzzer(carmen_log_fuzzer loopmap::datasets absl::strings)
 endif()

@@ -118,7 +118,11 @@ class Walk {
     queue.Push(f, 0.0);
     int pops = 0;
     while (!queue.empty()) {
-      const auto [dist, k] = queue.Pop();
+      // Named, not a structured binding: `relax` below captures k, which
+      // clang accepts for bindings only from version 16.
+      const std::pair<double, int> popped = queue.Pop();
+      const double dist = popped.first;
+      const int k = popped.second;
       SearchNode& node = search_[k];
       if (node.done == epoch_ || dist > node.dist) continue;
       node.done = epoch_;
