@@ -1,9 +1,10 @@
 // The records of a map and the edit one processed input makes to them.
 //
-// The engine turns (state, input) into a KeyframeEdit without touching any
-// storage; the server persists the edit in one transaction, then applies it to
-// its in-memory state and acks (LevelDB's "log, then apply"). Every type here is
-// a plain value with no thread-safety of its own.
+// The engine (core/engine/map_engine.h) turns (state, input) into a
+// KeyframeEdit without touching any storage and applies it to its in-memory
+// state; the server persists the batch's edits in one transaction and acks
+// only after the commit. Every type here is a plain value with no
+// thread-safety of its own.
 #ifndef LOOPMAP_CORE_MAP_EDIT_H_
 #define LOOPMAP_CORE_MAP_EDIT_H_
 

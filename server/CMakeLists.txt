@@ -3,11 +3,10 @@ add_library(loopmap_server
   map_options.cc
   map_registry.cc
   map_service.cc
-  keyframe_step.cc
   map_session.cc
   ordered_acks.cc
   proto_convert.cc
-  restoration.cc
+  store_history.cc
   loopmapd.cc)
 add_library(loopmap::server ALIAS loopmap_server)
 target_link_libraries(loopmap_server

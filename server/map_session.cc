@@ -6,58 +6,10 @@
 
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
-#include "core/appearance/haar_signature.h"
-#include "core/engine/keyframe_processor.h"
-#include "core/engine/scan_codec.h"
-#include "core/verification/feature_codec.h"
+#include "core/engine/map_rebuild.h"
 #include "server/proto_convert.h"
-#include "server/restoration.h"
 
 namespace loopmap {
-namespace {
-
-absl::StatusOr<std::unique_ptr<MapState>> BuildState(const LoadedMap& loaded,
-                                                     const EngineOptions& options) {
-  auto state = std::make_unique<MapState>(loaded.map.id, loaded.map.name, options.haar.weight_set);
-  // Descriptors arrive grouped by node; index them once.
-  std::vector<NodeDescriptors> descriptors(loaded.nodes.size());
-  for (const DescriptorRecord& descriptor : loaded.descriptors) {
-    const size_t node = static_cast<size_t>(descriptor.node.value());
-    if (node >= loaded.nodes.size()) {
-      return absl::DataLossError(
-          absl::StrFormat("map \"%s\": descriptor for unknown node %d", loaded.map.name, node));
-    }
-    if (descriptor.kind == "haar") {
-      LM_ASSIGN_OR_RETURN(descriptors[node].signature, DecodeHaarSignature(descriptor.data));
-    } else if (descriptor.kind == "orb") {
-      LM_ASSIGN_OR_RETURN(descriptors[node].features, DecodeFeatures(descriptor.data));
-    } else if (descriptor.kind == "bow") {
-      descriptors[node].bag_of_words = true;
-    } else if (descriptor.kind == "depth") {
-      LM_ASSIGN_OR_RETURN(descriptors[node].depth, DecodeDepth(descriptor.data));
-    } else if (descriptor.kind == "scan") {
-      LM_ASSIGN_OR_RETURN(StoredScan scan, DecodeScan(descriptor.data));
-      LM_ASSIGN_OR_RETURN(descriptors[node].scan_context,
-                          MakeScanContext(scan.angle_min, scan.angle_increment, scan.ranges,
-                                          options.laser.descriptor));
-      descriptors[node].scan_points =
-          ScanToPoints(scan.angle_min, scan.angle_increment, scan.ranges);
-    }
-  }
-  for (size_t i = 0; i < loaded.nodes.size(); ++i) {
-    if (loaded.nodes[i].id.value() != static_cast<int64_t>(i)) {
-      return absl::DataLossError(
-          absl::StrFormat("map \"%s\": node ids are not dense at %d", loaded.map.name, i));
-    }
-    state->RestoreNode(loaded.nodes[i], std::move(descriptors[i]));
-  }
-  for (const StoredEdge& edge : loaded.edges) state->RestoreEdge(edge.edge);
-  for (const ClosureRecord& closure : loaded.closures) state->RestoreClosure(closure);
-  state->RestoreHead(loaded.head, loaded.last_version);
-  return state;
-}
-
-}  // namespace
 
 absl::Status MapSessionOptions::Validate() const {
   LM_RETURN_IF_ERROR(engine.Validate());
@@ -70,44 +22,31 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store, co
                                                              const Clock* clock) {
   LM_RETURN_IF_ERROR(options.Validate());
   LM_ASSIGN_OR_RETURN(LoadedMap loaded, store->LoadMap(map.id));
-  LM_ASSIGN_OR_RETURN(std::unique_ptr<MapState> state, BuildState(loaded, options.engine));
-  // Each robot's planner resumes from the navigation its last ack carried.
+  StoredMap stored{loaded.map.id,           loaded.map.name,
+                   loaded.head,             loaded.last_version,
+                   std::move(loaded.nodes), {},
+                   std::move(loaded.descriptors), std::move(loaded.closures), {}};
+  stored.edges.reserve(loaded.edges.size());
+  for (const StoredEdge& edge : loaded.edges) stored.edges.push_back(edge.edge);
+  LM_ASSIGN_OR_RETURN(stored.restorations, store->ListRestorations(map.id));
+  StoreHistory history(*store, map, options.engine);
+  LM_ASSIGN_OR_RETURN(std::unique_ptr<MapEngine> engine,
+                      RebuildMapEngine(std::move(stored), options.engine, history));
+  // Each robot is answered the navigation its last ack carried.
   absl::flat_hash_map<std::string, v1::NavigationTarget> navigation;
-  for (const std::string& robot_id : state->robot_ids()) {
-    LM_ASSIGN_OR_RETURN(std::optional<JournalEntry> entry,
-                        store->FindJournal(map.id, robot_id, state->robot(robot_id)->last_seq));
+  for (const std::string& robot_id : engine->state().robot_ids()) {
+    LM_ASSIGN_OR_RETURN(
+        std::optional<JournalEntry> entry,
+        store->FindJournal(map.id, robot_id, engine->state().robot(robot_id)->last_seq));
     v1::KeyframeResult last;
     if (!entry || !last.ParseFromString(entry->response)) {
       return absl::DataLossError(absl::StrFormat(
           "map \"%s\": the last ack of robot \"%s\" is missing or corrupt", map.name, robot_id));
     }
-    state->SetPlannerState(robot_id, PlannerStateFromProto(last.navigation()));
     navigation[robot_id] = last.navigation();
   }
-  // Inputs that restorations forced to "no loop closure" stay forced in
-  // every later replay.
-  ForcedInputs forced;
-  LM_ASSIGN_OR_RETURN(std::vector<RestorationRecord> restorations, store->ListRestorations(map.id));
-  for (const RestorationRecord& restoration : restorations) {
-    forced.Insert(restoration.forced_robot_id, restoration.forced_seq,
-                  absl::StrFormat("closure %d was invalidated (%s)", restoration.closure.value(),
-                                  restoration.reason));
-  }
-  // A closure pending at the last stop gets its restoration point back.
-  RestorationPoints points;
-  for (const std::string& robot_id : state->robot_ids()) {
-    PlannerState planner = state->robot(robot_id)->planner;
-    if (!planner.validation) continue;
-    LM_ASSIGN_OR_RETURN(RestorationPoint point,
-                        LoadRestorationPoint(*store, map, *state, planner.validation->restore_to));
-    planner.validation->pre_commit_edges = point.edge_count;
-    state->SetPlannerState(robot_id, planner);
-    points[planner.validation->closure] = std::move(point);
-  }
   auto session =
-      std::unique_ptr<MapSession>(new MapSession(store, map, options, clock, std::move(state)));
-  session->forced_ = std::move(forced);
-  session->restoration_points_ = std::move(points);
+      std::unique_ptr<MapSession>(new MapSession(store, map, options, clock, std::move(engine)));
   {
     std::lock_guard<std::mutex> lock(session->mu_);
     session->navigation_ = std::move(navigation);
@@ -116,15 +55,16 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store, co
 }
 
 MapSession::MapSession(MapStore* store, MapRecord map, MapSessionOptions options,
-                       const Clock* clock, std::unique_ptr<MapState> state)
+                       const Clock* clock, std::unique_ptr<MapEngine> engine)
     : store_(store),
       map_(std::move(map)),
       options_(std::move(options)),
       clock_(clock),
-      state_(std::move(state)) {
-  summary_.node_count = static_cast<int64_t>(state_->node_count());
-  summary_.head_version = state_->head().valid() ? state_->head().value() : 0;
-  summary_.closure_count = static_cast<int64_t>(state_->closures().size());
+      engine_(std::move(engine)) {
+  const MapState& state = engine_->state();
+  summary_.node_count = static_cast<int64_t>(state.node_count());
+  summary_.head_version = state.head().valid() ? state.head().value() : 0;
+  summary_.closure_count = static_cast<int64_t>(state.closures().size());
   writer_ = std::thread([this] { Run(); });
 }
 
@@ -209,7 +149,7 @@ absl::StatusOr<v1::KeyframeResult> MapSession::AnswerRepeat(
   if (!response) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "keyframe %d of robot \"%s\" in map \"%s\": seq is out of order (last acked %d)", input.seq,
-        input.robot_id, map_.name, state_->robot(input.robot_id)->last_seq));
+        input.robot_id, map_.name, engine_->state().robot(input.robot_id)->last_seq));
   }
   v1::KeyframeResult result;
   if (!result.ParseFromString(*response)) {
@@ -243,38 +183,56 @@ void MapSession::PublishSummary() {
   std::lock_guard<std::mutex> lock(mu_);
   if (latched_.ok()) {
     for (auto& [robot_id, navigation] : pending_navigation_) navigation_[robot_id] = navigation;
-    summary_.node_count = static_cast<int64_t>(state_->node_count());
-    summary_.head_version = state_->head().valid() ? state_->head().value() : 0;
-    summary_.closure_count = static_cast<int64_t>(state_->closures().size());
+    const MapState& state = engine_->state();
+    summary_.node_count = static_cast<int64_t>(state.node_count());
+    summary_.head_version = state.head().valid() ? state.head().value() : 0;
+    summary_.closure_count = static_cast<int64_t>(state.closures().size());
   } else {
     summary_.latched = true;
   }
   pending_navigation_.clear();
 }
 
-absl::StatusOr<std::optional<v1::KeyframeResult>> MapSession::Restore(
-    ClosureId closure, const std::string& actor, const std::string& reason,
-    const PreparedKeyframe* trigger, std::string trigger_bytes) {
-  const RestorationContext context{store_, &map_, &options_.engine, clock_->NowMicros()};
-  const RestorationRequest request{closure, actor, reason, trigger, std::move(trigger_bytes)};
-  absl::StatusOr<RestorationOutcome> outcome =
-      RestoreAndReplay(*state_, restoration_points_, forced_, context, request);
-  absl::Status status = outcome.ok()
-                            ? InjectFault(options_.faults, FaultPoint::kRestorationComputed)
-                            : outcome.status();
-  if (status.ok()) status = store_->Commit(map_.id, outcome->batch);
-  if (!status.ok()) {
-    // Memory is rewound and replayed but the disk is not: refuse writes.
-    latched_ = absl::UnavailableError(absl::StrFormat(
-        "map \"%s\" is read-only after a failed restoration (%s); restart loopmapd to reopen it",
-        map_.name, status.ToString()));
-    return latched_;
+absl::StatusOr<std::optional<v1::KeyframeResult>> MapSession::CommitRestoration(
+    const RestorationRecord& record, std::vector<ReplayedStep>& steps, std::string trigger_bytes,
+    StoreHistory& history) {
+  // One transaction: the restoration record alone, then every replayed step
+  // (a journaled input gets its new ack; the trigger is a new journal row).
+  std::vector<JournaledEdit> batch;
+  std::vector<v1::KeyframeResult> acks;
+  batch.emplace_back().restoration = record;
+  bool has_trigger = false;
+  for (ReplayedStep& step : steps) {
+    acks.push_back(ToProto(step.outcome));
+    if (step.trigger) {
+      *acks.back().mutable_revocation() = ToProto(record);
+      has_trigger = true;
+    }
+    JournaledEdit& journaled = batch.emplace_back();
+    journaled.journal = {step.robot_id, step.seq, step.stamp,
+                         step.trigger ? std::move(trigger_bytes)
+                                      : history.TakeInputBytes(step.robot_id, step.seq),
+                         acks.back().SerializeAsString()};
+    journaled.edit = std::move(step.outcome.edit);
+    journaled.replay = !step.trigger;
   }
-  for (const v1::KeyframeResult& result : outcome->results) {
-    const NodeRecord& node = state_->node(NodeId(result.node_id()));
-    pending_navigation_[node.robot_id] = result.navigation();
+  absl::Status status = InjectFault(options_.faults, FaultPoint::kRestorationComputed);
+  if (status.ok()) status = store_->Commit(map_.id, batch);
+  // Memory is rewound and replayed but the disk is not: refuse writes.
+  if (!status.ok()) return LatchFailedRestoration(status);
+  for (const v1::KeyframeResult& ack : acks) {
+    const NodeRecord& node = engine_->state().node(NodeId(ack.node_id()));
+    pending_navigation_[node.robot_id] = ack.navigation();
   }
-  return std::move(outcome->trigger_result);
+  if (!has_trigger) return std::nullopt;
+  return std::move(acks.back());
+}
+
+absl::Status MapSession::LatchFailedRestoration(const absl::Status& status) {
+  latched_ = absl::UnavailableError(absl::StrFormat(
+      "map \"%s\" is read-only after a failed restoration (%s); restart loopmapd to reopen it",
+      map_.name, status.ToString()));
+  return latched_;
 }
 
 void MapSession::ProcessBatch(std::vector<Item>& items) {
@@ -284,6 +242,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
   // Items whose answer depends on this batch being durable: its own edits and
   // repeats of them.
   std::vector<size_t> depends_on_commit;
+  StoreHistory history(*store_, map_, options_.engine);
 
   for (size_t i = 0; i < items.size(); ++i) {
     PreparedKeyframe& keyframe = items[i].keyframe;
@@ -292,31 +251,30 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
       results.push_back(latched_);
       continue;
     }
-    const RobotTrack* track = state_->robot(input.robot_id);
+    const RobotTrack* track = engine_->state().robot(input.robot_id);
     if (track != nullptr && input.seq <= track->last_seq) {
       results.push_back(AnswerRepeat(input, batch));
       depends_on_commit.push_back(i);
       continue;
     }
-    absl::StatusOr<ComputedEdit> computed =
-        ComputeKeyframeEdit(*state_, keyframe, options_.engine, clock_->NowMicros(),
-                            forced_.Find(input.robot_id, input.seq));
-    if (!computed.ok()) {
-      results.push_back(computed.status());
+    history.SetUncommitted(&batch);
+    absl::StatusOr<InputOutcome> outcome =
+        engine_->Process(keyframe, clock_->NowMicros(), history);
+    if (!outcome.ok()) {
+      results.push_back(engine_->usable() ? outcome.status()
+                                          : LatchFailedRestoration(outcome.status()));
       continue;
     }
-    if (computed->invalidation) {
-      // The restoration replays from the journal: what came before this
-      // keyframe is committed first, then restoration + replay + this
-      // keyframe commit as one transaction.
+    if (outcome->restoration) {
+      // The inputs before this keyframe are committed first, then
+      // restoration + replay + this keyframe as one transaction.
       CommitBatch(batch, results, depends_on_commit);
       if (!latched_.ok()) {
         results.push_back(latched_);
         continue;
       }
-      absl::StatusOr<std::optional<v1::KeyframeResult>> restored =
-          Restore(computed->invalidation->closure, "validator", computed->invalidation->reason,
-                  &keyframe, std::move(items[i].input_bytes));
+      absl::StatusOr<std::optional<v1::KeyframeResult>> restored = CommitRestoration(
+          *outcome->restoration, outcome->steps, std::move(items[i].input_bytes), history);
       if (!restored.ok()) {
         results.push_back(restored.status());
       } else {
@@ -324,8 +282,8 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
       }
       continue;
     }
-    v1::KeyframeResult result =
-        ApplyComputedKeyframe(*state_, *computed, keyframe, options_.engine, restoration_points_);
+    KeyframeOutcome& step = outcome->steps.back().outcome;
+    v1::KeyframeResult result = ToProto(step);
     if (auto it = pending_revocations_.find(input.robot_id); it != pending_revocations_.end()) {
       *result.mutable_revocation() = std::move(it->second);
       pending_revocations_.erase(it);
@@ -334,7 +292,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
     JournaledEdit journaled;
     journaled.journal = {input.robot_id, input.seq, input.stamp, std::move(items[i].input_bytes),
                          result.SerializeAsString()};
-    journaled.edit = std::move(computed->edit);
+    journaled.edit = std::move(step.edit);
     batch.push_back(std::move(journaled));
     depends_on_commit.push_back(i);
     results.push_back(std::move(result));
@@ -367,68 +325,33 @@ absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, b
                                                             const std::string& operator_id,
                                                             const std::string& reason) {
   if (!latched_.ok()) return latched_;
-  const ClosureRecord* record = state_->closure(closure);
-  if (record == nullptr) {
-    return absl::NotFoundError(
-        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), map_.name));
-  }
-  if (record->state != ClosureState::kAccepted && record->state != ClosureState::kPending) {
-    return absl::FailedPreconditionError(
-        absl::StrFormat("closure %d of map \"%s\" is %s: only a pending or accepted closure can "
-                        "be rolled back",
-                        closure.value(), map_.name, ClosureStateName(record->state)));
-  }
-  RestorationPoints points = restoration_points_;  // Cheap: pending closures only.
-  if (!points.contains(closure)) {
-    // An accepted closure: its restoration point is the version before it.
-    LM_ASSIGN_OR_RETURN(std::vector<VersionRecord> versions, store_->ListVersions(map_.id));
-    VersionId parent;
-    for (const VersionRecord& version : versions) {
-      if (version.id == record->created_version) parent = version.parent;
-    }
-    if (!parent.valid()) {
-      return absl::FailedPreconditionError(
-          absl::StrFormat("closure %d of map \"%s\" was made by the map's first version",
-                          closure.value(), map_.name));
-    }
-    LM_ASSIGN_OR_RETURN(points[closure], LoadRestorationPoint(*store_, map_, *state_, parent));
-  }
-  const std::vector<GraphNode> before = state_->graph().nodes;
   const std::string actor = "operator:" + (operator_id.empty() ? "unknown" : operator_id);
   const std::string why = reason.empty() ? "operator rollback" : reason;
+  StoreHistory history(*store_, map_, options_.engine);
+  absl::StatusOr<RollbackOutcome> outcome =
+      engine_->Rollback(closure, actor, why, dry_run, clock_->NowMicros(), history);
+  if (!outcome.ok()) {
+    return engine_->usable() ? outcome.status() : LatchFailedRestoration(outcome.status());
+  }
   RollbackReport report;
   report.dry_run = dry_run;
-  const RestorationContext context{store_, &map_, &options_.engine, clock_->NowMicros()};
-  const RestorationRequest request{closure, actor, why, nullptr, ""};
+  report.moved = std::move(outcome->moved);
   if (dry_run) {
-    // The same work on copies: exactly what would change, and nothing does.
-    MapState copy = *state_;
-    ForcedInputs forced = forced_;
-    LM_ASSIGN_OR_RETURN(RestorationOutcome outcome,
-                        RestoreAndReplay(copy, points, forced, context, request));
-    report.restoration = std::move(outcome.record);
-    report.moved = DiffNodePoses(before, copy.graph().nodes, 1e-3);
+    report.restoration = std::move(outcome->restoration.record);
     return report;
   }
-  restoration_points_ = std::move(points);
-  absl::StatusOr<std::optional<v1::KeyframeResult>> restored =
-      Restore(closure, actor, why, nullptr, "");
-  if (!restored.ok()) return restored.status();
+  LM_RETURN_IF_ERROR(CommitRestoration(outcome->restoration.record, outcome->restoration.steps, "",
+                                       history)
+                         .status());
   LM_ASSIGN_OR_RETURN(std::vector<RestorationRecord> restorations,
                       store_->ListRestorations(map_.id));
   if (!restorations.empty()) report.restoration = restorations.back();
-  report.moved = DiffNodePoses(before, state_->graph().nodes, 1e-3);
   // Each robot learns of it with its next ack.
-  v1::Revocation revocation;
-  for (const ClosureStateChange& change : report.restoration.revocations) {
-    revocation.add_revoked_closures(change.closure.value());
-  }
-  revocation.set_restored_version(report.restoration.restored_version.value());
-  revocation.set_new_head(report.restoration.new_head.value());
-  revocation.set_replayed_inputs(report.restoration.replayed_inputs);
+  v1::Revocation revocation = ToProto(report.restoration);
   revocation.set_reason(why);
-  for (const std::string& robot_id : state_->robot_ids())
+  for (const std::string& robot_id : engine_->state().robot_ids()) {
     pending_revocations_[robot_id] = revocation;
+  }
   PublishSummary();
   return report;
 }

@@ -1,9 +1,10 @@
 // MapSession: the single writer of one map.
 //
 // Keyframes submitted from any number of streams are queued and processed by
-// one writer thread, in submission order: the engine computes each edit from
-// the current state, a batch of edits is persisted in ONE store transaction
-// (group commit), and only then are the acks delivered. A failed commit
+// one writer thread, in submission order: the map's engine (MapEngine, which
+// makes every decision) processes each, the session converts its outcomes
+// into journal rows and acks, a batch of them is persisted in ONE store
+// transaction (group commit), and only then are the acks delivered. A failed commit
 // latches the session: every later keyframe is answered UNAVAILABLE until the
 // map is reopened, because the in-memory state may be ahead of the disk.
 //
@@ -29,10 +30,11 @@
 #include "base/fault_injection.h"
 #include "core/engine/engine_options.h"
 #include "core/engine/keyframe_input.h"
+#include "core/engine/map_engine.h"
 #include "core/engine/map_state.h"
 #include "core/graph/node_diff.h"
 #include "loopmap/v1/map_service.pb.h"
-#include "server/keyframe_step.h"
+#include "server/store_history.h"
 #include "storage/map_store.h"
 
 namespace loopmap {
@@ -114,7 +116,7 @@ class MapSession {
   };
 
   MapSession(MapStore* store, MapRecord map, MapSessionOptions options, const Clock* clock,
-             std::unique_ptr<MapState> state);
+             std::unique_ptr<MapEngine> engine);
   void Run();
   void ProcessBatch(std::vector<Item>& items);
   // Commits `batch` (if any); on failure latches the session and answers
@@ -122,13 +124,15 @@ class MapSession {
   void CommitBatch(std::vector<JournaledEdit>& batch,
                    std::vector<absl::StatusOr<v1::KeyframeResult>>& results,
                    std::vector<size_t>& depends_on_commit);
-  // Restores `closure` and replays (the keyframe `trigger`, if given, last)
-  // and commits it all in one transaction. Returns the trigger's ack.
-  absl::StatusOr<std::optional<v1::KeyframeResult>> Restore(ClosureId closure,
-                                                             const std::string& actor,
-                                                             const std::string& reason,
-                                                             const PreparedKeyframe* trigger,
-                                                             std::string trigger_bytes);
+  // Commits a restoration the engine computed (its record, then every
+  // replayed step; the trigger's, if any, is last) as one transaction, or
+  // latches the session. Returns the trigger's ack.
+  absl::StatusOr<std::optional<v1::KeyframeResult>> CommitRestoration(
+      const RestorationRecord& record, std::vector<ReplayedStep>& steps,
+      std::string trigger_bytes, StoreHistory& history);
+  // Latches the session after a restoration that failed half-way or could
+  // not be committed; returns the latch.
+  absl::Status LatchFailedRestoration(const absl::Status& status);
   absl::StatusOr<RollbackReport> RollbackOnWriter(ClosureId closure, bool dry_run,
                                                   const std::string& operator_id,
                                                   const std::string& reason);
@@ -143,11 +147,9 @@ class MapSession {
   const Clock* const clock_;
 
   // Owned by the writer thread alone.
-  std::unique_ptr<MapState> state_;
+  std::unique_ptr<MapEngine> engine_;
   absl::Status latched_;
   absl::flat_hash_map<std::string, v1::NavigationTarget> pending_navigation_;
-  RestorationPoints restoration_points_;
-  ForcedInputs forced_;
   // Revocations by an operator, delivered with each robot's next ack.
   absl::flat_hash_map<std::string, v1::Revocation> pending_revocations_;
 

@@ -202,14 +202,14 @@ PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation) {
   return state;
 }
 
-v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& state) {
+v1::KeyframeResult ToProto(const KeyframeOutcome& outcome) {
+  const KeyframeEdit& edit = outcome.edit;
   v1::KeyframeResult result;
   result.set_acked_seq(edit.node.seq);
   result.set_node_id(edit.node.id.value());
   result.set_map_version(edit.version.id.value());
-  const GraphNode& node = state.graph().nodes[static_cast<size_t>(edit.node.id.value())];
-  *result.mutable_pose() = ToProto(node.T_world_node);
-  result.set_variance(node.variance);
+  *result.mutable_pose() = ToProto(outcome.T_world_node);
+  result.set_variance(outcome.variance);
   if (edit.closure && edit.closure->state == ClosureState::kRejected) {
     result.set_loop_outcome(v1::LOOP_OUTCOME_CANDIDATES_REJECTED);
   } else if (edit.closure) {
@@ -238,7 +238,20 @@ v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& 
     rejection->set_reason(audit.reason);
     rejection->set_appearance_score(audit.appearance_score);
   }
+  *result.mutable_navigation() = ToProto(outcome.navigation);
   return result;
+}
+
+v1::Revocation ToProto(const RestorationRecord& restoration) {
+  v1::Revocation revocation;
+  for (const ClosureStateChange& change : restoration.revocations) {
+    revocation.add_revoked_closures(change.closure.value());
+  }
+  revocation.set_restored_version(restoration.restored_version.value());
+  revocation.set_new_head(restoration.new_head.value());
+  revocation.set_replayed_inputs(restoration.replayed_inputs);
+  revocation.set_reason(restoration.reason);
+  return revocation;
 }
 
 }  // namespace loopmap

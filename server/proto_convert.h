@@ -4,6 +4,7 @@
 #define LOOPMAP_SERVER_PROTO_CONVERT_H_
 
 #include "core/engine/keyframe_input.h"
+#include "core/engine/keyframe_step.h"
 #include "core/engine/map_state.h"
 #include "core/graph/node_diff.h"
 #include "core/map_edit.h"
@@ -26,8 +27,10 @@ v1::NodeMove ToProto(const NodeMove& move);
 v1::NavigationTarget ToProto(const PlannerDecision& decision);
 PlannerState PlannerStateFromProto(const v1::NavigationTarget& navigation);
 
-// The ack for a keyframe whose edit has just been applied to `state`.
-v1::KeyframeResult MakeKeyframeResult(const KeyframeEdit& edit, const MapState& state);
+// The ack of one applied keyframe.
+v1::KeyframeResult ToProto(const KeyframeOutcome& outcome);
+// What the robots are told of a restoration.
+v1::Revocation ToProto(const RestorationRecord& restoration);
 
 }  // namespace loopmap
 

@@ -3,7 +3,7 @@
 // invalidated by a match elsewhere and restored (Experiment 1), one that
 // times out, an operator rollback with its dry run, and a restart with a
 // closure pending.
-#include "server/restoration.h"
+#include "core/engine/restoration.h"
 
 #include <unistd.h>
 

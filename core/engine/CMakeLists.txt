@@ -6,8 +6,12 @@ add_library(loopmap_engine
   graph_correction.cc
   incremental_backend.cc
   keyframe_processor.cc
+  keyframe_step.cc
+  map_engine.cc
+  map_rebuild.cc
   map_state.cc
   prepare_keyframe.cc
+  restoration.cc
   scan_codec.cc
   scan_odometry.cc)
 add_library(loopmap::engine ALIAS loopmap_engine)
@@ -24,3 +28,4 @@ loopmap_test(scan_odometry_test SOURCES scan_odometry_test.cc LIBS loopmap::engi
 loopmap_test(scan_codec_test SOURCES scan_codec_test.cc LIBS loopmap::engine LABELS unit)
 loopmap_test(incremental_backend_test SOURCES incremental_backend_test.cc
   LIBS loopmap::engine LABELS unit)
+loopmap_test(map_engine_test SOURCES map_engine_test.cc LIBS loopmap::engine LABELS unit)

@@ -1,8 +1,10 @@
 // MapState: the map's in-memory state as its single writer holds it: the pose
 // graph, node records, appearance index, features and per-robot odometry
-// tracks. It changes only by Apply()ing an edit that has been persisted (or,
-// at start, by Restore*() from storage), so it always equals what the store
-// holds plus the edits of the batch being committed.
+// tracks. It changes only by Apply()ing a computed edit (the writer applies
+// it before its batch commits, so the next keyframe of the batch sees it), by
+// Rewind()ing to a restoration point, or at start by Restore*() from storage;
+// so it equals what the store holds plus the edits of the batch being
+// committed, and a failed commit leaves it ahead (the session then latches).
 //
 // Thread-safety: none. The owning session serialises all access.
 #ifndef LOOPMAP_CORE_ENGINE_MAP_STATE_H_
@@ -126,7 +128,7 @@ class MapState {
   // The node's panorama depth, or null when it has none.
   const std::vector<float>* depth(NodeId id) const;
 
-  // Applies a persisted edit. The descriptors are the prepared keyframe's,
+  // Applies a computed edit. The descriptors are the prepared keyframe's,
   // moved in so the indexes need not decode what was just encoded.
   void Apply(const KeyframeEdit& edit, NodeDescriptors descriptors);
 

@@ -1,13 +1,12 @@
-#include "server/restoration.h"
+#include "core/engine/restoration.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "core/engine/keyframe_processor.h"
-#include "core/engine/prepare_keyframe.h"
-#include "server/proto_convert.h"
 
 namespace loopmap {
 namespace {
@@ -15,37 +14,16 @@ namespace {
 struct ReplayInput {
   std::string robot_id;
   int64_t seq = 0;
-  std::string bytes;
   PreparedKeyframe prepared;
   bool trigger = false;
 };
 
-absl::StatusOr<ReplayInput> ReadJournaledInput(const RestorationContext& context,
-                                               const NodeRecord& node) {
-  LM_ASSIGN_OR_RETURN(std::optional<JournalEntry> entry,
-                      context.store->FindJournal(context.map->id, node.robot_id, node.seq));
-  v1::Keyframe keyframe;
-  if (!entry || !keyframe.ParseFromString(entry->input)) {
-    return absl::DataLossError(
-        absl::StrFormat("map \"%s\": the journaled input of keyframe %d of robot \"%s\" (node %d) "
-                        "is missing or corrupt",
-                        context.map->name, node.seq, node.robot_id, node.id.value()));
-  }
-  absl::StatusOr<PreparedKeyframe> prepared =
-      PrepareKeyframe(FromProto(keyframe), *context.options);
-  if (!prepared.ok()) {
-    return absl::DataLossError(absl::StrFormat("map \"%s\": replaying node %d: %s",
-                                               context.map->name, node.id.value(),
-                                               prepared.status().message()));
-  }
-  return ReplayInput{node.robot_id, node.seq, std::move(entry->input), *std::move(prepared), false};
-}
-
 }  // namespace
 
 absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, RestorationPoints& points,
-                                                    ForcedInputs& forced,
-                                                    const RestorationContext& context,
+                                                    ForcedInputs& forced, MapHistory& history,
+                                                    const EngineOptions& options,
+                                                    int64_t now_micros,
                                                     const RestorationRequest& request) {
   const ClosureRecord* closure = state.closure(request.closure);
   auto point_it = points.find(request.closure);
@@ -62,7 +40,7 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
   record.restored_version = point.version;
   record.actor = request.actor;
   record.reason = request.reason;
-  record.at_micros = context.now_micros;
+  record.at_micros = now_micros;
   const NodeRecord& forced_node = state.node(closure->query);
   record.forced_robot_id = forced_node.robot_id;
   record.forced_seq = forced_node.seq;
@@ -70,13 +48,13 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
   // Every input after the restoration point, in the order it was processed.
   std::vector<ReplayInput> inputs;
   for (size_t i = point.node_count; i < state.node_count(); ++i) {
-    LM_ASSIGN_OR_RETURN(ReplayInput input,
-                        ReadJournaledInput(context, state.node(NodeId(static_cast<int64_t>(i)))));
-    inputs.push_back(std::move(input));
+    const NodeRecord& node = state.node(NodeId(static_cast<int64_t>(i)));
+    LM_ASSIGN_OR_RETURN(PreparedKeyframe prepared, history.JournaledInput(node));
+    inputs.push_back({node.robot_id, node.seq, std::move(prepared), false});
   }
   if (request.trigger != nullptr) {
-    inputs.push_back({request.trigger->input.robot_id, request.trigger->input.seq,
-                      request.trigger_bytes, *request.trigger, true});
+    inputs.push_back(
+        {request.trigger->input.robot_id, request.trigger->input.seq, *request.trigger, true});
   }
 
   // The closure, and every closure made after the point, leave the map.
@@ -101,13 +79,12 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
   state.Rewind(std::move(point), /*drop_later_closures=*/false);
   for (const ClosureStateChange& change : record.revocations) state.ApplyClosureChange(change);
 
-  out.batch.emplace_back();  // Carries the record; filled in at the end.
   size_t j = 0;
   while (j < inputs.size()) {
     ReplayInput& input = inputs[j];
     PreparedKeyframe keyframe = input.prepared;  // Applying consumes its descriptors.
     absl::StatusOr<ComputedEdit> computed =
-        ComputeKeyframeEdit(state, keyframe, *context.options, context.now_micros,
+        ComputeKeyframeEdit(state, keyframe, options, now_micros,
                             forced.Find(input.robot_id, input.seq));
     if (!computed.ok()) return computed.status();
     if (computed->invalidation) {
@@ -131,8 +108,7 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
         absl::erase_if(points, [&](const auto& entry) {
           return entry.first.value() > static_cast<int64_t>(closures_kept);
         });
-        out.batch.resize(1 + p);
-        out.results.resize(p);
+        out.steps.resize(p);
         j = p;
         continue;
       }
@@ -140,7 +116,7 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
       // match, and the validation goes on with the robot's next keyframe.
       keyframe = input.prepared;
       computed = ComputeKeyframeEdit(
-          state, keyframe, *context.options, context.now_micros,
+          state, keyframe, options, now_micros,
           absl::StrFormat("the validation of closure %d is not decided during a replay",
                           nested.value()));
       if (!computed.ok()) return computed.status();
@@ -156,52 +132,23 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
     for (size_t later = j + 1; later < inputs.size() && latest; ++later) {
       latest = inputs[later].robot_id != input.robot_id;
     }
-    v1::KeyframeResult result =
-        ApplyComputedKeyframe(state, *computed, keyframe, *context.options, points, latest);
-    JournaledEdit journaled;
-    journaled.journal = {input.robot_id, input.seq, input.prepared.input.stamp, input.bytes, ""};
-    journaled.edit = std::move(computed->edit);
-    journaled.replay = !input.trigger;
-    out.batch.push_back(std::move(journaled));
-    out.results.push_back(std::move(result));
+    out.steps.push_back({input.robot_id, input.seq, input.prepared.input.stamp, input.trigger,
+                         ApplyComputedKeyframe(state, *computed, keyframe, options, points,
+                                               latest)});
     ++j;
   }
 
   record.replayed_inputs = static_cast<int>(inputs.size()) - (request.trigger != nullptr ? 1 : 0);
   record.new_head = state.head();
-  v1::Revocation revocation;
-  for (const ClosureStateChange& change : record.revocations) {
-    revocation.add_revoked_closures(change.closure.value());
-  }
-  revocation.set_restored_version(record.restored_version.value());
-  revocation.set_new_head(record.new_head.value());
-  revocation.set_replayed_inputs(record.replayed_inputs);
-  revocation.set_reason(record.reason);
-  if (request.trigger != nullptr) *out.results.back().mutable_revocation() = revocation;
-  for (size_t i = 0; i < out.results.size(); ++i) {
-    out.batch[i + 1].journal.response = out.results[i].SerializeAsString();
-  }
-  if (request.trigger != nullptr) out.trigger_result = out.results.back();
-  out.batch[0].restoration = record;
   return out;
 }
 
-absl::StatusOr<RestorationPoint> LoadRestorationPoint(MapStore& store, const MapRecord& map,
-                                                      const MapState& state, VersionId version) {
+absl::StatusOr<RestorationPoint> LoadRestorationPoint(MapHistory& history, const MapState& state,
+                                                      VersionId version) {
   RestorationPoint point;
   point.version = version;
-  GraphPageRequest request;
-  request.version = version;
-  request.limit = 10000;
-  std::vector<NodeRecord> nodes;
-  for (;;) {
-    LM_ASSIGN_OR_RETURN(GraphPage page, store.ReadGraph(map.id, request));
-    for (NodeRecord& node : page.nodes) nodes.push_back(std::move(node));
-    point.edge_count += page.edges.size();
-    if (!page.nodes.empty()) request.after_node = nodes.back().id.value();
-    if (!page.edges.empty()) request.after_edge = page.edges.back().edge_id;
-    if (!page.more_nodes && !page.more_edges) break;
-  }
+  LM_ASSIGN_OR_RETURN(const std::vector<NodeRecord> nodes,
+                      history.NodesAt(version, &point.edge_count));
   point.node_count = nodes.size();
   point.closure_count = state.closures().size();
   point.haar_count = state.haar_count_at(std::min(point.node_count, state.node_count()));
@@ -213,17 +160,9 @@ absl::StatusOr<RestorationPoint> LoadRestorationPoint(MapStore& store, const Map
     track.last_T_odom_robot = node.T_odom_robot;
   }
   for (auto& [robot_id, track] : point.robots) {
-    LM_ASSIGN_OR_RETURN(std::optional<JournalEntry> entry,
-                        store.FindJournal(map.id, robot_id, track.last_seq));
-    v1::KeyframeResult ack;
-    if (!entry || !ack.ParseFromString(entry->response)) {
-      return absl::DataLossError(absl::StrFormat(
-          "map \"%s\": the ack of keyframe %d of robot \"%s\" is missing or corrupt", map.name,
-          track.last_seq, robot_id));
-    }
-    track.planner = PlannerStateFromProto(ack.navigation());
-    // The edges of that validation's own restoration point are not on the
-    // wire; the point's edges are a superset that only widens the choice of
+    LM_ASSIGN_OR_RETURN(track.planner, history.PlannerAfter(robot_id, track.last_seq));
+    // The edges of that validation's own restoration point are not kept;
+    // the point's edges are a superset that only widens the choice of
     // neighbours to visit.
     if (track.planner.validation) track.planner.validation->pre_commit_edges = point.edge_count;
   }

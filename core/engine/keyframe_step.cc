@@ -1,9 +1,7 @@
-#include "server/keyframe_step.h"
+#include "core/engine/keyframe_step.h"
 
 #include <cmath>
 #include <utility>
-
-#include "server/proto_convert.h"
 
 namespace loopmap {
 
@@ -17,9 +15,9 @@ std::optional<std::string> ForcedInputs::Find(const std::string& robot_id, int64
   return it->second;
 }
 
-v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed,
-                                         PreparedKeyframe& keyframe, const EngineOptions& options,
-                                         RestorationPoints& points, bool decide_navigation) {
+KeyframeOutcome ApplyComputedKeyframe(MapState& state, ComputedEdit& computed,
+                                      PreparedKeyframe& keyframe, const EngineOptions& options,
+                                      RestorationPoints& points, bool decide_navigation) {
   const KeyframeEdit& edit = computed.edit;
   const KeyframeInput& input = keyframe.input;
   if (edit.closure && edit.closure->state == ClosureState::kPending) {
@@ -52,12 +50,14 @@ v1::KeyframeResult ApplyComputedKeyframe(MapState& state, ComputedEdit& computed
                                    closed_with,
                                    input.frontier_headings,
                                    decide_navigation};
-  const PlannerDecision decision = PlanNextStep(previous, planner_input, options.planner);
-  state.SetPlannerState(input.robot_id, decision.state);
-
-  v1::KeyframeResult result = MakeKeyframeResult(edit, state);
-  *result.mutable_navigation() = ToProto(decision);
-  return result;
+  KeyframeOutcome outcome;
+  outcome.navigation = PlanNextStep(previous, planner_input, options.planner);
+  state.SetPlannerState(input.robot_id, outcome.navigation.state);
+  const GraphNode& node = state.graph().nodes[static_cast<size_t>(edit.node.id.value())];
+  outcome.T_world_node = node.T_world_node;
+  outcome.variance = node.variance;
+  outcome.edit = std::move(computed.edit);
+  return outcome;
 }
 
 }  // namespace loopmap

@@ -1,0 +1,111 @@
+#include "core/engine/map_engine.h"
+
+#include <utility>
+
+#include "absl/strings/str_format.h"
+#include "base/status_macros.h"
+
+namespace loopmap {
+
+MapEngine::MapEngine(std::unique_ptr<MapState> state, const EngineOptions& options,
+                     RestorationPoints points, ForcedInputs forced)
+    : state_(std::move(state)),
+      options_(options),
+      points_(std::move(points)),
+      forced_(std::move(forced)) {}
+
+absl::StatusOr<InputOutcome> MapEngine::Process(PreparedKeyframe& keyframe, int64_t now_micros,
+                                                MapHistory& history) {
+  if (!usable_) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "map \"%s\": a restoration failed half-way; the map must be rebuilt", state_->name()));
+  }
+  const KeyframeInput& input = keyframe.input;
+  LM_ASSIGN_OR_RETURN(ComputedEdit computed,
+                      ComputeKeyframeEdit(*state_, keyframe, options_, now_micros,
+                                          forced_.Find(input.robot_id, input.seq)));
+  InputOutcome out;
+  if (computed.invalidation) {
+    // The edit is not applied: the closure's restoration replays the later
+    // inputs, this one last (paper §5.3).
+    absl::StatusOr<RestorationOutcome> restored =
+        Restore(computed.invalidation->closure, "validator", computed.invalidation->reason,
+                &keyframe, now_micros, history);
+    if (!restored.ok()) {
+      usable_ = false;
+      return restored.status();
+    }
+    out.restoration = std::move(restored->record);
+    out.steps = std::move(restored->steps);
+    return out;
+  }
+  const double stamp = input.stamp;
+  ReplayedStep& step = out.steps.emplace_back();
+  step.robot_id = input.robot_id;
+  step.seq = input.seq;
+  step.stamp = stamp;
+  step.trigger = true;
+  step.outcome = ApplyComputedKeyframe(*state_, computed, keyframe, options_, points_);
+  return out;
+}
+
+absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std::string& actor,
+                                                    const std::string& reason, bool dry_run,
+                                                    int64_t now_micros, MapHistory& history) {
+  if (!usable_) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "map \"%s\": a restoration failed half-way; the map must be rebuilt", state_->name()));
+  }
+  const ClosureRecord* record = state_->closure(closure);
+  if (record == nullptr) {
+    return absl::NotFoundError(
+        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), state_->name()));
+  }
+  if (record->state != ClosureState::kAccepted && record->state != ClosureState::kPending) {
+    return absl::FailedPreconditionError(
+        absl::StrFormat("closure %d of map \"%s\" is %s: only a pending or accepted closure can "
+                        "be rolled back",
+                        closure.value(), state_->name(), ClosureStateName(record->state)));
+  }
+  RestorationPoints points = points_;  // Cheap: pending closures only.
+  if (!points.contains(closure)) {
+    // An accepted closure: its restoration point is the version before it.
+    LM_ASSIGN_OR_RETURN(const VersionId parent, history.ParentOf(record->created_version));
+    if (!parent.valid()) {
+      return absl::FailedPreconditionError(
+          absl::StrFormat("closure %d of map \"%s\" was made by the map's first version",
+                          closure.value(), state_->name()));
+    }
+    LM_ASSIGN_OR_RETURN(points[closure], LoadRestorationPoint(history, *state_, parent));
+  }
+  const std::vector<GraphNode> before = state_->graph().nodes;
+  RollbackOutcome out;
+  if (dry_run) {
+    // The same work on copies: exactly what would change, and nothing does.
+    MapEngine copy(std::make_unique<MapState>(*state_), options_, std::move(points), forced_);
+    LM_ASSIGN_OR_RETURN(out.restoration,
+                        copy.Restore(closure, actor, reason, nullptr, now_micros, history));
+    out.moved = DiffNodePoses(before, copy.state_->graph().nodes, 1e-3);
+    return out;
+  }
+  points_ = std::move(points);
+  absl::StatusOr<RestorationOutcome> restored =
+      Restore(closure, actor, reason, nullptr, now_micros, history);
+  if (!restored.ok()) {
+    usable_ = false;
+    return restored.status();
+  }
+  out.restoration = *std::move(restored);
+  out.moved = DiffNodePoses(before, state_->graph().nodes, 1e-3);
+  return out;
+}
+
+absl::StatusOr<RestorationOutcome> MapEngine::Restore(ClosureId closure, const std::string& actor,
+                                                      const std::string& reason,
+                                                      const PreparedKeyframe* trigger,
+                                                      int64_t now_micros, MapHistory& history) {
+  const RestorationRequest request{closure, actor, reason, trigger};
+  return RestoreAndReplay(*state_, points_, forced_, history, options_, now_micros, request);
+}
+
+}  // namespace loopmap
