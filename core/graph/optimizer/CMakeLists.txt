@@ -48,7 +48,8 @@ loopmap_test(robust_bicocca_eval_test SOURCES robust_bicocca_eval_test.cc
 
 # Time-ordered loop acceptance against the warm-started estimate
 # (incremental_loop_gate.h), selectable in OutlierRejectionOptions.
-target_sources(loopmap_optimizer PRIVATE incremental_loop_gate.cc)
+target_sources(loopmap_optimizer PRIVATE incremental_loop_gate.cc path_covariance_search.cc
+  path_chi2_tester.cc)
 loopmap_test(incremental_loop_gate_test SOURCES incremental_loop_gate_test.cc
   LIBS loopmap::optimizer LABELS unit)
 # The walk's windowed re-solves on M3500 against full ones (LABELS eval).

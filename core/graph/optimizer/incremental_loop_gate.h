@@ -145,7 +145,7 @@ struct IncrementalLoopGateResult {
   // Rejected along a recent search's path extended to its ends (no search;
   // counted apart from chain_rejected and searches).
   int nearby_path_rejected = 0;
-  int full_resolves = 0;   // Of `resolves`, those over the whole solved graph.
+  int full_resolves = 0;  // Of `resolves`, those over the whole solved graph.
   // Free nodes summed over all re-solves: the walk's solver work, a
   // deterministic stand-in for its time.
   int64_t freed_nodes = 0;
@@ -158,39 +158,6 @@ struct IncrementalLoopGateResult {
 absl::StatusOr<IncrementalLoopGateResult> GateLoopsIncrementally(
     const Se2Problem& problem, const IncrementalLoopGateOptions& options = {},
     const std::vector<bool>* candidates = nullptr);
-
-// The same path test at a solution: for each (rejected) loop in `edges`,
-// e^T (Omega^-1 + Sigma_ft)^-1 e / variance_factor at `poses`, the path over
-// odometry and the loops with keep[k]. A lonely true loop closing a long
-// cycle has a large Sigma_ft and passes where its own information fails.
-// INVALID_ARGUMENT on size mismatches or an edge that is kept.
-absl::StatusOr<std::vector<double>> PathChi2AtSolution(
-    const Se2Problem& problem, const std::vector<bool>& keep, const std::vector<Pose2>& poses,
-    double variance_factor, const std::vector<int>& edges,
-    const IncrementalLoopGateOptions& options = {});
-
-// PathChi2AtSolution for repeated calls on one problem (outlier rejection's
-// stage 4 calls it up to once per round): the per-edge covariances and the
-// search's scratch are built once (~1 ms on M3500). `problem` must outlive
-// it. Not thread-safe.
-class PathChi2Tester {
- public:
-  explicit PathChi2Tester(const Se2Problem& problem,
-                          const IncrementalLoopGateOptions& options = {});
-  ~PathChi2Tester();
-  PathChi2Tester(const PathChi2Tester&) = delete;
-  PathChi2Tester& operator=(const PathChi2Tester&) = delete;
-
-  // As PathChi2AtSolution(problem, keep, poses, variance_factor, edges,
-  // options).
-  absl::StatusOr<std::vector<double>> Chi2(const std::vector<bool>& keep,
-                                           const std::vector<Pose2>& poses, double variance_factor,
-                                           const std::vector<int>& edges);
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-};
 
 }  // namespace loopmap
 

@@ -1,4 +1,5 @@
 #include "core/graph/optimizer/incremental_loop_gate.h"
+#include "core/graph/optimizer/path_chi2_tester.h"
 
 #include <algorithm>
 #include <cmath>

@@ -82,6 +82,28 @@ struct Se2GaussNewton::Pattern {
   std::vector<Pose2> candidate;
   Eigen::VectorXd g, diagonal, scale, lm_diagonal, damping, step;
 
+  // Points slots[k] at the blocks active edge k adds into; false when the
+  // pattern has no block for one of them.
+  bool FillSlots(const std::vector<Se2Edge>& edges, const std::vector<int>& active);
+  // A new pattern for the nodes marked in `touched`, ordered by AMD. Rebuilt
+  // in place: the factor's storage is reused, and writing into fresh memory
+  // doubled the first factorisation's time (page faults).
+  void Rebuild(const std::vector<Se2Edge>& edges, const std::vector<int>& active,
+               const std::vector<bool>& held_nodes);
+  // H, g and `diagonal` at `poses`.
+  void Linearize(const std::vector<Se2Edge>& edges, const std::vector<int>& active,
+                 const std::vector<Pose2>& poses);
+  // Ceres' Levenberg-Marquardt from *poses (whose active chi2 is `chi2`)
+  // into *poses, on this pattern.
+  void Minimize(const std::vector<Se2Edge>& edges, const std::vector<int>& active,
+                const Se2GaussNewtonOptions& options, double chi2, std::vector<Pose2>* poses,
+                Se2GaussNewtonSummary* summary);
+  // Index in H's values of the diagonal entry of scalar column `col`.
+  int DiagonalIndex(int col) const {
+    const int b = col / 3, c = col % 3;
+    return H.outerIndexPtr()[col] + 3 * DiagonalSlot(b) + c;
+  }
+
   // Slot of row block a in block column b (a < b), or -1.
   int Slot(int a, int b) const {
     const auto begin = rows.begin() + row_start[b], end = rows.begin() + row_start[b + 1];
@@ -141,6 +163,242 @@ Se2GaussNewton::~Se2GaussNewton() = default;
 Se2GaussNewton::Se2GaussNewton(Se2GaussNewton&&) noexcept = default;
 Se2GaussNewton& Se2GaussNewton::operator=(Se2GaussNewton&&) noexcept = default;
 
+bool Se2GaussNewton::Pattern::FillSlots(const std::vector<Se2Edge>& edges,
+                                        const std::vector<int>& active) {
+  for (size_t k = 0; k < active.size(); ++k) {
+    const Se2Edge& edge = edges[active[k]];
+    EdgeSlots& s = slots[k];
+    s.p_from = position[edge.from.value()];
+    s.p_to = position[edge.to.value()];
+    s.slot = -1;
+    if (s.p_from < 0 || s.p_to < 0 || s.p_from == s.p_to) continue;
+    s.slot = Slot(std::min(s.p_from, s.p_to), std::max(s.p_from, s.p_to));
+    if (s.slot < 0) return false;
+  }
+  return true;
+}
+
+void Se2GaussNewton::Pattern::Rebuild(const std::vector<Se2Edge>& edges,
+                                      const std::vector<int>& active,
+                                      const std::vector<bool>& held_nodes) {
+  held = held_nodes;
+  const int n = static_cast<int>(held_nodes.size());
+  std::vector<int> var_of_node(n, -1), node_of_var;
+  for (int v = 0; v < n; ++v) {
+    if (!touched[v]) continue;
+    var_of_node[v] = static_cast<int>(node_of_var.size());
+    node_of_var.push_back(v);
+  }
+  num_vars = static_cast<int>(node_of_var.size());
+  std::vector<std::pair<int, int>> adjacency;
+  auto adjoin = [&](int k) {
+    const int a = var_of_node[edges[k].from.value()], b = var_of_node[edges[k].to.value()];
+    if (a >= 0 && b >= 0 && a != b) adjacency.emplace_back(a, b);
+  };
+  for (int k : active) adjoin(k);
+  const std::vector<int> order = ConstrainedAmdOrdering(num_vars, adjacency, {});
+  position.assign(n, -1);
+  for (int k = 0; k < num_vars; ++k) position[node_of_var[order[k]]] = k;
+  // Row blocks per block column, from the positions.
+  std::vector<std::pair<int, int>> blocks;  // (column b, row a < b).
+  blocks.reserve(adjacency.size());
+  for (const auto& [va, vb] : adjacency) {
+    const int a = position[node_of_var[va]], b = position[node_of_var[vb]];
+    blocks.emplace_back(std::max(a, b), std::min(a, b));
+  }
+  std::sort(blocks.begin(), blocks.end());
+  blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+  row_start.assign(num_vars + 1, 0);
+  rows.resize(blocks.size());
+  for (const auto& [b, a] : blocks) ++row_start[b + 1];
+  for (int b = 0; b < num_vars; ++b) row_start[b + 1] += row_start[b];
+  for (size_t k = 0; k < blocks.size(); ++k) rows[k] = blocks[k].second;
+  // The scalar upper triangle.
+  const int dim = 3 * num_vars;
+  const int64_t nnz = 9 * static_cast<int64_t>(blocks.size()) + 6 * num_vars;
+  H.resize(dim, dim);
+  H.resizeNonZeros(nnz);
+  KeepHeadroom(&H);
+  int* outer = H.outerIndexPtr();
+  int* inner = H.innerIndexPtr();
+  int at = 0;
+  for (int b = 0; b < num_vars; ++b) {
+    for (int c = 0; c < 3; ++c) {
+      outer[3 * b + c] = at;
+      for (int r = row_start[b]; r < row_start[b + 1]; ++r) {
+        for (int i = 0; i < 3; ++i) inner[at++] = 3 * rows[r] + i;
+      }
+      for (int i = 0; i <= c; ++i) inner[at++] = 3 * b + i;
+    }
+  }
+  outer[dim] = at;
+  std::fill(H.valuePtr(), H.valuePtr() + nnz, 0.0);
+  ldlt.AnalyzePreordered(H);
+  built = true;
+}
+
+void Se2GaussNewton::Pattern::Linearize(const std::vector<Se2Edge>& edges,
+                                        const std::vector<int>& active,
+                                        const std::vector<Pose2>& poses) {
+  const int dim = 3 * num_vars;
+  const int* outer = H.outerIndexPtr();
+  double* value = H.valuePtr();
+  const int64_t nnz = outer[dim];
+  std::fill(value, value + nnz, 0.0);
+  g.setZero();
+  for (size_t k = 0; k < active.size(); ++k) {
+    const Se2Edge& edge = edges[active[k]];
+    const EdgeSlots& s = slots[k];
+    if (s.p_from < 0 && s.p_to < 0) continue;
+    const Pose2& a = poses[edge.from.value()];
+    const Pose2& b = poses[edge.to.value()];
+    const double pa[3] = {a.x, a.y, a.theta}, pb[3] = {b.x, b.y, b.theta};
+    Eigen::Vector3d e;
+    Eigen::Matrix3d J_from, J_to;
+    linearizers[k].Evaluate(pa, pb, &e, &J_from, &J_to);
+    const Eigen::Matrix3d OJ_from = edge.information * J_from;
+    const Eigen::Matrix3d OJ_to = edge.information * J_to;
+    auto add_diagonal = [&](int q, const Eigen::Matrix3d& J, const Eigen::Matrix3d& OJ) {
+      const Eigen::Matrix3d Hqq = J.transpose() * OJ;
+      const int base = 3 * DiagonalSlot(q);
+      for (int c = 0; c < 3; ++c) {
+        for (int r = 0; r <= c; ++r) value[outer[3 * q + c] + base + r] += Hqq(r, c);
+      }
+      g.segment<3>(3 * q) += OJ.transpose() * e;
+    };
+    if (s.p_from >= 0) add_diagonal(s.p_from, J_from, OJ_from);
+    if (s.p_to >= 0) add_diagonal(s.p_to, J_to, OJ_to);
+    if (s.slot < 0) continue;
+    // Block (row a, column b) with a < b.
+    const bool from_first = s.p_from < s.p_to;
+    const Eigen::Matrix3d M = from_first ? Eigen::Matrix3d(J_from.transpose() * OJ_to)
+                                         : Eigen::Matrix3d(J_to.transpose() * OJ_from);
+    const int col = from_first ? s.p_to : s.p_from;
+    for (int c = 0; c < 3; ++c) {
+      double* column = value + outer[3 * col + c] + 3 * s.slot;
+      for (int r = 0; r < 3; ++r) column[r] += M(r, c);
+    }
+  }
+  for (int col = 0; col < dim; ++col) diagonal[col] = value[DiagonalIndex(col)];
+}
+
+void Se2GaussNewton::Pattern::Minimize(const std::vector<Se2Edge>& edges,
+                                       const std::vector<int>& active,
+                                       const Se2GaussNewtonOptions& options, double chi2,
+                                       std::vector<Pose2>* poses, Se2GaussNewtonSummary* summary) {
+  const int dim = 3 * num_vars;
+  double* value = H.valuePtr();
+  g.resize(dim);
+  diagonal.resize(dim);
+  node_at.assign(num_vars, 0);
+  for (int v = 0; v < static_cast<int>(poses->size()); ++v) {
+    if (position[v] >= 0) node_at[position[v]] = v;
+  }
+  // Ceres' trust-region Levenberg-Marquardt loop (trust_region_minimizer.cc
+  // and levenberg_marquardt_strategy.cc of Ceres 2.1), step for step: Jacobi
+  // scaling s = 1 / (1 + sqrt(diag H)) fixed at the start, the LM diagonal
+  // clamp(s^2 diag H, 1e-6, 1e32) / radius in scaled space (so H_ii gains
+  // that over s_i^2), the tests in Ceres' order, a step kept when its cost
+  // decrease is above 1e-3 of the model's, and Ceres' radius updates. With
+  // the default radius the damping is ~1e-12 relative: Gauss-Newton.
+  constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
+  constexpr double kMinRelativeDecrease = 1e-3, kMinRadius = 1e-32;
+  constexpr int kMaxConsecutiveInvalidSteps = 5;
+  Linearize(edges, active, *poses);
+  scale.resize(dim);
+  lm_diagonal.resize(dim);
+  damping.resize(dim);
+  for (int col = 0; col < dim; ++col) scale[col] = 1.0 / (1.0 + std::sqrt(diagonal[col]));
+  auto gradient_small = [&] { return g.cwiseAbs().maxCoeff() <= options.gradient_tolerance; };
+  double radius = options.initial_trust_region_radius, decrease_factor = 2.0;
+  double x_norm = -1.0;  // Ceres' x_norm_: unset until the first kept step.
+  bool reuse_diagonal = false;
+  int invalid_steps = 0;
+  candidate = *poses;
+  double cost = 0.5 * chi2;
+  if (gradient_small()) summary->converged = true;
+  while (!summary->converged && summary->iterations < options.max_iterations) {
+    if (!reuse_diagonal) {
+      for (int col = 0; col < dim; ++col) {
+        lm_diagonal[col] =
+            std::clamp(scale[col] * scale[col] * diagonal[col], kMinDiagonal, kMaxDiagonal);
+      }
+    }
+    for (int col = 0; col < dim; ++col) {
+      damping[col] = lm_diagonal[col] / (radius * scale[col] * scale[col]);
+      value[DiagonalIndex(col)] = diagonal[col] + damping[col];
+    }
+    ldlt.factorize(H);
+    double model_cost_change = 0.0;
+    if (ldlt.info() == Eigen::Success) {
+      step = ldlt.solve(-g);
+      // -(g.step + step' H step / 2) with H step = -g - damping .* step.
+      model_cost_change =
+          -0.5 * g.dot(step) + 0.5 * (damping.array() * step.array().square()).sum();
+    }
+    ++summary->iterations;
+    if (!(model_cost_change > 0.0) || !step.allFinite()) {  // Ceres' invalid step.
+      if (++invalid_steps >= kMaxConsecutiveInvalidSteps) break;
+      radius /= decrease_factor;
+      decrease_factor *= 2.0;
+      reuse_diagonal = true;
+      if (radius <= kMinRadius) break;
+      continue;
+    }
+    invalid_steps = 0;
+    for (int q = 0; q < num_vars; ++q) {
+      const Pose2& x = (*poses)[node_at[q]];
+      candidate[node_at[q]] = {x.x + step[3 * q], x.y + step[3 * q + 1], x.theta + step[3 * q + 2]};
+    }
+    const double step_norm = step.norm();
+    if (step_norm <= options.parameter_tolerance * (x_norm + options.parameter_tolerance)) {
+      --summary->iterations;  // Ceres ends before recording this iteration.
+      summary->converged = true;
+      break;
+    }
+    const double candidate_chi2 = ActiveChi2(edges, active, linearizers, candidate);
+    const double candidate_cost =
+        std::isfinite(candidate_chi2) ? 0.5 * candidate_chi2 : std::numeric_limits<double>::max();
+    if (std::abs(cost - candidate_cost) <= options.function_tolerance * cost) {
+      --summary->iterations;
+      summary->converged = true;
+      break;
+    }
+    const double relative_decrease = (cost - candidate_cost) / model_cost_change;
+    if (relative_decrease > kMinRelativeDecrease) {
+      double x_norm2 = 0.0;
+      for (int q = 0; q < num_vars; ++q) {
+        Pose2& x = (*poses)[node_at[q]];
+        x = candidate[node_at[q]];
+        x_norm2 += x.x * x.x + x.y * x.y + x.theta * x.theta;
+      }
+      x_norm = std::sqrt(x_norm2);
+      chi2 = candidate_chi2;
+      cost = candidate_cost;
+      Linearize(edges, active, *poses);
+      radius =
+          std::min(options.max_trust_region_radius,
+                   radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * relative_decrease - 1.0, 3)));
+      decrease_factor = 2.0;
+      reuse_diagonal = false;
+      if (gradient_small()) summary->converged = true;
+    } else {
+      radius /= decrease_factor;
+      decrease_factor *= 2.0;
+      reuse_diagonal = true;
+    }
+    if (radius <= kMinRadius) {
+      summary->converged = true;
+      break;
+    }
+  }
+  for (int q = 0; q < num_vars; ++q) {
+    Pose2& x = (*poses)[node_at[q]];
+    x.theta = WrapAngle(x.theta);
+  }
+  summary->final_chi2 = chi2;
+}
+
 absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se2Edge>& edges,
                                                             const std::vector<int>& active,
                                                             const std::vector<bool>& held,
@@ -186,263 +444,29 @@ absl::StatusOr<Se2GaussNewtonSummary> Se2GaussNewton::Solve(const std::vector<Se
     linearizers.reserve(active.size() + active.size() / 4);
   }
   slots.assign(active.size(), EdgeSlots{});
-  auto fill_slots = [&]() {
-    const Pattern& p = *pattern_;
-    for (size_t k = 0; k < active.size(); ++k) {
-      const Se2Edge& edge = edges[active[k]];
-      EdgeSlots& s = slots[k];
-      s.p_from = p.position[edge.from.value()];
-      s.p_to = p.position[edge.to.value()];
-      s.slot = -1;
-      if (s.p_from < 0 || s.p_to < 0 || s.p_from == s.p_to) continue;
-      s.slot = p.Slot(std::min(s.p_from, s.p_to), std::max(s.p_from, s.p_to));
-      if (s.slot < 0) return false;
-    }
-    return true;
-  };
   bool reuse = pattern_->built && pattern_->held == held;
   if (reuse) {
     for (int v = 0; v < n && reuse; ++v) reuse = (pattern_->position[v] >= 0) == (touched[v] != 0);
   }
-  reuse = reuse && fill_slots();
+  reuse = reuse && pattern_->FillSlots(edges, active);
   summary.reused_pattern = reuse;
   if (!reuse) {
-    // Rebuilt in place: the factor's storage is reused, and writing into
-    // fresh memory doubled the first factorisation's time (page faults).
-    Pattern* p = pattern_.get();
-    p->held = held;
-    std::vector<int> var_of_node(n, -1), node_of_var;
-    for (int v = 0; v < n; ++v) {
-      if (!touched[v]) continue;
-      var_of_node[v] = static_cast<int>(node_of_var.size());
-      node_of_var.push_back(v);
-    }
-    p->num_vars = static_cast<int>(node_of_var.size());
-    std::vector<std::pair<int, int>> adjacency;
-    auto adjoin = [&](int k) {
-      const int a = var_of_node[edges[k].from.value()], b = var_of_node[edges[k].to.value()];
-      if (a >= 0 && b >= 0 && a != b) adjacency.emplace_back(a, b);
-    };
-    for (int k : active) adjoin(k);
-    const std::vector<int> order = ConstrainedAmdOrdering(p->num_vars, adjacency, {});
-    p->position.assign(n, -1);
-    for (int k = 0; k < p->num_vars; ++k) p->position[node_of_var[order[k]]] = k;
-    // Row blocks per block column, from the positions.
-    std::vector<std::pair<int, int>> blocks;  // (column b, row a < b).
-    blocks.reserve(adjacency.size());
-    for (const auto& [va, vb] : adjacency) {
-      const int a = p->position[node_of_var[va]], b = p->position[node_of_var[vb]];
-      blocks.emplace_back(std::max(a, b), std::min(a, b));
-    }
-    std::sort(blocks.begin(), blocks.end());
-    blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
-    p->row_start.assign(p->num_vars + 1, 0);
-    p->rows.resize(blocks.size());
-    for (const auto& [b, a] : blocks) ++p->row_start[b + 1];
-    for (int b = 0; b < p->num_vars; ++b) p->row_start[b + 1] += p->row_start[b];
-    for (size_t k = 0; k < blocks.size(); ++k) p->rows[k] = blocks[k].second;
-    // The scalar upper triangle.
-    const int dim = 3 * p->num_vars;
-    const int64_t nnz = 9 * static_cast<int64_t>(blocks.size()) + 6 * p->num_vars;
-    p->H.resize(dim, dim);
-    p->H.resizeNonZeros(nnz);
-    KeepHeadroom(&p->H);
-    int* outer = p->H.outerIndexPtr();
-    int* inner = p->H.innerIndexPtr();
-    int at = 0;
-    for (int b = 0; b < p->num_vars; ++b) {
-      for (int c = 0; c < 3; ++c) {
-        outer[3 * b + c] = at;
-        for (int r = p->row_start[b]; r < p->row_start[b + 1]; ++r) {
-          for (int i = 0; i < 3; ++i) inner[at++] = 3 * p->rows[r] + i;
-        }
-        for (int i = 0; i <= c; ++i) inner[at++] = 3 * b + i;
-      }
-    }
-    outer[dim] = at;
-    std::fill(p->H.valuePtr(), p->H.valuePtr() + nnz, 0.0);
-    p->ldlt.AnalyzePreordered(p->H);
-    p->built = true;
-    fill_slots();
+    pattern_->Rebuild(edges, active, held);
+    pattern_->FillSlots(edges, active);
   }
   Pattern& p = *pattern_;
   summary.variables = p.num_vars;
 
   linearizers.clear();
   for (int k : active) linearizers.emplace_back(edges[k].T_from_to);
-  double chi2 = ActiveChi2(edges, active, linearizers, *poses);
+  const double chi2 = ActiveChi2(edges, active, linearizers, *poses);
   summary.initial_chi2 = chi2;
   summary.final_chi2 = chi2;
   if (p.num_vars == 0) {
     summary.converged = true;
     return summary;
   }
-
-  const int dim = 3 * p.num_vars;
-  const int* outer = p.H.outerIndexPtr();
-  double* value = p.H.valuePtr();
-  const int64_t nnz = outer[dim];
-  Eigen::VectorXd& g = p.g;
-  Eigen::VectorXd& diagonal = p.diagonal;
-  g.resize(dim);
-  diagonal.resize(dim);
-  std::vector<int>& node_at = p.node_at;
-  node_at.assign(p.num_vars, 0);
-  for (int v = 0; v < n; ++v) {
-    if (p.position[v] >= 0) node_at[p.position[v]] = v;
-  }
-  auto diagonal_index = [&](int col) {
-    const int b = col / 3, c = col % 3;
-    return outer[col] + 3 * p.DiagonalSlot(b) + c;
-  };
-  // H and g at *poses.
-  auto linearize = [&] {
-    std::fill(value, value + nnz, 0.0);
-    g.setZero();
-    for (size_t k = 0; k < active.size(); ++k) {
-      const Se2Edge& edge = edges[active[k]];
-      const EdgeSlots& s = slots[k];
-      if (s.p_from < 0 && s.p_to < 0) continue;
-      const Pose2& a = (*poses)[edge.from.value()];
-      const Pose2& b = (*poses)[edge.to.value()];
-      const double pa[3] = {a.x, a.y, a.theta}, pb[3] = {b.x, b.y, b.theta};
-      Eigen::Vector3d e;
-      Eigen::Matrix3d J_from, J_to;
-      linearizers[k].Evaluate(pa, pb, &e, &J_from, &J_to);
-      const Eigen::Matrix3d OJ_from = edge.information * J_from;
-      const Eigen::Matrix3d OJ_to = edge.information * J_to;
-      auto add_diagonal = [&](int q, const Eigen::Matrix3d& J, const Eigen::Matrix3d& OJ) {
-        const Eigen::Matrix3d Hqq = J.transpose() * OJ;
-        const int base = 3 * p.DiagonalSlot(q);
-        for (int c = 0; c < 3; ++c) {
-          for (int r = 0; r <= c; ++r) value[outer[3 * q + c] + base + r] += Hqq(r, c);
-        }
-        g.segment<3>(3 * q) += OJ.transpose() * e;
-      };
-      if (s.p_from >= 0) add_diagonal(s.p_from, J_from, OJ_from);
-      if (s.p_to >= 0) add_diagonal(s.p_to, J_to, OJ_to);
-      if (s.slot < 0) continue;
-      // Block (row a, column b) with a < b.
-      const bool from_first = s.p_from < s.p_to;
-      const Eigen::Matrix3d M = from_first ? Eigen::Matrix3d(J_from.transpose() * OJ_to)
-                                           : Eigen::Matrix3d(J_to.transpose() * OJ_from);
-      const int col = from_first ? s.p_to : s.p_from;
-      for (int c = 0; c < 3; ++c) {
-        double* column = value + outer[3 * col + c] + 3 * s.slot;
-        for (int r = 0; r < 3; ++r) column[r] += M(r, c);
-      }
-    }
-    for (int col = 0; col < dim; ++col) diagonal[col] = value[diagonal_index(col)];
-  };
-
-  // Ceres' trust-region Levenberg-Marquardt loop (trust_region_minimizer.cc
-  // and levenberg_marquardt_strategy.cc of Ceres 2.1), step for step: Jacobi
-  // scaling s = 1 / (1 + sqrt(diag H)) fixed at the start, the LM diagonal
-  // clamp(s^2 diag H, 1e-6, 1e32) / radius in scaled space (so H_ii gains
-  // that over s_i^2), the tests in Ceres' order, a step kept when its cost
-  // decrease is above 1e-3 of the model's, and Ceres' radius updates. With
-  // the default radius the damping is ~1e-12 relative: Gauss-Newton.
-  constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
-  constexpr double kMinRelativeDecrease = 1e-3, kMinRadius = 1e-32;
-  constexpr int kMaxConsecutiveInvalidSteps = 5;
-  linearize();
-  Eigen::VectorXd& scale = p.scale;
-  Eigen::VectorXd& lm_diagonal = p.lm_diagonal;
-  Eigen::VectorXd& damping = p.damping;
-  Eigen::VectorXd& step = p.step;
-  scale.resize(dim);
-  lm_diagonal.resize(dim);
-  damping.resize(dim);
-  for (int col = 0; col < dim; ++col) scale[col] = 1.0 / (1.0 + std::sqrt(diagonal[col]));
-  auto gradient_small = [&] { return g.cwiseAbs().maxCoeff() <= options.gradient_tolerance; };
-  double radius = options.initial_trust_region_radius, decrease_factor = 2.0;
-  double x_norm = -1.0;  // Ceres' x_norm_: unset until the first kept step.
-  bool reuse_diagonal = false;
-  int invalid_steps = 0;
-  std::vector<Pose2>& candidate = p.candidate;
-  candidate = *poses;
-  double cost = 0.5 * chi2;
-  if (gradient_small()) summary.converged = true;
-  while (!summary.converged && summary.iterations < options.max_iterations) {
-    if (!reuse_diagonal) {
-      for (int col = 0; col < dim; ++col) {
-        lm_diagonal[col] =
-            std::clamp(scale[col] * scale[col] * diagonal[col], kMinDiagonal, kMaxDiagonal);
-      }
-    }
-    for (int col = 0; col < dim; ++col) {
-      damping[col] = lm_diagonal[col] / (radius * scale[col] * scale[col]);
-      value[diagonal_index(col)] = diagonal[col] + damping[col];
-    }
-    p.ldlt.factorize(p.H);
-    double model_cost_change = 0.0;
-    if (p.ldlt.info() == Eigen::Success) {
-      step = p.ldlt.solve(-g);
-      // -(g.step + step' H step / 2) with H step = -g - damping .* step.
-      model_cost_change =
-          -0.5 * g.dot(step) + 0.5 * (damping.array() * step.array().square()).sum();
-    }
-    ++summary.iterations;
-    if (!(model_cost_change > 0.0) || !step.allFinite()) {  // Ceres' invalid step.
-      if (++invalid_steps >= kMaxConsecutiveInvalidSteps) break;
-      radius /= decrease_factor;
-      decrease_factor *= 2.0;
-      reuse_diagonal = true;
-      if (radius <= kMinRadius) break;
-      continue;
-    }
-    invalid_steps = 0;
-    for (int q = 0; q < p.num_vars; ++q) {
-      const Pose2& x = (*poses)[node_at[q]];
-      candidate[node_at[q]] = {x.x + step[3 * q], x.y + step[3 * q + 1], x.theta + step[3 * q + 2]};
-    }
-    const double step_norm = step.norm();
-    if (step_norm <= options.parameter_tolerance * (x_norm + options.parameter_tolerance)) {
-      --summary.iterations;  // Ceres ends before recording this iteration.
-      summary.converged = true;
-      break;
-    }
-    const double candidate_chi2 = ActiveChi2(edges, active, linearizers, candidate);
-    const double candidate_cost =
-        std::isfinite(candidate_chi2) ? 0.5 * candidate_chi2 : std::numeric_limits<double>::max();
-    if (std::abs(cost - candidate_cost) <= options.function_tolerance * cost) {
-      --summary.iterations;
-      summary.converged = true;
-      break;
-    }
-    const double relative_decrease = (cost - candidate_cost) / model_cost_change;
-    if (relative_decrease > kMinRelativeDecrease) {
-      double x_norm2 = 0.0;
-      for (int q = 0; q < p.num_vars; ++q) {
-        Pose2& x = (*poses)[node_at[q]];
-        x = candidate[node_at[q]];
-        x_norm2 += x.x * x.x + x.y * x.y + x.theta * x.theta;
-      }
-      x_norm = std::sqrt(x_norm2);
-      chi2 = candidate_chi2;
-      cost = candidate_cost;
-      linearize();
-      radius =
-          std::min(options.max_trust_region_radius,
-                   radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * relative_decrease - 1.0, 3)));
-      decrease_factor = 2.0;
-      reuse_diagonal = false;
-      if (gradient_small()) summary.converged = true;
-    } else {
-      radius /= decrease_factor;
-      decrease_factor *= 2.0;
-      reuse_diagonal = true;
-    }
-    if (radius <= kMinRadius) {
-      summary.converged = true;
-      break;
-    }
-  }
-  for (int q = 0; q < p.num_vars; ++q) {
-    Pose2& x = (*poses)[node_at[q]];
-    x.theta = WrapAngle(x.theta);
-  }
-  summary.final_chi2 = chi2;
+  p.Minimize(edges, active, options, chi2, poses, &summary);
   return summary;
 }
 
