@@ -1,49 +1,20 @@
 // loopmap: one CLI for robots, tools and operators.
 //
-//   loopmap [--server ADDR] COMMAND ...
+//   loopmap [--server HOST:PORT] COMMAND [SUBCOMMAND] [FLAGS] [ARGS]
 //
-// Exit code 0 on success; 1 with a one-line message on stderr on failure; 2 on
-// a usage error.
+// `loopmap --help` lists the commands, `loopmap COMMAND --help` a command's
+// flags with their defaults (tools/commands.h declares them). Exit code 0 on
+// success; 1 with a one-line message on stderr on failure; 2 on a usage
+// error (unknown command or flag, malformed or missing value).
 #include <cstdio>
-#include <set>
+#include <memory>
 #include <string>
-#include <vector>
 
 #include "client/map_client.h"
-#include "tools/cli_args.h"
 #include "tools/commands.h"
+#include "tools/flags.h"
 
 namespace {
-
-constexpr char kUsage[] =
-    "usage: loopmap [--server HOST:PORT] COMMAND\n"
-    "  map create NAME [--framework rank_based|bayes]   create an empty map\n"
-    "  map list [--json]                   maps with node, version and closure counts\n"
-    "  map render --map NAME --out FILE.png [--version V] [--gt LOGDIR]\n"
-    "  replay --map NAME DIR [--robot ID] [--no-panoramic] [--quiet]\n"
-    "                                      stream a keyframe-log directory\n"
-    "  replay --map NAME --format carmen LOG[.gz] [--odometry-drift F --seed N] [--out MAP.png]\n"
-    "                                      stream a CARMEN laser log, its odometry\n"
-    "                                      drifted like wheel odometry at level F\n"
-    "  replay --map NAME --format tuc INPUT.txt [--gt GT.txt] [--min-score S]\n"
-    "                                      stream the TUC SLAM dataset, its loop\n"
-    "                                      candidates as robot-proposed loops\n"
-    "  import --map NAME FILE.g2o          a 2-D g2o/TORO pose graph into a new map: its\n"
-    "                                      odometry streamed, its loops proposed\n"
-    "  graph --map NAME [--version V] [--json|--g2o]\n"
-    "  versions --map NAME [--json]         every version, active or abandoned\n"
-    "  diff --map NAME V1 [V2] [--json]     nodes moved from V1 to V2 (default head)\n"
-    "  rollback --map NAME --closure ID [--dry-run] [--operator WHO] [--reason TEXT] [--json]\n"
-    "                                      revoke a closure: restore the version before it\n"
-    "                                      and replay later inputs; --dry-run changes nothing\n"
-    "  closures --map NAME [--json]\n"
-    "  closure show --map NAME ID [--json]\n"
-    "  navigation --map NAME --robot ID [--json]   where the robot should go next\n"
-    "  sim --map NAME [--world loop|aliased] [--seed N] [--steps K] [--out DIR] [--robot ID]\n"
-    "                                      closed-loop simulated robot obeying the server\n"
-    "  simulate --out DIR [--world NAME] [--seed N]   (no server needed)\n"
-    "  optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] [--robust [--out FILE.png]]\n"
-    "                                      optimise a g2o/TORO file (no server needed)\n";
 
 int Fail(const absl::Status& status) {
   // A server too old for a call answers UNIMPLEMENTED with no message.
@@ -53,73 +24,59 @@ int Fail(const absl::Status& status) {
   return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
 }
 
+// The help of the innermost command the line named, e.g. "loopmap map".
+std::string InnermostHelp(CLI::App& app, const std::string& outer = "") {
+  for (CLI::App* sub : app.get_subcommands()) {
+    return InnermostHelp(*sub, outer.empty() ? app.get_name() : outer + " " + app.get_name());
+  }
+  return app.help(outer);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> argv_list(argv + 1, argv + argc);
-  absl::StatusOr<loopmap::CliArgs> parsed = loopmap::CliArgs::Parse(
-      argv_list, {"json", "g2o", "no-panoramic", "help", "quiet", "dry-run", "robust"});
-  if (!parsed.ok()) return Fail(parsed.status());
-  loopmap::CliArgs args = *std::move(parsed);
-  std::vector<std::string> words = args.positional();
-  if (words.empty() || args.has("help")) {
-    std::fputs(kUsage, words.empty() && !args.has("help") ? stderr : stdout);
-    return words.empty() && !args.has("help") ? 2 : 0;
-  }
-  absl::Status known = args.OnlyKnown({"server", "json",      "g2o",     "map",           "version",
-                                       "out",    "gt",        "robot",   "no-panoramic",  "world",
-                                       "seed",   "help",      "format",  "min-score",     "quiet",
-                                       "steps",  "closure",   "dry-run", "operator",      "reason",
-                                       "init",   "framework", "robust",  "odometry-drift"});
-  if (!known.ok()) return Fail(known);
+  CLI::App app("loopmap: one CLI for robots, tools and operators of loopmapd", "loopmap");
+  // Flags of an outer command (--server) may also follow an inner one.
+  app.fallthrough();
+  app.require_subcommand(0, 1);
+  std::string server = "127.0.0.1:50051";
+  app.add_option("--server", server, "HOST:PORT of loopmapd")->capture_default_str();
 
-  // Commands are one or two words; the rest are their positional arguments.
-  auto rest = [&](size_t n) { return args.Shift(n); };
-  const std::string command = words[0];
-  const std::string sub = words.size() > 1 ? words[1] : "";
-  if (command == "simulate") {
-    const absl::Status status = loopmap::RunSimulate(rest(1));
+  loopmap::ChosenCommand chosen;
+  CLI::App* map = app.add_subcommand("map", "create, list and render maps");
+  map->require_subcommand(0, 1);
+  loopmap::AddMapCreateCommand(*map, chosen);
+  loopmap::AddMapListCommand(*map, chosen);
+  loopmap::AddMapRenderCommand(*map, chosen);
+  loopmap::AddReplayCommand(app, chosen);
+  loopmap::AddImportCommand(app, chosen);
+  loopmap::AddGraphCommand(app, chosen);
+  loopmap::AddVersionsCommand(app, chosen);
+  loopmap::AddDiffCommand(app, chosen);
+  loopmap::AddRollbackCommand(app, chosen);
+  loopmap::AddClosuresCommand(app, chosen);
+  CLI::App* closure = app.add_subcommand("closure", "one closure");
+  closure->require_subcommand(0, 1);
+  loopmap::AddClosureShowCommand(*closure, chosen);
+  loopmap::AddNavigationCommand(app, chosen);
+  loopmap::AddSimCommand(app, chosen);
+  loopmap::AddSimulateCommand(app, chosen);
+  loopmap::AddOptimizeCommand(app, chosen);
+  // After the commands, which would inherit it.
+  app.footer("`loopmap COMMAND --help` lists a command's flags and their defaults.");
+
+  if (std::optional<int> exit_code = loopmap::ParseFlags(app, argc, argv)) return *exit_code;
+  if (chosen.offline) {
+    const absl::Status status = chosen.offline();
     return status.ok() ? 0 : Fail(status);
   }
-
-  if (command == "optimize") {
-    const absl::Status status = loopmap::RunOptimize(rest(1));
-    return status.ok() ? 0 : Fail(status);
-  }
-
-  const std::string server = args.get("server").value_or("127.0.0.1:50051");
-  std::unique_ptr<loopmap::MapClient> client = loopmap::MapClient::Connect(server);
-  absl::Status status;
-  if (command == "map" && sub == "create") {
-    status = loopmap::RunMapCreate(*client, rest(2));
-  } else if (command == "map" && sub == "list") {
-    status = loopmap::RunMapList(*client, rest(2));
-  } else if (command == "map" && sub == "render") {
-    status = loopmap::RunMapRender(*client, rest(2));
-  } else if (command == "replay") {
-    status = loopmap::RunReplay(*client, rest(1));
-  } else if (command == "import") {
-    status = loopmap::RunImport(*client, rest(1));
-  } else if (command == "graph") {
-    status = loopmap::RunGraph(*client, rest(1));
-  } else if (command == "versions") {
-    status = loopmap::RunVersions(*client, rest(1));
-  } else if (command == "closures") {
-    status = loopmap::RunClosures(*client, rest(1));
-  } else if (command == "rollback") {
-    status = loopmap::RunRollback(*client, rest(1));
-  } else if (command == "diff") {
-    status = loopmap::RunDiff(*client, rest(1));
-  } else if (command == "navigation") {
-    status = loopmap::RunNavigation(*client, rest(1));
-  } else if (command == "sim") {
-    status = loopmap::RunSim(*client, rest(1));
-  } else if (command == "closure" && sub == "show") {
-    status = loopmap::RunClosureShow(*client, rest(2));
-  } else {
-    std::fprintf(stderr, "loopmap: unknown command \"%s\"\n%s", command.c_str(), kUsage);
+  if (!chosen.online) {
+    // No command, or `map` / `closure` without theirs: the usage, as an error.
+    std::fputs(InnermostHelp(app).c_str(), stderr);
     return 2;
   }
+  std::unique_ptr<loopmap::MapClient> client = loopmap::MapClient::Connect(server);
+  const absl::Status status = chosen.online(*client);
   if (!status.ok()) {
     if (status.code() == absl::StatusCode::kUnavailable) {
       std::fprintf(stderr, "loopmap: server %s: %s\n", server.c_str(),

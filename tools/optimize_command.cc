@@ -29,6 +29,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,6 +42,7 @@
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
+#include "core/graph/optimizer/se2_initialization.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "nlohmann/json.hpp"
 #include "tools/commands.h"
@@ -265,47 +267,50 @@ absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
   return absl::OkStatus();
 }
 
-}  // namespace
+struct OptimizeFlags {
+  std::string path;
+  std::string gt;   // Empty: no ground truth.
+  std::string out;  // --robust: PNG of the decided graph; empty: none.
+  bool json = false;
+  bool robust = false;
+  Se2Initialization init = Se2Initialization::kSpanningTree;
+  bool init_given = false;
+};
 
-absl::Status RunOptimize(const CliArgs& args) {
-  if (args.positional().size() != 1) {
-    return absl::InvalidArgumentError(
-        "usage: optimize FILE [--gt FILE] [--json] [--init tree|file|odometry] "
-        "[--robust [--out FILE.png]]");
-  }
-  const std::string path = args.positional()[0];
+absl::Status RunOptimize(const OptimizeFlags& flags) {
+  const std::string& path = flags.path;
   LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
-  if (args.get("out") && !args.has("robust")) {
+  if (!flags.out.empty() && !flags.robust) {
     return absl::InvalidArgumentError("optimize: --out needs --robust");
   }
-  if (args.has("robust")) {
-    if (args.get("init")) {
+  if (flags.robust) {
+    if (flags.init_given) {
       return absl::InvalidArgumentError("optimize: --init does not apply with --robust");
     }
     std::optional<TruthById> truth;
-    if (std::optional<std::string> gt_path = args.get("gt")) {
-      LM_ASSIGN_OR_RETURN(truth, ReadTruth(*gt_path));
+    if (!flags.gt.empty()) {
+      LM_ASSIGN_OR_RETURN(truth, ReadTruth(flags.gt));
     }
-    return RunRobust(path, graph, truth, args.has("json"), args.get("out"));
+    return RunRobust(path, graph, truth, flags.json,
+                     flags.out.empty() ? std::nullopt : std::optional<std::string>(flags.out));
   }
   Se2OptimizerOptions options;
-  LM_ASSIGN_OR_RETURN(options.initialization,
-                      ParseSe2Initialization(args.get("init").value_or("tree")));
+  options.initialization = flags.init;
   const std::vector<Pose2> initial = InitialSe2Poses(graph.problem, options.initialization);
   LM_ASSIGN_OR_RETURN(Se2OptimizerResult result, OptimizeSe2(graph.problem, options));
   const Se2OptimizerSummary& s = result.summary;
 
   std::optional<TrajectoryErrors> before, after;
-  if (std::optional<std::string> gt_path = args.get("gt")) {
-    LM_ASSIGN_OR_RETURN(TruthById truth, ReadTruth(*gt_path));
+  if (!flags.gt.empty()) {
+    LM_ASSIGN_OR_RETURN(TruthById truth, ReadTruth(flags.gt));
     before = Compare(initial, graph.file_ids, truth);
     after = Compare(result.poses, graph.file_ids, truth);
     if (after->compared == 0) {
       return absl::InvalidArgumentError(
-          absl::StrFormat("%s shares no vertex id with %s", *gt_path, path));
+          absl::StrFormat("%s shares no vertex id with %s", flags.gt, path));
     }
   }
-  if (args.has("json")) {
+  if (flags.json) {
     nlohmann::json j = {{"file", path},
                         {"nodes", graph.problem.num_nodes()},
                         {"edges", graph.problem.edges.size()},
@@ -326,6 +331,30 @@ absl::Status RunOptimize(const CliArgs& args) {
               s.iterations, s.solve_seconds * 1e3, s.termination.c_str());
   if (after) PrintErrors(*before, *after);
   return absl::OkStatus();
+}
+
+}  // namespace
+
+void AddOptimizeCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<OptimizeFlags>();
+  CLI::App* command =
+      parent.add_subcommand("optimize", "optimise a g2o/TORO file (no server needed)");
+  command->add_option("FILE", flags->path, "g2o or TORO pose-graph file")->required();
+  command->add_option("--gt", flags->gt,
+                      "ground truth: a g2o/TORO file, \"x y theta\" or \"id x y theta\" lines");
+  AddJsonFlag(*command, flags->json);
+  CLI::Option* init = AddChoice(*command, "--init", flags->init,
+                                {{"tree", Se2Initialization::kSpanningTree},
+                                 {"file", Se2Initialization::kFromProblem},
+                                 {"odometry", Se2Initialization::kOdometry}},
+                                "initial guess (not with --robust)");
+  command->add_flag("--robust", flags->robust,
+                    "decide every loop edge first (outlier rejection), then solve");
+  command->add_option("--out", flags->out, "--robust: PNG of the graph, rejected loops in red");
+  command->callback([&chosen, flags, init] {
+    flags->init_given = init->count() > 0;
+    chosen.offline = [flags] { return RunOptimize(*flags); };
+  });
 }
 
 }  // namespace loopmap

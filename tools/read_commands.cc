@@ -3,8 +3,9 @@
 #include <array>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <string>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "tools/commands.h"
@@ -36,25 +37,17 @@ void PrintG2o(const FullGraph& graph) {
   }
 }
 
-}  // namespace
+struct MapCreateFlags {
+  std::string name;
+  v1::LoopFramework framework = v1::LOOP_FRAMEWORK_UNSPECIFIED;
+  bool json = false;
+};
 
-absl::Status RunMapCreate(MapClient& client, const CliArgs& args) {
-  if (args.positional().size() != 1) {
-    return absl::InvalidArgumentError("usage: map create NAME [--framework rank_based|bayes]");
-  }
+absl::Status RunMapCreate(MapClient& client, const MapCreateFlags& flags) {
   v1::MapOptions options;
-  if (const std::optional<std::string> framework = args.get("framework")) {
-    if (*framework == "rank_based") {
-      options.set_framework(v1::LOOP_FRAMEWORK_RANK_BASED);
-    } else if (*framework == "bayes") {
-      options.set_framework(v1::LOOP_FRAMEWORK_BAYES);
-    } else {
-      return absl::InvalidArgumentError("--framework must be rank_based or bayes, got \"" +
-                                        *framework + "\"");
-    }
-  }
-  LM_ASSIGN_OR_RETURN(v1::MapInfo map, client.CreateMap(args.positional()[0], options));
-  if (args.has("json")) {
+  options.set_framework(flags.framework);
+  LM_ASSIGN_OR_RETURN(v1::MapInfo map, client.CreateMap(flags.name, options));
+  if (flags.json) {
     PrintJson(ToJson(map));
   } else {
     std::printf("created map \"%s\"\n", map.name().c_str());
@@ -62,9 +55,13 @@ absl::Status RunMapCreate(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunMapList(MapClient& client, const CliArgs& args) {
+struct MapListFlags {
+  bool json = false;
+};
+
+absl::Status RunMapList(MapClient& client, const MapListFlags& flags) {
   LM_ASSIGN_OR_RETURN(std::vector<v1::MapInfo> maps, client.ListMaps());
-  if (args.has("json")) {
+  if (flags.json) {
     nlohmann::json out = nlohmann::json::array();
     for (const v1::MapInfo& map : maps) out.push_back(ToJson(map));
     PrintJson(out);
@@ -79,13 +76,19 @@ absl::Status RunMapList(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunGraph(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  LM_ASSIGN_OR_RETURN(int64_t version, args.integer("version", 0));
-  LM_ASSIGN_OR_RETURN(FullGraph graph, client.GetGraph(map, version));
-  if (args.has("g2o")) {
+struct GraphFlags {
+  std::string map;
+  int64_t version = 0;
+  bool json = false;
+  bool g2o = false;
+};
+
+absl::Status RunGraph(MapClient& client, const GraphFlags& flags) {
+  const std::string& map = flags.map;
+  LM_ASSIGN_OR_RETURN(FullGraph graph, client.GetGraph(map, flags.version));
+  if (flags.g2o) {
     PrintG2o(graph);
-  } else if (args.has("json")) {
+  } else if (flags.json) {
     nlohmann::json nodes = nlohmann::json::array(), edges = nlohmann::json::array();
     for (const v1::GraphNode& node : graph.nodes) nodes.push_back(ToJson(node));
     for (const v1::GraphEdge& edge : graph.edges) edges.push_back(ToJson(edge));
@@ -102,10 +105,15 @@ absl::Status RunGraph(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunVersions(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  LM_ASSIGN_OR_RETURN(std::vector<v1::VersionInfo> versions, client.ListVersions(map));
-  if (args.has("json")) {
+// versions and closures: one map, as text or JSON.
+struct MapFlags {
+  std::string map;
+  bool json = false;
+};
+
+absl::Status RunVersions(MapClient& client, const MapFlags& flags) {
+  LM_ASSIGN_OR_RETURN(std::vector<v1::VersionInfo> versions, client.ListVersions(flags.map));
+  if (flags.json) {
     nlohmann::json out = nlohmann::json::array();
     for (const v1::VersionInfo& version : versions) out.push_back(ToJson(version));
     PrintJson(out);
@@ -121,10 +129,9 @@ absl::Status RunVersions(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunClosures(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(map));
-  if (args.has("json")) {
+absl::Status RunClosures(MapClient& client, const MapFlags& flags) {
+  LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(flags.map));
+  if (flags.json) {
     nlohmann::json out = nlohmann::json::array();
     for (const v1::Closure& closure : closures) out.push_back(ToJson(closure));
     PrintJson(out);
@@ -141,14 +148,15 @@ absl::Status RunClosures(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunClosureShow(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
+struct ClosureShowFlags {
+  std::string map;
   int64_t id = 0;
-  if (args.positional().size() != 1 || !absl::SimpleAtoi(args.positional()[0], &id)) {
-    return absl::InvalidArgumentError("usage: closure show --map NAME ID");
-  }
-  LM_ASSIGN_OR_RETURN(v1::GetClosureResponse detail, client.GetClosure(map, id));
-  if (args.has("json")) {
+  bool json = false;
+};
+
+absl::Status RunClosureShow(MapClient& client, const ClosureShowFlags& flags) {
+  LM_ASSIGN_OR_RETURN(v1::GetClosureResponse detail, client.GetClosure(flags.map, flags.id));
+  if (flags.json) {
     nlohmann::json audit = nlohmann::json::array();
     for (const auto& record : detail.audit()) audit.push_back(ToJson(record));
     PrintJson({{"closure", ToJson(detail.closure())}, {"audit", audit}});
@@ -172,10 +180,16 @@ absl::Status RunClosureShow(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunNavigation(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  LM_ASSIGN_OR_RETURN(std::string robot, args.required("robot"));
-  LM_ASSIGN_OR_RETURN(v1::NavigationTarget navigation, client.GetNavigationTarget(map, robot));
+struct NavigationFlags {
+  std::string map;
+  std::string robot;
+  bool json = false;
+};
+
+absl::Status RunNavigation(MapClient& client, const NavigationFlags& flags) {
+  const std::string& robot = flags.robot;
+  LM_ASSIGN_OR_RETURN(v1::NavigationTarget navigation,
+                      client.GetNavigationTarget(flags.map, robot));
   nlohmann::json out = {{"mode", v1::NavigationMode_Name(navigation.mode())},
                         {"distance_since_closure_m", navigation.distance_since_closure_m()},
                         {"reason", navigation.reason()}};
@@ -184,7 +198,7 @@ absl::Status RunNavigation(MapClient& client, const CliArgs& args) {
     out["target_pose"] = ToJson(navigation.target_pose());
   }
   if (navigation.has_heading()) out["heading"] = navigation.heading();
-  if (args.has("json")) {
+  if (flags.json) {
     PrintJson(out);
   } else {
     std::printf("%s: mode %s, D_F %.1f m", robot.c_str(),
@@ -199,6 +213,73 @@ absl::Status RunNavigation(MapClient& client, const CliArgs& args) {
     std::printf(" (%s)\n", navigation.reason().c_str());
   }
   return absl::OkStatus();
+}
+
+}  // namespace
+
+void AddMapCreateCommand(CLI::App& map, ChosenCommand& chosen) {
+  auto flags = std::make_shared<MapCreateFlags>();
+  CLI::App* command = map.add_subcommand("create", "create an empty map");
+  command->add_option("NAME", flags->name, "the new map's name")->required();
+  AddChoice(*command, "--framework", flags->framework,
+            {{"rank_based", v1::LOOP_FRAMEWORK_RANK_BASED}, {"bayes", v1::LOOP_FRAMEWORK_BAYES}},
+            "loop-closure framework; when not given, the server's default");
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunMapCreate);
+}
+
+void AddMapListCommand(CLI::App& map, ChosenCommand& chosen) {
+  auto flags = std::make_shared<MapListFlags>();
+  CLI::App* command = map.add_subcommand("list", "maps with node, version and closure counts");
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunMapList);
+}
+
+void AddGraphCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<GraphFlags>();
+  CLI::App* command = parent.add_subcommand("graph", "a map's nodes and edges at one version");
+  AddMapFlag(*command, flags->map);
+  command->add_option("--version", flags->version, "map version; 0 = the head")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  AddJsonFlag(*command, flags->json);
+  command->add_flag("--g2o", flags->g2o, "print a g2o file (VERTEX_SE2, EDGE_SE2)");
+  RunsOnline(*command, chosen, flags, &RunGraph);
+}
+
+void AddVersionsCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<MapFlags>();
+  CLI::App* command = parent.add_subcommand("versions", "every version, active or abandoned");
+  AddMapFlag(*command, flags->map);
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunVersions);
+}
+
+void AddClosuresCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<MapFlags>();
+  CLI::App* command = parent.add_subcommand("closures", "a map's loop closures and their states");
+  AddMapFlag(*command, flags->map);
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunClosures);
+}
+
+void AddClosureShowCommand(CLI::App& closure, ChosenCommand& chosen) {
+  auto flags = std::make_shared<ClosureShowFlags>();
+  CLI::App* command =
+      closure.add_subcommand("show", "one closure and the candidates considered with it");
+  AddMapFlag(*command, flags->map);
+  command->add_option("ID", flags->id, "closure id")->required();
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunClosureShow);
+}
+
+void AddNavigationCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<NavigationFlags>();
+  CLI::App* command = parent.add_subcommand("navigation", "where the robot should go next");
+  AddMapFlag(*command, flags->map);
+  command->add_option("--robot", flags->robot, "robot id")->required();
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunNavigation);
 }
 
 }  // namespace loopmap

@@ -6,9 +6,10 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "absl/container/flat_hash_map.h"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "client/datasets/carmen_reader.h"
@@ -28,6 +29,28 @@ namespace loopmap {
 
 namespace {
 
+struct ReplayFlags {
+  std::string map;
+  std::string format = "log";
+  std::string path;
+  std::string times;  // kitti: the sequence's times.txt; empty: 10 Hz.
+  std::string robot = "robot-1";
+  bool no_panoramic = false;  // log.
+  bool quiet = false;
+  std::string out;             // PNG of the final map; empty: none.
+  std::string gt;              // tuc.
+  TucOptions tuc;              // tuc: min_score.
+  OdometryDriftOptions drift;  // carmen: level, seed.
+};
+
+struct ImportFlags {
+  std::string map;
+  std::string path;
+  std::string robot = "robot-1";
+  bool quiet = false;
+  std::string out;
+};
+
 // What a replay streams: keyframes by index, and the rows (odometry, ground
 // truth) the summary measures against.
 struct ReplayInput {
@@ -38,11 +61,10 @@ struct ReplayInput {
   size_t most_proposed_loops = 0;  // On one keyframe.
 };
 
-absl::StatusOr<ReplayInput> OpenKeyframeLog(const CliArgs& args, const std::string& map,
-                                            const std::string& robot) {
-  const std::string dir = args.positional()[0];
+absl::StatusOr<ReplayInput> OpenKeyframeLog(const ReplayFlags& flags) {
+  const std::string& dir = flags.path;
   LM_ASSIGN_OR_RETURN(KeyframeLogSource source,
-                      KeyframeLogSource::Open(dir, map, robot, !args.has("no-panoramic")));
+                      KeyframeLogSource::Open(dir, flags.map, flags.robot, !flags.no_panoramic));
   auto shared = std::make_shared<KeyframeLogSource>(std::move(source));
   ReplayInput input;
   input.size = shared->size();
@@ -54,16 +76,11 @@ absl::StatusOr<ReplayInput> OpenKeyframeLog(const CliArgs& args, const std::stri
 
 // The TUC SLAM dataset: odometry keyframes carrying the dataset's appearance
 // loop candidates as robot-proposed loops.
-absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
-                                    const std::string& robot) {
-  TucOptions options;
-  if (std::optional<std::string> score = args.get("min-score")) {
-    if (!absl::SimpleAtod(*score, &options.min_score)) {
-      return absl::InvalidArgumentError("--min-score must be a number");
-    }
-  }
-  LM_ASSIGN_OR_RETURN(TucRun run,
-                      ReadTucRun(args.positional()[0], args.get("gt").value_or(""), options));
+absl::StatusOr<ReplayInput> OpenTuc(const ReplayFlags& flags) {
+  const std::string& map = flags.map;
+  const std::string& robot = flags.robot;
+  const TucOptions& options = flags.tuc;
+  LM_ASSIGN_OR_RETURN(TucRun run, ReadTucRun(flags.path, flags.gt, options));
   auto shared = std::make_shared<TucRun>(std::move(run));
   ReplayInput input;
   input.size = shared->keyframes.size();
@@ -92,7 +109,7 @@ absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
     }
     return absl::OkStatus();
   };
-  input.description = absl::StrFormat("%s (%d of %d candidates sent)", args.positional()[0],
+  input.description = absl::StrFormat("%s (%d of %d candidates sent)", flags.path,
                                       shared->candidates_sent, shared->candidates_read);
   return input;
 }
@@ -101,21 +118,12 @@ absl::StatusOr<ReplayInput> OpenTuc(const CliArgs& args, const std::string& map,
 // keyframe every 0.5 m / 0.35 rad, the corrected poses as ground truth.
 // --odometry-drift F [--seed N] corrupts the keyframes' odometry like wheel
 // odometry at level F (odometry_drift.h).
-absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& map,
-                                       const std::string& robot) {
-  OdometryDriftOptions drift;
-  if (std::optional<std::string> level = args.get("odometry-drift")) {
-    if (!absl::SimpleAtod(*level, &drift.level)) {
-      return absl::InvalidArgumentError("--odometry-drift must be a number");
-    }
-  }
-  if (std::optional<std::string> seed = args.get("seed")) {
-    if (!absl::SimpleAtoi(*seed, &drift.seed)) {
-      return absl::InvalidArgumentError("--seed must be a non-negative integer");
-    }
-  }
+absl::StatusOr<ReplayInput> OpenCarmen(const ReplayFlags& flags) {
+  const std::string& map = flags.map;
+  const std::string& robot = flags.robot;
+  const OdometryDriftOptions& drift = flags.drift;
   LM_RETURN_IF_ERROR(drift.Validate());
-  LM_ASSIGN_OR_RETURN(CarmenLog log, ReadCarmenLog(args.positional()[0]));
+  LM_ASSIGN_OR_RETURN(CarmenLog log, ReadCarmenLog(flags.path));
   std::vector<Pose2> odometry;
   for (const CarmenScan& scan : log.scans) odometry.push_back(scan.T_odom_robot);
   const std::vector<size_t> selected = SelectKeyframes(odometry);
@@ -149,7 +157,7 @@ absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& m
     return absl::OkStatus();
   };
   input.description = absl::StrFormat(
-      "%s (%d of %d scans as keyframes%s)", args.positional()[0], shared->size(), odometry.size(),
+      "%s (%d of %d scans as keyframes%s)", flags.path, shared->size(), odometry.size(),
       drift.level > 0 ? absl::StrFormat(", odometry drift %g, seed %d", drift.level, drift.seed)
                       : "");
   return input;
@@ -159,15 +167,15 @@ absl::StatusOr<ReplayInput> OpenCarmen(const CliArgs& args, const std::string& m
 // plane, as odometry-only keyframes (no scans: the Velodyne clouds are not in
 // LOOPMAP_DATA) every 1 m / 0.35 rad; the same poses serve as ground truth.
 // Stamps come from an optional second path, the sequence's times.txt, or else
-// 0.1 s per frame (10 Hz). (A positional path, not --times: flags are checked
-// against loopmap_main.cc's known list before a command runs.)
-absl::StatusOr<ReplayInput> OpenKitti(const CliArgs& args, const std::string& map,
-                                      const std::string& robot) {
-  LM_ASSIGN_OR_RETURN(KittiPoses poses, ReadKittiPoses(args.positional()[0]));
+// 0.1 s per frame (10 Hz).
+absl::StatusOr<ReplayInput> OpenKitti(const ReplayFlags& flags) {
+  const std::string& map = flags.map;
+  const std::string& robot = flags.robot;
+  LM_ASSIGN_OR_RETURN(KittiPoses poses, ReadKittiPoses(flags.path));
   const size_t frames = poses.T_world_robot.size();
   std::vector<double> stamps(frames);
-  if (args.positional().size() == 2) {
-    const std::string& times_path = args.positional()[1];
+  if (!flags.times.empty()) {
+    const std::string& times_path = flags.times;
     LM_ASSIGN_OR_RETURN(stamps, ReadKittiTimes(times_path));
     if (stamps.size() != frames) {
       return absl::InvalidArgumentError(
@@ -200,8 +208,8 @@ absl::StatusOr<ReplayInput> OpenKitti(const CliArgs& args, const std::string& ma
     out->mutable_odometry()->set_theta(row.odom.theta);
     return absl::OkStatus();
   };
-  input.description = absl::StrFormat("%s (%d of %d frames as keyframes)", args.positional()[0],
-                                      rows->size(), frames);
+  input.description =
+      absl::StrFormat("%s (%d of %d frames as keyframes)", flags.path, rows->size(), frames);
   return input;
 }
 
@@ -334,9 +342,11 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
   }
 }
 
-// Streams `source` into `map` with progress, then measures the result.
-absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& map,
-                    ReplayInput& source) {
+// Streams `source` into `map` with progress (each closure too unless
+// `quiet`), then measures the result; draws the final map into `out` unless
+// it is empty.
+absl::Status Stream(MapClient& client, const std::string& map, ReplayInput& source, bool quiet,
+                    const std::string& out) {
   const size_t total = source.size;
   std::fprintf(stderr, "replaying %zu keyframes from %s into map \"%s\"\n", total,
                source.description.c_str(), map.c_str());
@@ -356,7 +366,7 @@ absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& m
         if (ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_ACCEPTED ||
             ack.loop_outcome() == v1::LOOP_OUTCOME_CLOSURE_PENDING) {
           closures += 1 + ack.additional_closures();
-          if (!args.has("quiet")) {
+          if (!quiet) {
             std::fprintf(stderr, "  seq %lld: closure %lld node %lld ~ node %lld (%d inliers)\n",
                          static_cast<long long>(ack.acked_seq()),
                          static_cast<long long>(ack.closure().closure_id()),
@@ -393,7 +403,7 @@ absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& m
                   error.odometry_aligned_rmse_m, error.map_aligned_rmse_m);
     }
     PrintClosureTruth(client, map, source.rows, *graph);
-    if (std::optional<std::string> out = args.get("out")) {
+    if (!out.empty()) {
       // The final map over its ground truth, closures coloured by state.
       LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(map));
       MapRenderOptions options;
@@ -402,51 +412,38 @@ absl::Status Stream(MapClient& client, const CliArgs& args, const std::string& m
       // RMSE above (anchored at the first pose, a heading error there would
       // turn the whole picture).
       if (error.compared > 0) options.ground_truth = GroundTruthAlignedToMap(source.rows, *graph);
-      LM_RETURN_IF_ERROR(RenderMapPng(*graph, closures, options, *out));
-      std::printf("wrote %s\n", out->c_str());
+      LM_RETURN_IF_ERROR(RenderMapPng(*graph, closures, options, out));
+      std::printf("wrote %s\n", out.c_str());
     }
   }
   return absl::OkStatus();
 }
 
-}  // namespace
-
-absl::Status RunReplay(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  const std::string format = args.get("format").value_or("log");
-  const size_t max_paths = format == "kitti" ? 2 : 1;  // kitti: POSES.txt [TIMES.txt].
-  if (args.positional().empty() || args.positional().size() > max_paths) {
+absl::Status RunReplay(MapClient& client, const ReplayFlags& flags) {
+  if (!flags.times.empty() && flags.format != "kitti") {
     return absl::InvalidArgumentError(
         "usage: replay --map NAME [--format log|tuc|carmen] PATH, or --format kitti POSES.txt "
         "[TIMES.txt]");
   }
-  const std::string robot = args.get("robot").value_or("robot-1");
   absl::StatusOr<ReplayInput> opened;
-  if (format == "log") {
-    opened = OpenKeyframeLog(args, map, robot);
-  } else if (format == "tuc") {
-    opened = OpenTuc(args, map, robot);
-  } else if (format == "carmen") {
-    opened = OpenCarmen(args, map, robot);
-  } else if (format == "kitti") {
-    opened = OpenKitti(args, map, robot);
+  if (flags.format == "log") {
+    opened = OpenKeyframeLog(flags);
+  } else if (flags.format == "tuc") {
+    opened = OpenTuc(flags);
+  } else if (flags.format == "carmen") {
+    opened = OpenCarmen(flags);
   } else {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("--format must be log, tuc, carmen or kitti, got \"%s\"", format));
+    opened = OpenKitti(flags);
   }
   if (!opened.ok()) return opened.status();
-  return Stream(client, args, map, *opened);
+  return Stream(client, flags.map, *opened, flags.quiet, flags.out);
 }
 
-absl::Status RunImport(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  if (args.positional().size() != 1) {
-    return absl::InvalidArgumentError("usage: import --map NAME FILE.g2o|FILE.graph");
-  }
-  const std::string robot = args.get("robot").value_or("robot-1");
+absl::Status RunImport(MapClient& client, const ImportFlags& flags) {
+  const std::string& map = flags.map;
   // The whole file is read and checked before the map is created, so a bad
   // file changes nothing on the server.
-  LM_ASSIGN_OR_RETURN(ReplayInput input, OpenGraphFile(args.positional()[0], map, robot));
+  LM_ASSIGN_OR_RETURN(ReplayInput input, OpenGraphFile(flags.path, map, flags.robot));
   // Every loop of the file may close, not only one per node: the map is to
   // hold the file's graph (each loop still passes the server's gate).
   v1::MapOptions options;
@@ -454,7 +451,60 @@ absl::Status RunImport(MapClient& client, const CliArgs& args) {
       static_cast<uint32_t>(std::max<size_t>(1, input.most_proposed_loops)));
   LM_ASSIGN_OR_RETURN(v1::MapInfo created, client.CreateMap(map, options));
   std::fprintf(stderr, "created map \"%s\"\n", created.name().c_str());
-  return Stream(client, args, map, input);
+  return Stream(client, map, input, flags.quiet, flags.out);
+}
+
+}  // namespace
+
+void AddReplayCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<ReplayFlags>();
+  CLI::App* command = parent.add_subcommand(
+      "replay",
+      "stream a recorded run into a map as a robot would (--format log|tuc|carmen|kitti)");
+  command->footer(
+      "log: a keyframe-log directory (loopmap simulate); tuc: the TUC SLAM dataset's INPUT.txt, "
+      "its loop candidates proposed; carmen: a CARMEN laser log (.log or .log.gz); kitti: a KITTI "
+      "odometry sequence's poses, odometry only");
+  AddMapFlag(*command, flags->map);
+  command->add_option("PATH", flags->path, "the run; kitti: the sequence's POSES.txt")->required();
+  command->add_option("TIMES", flags->times, "kitti: the sequence's times.txt (default 10 Hz)");
+  command->add_option("--format", flags->format, "what PATH is")
+      ->check(CLI::IsMember({"log", "tuc", "carmen", "kitti"}))
+      ->capture_default_str();
+  command->add_option("--robot", flags->robot, "robot id the keyframes are sent as")
+      ->capture_default_str();
+  command->add_flag("--no-panoramic", flags->no_panoramic,
+                    "log: mark the keyframes' images as not panoramic");
+  command->add_flag("--quiet", flags->quiet, "no line per closure on stderr");
+  command->add_option("--out", flags->out, "PNG of the final map over its ground truth");
+  command->add_option("--gt", flags->gt, "tuc: ground-truth file");
+  command
+      ->add_option("--min-score", flags->tuc.min_score,
+                   "tuc: loop candidates scoring below this are not sent")
+      ->capture_default_str();
+  command
+      ->add_option("--odometry-drift", flags->drift.level,
+                   "carmen: drift the odometry like wheel odometry at this level (0 to 0.5; "
+                   "0 = as logged)")
+      ->capture_default_str();
+  command->add_option("--seed", flags->drift.seed, "carmen: seed of the odometry drift")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  RunsOnline(*command, chosen, flags, &RunReplay);
+}
+
+void AddImportCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<ImportFlags>();
+  CLI::App* command = parent.add_subcommand(
+      "import",
+      "a 2-D g2o/TORO pose graph into a new map: its odometry streamed, its loops proposed");
+  AddMapFlag(*command, flags->map);
+  command->add_option("FILE", flags->path, "FILE.g2o or FILE.graph")->required();
+  command->add_option("--robot", flags->robot, "robot id the keyframes are sent as")
+      ->capture_default_str();
+  command->add_flag("--quiet", flags->quiet, "no line per closure on stderr");
+  command->add_option("--out", flags->out, "PNG of the final map");
+  RunsOnline(*command, chosen, flags, &RunImport);
 }
 
 }  // namespace loopmap

@@ -7,9 +7,9 @@
 // correction); a dry run prints exactly what the rollback would do and
 // changes nothing.
 #include <cstdio>
+#include <memory>
 #include <string>
 
-#include "absl/strings/numbers.h"
 #include "base/status_macros.h"
 #include "google/protobuf/util/json_util.h"
 #include "tools/commands.h"
@@ -41,24 +41,26 @@ void PrintMoves(const Moves& moves, int limit) {
   }
 }
 
-}  // namespace
+struct RollbackFlags {
+  std::string map;
+  int64_t closure = 0;
+  bool dry_run = false;
+  std::string operator_id;
+  std::string reason;
+  bool json = false;
+};
 
-absl::Status RunRollback(MapClient& client, const CliArgs& args) {
+absl::Status RunRollback(MapClient& client, const RollbackFlags& flags) {
+  const std::string& map = flags.map;
+  const int64_t closure_id = flags.closure;
   v1::RollbackRequest request;
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  LM_ASSIGN_OR_RETURN(std::string closure, args.required("closure"));
-  int64_t closure_id = 0;
-  if (!absl::SimpleAtoi(closure, &closure_id) || closure_id <= 0) {
-    return absl::InvalidArgumentError("--closure must be a closure id (> 0), got \"" + closure +
-                                      "\"");
-  }
   request.set_map(map);
   request.set_closure_id(closure_id);
-  request.set_dry_run(args.has("dry-run"));
-  request.set_operator_id(args.get("operator").value_or(""));
-  request.set_reason(args.get("reason").value_or(""));
+  request.set_dry_run(flags.dry_run);
+  request.set_operator_id(flags.operator_id);
+  request.set_reason(flags.reason);
   LM_ASSIGN_OR_RETURN(v1::RollbackResponse response, client.Rollback(request));
-  if (args.has("json")) return PrintAsJson(response);
+  if (flags.json) return PrintAsJson(response);
   std::printf(
       "%s closure %lld of map \"%s\": restore version %lld, replay %d inputs, new head %lld\n",
       response.dry_run() ? "would roll back" : "rolled back", static_cast<long long>(closure_id),
@@ -73,21 +75,22 @@ absl::Status RunRollback(MapClient& client, const CliArgs& args) {
   return absl::OkStatus();
 }
 
-absl::Status RunDiff(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(std::string map, args.required("map"));
-  const std::vector<std::string>& versions = args.positional();
+struct DiffFlags {
+  std::string map;
   int64_t from = 0;
-  int64_t to = 0;
-  if (versions.empty() || versions.size() > 2 || !absl::SimpleAtoi(versions[0], &from) ||
-      (versions.size() == 2 && !absl::SimpleAtoi(versions[1], &to))) {
-    return absl::InvalidArgumentError("usage: diff --map NAME V1 [V2]");
-  }
+  int64_t to = 0;  // 0: the head.
+  bool json = false;
+};
+
+absl::Status RunDiff(MapClient& client, const DiffFlags& flags) {
+  const int64_t from = flags.from;
+  const int64_t to = flags.to;
   v1::DiffVersionsRequest request;
-  request.set_map(map);
+  request.set_map(flags.map);
   request.set_from_version(from);
   request.set_to_version(to);
   LM_ASSIGN_OR_RETURN(v1::DiffVersionsResponse response, client.DiffVersions(request));
-  if (args.has("json")) return PrintAsJson(response);
+  if (flags.json) return PrintAsJson(response);
   std::printf(
       "version %lld -> %s: %lld nodes compared, %lld moved (max %.3f m, mean %.3f m), %lld added, "
       "%lld removed\n",
@@ -98,6 +101,37 @@ absl::Status RunDiff(MapClient& client, const CliArgs& args) {
       static_cast<long long>(response.nodes_removed()));
   PrintMoves(response.moves(), 20);
   return absl::OkStatus();
+}
+
+}  // namespace
+
+void AddRollbackCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<RollbackFlags>();
+  CLI::App* command = parent.add_subcommand(
+      "rollback",
+      "revoke a closure: restore the version before it and replay later inputs; --dry-run "
+      "changes nothing");
+  AddMapFlag(*command, flags->map);
+  command->add_option("--closure", flags->closure, "id of the closure to revoke")
+      ->required()
+      ->check(AtLeast(1));
+  command->add_flag("--dry-run", flags->dry_run,
+                    "print what the rollback would do, change nothing");
+  command->add_option("--operator", flags->operator_id, "who rolls back, for the audit");
+  command->add_option("--reason", flags->reason, "why, for the audit");
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunRollback);
+}
+
+void AddDiffCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<DiffFlags>();
+  CLI::App* command = parent.add_subcommand("diff", "nodes moved from version V1 to V2");
+  AddMapFlag(*command, flags->map);
+  command->add_option("V1", flags->from, "version to compare from")->required();
+  command->add_option("V2", flags->to, "version to compare to; 0 = the head")
+      ->capture_default_str();
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunDiff);
 }
 
 }  // namespace loopmap

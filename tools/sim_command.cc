@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -161,34 +162,25 @@ absl::Status WriteOutputs(const fs::path& out, const sim::World& world,
   return absl::OkStatus();
 }
 
-absl::StatusOr<sim::ClosedLoopOptions> OptionsFromArgs(const CliArgs& args) {
-  sim::ClosedLoopOptions options;
-  LM_ASSIGN_OR_RETURN(options.map, args.required("map"));
-  options.robot_id = args.get("robot").value_or(options.robot_id);
-  LM_ASSIGN_OR_RETURN(int64_t seed, args.integer("seed", 1));
-  if (seed < 0) return absl::InvalidArgumentError("--seed must be >= 0");
-  options.seed = static_cast<uint64_t>(seed);
-  LM_ASSIGN_OR_RETURN(int64_t steps, args.integer("steps", options.steps));
-  if (steps < 1 || steps > 100000)
-    return absl::InvalidArgumentError("--steps must be in [1, 100000]");
-  options.steps = static_cast<int>(steps);
+struct SimFlags {
+  sim::ClosedLoopOptions options;  // map, robot_id, seed, steps.
+  std::string world = "loop";
+  std::string out = "sim-run";
+  bool quiet = false;
+};
+
+absl::Status RunSim(MapClient& client, const SimFlags& flags) {
+  const sim::ClosedLoopOptions& options = flags.options;
   LM_RETURN_IF_ERROR(options.Validate());
-  return options;
-}
-
-}  // namespace
-
-absl::Status RunSim(MapClient& client, const CliArgs& args) {
-  LM_ASSIGN_OR_RETURN(const sim::ClosedLoopOptions options, OptionsFromArgs(args));
-  const std::string world_name = args.get("world").value_or("loop");
+  const std::string& world_name = flags.world;
   LM_ASSIGN_OR_RETURN(const sim::World world, sim::MakeWorld(world_name));
-  const fs::path out = args.get("out").value_or("sim-run");
+  const fs::path out = flags.out;
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return absl::UnavailableError(absl::StrCat("create ", out.string(), ": ", ec.message()));
   LM_RETURN_IF_ERROR(PrepareMap(client, options.map));
 
-  const bool quiet = args.has("quiet");
+  const bool quiet = flags.quiet;
   int restorations = 0, closures_seen = 0;
   sim::LockstepStream stream(client);
   absl::StatusOr<sim::ClosedLoopRecord> run =
@@ -242,6 +234,31 @@ absl::Status RunSim(MapClient& client, const CliArgs& args) {
   };
   std::printf("%s\n", summary.dump().c_str());
   return absl::OkStatus();
+}
+
+}  // namespace
+
+void AddSimCommand(CLI::App& parent, ChosenCommand& chosen) {
+  auto flags = std::make_shared<SimFlags>();
+  sim::ClosedLoopOptions& options = flags->options;
+  CLI::App* command = parent.add_subcommand(
+      "sim", "a closed-loop simulated robot obeying the server's navigation targets");
+  AddMapFlag(*command, options.map);
+  command->add_option("--world", flags->world, "simulator world: loop, aliased or aliased-near")
+      ->capture_default_str();
+  command->add_option("--seed", options.seed, "odometry noise seed")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  command->add_option("--steps", options.steps, "keyframes sent")
+      ->check(InRange(1, 100000))
+      ->capture_default_str();
+  command
+      ->add_option("--out", flags->out,
+                   "directory for truth.csv, estimate.csv, closures.csv, steps.csv, run.png")
+      ->capture_default_str();
+  command->add_option("--robot", options.robot_id, "robot id")->capture_default_str();
+  command->add_flag("--quiet", flags->quiet, "no progress lines on stderr");
+  RunsOnline(*command, chosen, flags, &RunSim);
 }
 
 }  // namespace loopmap
