@@ -1,6 +1,8 @@
 // loopmap_laser_eval --log FILE.log.gz [--log ...] [--json OUT] [--png OUT]
 //     [--max-scans N] [--cell reach|hits] [--candidates N] [--max-range M]
-//     [--min-overlap F] [--max-residual M] [--max-distance D]
+//     [--min-overlap F] [--max-residual M] [--max-distance D] [--verify N]
+//     [--min-condition C] [--max-correction M]
+// (`loopmap_laser_eval --help` lists the defaults.)
 // Offline Scan Context + PLICP loop-closure evaluation on CARMEN logs
 // (client/datasets/laser_loop_eval.h states the protocol). Prints one JSON
 // object per log (an array when several) and draws their PR curves.
@@ -19,22 +21,13 @@
 #include <string>
 #include <vector>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "client/datasets/carmen_reader.h"
 #include "client/datasets/laser_loop_eval.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
-
-int Usage() {
-  std::fprintf(stderr,
-               "usage: loopmap_laser_eval --log FILE.log.gz [--log ...] [--json OUT] [--png OUT]\n"
-               "  [--max-scans N] [--cell reach|hits] [--candidates N] [--max-range M]\n"
-               "  [--min-overlap F] [--max-residual M] [--max-distance D] [--verify N]\n  "
-               "[--min-condition C] [--max-correction M]\n");
-  return 2;
-}
 
 std::string Basename(const std::string& path) {
   std::string b = path.substr(path.find_last_of('/') + 1);
@@ -93,44 +86,45 @@ int Main(int argc, char** argv) {
   std::vector<std::string> logs;
   std::string json_path, png_path;
   LaserLoopEvalOptions options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string flag = argv[i];
-    if (i + 1 >= argc) return Usage();
-    const std::string value = argv[++i];
-    double d = 0.0;
-    int n = 0;
-    if (flag == "--log") {
-      logs.push_back(value);
-    } else if (flag == "--json") {
-      json_path = value;
-    } else if (flag == "--png") {
-      png_path = value;
-    } else if (flag == "--max-scans" && absl::SimpleAtoi(value, &n)) {
-      options.max_scans = n;
-    } else if (flag == "--candidates" && absl::SimpleAtoi(value, &n)) {
-      options.index.num_candidates = n;
-    } else if (flag == "--verify" && absl::SimpleAtoi(value, &n)) {
-      options.verify_candidates = n;
-    } else if (flag == "--cell" && (value == "reach" || value == "hits")) {
-      options.descriptor.cell =
-          value == "reach" ? ScanContextCell::kReach : ScanContextCell::kHitCount;
-    } else if (flag == "--max-range" && absl::SimpleAtod(value, &d)) {
-      options.descriptor.max_range_m = d;
-    } else if (flag == "--min-overlap" && absl::SimpleAtod(value, &d)) {
-      options.icp.min_overlap = d;
-    } else if (flag == "--max-residual" && absl::SimpleAtod(value, &d)) {
-      options.icp.max_mean_residual_m = d;
-    } else if (flag == "--min-condition" && absl::SimpleAtod(value, &d)) {
-      options.icp.min_information_condition = d;
-    } else if (flag == "--max-correction" && absl::SimpleAtod(value, &d)) {
-      options.icp.max_linear_correction_m = d;
-    } else if (flag == "--max-distance" && absl::SimpleAtod(value, &d)) {
-      options.max_descriptor_distance = d;
-    } else {
-      return Usage();
-    }
-  }
-  if (logs.empty()) return Usage();
+  CLI::App app(
+      "Offline Scan Context + PLICP loop-closure evaluation on CARMEN logs: one JSON object per "
+      "log (an array when several), and their PR curves",
+      "loopmap_laser_eval");
+  app.add_option("--log", logs, "CARMEN log (.log or .log.gz); repeat for several")
+      ->required()
+      ->allow_extra_args(false);  // One path per --log, as before.
+  app.add_option("--json", json_path, "also write the JSON here");
+  app.add_option("--png", png_path, "draw the PR curves here");
+  app.add_option("--max-scans", options.max_scans, "use only the first N scans (0 = all)")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  AddChoice(app, "--cell", options.descriptor.cell,
+            {{"reach", ScanContextCell::kReach}, {"hits", ScanContextCell::kHitCount}},
+            "Scan Context cell value");
+  app.add_option("--candidates", options.index.num_candidates,
+                 "ring-key candidates per query (ScanContextIndex)")
+      ->check(AtLeast(1))
+      ->capture_default_str();
+  app.add_option("--verify", options.verify_candidates, "candidates verified by ICP per query")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--max-range", options.descriptor.max_range_m, "descriptor range, metres")
+      ->capture_default_str();
+  app.add_option("--min-overlap", options.icp.min_overlap, "ICP: least overlap ratio")
+      ->capture_default_str();
+  app.add_option("--max-residual", options.icp.max_mean_residual_m,
+                 "ICP: largest mean residual, metres")
+      ->capture_default_str();
+  app.add_option("--min-condition", options.icp.min_information_condition,
+                 "ICP: least information condition")
+      ->capture_default_str();
+  app.add_option("--max-correction", options.icp.max_linear_correction_m,
+                 "ICP: largest correction, metres")
+      ->capture_default_str();
+  app.add_option("--max-distance", options.max_descriptor_distance,
+                 "candidates farther in descriptor distance are not verified")
+      ->capture_default_str();
+  if (std::optional<int> exit_code = ParseFlags(app, argc, argv)) return *exit_code;
   for (const absl::Status& s : {options.descriptor.Validate(), options.index.Validate(),
                                 options.icp.Validate(), options.keyframes.Validate()}) {
     if (!s.ok()) {

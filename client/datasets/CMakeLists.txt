@@ -42,7 +42,7 @@ target_link_libraries(loopmap_laser_loop_eval
 
 add_executable(loopmap_laser_eval ${PROJECT_SOURCE_DIR}/tools/laser_eval_main.cc)
 target_link_libraries(loopmap_laser_eval PRIVATE loopmap::laser_loop_eval opencv_core
-                      opencv_imgproc opencv_imgcodecs absl::strings)
+                      opencv_imgproc opencv_imgcodecs absl::strings loopmap::flags CLI11::CLI11)
 target_include_directories(loopmap_laser_eval PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 loopmap_test(laser_loop_eval_test SOURCES laser_loop_eval_test.cc

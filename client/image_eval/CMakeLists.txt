@@ -12,7 +12,7 @@ target_link_libraries(loopmap_image_eval_lib
 
 add_executable(loopmap_image_eval image_eval_main.cc)
 target_link_libraries(loopmap_image_eval PRIVATE loopmap::image_eval opencv_imgcodecs
-                      absl::strings absl::str_format)
+                      absl::strings absl::str_format loopmap::flags CLI11::CLI11)
 
 loopmap_test(pr_metrics_test SOURCES pr_metrics_test.cc LIBS loopmap::image_eval LABELS unit)
 loopmap_test(image_eval_test SOURCES image_eval_test.cc LIBS loopmap::image_eval LABELS unit)

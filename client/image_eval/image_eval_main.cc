@@ -6,75 +6,59 @@
 // with perspective verification, on an ordered image sequence with ground
 // truth (see image_eval.h). Prints the JSON report to stdout.
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <string>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "client/image_eval/image_eval.h"
 #include "client/image_eval/pr_plot.h"
 #include "opencv2/imgcodecs.hpp"
-
-namespace {
-
-int Usage(const char* message) {
-  std::fprintf(stderr,
-               "%s\nusage: loopmap_image_eval --dir DATASET [--json OUT] [--png OUT] "
-               "[--top_k N] [--exclude_recent N] [--radius BITS] [--lookup exact|cells] [--cells "
-               "N] [--probe_cells N] [--min_inliers N] "
-               "[--model fundamental|homography] [--ransac_px PX] [--ratio R] [--mutual 0|1]\n",
-               message);
-  return 2;
-}
-
-}  // namespace
+#include "tools/flags.h"
 
 int main(int argc, char** argv) {
   loopmap::ImageEvalOptions options;
   std::string json_path, png_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string flag = argv[i];
-    if (i + 1 >= argc) return Usage(("missing value for " + flag).c_str());
-    const std::string value = argv[++i];
-    int number = 0;
-    double real = 0.0;
-    const bool numeric = absl::SimpleAtoi(value, &number);
-    if (flag == "--dir") {
-      options.dir = value;
-    } else if (flag == "--json") {
-      json_path = value;
-    } else if (flag == "--png") {
-      png_path = value;
-    } else if (flag == "--top_k" && numeric) {
-      options.top_k = number;
-    } else if (flag == "--exclude_recent" && numeric) {
-      options.exclude_recent = number;
-    } else if (flag == "--radius" && numeric) {
-      options.vocabulary.radius_bits = number;
-    } else if (flag == "--lookup" && (value == "exact" || value == "cells")) {
-      options.vocabulary.lookup =
-          value == "exact" ? loopmap::BowLookup::kExact : loopmap::BowLookup::kCells;
-    } else if (flag == "--cells" && numeric) {
-      options.vocabulary.cells = number;
-    } else if (flag == "--probe_cells" && numeric) {
-      options.vocabulary.probe_cells = number;
-    } else if (flag == "--min_inliers" && numeric) {
-      options.verifier.min_inliers = number;
-    } else if (flag == "--model" && (value == "fundamental" || value == "homography")) {
-      options.verifier.model = value == "fundamental" ? loopmap::PerspectiveModel::kFundamental
-                                                      : loopmap::PerspectiveModel::kHomography;
-    } else if (flag == "--ransac_px" && absl::SimpleAtod(value, &real)) {
-      options.verifier.ransac_threshold_px = real;
-    } else if (flag == "--ratio" && absl::SimpleAtod(value, &real)) {
-      options.verifier.match.ratio = real;
-    } else if (flag == "--mutual" && (value == "0" || value == "1")) {
-      options.verifier.match.mutual_check = value == "1";
-    } else {
-      return Usage(("bad flag " + flag + " " + value).c_str());
-    }
-  }
-  if (options.dir.empty()) return Usage("--dir is required");
+  CLI::App app(
+      "Loop-closure precision/recall of Haar and bag-of-words retrieval, alone and with "
+      "perspective verification, on an ordered image sequence with ground truth (JSON on stdout)",
+      "loopmap_image_eval");
+  app.add_option("--dir", options.dir, "dataset directory")->required();
+  app.add_option("--json", json_path, "also write the JSON report here");
+  app.add_option("--png", png_path, "draw the PR curves here");
+  app.add_option("--top_k", options.top_k, "candidates retrieved per image")
+      ->check(loopmap::AtLeast(1))
+      ->capture_default_str();
+  app.add_option("--exclude_recent", options.exclude_recent,
+                 "candidates for image i are j <= i - 1 - N")
+      ->check(loopmap::AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--radius", options.vocabulary.radius_bits,
+                 "vocabulary: Hamming radius of a word, bits")
+      ->capture_default_str();
+  loopmap::AddChoice(app, "--lookup", options.vocabulary.lookup,
+                     {{"exact", loopmap::BowLookup::kExact}, {"cells", loopmap::BowLookup::kCells}},
+                     "vocabulary: nearest word exactly, or among the nearest cells");
+  app.add_option("--cells", options.vocabulary.cells, "vocabulary: cells (--lookup cells)")
+      ->capture_default_str();
+  app.add_option("--probe_cells", options.vocabulary.probe_cells,
+                 "vocabulary: cells searched per descriptor (--lookup cells)")
+      ->capture_default_str();
+  app.add_option("--min_inliers", options.verifier.min_inliers,
+                 "verification: least RANSAC inliers")
+      ->capture_default_str();
+  loopmap::AddChoice(app, "--model", options.verifier.model,
+                     {{"fundamental", loopmap::PerspectiveModel::kFundamental},
+                      {"homography", loopmap::PerspectiveModel::kHomography}},
+                     "verification: geometric model");
+  app.add_option("--ransac_px", options.verifier.ransac_threshold_px,
+                 "verification: RANSAC threshold, pixels")
+      ->capture_default_str();
+  app.add_option("--ratio", options.verifier.match.ratio, "verification: Lowe ratio test")
+      ->capture_default_str();
+  loopmap::AddChoice(app, "--mutual", options.verifier.match.mutual_check,
+                     {{"0", false}, {"1", true}}, "verification: keep mutual best matches only");
+  if (std::optional<int> exit_code = loopmap::ParseFlags(app, argc, argv)) return *exit_code;
   const auto report = loopmap::RunImageEval(options);
   if (!report.ok()) {
     std::fprintf(stderr, "loopmap_image_eval: %s\n", report.status().ToString().c_str());

@@ -31,7 +31,8 @@ endforeach()
 
 # Writes a panorama, a world map and a short log to a directory for eyeballing.
 add_executable(loopmap_sim_preview sim_preview_main.cc)
-target_link_libraries(loopmap_sim_preview PRIVATE loopmap::sim opencv_imgcodecs absl::strings)
+target_link_libraries(loopmap_sim_preview PRIVATE loopmap::sim opencv_imgcodecs absl::strings
+                      loopmap::flags CLI11::CLI11)
 
 # The closed-loop robot of `loopmap sim`: the simulator driven by the server's
 # acks over MapClient (so it needs the wire API, which loopmap_sim does not).

@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "client/sim/renderer.h"
 #include "client/sim/simulator.h"
@@ -18,6 +18,7 @@
 #include "client/sim/world_map.h"
 #include "opencv2/imgcodecs.hpp"
 #include "opencv2/imgproc.hpp"
+#include "tools/flags.h"
 
 namespace loopmap::sim {
 namespace {
@@ -67,12 +68,18 @@ int Run(const std::filesystem::path& out_dir, const SimOptions& options) {
 }  // namespace loopmap::sim
 
 int main(int argc, char** argv) {
-  const std::filesystem::path out_dir = argc > 1 ? argv[1] : "/tmp/loopmap_sim_preview";
+  std::string out_dir = "/tmp/loopmap_sim_preview";
   loopmap::sim::SimOptions options;
-  if (argc > 2) options.world = argv[2];
-  if (argc > 3 && !absl::SimpleAtoi(argv[3], &options.seed)) {
-    std::fprintf(stderr, "bad seed \"%s\"\n", argv[3]);
-    return 2;
-  }
+  CLI::App app(
+      "Writes a simulated run for eyeballing (world_map.png, panorama_NNN.png, log/) and prints "
+      "its summary as JSON",
+      "loopmap_sim_preview");
+  app.add_option("OUT_DIR", out_dir, "directory to write to")->capture_default_str();
+  app.add_option("WORLD", options.world, "simulator world: loop, aliased or aliased-near")
+      ->capture_default_str();
+  app.add_option("SEED", options.seed, "odometry noise seed")
+      ->check(loopmap::AtLeast(0))
+      ->capture_default_str();
+  if (std::optional<int> exit_code = loopmap::ParseFlags(app, argc, argv)) return *exit_code;
   return loopmap::sim::Run(out_dir, options);
 }
