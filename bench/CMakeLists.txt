@@ -2,7 +2,8 @@
 # own JSON for end-to-end harnesses) and measures a baseline in the same run.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/haar_query_bench.cc)
   add_executable(haar_query_bench haar_query_bench.cc)
-  target_link_libraries(haar_query_bench PRIVATE loopmap::appearance benchmark::benchmark)
+  target_link_libraries(haar_query_bench PRIVATE loopmap::appearance benchmark::benchmark
+                        loopmap::flags CLI11::CLI11)
 endif()
 
 # End-to-end ingest: an in-process loopmapd (gRPC + SQLite) fed by a forked
@@ -16,21 +17,24 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ingest_bench.cc)
     ingest_stages.cc
     ingest_workload.cc)
   target_link_libraries(ingest_bench PRIVATE loopmap::server loopmap::client SQLite::SQLite3
-                        opencv_imgcodecs opencv_imgproc absl::strings absl::str_format)
+                        opencv_imgcodecs opencv_imgproc absl::strings absl::str_format
+                        loopmap::flags CLI11::CLI11)
 endif()
 
 # SE(2) pose-graph optimisation on the standard graphs (LOOPMAP_DATA), loopmap's
 # optimiser beside a plain Ceres solve of the same problem.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pose_graph_bench.cc)
   add_executable(pose_graph_bench pose_graph_bench.cc)
-  target_link_libraries(pose_graph_bench PRIVATE loopmap::graph_io loopmap::optimizer Ceres::ceres)
+  target_link_libraries(pose_graph_bench PRIVATE loopmap::graph_io loopmap::optimizer Ceres::ceres
+                        loopmap::flags CLI11::CLI11)
 endif()
 
 # Robust back end on M3500 with injected false loops: RejectOutlierLoops (DCS
 # and GNC-TLS) against plain least squares of the same graph, in one run.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/robust_bench.cc)
   add_executable(robust_bench robust_bench.cc)
-  target_link_libraries(robust_bench PRIVATE loopmap::graph_io loopmap::optimizer)
+  target_link_libraries(robust_bench PRIVATE loopmap::graph_io loopmap::optimizer
+                        loopmap::flags CLI11::CLI11)
 endif()
 
 # Restoration (rollback + replay of 10 inputs) at 1k/10k/100k nodes through a
@@ -39,7 +43,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rollback_bench.cc)
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(rollback_bench rollback_bench.cc)
   target_link_libraries(rollback_bench PRIVATE loopmap::server loopmap::optimizer
-                        nlohmann_json::nlohmann_json absl::strings)
+                        nlohmann_json::nlohmann_json absl::strings
+                        loopmap::flags CLI11::CLI11)
 endif()
 
 # Camera bag-of-words workloads: synthetic bags with the real samples'
@@ -51,15 +56,18 @@ add_library(loopmap_bench_bow_workload STATIC bow_workload.cc)
 target_link_libraries(loopmap_bench_bow_workload PUBLIC loopmap::bow loopmap::verification
                       opencv_imgcodecs)
 add_executable(bow_bench bow_bench.cc)
-target_link_libraries(bow_bench PRIVATE loopmap_bench_bow_workload benchmark::benchmark)
+target_link_libraries(bow_bench PRIVATE loopmap_bench_bow_workload benchmark::benchmark
+                      loopmap::flags CLI11::CLI11)
 add_executable(camera_detection_bench camera_detection_bench.cc log_log_svg.cc)
 target_link_libraries(camera_detection_bench PRIVATE loopmap_bench_bow_workload
-                      loopmap::detection absl::str_format)
+                      loopmap::detection absl::str_format
+                      loopmap::flags CLI11::CLI11)
 # A panorama closure's metric pose (RANSAC + Umeyama on depth) against the
 # position-only constraint, on simulator-rendered pairs.
 add_executable(panorama_registration_bench panorama_registration_bench.cc log_log_svg.cc)
 target_link_libraries(panorama_registration_bench PRIVATE loopmap::panorama_registration
-                      loopmap::engine loopmap::sim absl::str_format)
+                      loopmap::engine loopmap::sim absl::str_format
+                      loopmap::flags CLI11::CLI11)
 loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
   LIBS loopmap::base absl::str_format LABELS unit)
 
@@ -67,18 +75,26 @@ loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
 # M3500 and city10000 streamed node by node, against a batch solve.
 add_executable(incremental_update_bench incremental_update_bench.cc)
 target_link_libraries(incremental_update_bench PRIVATE loopmap::graph_io loopmap::optimizer
-                      loopmap::engine)
+                      loopmap::engine
+                      loopmap::flags CLI11::CLI11)
 
 # The server's write path per keyframe (prepare, compute, apply) fed a
 # standard pose graph as `loopmap import` does, Ceres vs incremental backend.
 add_executable(server_backend_bench server_backend_bench.cc)
 target_link_libraries(server_backend_bench PRIVATE loopmap::graph_io loopmap::engine
-                      absl::strings)
+                      absl::strings
+                      loopmap::flags CLI11::CLI11)
 
 # The engine's keyframe step on a real CARMEN log, with scan-registered
 # odometry edges and (baseline, same run) with the odometry alone.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/laser_keyframe_bench.cc)
   add_executable(laser_keyframe_bench laser_keyframe_bench.cc)
   target_link_libraries(laser_keyframe_bench PRIVATE loopmap::datasets loopmap::engine
-                        absl::strings absl::str_format)
+                        absl::strings absl::str_format
+                        loopmap::flags CLI11::CLI11)
+endif()
+
+# Defined in storage/ (beside the store it measures); its flags are CLI11 too.
+if(TARGET sqlite_insert_bench)
+  target_link_libraries(sqlite_insert_bench PRIVATE loopmap::flags CLI11::CLI11)
 endif()

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "core/appearance/bow/bow_vocabulary.h"
 #include "core/verification/image_features.h"
 #include "opencv2/imgcodecs.hpp"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -103,14 +105,25 @@ BENCHMARK(BM_VocabularyQuantize)->Unit(benchmark::kMillisecond);
 }  // namespace loopmap
 
 int main(int argc, char** argv) {
-  std::vector<char*> args(argv, argv + argc);
+  CLI::App app(
+      "Bag-of-words index query at 1k/10k/100k nodes against brute force (Google "
+      "Benchmark)",
+      "bow_bench");
+  app.footer(loopmap::kGoogleBenchmarkFooter);
+  loopmap::BenchmarkFlagSplit split = loopmap::SplitBenchmarkFlags(argc, argv);
+  if (std::optional<int> exit_code =
+          loopmap::ParseFlags(app, static_cast<int>(split.ours.size()), split.ours.data())) {
+    return *exit_code;
+  }
+  std::vector<char*>& args = split.benchmark;
   std::string format = "--benchmark_format=json";
   bool has_format = false;
-  for (int i = 1; i < argc; ++i)
-    has_format |= std::string(argv[i]).rfind("--benchmark_format", 0) == 0;
+  for (size_t i = 1; i < args.size(); ++i)
+    has_format |= std::string(args[i]).rfind("--benchmark_format", 0) == 0;
   if (!has_format) args.push_back(format.data());
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());
+  if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 2;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -35,6 +36,7 @@
 #include "core/verification/image_features.h"
 #include "core/verification/perspective_verifier.h"
 #include "opencv2/imgcodecs.hpp"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -240,9 +242,14 @@ int Run(int queries, const std::string& svg_path) {
 int main(int argc, char** argv) {
   int queries = 200;
   std::string svg = "camera_detection_bench.svg";
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--queries") queries = std::max(1, std::atoi(argv[i + 1]));
-    if (std::string(argv[i]) == "--svg") svg = argv[i + 1];
-  }
+  CLI::App app(
+      "One camera keyframe's detection + verification against brute-force retrieval with the "
+      "same verification",
+      "camera_detection_bench");
+  app.add_option("--queries", queries, "query keyframes per index size")
+      ->check(loopmap::AtLeast(1))
+      ->capture_default_str();
+  app.add_option("--svg", svg, "chart to write")->capture_default_str();
+  if (std::optional<int> exit_code = loopmap::ParseBenchFlags(app, argc, argv)) return *exit_code;
   return loopmap::Run(queries, svg);
 }

@@ -17,6 +17,7 @@
 #include <iterator>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <set>
 #include <string>
@@ -27,6 +28,7 @@
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
 #include "core/appearance/testing/synthetic_scene.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -174,8 +176,16 @@ BENCHMARK(BM_HaarBruteForceQuery)->Apply(Sizes);
 }  // namespace loopmap
 
 int main(int argc, char** argv) {
+  CLI::App app("Haar index query against brute force at 1k/10k/100k nodes (Google Benchmark)",
+               "haar_query_bench");
+  app.footer(loopmap::kGoogleBenchmarkFooter);
+  loopmap::BenchmarkFlagSplit split = loopmap::SplitBenchmarkFlags(argc, argv);
+  if (std::optional<int> exit_code =
+          loopmap::ParseFlags(app, static_cast<int>(split.ours.size()), split.ours.data())) {
+    return *exit_code;
+  }
   // JSON unless the caller asks for another format.
-  std::vector<char*> args(argv, argv + argc);
+  std::vector<char*>& args = split.benchmark;
   std::string json = "--benchmark_format=json";
   const bool has_format = std::any_of(args.begin(), args.end(), [](const char* a) {
     return std::string(a).rfind("--benchmark_format", 0) == 0;
@@ -183,6 +193,7 @@ int main(int argc, char** argv) {
   if (!has_format) args.push_back(json.data());
   int args_count = static_cast<int>(args.size());
   benchmark::Initialize(&args_count, args.data());
+  if (benchmark::ReportUnrecognizedArguments(args_count, args.data())) return 2;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -26,6 +26,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,6 +36,7 @@
 #include "core/engine/engine_options.h"
 #include "core/graph/optimizer/incremental_smoother.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -254,14 +256,23 @@ int main(int argc, char** argv) {
   int baseline_every = 1;
   loopmap::IncrementalSmootherOptions smoother_options;
   std::string only;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--max-updates") max_updates = std::atoi(argv[i + 1]);
-    if (std::string(argv[i]) == "--graph") only = argv[i + 1];
-    if (std::string(argv[i]) == "--baseline-every") baseline_every = std::atoi(argv[i + 1]);
-    if (std::string(argv[i]) == "--relinearize-top-budget") {
-      smoother_options.relinearize_top_budget = std::atoi(argv[i + 1]);
-    }
-  }
+  CLI::App app(
+      "The server's update after each closure on M3500 and city10000 streamed node by node: the "
+      "incremental smoother against a warm full Ceres re-solve",
+      "incremental_update_bench");
+  app.add_option("--graph", only, "only this graph: M3500 or city10000 (default both)")
+      ->check(CLI::IsMember({"M3500", "city10000"}));
+  app.add_option("--max-updates", max_updates, "stop after this many updates (0 = all)")
+      ->check(loopmap::AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--baseline-every", baseline_every,
+                 "run the warm Ceres baseline on every N-th update")
+      ->check(loopmap::AtLeast(1))
+      ->capture_default_str();
+  app.add_option("--relinearize-top-budget", smoother_options.relinearize_top_budget,
+                 "IncrementalSmootherOptions::relinearize_top_budget")
+      ->capture_default_str();
+  if (std::optional<int> exit_code = loopmap::ParseBenchFlags(app, argc, argv)) return *exit_code;
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string root = data ? data : "../shared/data";
   const loopmap::Graph graphs[] = {

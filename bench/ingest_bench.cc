@@ -31,11 +31,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/strings/match.h"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -44,6 +44,7 @@
 #include "bench/ingest_client.h"
 #include "bench/ingest_server.h"
 #include "bench/ingest_stages.h"
+#include "tools/flags.h"
 
 namespace loopmap::bench {
 namespace {
@@ -197,32 +198,35 @@ std::string ToJson(KeyframeKind kind, const StageCosts& s) {
       stage(s.commit), cpu, 1e6 / cpu);
 }
 
-Flags ParseFlags(int argc, char** argv) {
-  Flags flags;
-  for (int i = 1; i < argc; ++i) {
-    absl::string_view arg = argv[i];
-    if (absl::ConsumePrefix(&arg, "--n=")) {
-      if (!absl::SimpleAtoi(arg, &flags.n) || flags.n < 40) Die("--n must be an integer >= 40");
-    } else if (absl::ConsumePrefix(&arg, "--png_n=")) {
-      if (!absl::SimpleAtoi(arg, &flags.png_n) || flags.png_n < 4) Die("--png_n must be >= 4");
-    } else if (arg == "--quick") {
-      flags.n = 600;
-      flags.png_n = 60;
-    } else if (arg == "--synchronous=normal" || arg == "--synchronous=full") {
-      flags.full_sync = arg == "--synchronous=full";
-    } else if (absl::StartsWith(arg, "--benchmark_")) {
-      // bench/run_all.sh passes Google Benchmark flags; this prints JSON anyway.
-    } else {
-      Die(absl::StrCat("unknown flag ", arg,
-                       "\nusage: ingest_bench [--n=N] [--png_n=N] [--quick] "
-                       "[--synchronous=full|normal]"));
-    }
-  }
-  return flags;
+// The exit code when the command line says not to run (--help, a usage
+// error).
+std::optional<int> ParseIngestFlags(int argc, char** argv, Flags& flags) {
+  CLI::App app(
+      "End-to-end ingest: an in-process loopmapd (gRPC + SQLite) fed by a forked client over "
+      "loopback TCP, beside raw SQLite inserts of the same rows",
+      "ingest_bench");
+  CLI::Option* n =
+      app.add_option("--n", flags.n, "descriptor keyframes per run (fsync-bound runs use n/20)")
+          ->check(AtLeast(40))
+          ->capture_default_str();
+  CLI::Option* png_n = app.add_option("--png_n", flags.png_n, "panorama keyframes per run")
+                           ->check(AtLeast(4))
+                           ->capture_default_str();
+  bool quick = false;
+  app.add_flag("--quick", quick, "a smoke run: --n=600 --png_n=60 unless given");
+  AddChoice(app, "--synchronous", flags.full_sync, {{"full", true}, {"normal", false}},
+            "SQLite synchronous mode of the server and the baselines");
+  // bench/run_all.sh passes Google Benchmark flags; this prints JSON anyway.
+  if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return exit_code;
+  if (quick && n->count() == 0) flags.n = 600;
+  if (quick && png_n->count() == 0) flags.png_n = 60;
+  return std::nullopt;
 }
 
 int Main(int argc, char** argv) {
-  const Flags flags = ParseFlags(argc, argv);
+  Flags parsed;
+  if (std::optional<int> exit_code = ParseIngestFlags(argc, argv, parsed)) return *exit_code;
+  const Flags flags = parsed;
   const std::string load_start = FirstLine("/proc/loadavg");
   // Before any thread exists: the client process must not inherit gRPC state.
   absl::StatusOr<std::unique_ptr<IngestClient>> client = IngestClient::Fork();

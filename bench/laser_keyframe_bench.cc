@@ -15,10 +15,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "bench/percentile.h"
 #include "client/datasets/carmen_reader.h"
@@ -27,6 +27,7 @@
 #include "core/engine/keyframe_processor.h"
 #include "core/engine/prepare_keyframe.h"
 #include "core/engine/scan_odometry.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -112,22 +113,19 @@ std::string ResultJson(const Result& r) {
 int Main(int argc, char** argv) {
   std::string log_name = "intel";
   OdometryDriftOptions drift;
-  for (int i = 1; i < argc; ++i) {
-    const std::string flag = argv[i];
-    const char* value = i + 1 < argc ? argv[i + 1] : nullptr;
-    if (flag == "--log" && value != nullptr) {
-      log_name = value;
-    } else if (flag == "--drift" && value != nullptr && absl::SimpleAtod(value, &drift.level)) {
-    } else if (flag == "--seed" && value != nullptr && absl::SimpleAtoi(value, &drift.seed)) {
-    } else {
-      std::fprintf(stderr,
-                   "usage: laser_keyframe_bench [--log intel|aces|freiburg-079] [--drift F] "
-                   "[--seed N]\nunknown or malformed flag %s\n",
-                   flag.c_str());
-      return 2;
-    }
-    ++i;
-  }
+  CLI::App app(
+      "The engine's keyframe step on a real CARMEN log, with scan-registered odometry edges and "
+      "with the odometry alone",
+      "laser_keyframe_bench");
+  app.add_option("--log", log_name, "CARMEN log under LOOPMAP_DATA/laser/carmen")
+      ->check(CLI::IsMember({"intel", "aces", "freiburg-079"}))
+      ->capture_default_str();
+  app.add_option("--drift", drift.level, "odometry drift level (0 = as logged)")
+      ->capture_default_str();
+  app.add_option("--seed", drift.seed, "seed of the odometry drift")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return *exit_code;
   const char* data = std::getenv("LOOPMAP_DATA");
   const std::string path = absl::StrFormat("%s/laser/carmen/%s-corrected.log.gz",
                                            data ? data : "../shared/data", log_name);

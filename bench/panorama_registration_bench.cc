@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -30,6 +31,7 @@
 #include "core/verification/image_features.h"
 #include "core/verification/panorama_registration.h"
 #include "core/verification/panorama_verifier.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -68,17 +70,13 @@ Pose2 RandomPlace(std::mt19937& rng) {
 int Main(int argc, char** argv) {
   int pairs = 2000;
   std::string svg_path = "panorama_registration.svg";
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string arg = argv[i];
-    if (arg == "--pairs") {
-      pairs = std::atoi(argv[i + 1]);
-    } else if (arg == "--svg") {
-      svg_path = argv[i + 1];
-    } else {
-      std::fprintf(stderr, "usage: panorama_registration_bench [--pairs N] [--svg PATH]\n");
-      return 2;
-    }
-  }
+  CLI::App app(
+      "A panorama closure's metric pose (RANSAC + Umeyama on depth) against the position-only "
+      "constraint, on simulator-rendered pairs",
+      "panorama_registration_bench");
+  app.add_option("--pairs", pairs, "rendered pairs")->check(AtLeast(1))->capture_default_str();
+  app.add_option("--svg", svg_path, "chart to write")->capture_default_str();
+  if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return *exit_code;
   absl::StatusOr<sim::World> world = sim::MakeWorld("loop");
   if (!world.ok()) {
     std::fprintf(stderr, "%s\n", std::string(world.status().message()).c_str());

@@ -26,9 +26,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +37,7 @@
 #include "core/graph/optimizer/se2_edge_cost.h"
 #include "core/graph/optimizer/se2_gauss_newton.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -171,13 +172,20 @@ int Main(int argc, char** argv) {
   std::string only;
   double ftol = Se2OptimizerOptions{}.function_tolerance;
   int threads = 1;
-  for (int k = 1; k + 1 < argc; k += 2) {
-    if (std::strcmp(argv[k], "--repeats") == 0) repeats = std::max(1, std::atoi(argv[k + 1]));
-    if (std::strcmp(argv[k], "--data") == 0) root = argv[k + 1];
-    if (std::strcmp(argv[k], "--only") == 0) only = argv[k + 1];
-    if (std::strcmp(argv[k], "--function_tolerance") == 0) ftol = std::atof(argv[k + 1]);
-    if (std::strcmp(argv[k], "--threads") == 0) threads = std::atoi(argv[k + 1]);
-  }
+  CLI::App app(
+      "SE(2) pose-graph optimisation on the standard graphs: loopmap's optimiser beside a plain "
+      "Ceres solve of the same problem",
+      "pose_graph_bench");
+  app.add_option("--repeats", repeats, "solves per dataset and solver; the median is reported")
+      ->check(AtLeast(1))
+      ->capture_default_str();
+  app.add_option("--data", root, "data root (default $LOOPMAP_DATA)")->capture_default_str();
+  app.add_option("--only", only, "only the dataset of this name");
+  app.add_option("--function_tolerance", ftol, "Ceres function tolerance")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--threads", threads, "Ceres threads")->check(AtLeast(1))->capture_default_str();
+  if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return *exit_code;
   double load[3] = {0, 0, 0};
   if (FILE* f = std::fopen("/proc/loadavg", "r")) {
     if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;

@@ -20,8 +20,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <ctime>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +29,7 @@
 #include "core/graph/optimizer/false_loop_injector.h"
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -154,31 +155,35 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
 }  // namespace
 }  // namespace loopmap
 
-std::vector<std::string> SplitList(char* arg) {
-  std::vector<std::string> out;
-  for (char* p = std::strtok(arg, ","); p != nullptr; p = std::strtok(nullptr, ",")) {
-    out.push_back(p);
-  }
-  return out;
-}
-
 int main(int argc, char** argv) {
   std::vector<int> counts = {10, 100, 1000};
   std::vector<std::string> modes = {"random", "local", "grouped"};
   std::vector<std::string> configs = {"incremental", "gate+dcs", "gate+gnc-tls"};
   bool plain_ls = true;
   int repeat = 1;
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (std::strcmp(argv[i], "--modes") == 0) modes = SplitList(argv[i + 1]);
-    if (std::strcmp(argv[i], "--configs") == 0) configs = SplitList(argv[i + 1]);
-    if (std::strcmp(argv[i], "--plain-ls") == 0) plain_ls = std::atoi(argv[i + 1]) != 0;
-    if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::max(1, std::atoi(argv[i + 1]));
-    if (std::strcmp(argv[i], "--counts") == 0) {
-      counts.clear();
-      for (char* p = std::strtok(argv[i + 1], ","); p != nullptr; p = std::strtok(nullptr, ",")) {
-        counts.push_back(std::atoi(p));
-      }
-    }
+  CLI::App app(
+      "Robust back end on M3500 with seeded false loops: each configuration against plain least "
+      "squares of the same graph",
+      "robust_bench");
+  app.add_option("--counts", counts, "false loops injected, comma-separated")
+      ->delimiter(',')
+      ->check(loopmap::AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--modes", modes, "false-loop placements, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"random", "local", "grouped"}))
+      ->capture_default_str();
+  app.add_option("--configs", configs, "outlier-rejection configurations, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"incremental", "incremental+ceres-final", "gate+dcs", "gate+gnc-tls"}))
+      ->capture_default_str();
+  loopmap::AddChoice(app, "--plain-ls", plain_ls, {{"0", false}, {"1", true}},
+                     "also solve each polluted graph by plain least squares (4-16 s each)");
+  app.add_option("--repeat", repeat, "runs per solve; the fastest is reported")
+      ->check(loopmap::AtLeast(1))
+      ->capture_default_str();
+  if (std::optional<int> exit_code = loopmap::ParseBenchFlags(app, argc, argv)) {
+    return *exit_code;
   }
   return loopmap::Run(counts, modes, configs, plain_ls, repeat);
 }

@@ -21,11 +21,10 @@
 #include <filesystem>
 #include <future>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "absl/strings/numbers.h"
-#include "absl/strings/str_split.h"
 #include "core/engine/prepare_keyframe.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/optimizer/se2_problem.h"
@@ -33,6 +32,7 @@
 #include "server/map_session.h"
 #include "server/proto_convert.h"
 #include "storage/sqlite/sqlite_map_store.h"
+#include "tools/flags.h"
 #include "unistd.h"
 
 namespace loopmap {
@@ -246,19 +246,16 @@ nlohmann::json RunSize(int64_t n) {
 
 int main(int argc, char** argv) {
   std::vector<int64_t> sizes = {1000, 10000, 100000};
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (std::string(argv[i]) == "--sizes") {
-      sizes.clear();
-      for (absl::string_view part : absl::StrSplit(argv[i + 1], ',')) {
-        int64_t n = 0;
-        if (!absl::SimpleAtoi(part, &n) || n < 1000) {
-          std::fprintf(stderr, "--sizes: each size must be an integer >= 1000 (got \"%s\")\n",
-                       std::string(part).c_str());
-          return 2;
-        }
-        sizes.push_back(n);
-      }
-    }
+  CLI::App app(
+      "Restoration (rollback + replay of 10 inputs) through a real session on SQLite, beside "
+      "reloading the map and re-optimising it",
+      "rollback_bench");
+  app.add_option("--sizes", sizes, "map sizes in nodes, comma-separated")
+      ->delimiter(',')
+      ->check(loopmap::AtLeast(1000))
+      ->capture_default_str();
+  if (std::optional<int> exit_code = loopmap::ParseBenchFlags(app, argc, argv)) {
+    return *exit_code;
   }
   nlohmann::json runs = nlohmann::json::array();
   for (int64_t n : sizes) {

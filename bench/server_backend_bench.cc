@@ -29,10 +29,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "absl/strings/str_split.h"
 #include "bench/percentile.h"
 #include "client/graph_io/graph_file_keyframes.h"
 #include "client/graph_io/se2_graph_io.h"
@@ -41,6 +41,7 @@
 #include "core/engine/map_state.h"
 #include "core/engine/prepare_keyframe.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -217,41 +218,50 @@ int main(int argc, char** argv) {
   size_t limit = 0;
   loopmap::IncrementalBackendOptions incremental;
   int loops_per_keyframe = 0;  // The file's most, as `loopmap import`.
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--settle" && i + 1 < argc) {
-      incremental.max_settle_updates = std::atoi(argv[++i]);
-    } else if (arg == "--relinearize" && i + 1 < argc) {
-      incremental.smoother.relinearize_translation = std::atof(argv[++i]);
-      incremental.smoother.relinearize_rotation = incremental.smoother.relinearize_translation;
-    } else if (arg == "--loops-per-keyframe" && i + 1 < argc) {
-      loops_per_keyframe = std::atoi(argv[++i]);
-    } else if (arg == "--settle-variables" && i + 1 < argc) {
-      incremental.max_settle_variables = std::atoi(argv[++i]);
-    } else if (arg == "--top-budget" && i + 1 < argc) {
-      incremental.smoother.relinearize_top_budget = std::atoi(argv[++i]);
-    } else if (arg == "--resume" && i + 1 < argc) {
-      incremental.resume_settling = std::atoi(argv[++i]) != 0;
-    } else if (arg == "--graph" && i + 1 < argc) {
-      graphs = {argv[++i]};
-    } else if (arg == "--limit" && i + 1 < argc) {
-      limit = static_cast<size_t>(std::atol(argv[++i]));
-    } else if (arg == "--backends" && i + 1 < argc) {
-      backends = absl::StrSplit(argv[++i], ',');
-    } else {
-      std::fprintf(
-          stderr,
-          "usage: server_backend_bench [--graph intel|M3500|city10000] [--limit N] "
-          "[--backends ceres,incremental,relaxation] [--loops-per-keyframe N] [--settle N] "
-          "[--settle-variables N] [--relinearize X] [--top-budget N] [--resume 0|1]\n");
-      return 2;
-    }
+  CLI::App app(
+      "The server's write path per keyframe (prepare, compute, apply) fed a standard pose graph "
+      "as `loopmap import` does, per backend",
+      "server_backend_bench");
+  std::vector<std::string> names;
+  for (const loopmap::Graph& g : kGraphs) names.push_back(g.name);
+  std::string graph;
+  CLI::Option* graph_option =
+      app.add_option("--graph", graph, "only this graph (default intel and M3500)")
+          ->check(CLI::IsMember(names));
+  app.add_option("--limit", limit, "keyframes streamed per graph (0 = all)")
+      ->check(loopmap::AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--backends", backends, "backends, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"ceres", "incremental", "relaxation"}))
+      ->capture_default_str();
+  app.add_option("--loops-per-keyframe", loops_per_keyframe,
+                 "proposed loops a keyframe may close (0 = the file's most)")
+      ->check(loopmap::AtLeast(0))
+      ->capture_default_str();
+  app.add_option("--settle", incremental.max_settle_updates,
+                 "IncrementalBackendOptions::max_settle_updates")
+      ->capture_default_str();
+  app.add_option("--settle-variables", incremental.max_settle_variables,
+                 "IncrementalBackendOptions::max_settle_variables")
+      ->capture_default_str();
+  double relinearize = incremental.smoother.relinearize_translation;
+  CLI::Option* relinearize_option =
+      app.add_option("--relinearize", relinearize,
+                     "the smoother's relinearisation thresholds, translation and rotation")
+          ->capture_default_str();
+  app.add_option("--top-budget", incremental.smoother.relinearize_top_budget,
+                 "IncrementalSmootherOptions::relinearize_top_budget")
+      ->capture_default_str();
+  loopmap::AddChoice(app, "--resume", incremental.resume_settling, {{"0", false}, {"1", true}},
+                     "IncrementalBackendOptions::resume_settling");
+  if (std::optional<int> exit_code = loopmap::ParseBenchFlags(app, argc, argv)) {
+    return *exit_code;
   }
-  for (const std::string& b : backends) {
-    if (b != "ceres" && b != "incremental" && b != "relaxation") {
-      std::fprintf(stderr, "server_backend_bench: unknown backend %s\n", b.c_str());
-      return 2;
-    }
+  if (graph_option->count() > 0) graphs = {graph};
+  if (relinearize_option->count() > 0) {
+    incremental.smoother.relinearize_translation = relinearize;
+    incremental.smoother.relinearize_rotation = relinearize;
   }
   const char* env = std::getenv("LOOPMAP_DATA");
   const std::string data = env != nullptr ? env : "../shared/data";

@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "storage/sqlite/sqlite_map_store.h"
+#include "tools/flags.h"
 
 namespace loopmap {
 namespace {
@@ -149,17 +151,14 @@ std::vector<Result> StoreCommit(const std::string& path, bool full_sync, int bat
 int Main(int argc, char** argv) {
   double scale = 1.0;
   bool full_sync = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg.rfind("--scale=", 0) == 0) {
-      scale = std::atof(arg.c_str() + 8);
-    } else if (arg == "--synchronous=normal") {
-      full_sync = false;
-    } else if (arg != "--synchronous=full") {
-      std::fprintf(stderr, "usage: %s [--scale=F] [--synchronous=full|normal]\n", argv[0]);
-      return 2;
-    }
-  }
+  CLI::App app("Raw SQLite inserts beside SqliteMapStore commits of the same rows",
+               "sqlite_insert_bench");
+  app.add_option("--scale", scale, "rows of every run times this")
+      ->check(AtLeast(0))
+      ->capture_default_str();
+  AddChoice(app, "--synchronous", full_sync, {{"full", true}, {"normal", false}},
+            "SQLite synchronous mode");
+  if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return *exit_code;
   auto rows = [&](int n) { return std::max(1, static_cast<int>(n * scale)); };
 
   char dir_template[] = "/tmp/sqlite_insert_bench.XXXXXX";
