@@ -64,4 +64,21 @@ foreach(test tuc_eval_test carmen_eval_test)
   add_dependencies(${test} loopmapd loopmap)
 endforeach()
 
+# Every binary's command line: --help with defaults, unknown flags and
+# malformed values refused by name (nothing runs). The benchmarks only when
+# they are built.
+loopmap_test(flags_test
+  SOURCES flags_test.cc
+  LIBS loopmap::integration_testing absl::strings
+  LABELS integration)
+add_dependencies(flags_test loopmapd faulty_loopmapd loopmap loopmap_laser_eval
+                 loopmap_image_eval loopmap_sim_preview)
+if(LOOPMAP_BUILD_BENCH)
+  target_compile_definitions(flags_test PRIVATE LOOPMAP_FLAGS_TEST_BENCHES)
+  add_dependencies(flags_test haar_query_bench bow_bench camera_detection_bench robust_bench
+                   pose_graph_bench panorama_registration_bench server_backend_bench
+                   incremental_update_bench ingest_bench laser_keyframe_bench
+                   sqlite_insert_bench rollback_bench)
+endif()
+
 add_subdirectory(fuzz)
