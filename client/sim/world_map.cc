@@ -10,7 +10,10 @@ namespace loopmap::sim {
 cv::Mat RenderWorldMap(const World& world, const std::vector<MapTrajectory>& trajectories,
                        const WorldMapOptions& options) {
   const double ppm = std::clamp(options.pixels_per_metre, 1.0, 400.0);
-  auto [lo, hi] = world.Bounds();
+  // Named, not a structured binding: to_px below captures them, which clang
+  // accepts for bindings only from version 16.
+  const auto bounds = world.Bounds();
+  Point2 lo = bounds.first, hi = bounds.second;
   if (world.walls().empty()) lo = hi = Point2{0.0, 0.0};
   for (const MapTrajectory& t : trajectories) {
     for (const Pose2& p : t.poses) {
