@@ -35,7 +35,7 @@ struct NodeRecord {
 // A descriptor persisted with its node so the index can be rebuilt at start.
 struct DescriptorRecord {
   NodeId node;
-  std::string kind;  // "haar", "orb", "raw", "depth".
+  std::string kind;  // "haar", "orb", "raw", "bow", "depth", "scan".
   std::string data;  // Encoded by the descriptor's own codec.
 };
 

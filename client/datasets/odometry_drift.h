@@ -11,8 +11,9 @@
 // with, per run, a scale bias s ~ N(0, F^2) (wheel radius) and a heading bias
 // b ~ N(0, (F / 10)^2) rad per metre (wheel radius mismatch over the track),
 // then re-chained from the first pose. At F = 0.05 this puts the three dev
-// logs 4-19 m RMSE (rigid alignment) from the corrected poses, depending on
-// the seed: the range of a robot on ordinary wheel odometry.
+// logs metres (rigid alignment) from the corrected poses, depending on the
+// seed: the range of a robot on ordinary wheel odometry (tests/
+// carmen_eval_test.cc prints the odometry RMSE of every run).
 //
 // The random numbers come from std::mt19937_64 and a Box-Muller transform of
 // its own (std::normal_distribution differs between standard libraries), so

@@ -18,9 +18,10 @@
 // (brute force: ~17 ms and ~165-190 ms). Add is O(3m) amortised. Memory is
 // ~1.2-1.4 kB per node at 10k-100k nodes (uint32 postings or bitmap bits,
 // the int16 signature kept for BruteForceQuery, DC means, id, duplicate-id
-// set, vector growth slack) plus a fixed ~2.8 MB of list headers. Nodes
-// cannot be removed: maps only grow, and a rebuilt index (from persisted
-// signatures) replaces an old one.
+// set, vector growth slack) plus a fixed ~2.8 MB of list headers. Nodes are
+// only appended, except that Truncate drops the newest ones when a
+// restoration rewinds the map; a rebuilt index (from persisted signatures)
+// replaces an old one.
 //
 // Thread-safety: const methods (Query, BruteForceQuery, size) are safe to call
 // concurrently with each other. Add needs exclusive access: no other call may

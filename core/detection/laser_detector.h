@@ -118,10 +118,12 @@ struct LaserDetectorOptions {
   //    259/0, 33/0, 238/0 (floor 0.03 m / 0.01 rad: 248/0, 29/0, 237/0;
   //    0.05 / 0.015: 253/0, 31/0, 238/0; 0.12 / 0.03: 260/0, 33/0, 238/0);
   //    free-space <= 0.12 (the default): 259/0, 30/0, 238/0.
-  // Widening the variance gate instead (scale 1.5; the odometry alone, before
-  // scan-registered edges) let 2 false closures through on aces and 5 on
-  // freiburg-079: past the gate the estimate no longer protects a fit of a
-  // look-alike room.
+  // Widening the variance gate instead was measured when edges carried the
+  // odometry alone (before scan-registered edges): scale 1.5 then let 2 false
+  // closures through on aces and 5 on freiburg-079, past the gate the
+  // estimate no longer protecting a fit of a look-alike room. With
+  // scan-registered edges and the free-space check, 1.5 is the default
+  // (gate_variance_scale; tests/carmen_eval_test.cc).
   // Covariance floor 0.08 m / 0.02 rad (was 0.01 m / 0.002 rad): accepted
   // registrations are off by up to 0.07-0.11 m and 1.0-1.3 degrees against
   // the corrected poses (loopmap_laser_eval, mean 0.02-0.05 m, 0.3-0.4

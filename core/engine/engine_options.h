@@ -171,7 +171,7 @@ struct EngineOptions {
   ScanOdometryOptions scan_odometry;   // Consecutive scans registered into the odometry edge.
   BowDetectorOptions camera;           // ORB bag of words + perspective RANSAC.
   PlannerOptions planner;              // Active loop closing: D_max 25 m, D_I 7 m.
-  ValidationOptions validation;        // Pending below 35 inliers, 3 attempts, 1.25 n x.
+  ValidationOptions validation;        // Which closures are pending, and what judges them.
   QuarantineOptions quarantine;        // New loop's residual chi2 <= 16.27 after the solve.
   VarianceModelOptions variance;       // +6 % of distance travelled.
   // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
@@ -187,7 +187,7 @@ struct EngineOptions {
   GraphBackend backend = GraphBackend::kCeres;
   RelaxationOptions relaxation;  // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
-  IncrementalBackendOptions incremental;  // kIncremental: 5 cm / 0.05 rad, settle 10 updates.
+  IncrementalBackendOptions incremental;  // kIncremental: ServerSmootherOptions().
   // Context gating (survey): with a position prior, candidates farther from
   // it than this many prior sigmas (plus their own variance) are not searched.
   double position_prior_sigmas = 3.0;

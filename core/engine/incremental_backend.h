@@ -21,8 +21,8 @@
 //
 // The estimate after an update is iSAM2's, one Gauss-Newton step from the
 // linearization points, not the converged optimum the Ceres backend returns:
-// the difference is bounded by the relinearization thresholds (5 cm, 0.05 rad
-// by default) and shrinks over the following updates.
+// the difference is bounded by the relinearization thresholds (those of
+// ServerSmootherOptions below) and shrinks over the following updates.
 //
 // Thread-safety: none; the map's single writer uses it. Copies are cold.
 #ifndef LOOPMAP_CORE_ENGINE_INCREMENTAL_BACKEND_H_

@@ -3,7 +3,7 @@
 // Durability: with the default synchronous=FULL every OK Commit() has been
 // fsync-ed to the WAL, so it survives kill -9 and power loss. Commit() runs the
 // whole batch in one BEGIN IMMEDIATE transaction with cached prepared
-// statements (group commit: batch ~100 inputs per call for throughput); on any
+// statements (group commit: a session batches up to max_batch inputs); on any
 // error it rolls back, so nothing of the batch is visible, and returns
 // UNAVAILABLE (I/O, disk full, busy), INTERNAL (a constraint failed: a bug in
 // the caller, e.g. a duplicate journal key) or INVALID_ARGUMENT (a misshapen

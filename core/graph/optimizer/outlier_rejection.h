@@ -1,7 +1,8 @@
 // RejectOutlierLoops: decides, for every loop closure of a Se2Problem, whether
 // the graph can agree with it, and returns the solution over the kept ones
 // with a per-loop verdict (kept / rejected, at which stage, with the numbers).
-// The server quarantines a closure from its verdict.
+// Offline: `loopmap optimize --robust` and bench/robust_bench use it; the
+// server's own quarantine is the per-closure chi2 test after each solve.
 //
 // Two methods (OutlierRejectionOptions::method):
 //   kIncremental (default): stage 1's gate as a prefilter, then the
