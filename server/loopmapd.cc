@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "CLI/CLI.hpp"
+#include "base/cli_choice.h"
 #include "base/clock.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
@@ -17,26 +18,6 @@
 #include "server/map_service.h"
 
 namespace loopmap {
-namespace {
-
-// A flag whose words map onto a typed value; --help shows the word of the
-// value `target` holds now.
-template <typename T>
-CLI::Option* AddChoice(CLI::App& app, const std::string& name, T& target,
-                       const std::map<std::string, T>& words, const std::string& help) {
-  std::string current;
-  for (const auto& [word, value] : words) {
-    if (value == target) current = word;
-  }
-  return app
-      .add_option_function<std::string>(
-          name, [&target, words](const std::string& word) { target = words.at(word); }, help)
-      ->check(CLI::IsMember(words))
-      ->default_str(current);
-}
-
-}  // namespace
-
 void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
   EngineOptions& engine = config.session.engine;
   app.add_option("--db", config.db, "SQLite map database, created and migrated on first start")

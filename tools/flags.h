@@ -25,24 +25,9 @@
 #include <vector>
 
 #include "CLI/CLI.hpp"
+#include "base/cli_choice.h"
 
 namespace loopmap {
-
-// A flag whose words map onto a typed value; --help shows the word of the
-// value `target` holds now (nothing when it holds none of them).
-template <typename T>
-CLI::Option* AddChoice(CLI::App& app, const std::string& name, T& target,
-                       const std::map<std::string, T>& words, const std::string& help) {
-  std::string current;
-  for (const auto& [word, value] : words) {
-    if (value == target) current = word;
-  }
-  return app
-      .add_option_function<std::string>(
-          name, [&target, words](const std::string& word) { target = words.at(word); }, help)
-      ->check(CLI::IsMember(words))
-      ->default_str(current);
-}
 
 namespace flags_internal {
 

@@ -19,17 +19,9 @@
 
 #include "absl/strings/match.h"
 #include "client/datasets/carmen_reader.h"
+#include "tests/fuzz/fuzz_check.h"
 
 namespace {
-
-// Names the invariant that failed, then aborts (the fuzzer's crash).
-#define CHECK_INVARIANT(condition)                                                   \
-  do {                                                                               \
-    if (!(condition)) {                                                              \
-      std::fprintf(stderr, "invariant failed, line %d: %s\n", __LINE__, #condition); \
-      std::abort();                                                                  \
-    }                                                                                \
-  } while (false)
 
 bool HeadingOk(double theta) {
   return std::isfinite(theta) && std::abs(theta) <= std::numbers::pi + 1e-12;

@@ -16,17 +16,9 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_format.h"
 #include "client/graph_io/se2_graph_io.h"
+#include "tests/fuzz/fuzz_check.h"
 
 namespace {
-
-// Names the invariant that failed, then aborts (the fuzzer's crash).
-#define CHECK_INVARIANT(condition)                                                   \
-  do {                                                                               \
-    if (!(condition)) {                                                              \
-      std::fprintf(stderr, "invariant failed, line %d: %s\n", __LINE__, #condition); \
-      std::abort();                                                                  \
-    }                                                                                \
-  } while (false)
 
 // The first difference between two graphs, or "" when they are equal.
 std::string Difference(const loopmap::Se2GraphFile& a, const loopmap::Se2GraphFile& b) {
