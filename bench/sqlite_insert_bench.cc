@@ -111,7 +111,7 @@ JournaledEdit Keyframe(int64_t n, const std::string& descriptor) {
     edge.variance = 0.01;
     edit.odometry_edge = edge;
   }
-  edit.descriptors.push_back({NodeId(n), "haar", descriptor});
+  edit.descriptors.push_back({NodeId(n), DescriptorRecordKind::kHaar, descriptor});
   return item;
 }
 

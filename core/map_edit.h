@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "base/strong_id.h"
@@ -32,11 +33,22 @@ struct NodeRecord {
   VersionId created_version;
 };
 
+// What a DescriptorRecord's data holds; each kind has its own codec.
+enum class DescriptorRecordKind {
+  kHaar = 1,   // HaarSignature (haar_signature.h).
+  kOrb = 2,    // ImageFeatures (feature_codec.h).
+  kRaw = 3,    // The client's own descriptor bytes, kept as sent.
+  kBow = 4,    // Empty: marks a node that is in the BoW index.
+  kDepth = 5,  // The panorama's depth row.
+  kScan = 6,   // The laser scan (StoredScan).
+};
+const char* DescriptorRecordKindName(DescriptorRecordKind kind);
+
 // A descriptor persisted with its node so the index can be rebuilt at start.
 struct DescriptorRecord {
   NodeId node;
-  std::string kind;  // "haar", "orb", "raw", "bow", "depth", "scan".
-  std::string data;  // Encoded by the descriptor's own codec.
+  DescriptorRecordKind kind = DescriptorRecordKind::kRaw;
+  std::string data;  // Encoded by the kind's own codec.
 };
 
 enum class ClosureState {
@@ -48,16 +60,46 @@ enum class ClosureState {
 };
 const char* ClosureStateName(ClosureState state);
 
+// How a closure's relative pose was recovered.
+enum class PoseMethod {
+  kUnknown = 0,              // None this version names (method_detail: the text as stored).
+  kPositionOnly = 1,         // The matched node's position, no rotation.
+  kPanoramaColumnShift = 2,  // Position, heading from the panorama's column shift.
+  kPanoramaDepth = 3,        // Umeyama on the panoramas' depth (method_detail: its reason).
+  kBowPerspective = 4,       // Position, heading from the camera match.
+  kScanIcp = 5,              // Point-to-line ICP of the two scans.
+  kProposed = 6,             // The robot's own relative pose (method_detail: its source).
+};
+
+// Which detector made a closure.
+enum class ClosureDetector {
+  kRankBased = 1,  // Haar retrieval, ORB verification (rank_based_detector.h).
+  kBow = 2,        // Camera BoW (bow_detector.h).
+  kLaser = 3,      // Scan context + ICP (laser_detector.h).
+  kProposed = 4,   // A robot's proposal (proposed_loop_gate.h).
+};
+
 // Scores and geometry behind one closure decision.
 struct ClosureEvidence {
-  double appearance_score = 0.0;       // Haar score, lower is better.
-  double distance_m = 0.0;             // Candidate to the robot's pre-closure estimate.
-  int matches = 0;                     // Descriptor matches after the ratio test.
-  int inliers = 0;                     // Geometrically consistent matches.
-  Pose2 T_matched_query;               // The constraint added to the graph.
-  std::array<double, 9> covariance{};  // Row-major 3x3 over (x, y, theta).
-  std::string method;                  // How T_matched_query was recovered.
+  double appearance_score = 0.0;             // Haar score, lower is better.
+  double distance_m = 0.0;                   // Candidate to the robot's pre-closure estimate.
+  int matches = 0;                           // Descriptor matches after the ratio test.
+  int inliers = 0;                           // Geometrically consistent matches.
+  Pose2 T_matched_query;                     // The constraint added to the graph.
+  std::array<double, 9> covariance{};        // Row-major 3x3 over (x, y, theta).
+  PoseMethod method = PoseMethod::kUnknown;  // How T_matched_query was recovered.
+  // kPanoramaDepth: the registration's account; kProposed: the proposer
+  // (source) the robot named; kUnknown: the method as a store spelled it.
+  // Empty otherwise.
+  std::string method_detail;
 };
+// The method's name alone ("position_only", "umeyama+panorama_depth",
+// "proposed"; "" for kUnknown), and the text the store and the wire carry:
+// the name, then for kPanoramaDepth ": <detail>", for kProposed ":<source>";
+// for kUnknown the detail alone. Nothing decides on the method, so a text
+// no version names is kept as it was rather than refused.
+const char* PoseMethodName(PoseMethod method);
+std::string PoseMethodText(const ClosureEvidence& evidence);
 
 struct ClosureRecord {
   ClosureId id;
@@ -66,23 +108,56 @@ struct ClosureRecord {
   ClosureState state = ClosureState::kAccepted;
   ClosureEvidence evidence;
   VersionId created_version;
-  std::string detector;  // e.g. "rank_based/haar".
+  ClosureDetector detector = ClosureDetector::kRankBased;
   std::string reason;
+};
+// "rank_based/haar+orb", "bow+perspective", "scan_context+plicp" or
+// "proposed"; the text stored and sent adds "/<source>" to a proposal's (the
+// source is the evidence's method_detail).
+const char* ClosureDetectorName(ClosureDetector detector);
+std::string ClosureDetectorText(const ClosureRecord& closure);
+
+// Where an audited candidate's judgement ended.
+enum class AuditStage {
+  kRetrieval = 1,     // Appearance ranking.
+  kGate = 2,          // The position / variance gate.
+  kVerification = 3,  // Geometric verification (features, ICP).
+  kSelection = 4,     // Among the verified: chosen or not.
+  kBayes = 5,         // The Bayes filter's posterior.
+  kBackend = 6,       // The back end's consistency check after the solve.
+  kProposedGate = 7,  // A robot proposal's Mahalanobis gate.
+};
+const char* AuditStageName(AuditStage stage);
+
+enum class AuditOutcome {
+  kRejected = 1,
+  kAccepted = 2,
+  kPending = 3,      // Accepted as a pending closure (active validation).
+  kNotSelected = 4,  // Passed, but another candidate was chosen.
+  kProposed = 5,     // The Bayes filter proposes it to the detectors.
+};
+const char* AuditOutcomeName(AuditOutcome outcome);
+
+// One threshold in force when a candidate was judged, named as in its options.
+struct AuditThreshold {
+  std::string name;
+  std::variant<bool, int64_t, double> value;
+  bool operator==(const AuditThreshold&) const = default;
 };
 
 // One candidate the detector considered, with the numbers and thresholds in force.
 struct CandidateAudit {
   NodeId query;
   NodeId candidate;
-  std::string stage;    // Where it ended: "retrieval", "gate", "verification", "selection".
-  std::string outcome;  // "rejected", "accepted", "pending", "not_selected".
-  std::string reason;   // e.g. "12 inliers < 20".
+  AuditStage stage = AuditStage::kRetrieval;
+  AuditOutcome outcome = AuditOutcome::kRejected;
+  std::string reason;  // e.g. "12 inliers < 20".
   double appearance_score = 0.0;
   double distance_m = 0.0;
   double variance_m = 0.0;
   int matches = 0;
   int inliers = 0;
-  std::string thresholds;  // JSON object of the thresholds used.
+  std::vector<AuditThreshold> thresholds;
   std::optional<ClosureId> closure;
 };
 

@@ -28,6 +28,10 @@ loopmap_test(restoration_test
   SOURCES restoration_test.cc
   LIBS loopmap::server
   LABELS unit)
+loopmap_test(loopmapd_test
+  SOURCES loopmapd_test.cc
+  LIBS loopmap::server CLI11::CLI11
+  LABELS unit)
 loopmap_test(map_options_test
   SOURCES map_options_test.cc
   LIBS loopmap::server

@@ -42,9 +42,9 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--validating-min-inliers", engine.validation.validating_min_inliers,
-                 "inliers a match judging a pending closure needs (default -1: the band's edge)")
+                 "inliers a match judging a pending closure needs; unset, the band's edge")
       ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+      ->default_str("--uncertain-below-inliers");
   app.add_option("--absence-margin-m", engine.validation.absence_margin_m,
                  "a validating match must not favour the closure's absence by more than this; "
                  "negative = off")

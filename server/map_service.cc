@@ -1,14 +1,15 @@
 #include "server/map_service.h"
 
 #include <algorithm>
-#include <limits>
 #include <thread>
 
 #include "absl/strings/str_format.h"
+#include "base/status_macros.h"
 #include "core/engine/prepare_keyframe.h"
 #include "server/map_options.h"
 #include "server/ordered_acks.h"
 #include "server/proto_convert.h"
+#include "storage/whole_graph_read.h"
 
 namespace loopmap {
 
@@ -139,7 +140,7 @@ grpc::Status MapServiceImpl::GetGraph(grpc::ServerContext*, const v1::GetGraphRe
     if (!page->more_nodes && !page->more_edges) return grpc::Status::OK;
     // Pin the version read first so every page shows the same graph.
     page_request.version = page->version;
-    if (!page->nodes.empty()) page_request.after_node = page->nodes.back().id.value();
+    if (!page->nodes.empty()) page_request.after_node = page->nodes.back().id;
     if (!page->edges.empty()) page_request.after_edge = page->edges.back().edge_id;
   }
 }
@@ -213,29 +214,23 @@ grpc::Status MapServiceImpl::Rollback(grpc::ServerContext*, const v1::RollbackRe
   response->set_nodes_moved(report->moved.moved);
   response->set_max_correction_m(report->moved.max_moved_m);
   response->set_mean_correction_m(report->moved.mean_moved_m);
-  for (size_t i = 0; i < report->moved.moves.size() && i < 100; ++i) {
-    *response->add_moves() = ToProto(report->moved.moves[i]);
-  }
+  for (const NodeMove& move : report->moved.moves) *response->add_moves() = ToProto(move);
   return grpc::Status::OK;
 }
 
 namespace {
 
-absl::StatusOr<std::vector<GraphNode>> NodesAt(MapStore& store, MapId map, VersionId version) {
-  GraphPageRequest request;
-  request.version = version;
-  request.limit = 10000;
+absl::StatusOr<std::vector<GraphNode>> NodesAt(MapStore& store, MapId map, VersionId version,
+                                               int page_size) {
+  LM_ASSIGN_OR_RETURN(
+      GraphPage graph,
+      ReadWholeGraph(store, map, version, {.page_size = page_size, .with_edges = false}));
   std::vector<GraphNode> nodes;
-  for (;;) {
-    absl::StatusOr<GraphPage> page = store.ReadGraph(map, request);
-    if (!page.ok()) return page.status();
-    for (const NodeRecord& node : page->nodes) {
-      nodes.push_back({node.id, node.T_world_node, node.variance});
-    }
-    if (!page->more_nodes) return nodes;
-    request.after_node = nodes.back().id.value();
-    request.after_edge = std::numeric_limits<int64_t>::max();  // Nodes only.
+  nodes.reserve(graph.nodes.size());
+  for (const NodeRecord& node : graph.nodes) {
+    nodes.push_back({node.id, node.T_world_node, node.variance});
   }
+  return nodes;
 }
 
 }  // namespace
@@ -257,12 +252,14 @@ grpc::Status MapServiceImpl::DiffVersions(grpc::ServerContext*,
   if (!map.ok()) return ToGrpc(map.status());
   const VersionId to = request->to_version() == 0 ? VersionId() : VersionId(request->to_version());
   absl::StatusOr<std::vector<GraphNode>> from_nodes =
-      NodesAt(store, map->id, VersionId(request->from_version()));
+      NodesAt(store, map->id, VersionId(request->from_version()), options_.max_graph_page);
   if (!from_nodes.ok()) return ToGrpc(from_nodes.status());
-  absl::StatusOr<std::vector<GraphNode>> to_nodes = NodesAt(store, map->id, to);
+  absl::StatusOr<std::vector<GraphNode>> to_nodes =
+      NodesAt(store, map->id, to, options_.max_graph_page);
   if (!to_nodes.ok()) return ToGrpc(to_nodes.status());
-  const NodeDiff diff = DiffNodePoses(*from_nodes, *to_nodes,
-                                      request->min_move_m() > 0 ? request->min_move_m() : 1e-3);
+  NodeDiffOptions diff_options = options_.diff;
+  if (request->min_move_m() > 0) diff_options.min_move_m = request->min_move_m();
+  const NodeDiff diff = DiffNodePoses(*from_nodes, *to_nodes, diff_options);
   response->set_from_version(request->from_version());
   response->set_to_version(request->to_version());
   response->set_nodes_compared(diff.compared);
@@ -271,9 +268,7 @@ grpc::Status MapServiceImpl::DiffVersions(grpc::ServerContext*,
   response->set_nodes_removed(diff.removed);
   response->set_max_moved_m(diff.max_moved_m);
   response->set_mean_moved_m(diff.mean_moved_m);
-  for (size_t i = 0; i < diff.moves.size() && i < 1000; ++i) {
-    *response->add_moves() = ToProto(diff.moves[i]);
-  }
+  for (const NodeMove& move : diff.moves) *response->add_moves() = ToProto(move);
   return grpc::Status::OK;
 }
 

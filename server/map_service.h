@@ -6,6 +6,7 @@
 #ifndef LOOPMAP_SERVER_MAP_SERVICE_H_
 #define LOOPMAP_SERVER_MAP_SERVICE_H_
 
+#include "core/graph/node_diff.h"
 #include "loopmap/v1/map_service.grpc.pb.h"
 #include "server/map_registry.h"
 
@@ -15,8 +16,14 @@ struct MapServiceOptions {
   // Keyframes of one stream accepted but not yet acked. Bounds memory per
   // stream while keeping the writer's batches full.
   int max_in_flight_per_stream = 1024;
+  // GetGraph's nodes and edges per chunk when the request names no page
+  // size, and the most it may name; also the page of the store reads behind
+  // a diff.
   int default_graph_page = 1000;
   int max_graph_page = 10000;
+  // DiffVersions: what moved means (a request's min_move_m > 0 overrides)
+  // and how many of the largest moves the response lists.
+  NodeDiffOptions diff;
 };
 
 class MapServiceImpl final : public v1::MapService::Service {

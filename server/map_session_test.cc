@@ -188,7 +188,7 @@ TEST_F(MapSessionTest, CameraRevisitClosesThroughTheBagOfWordsOnRealData) {
   EXPECT_LE(ack->closure().matched_node(), 2);
   auto closures = store_.ListClosures(map_.id);
   ASSERT_EQ(closures->size(), 1u);
-  EXPECT_EQ((*closures)[0].detector, "bow+perspective");
+  EXPECT_EQ((*closures)[0].detector, ClosureDetector::kBow);
   // The vocabulary is rebuilt from the stored features after a restart.
   Reopen();
   KeyframeInput again = Input(18, odom, read(41));
@@ -225,7 +225,8 @@ TEST_F(MapSessionTest, ConsistentRobotProposalClosesTheLoop) {
   EXPECT_LT(std::hypot(result->pose().x(), result->pose().y()), 0.1);
   auto closures = store_.ListClosures(map_.id);
   ASSERT_EQ(closures->size(), 1u);
-  EXPECT_EQ((*closures)[0].detector, "proposed/scan_matcher");
+  EXPECT_EQ((*closures)[0].detector, ClosureDetector::kProposed);
+  EXPECT_EQ(ClosureDetectorText((*closures)[0]), "proposed/scan_matcher");
 }
 
 TEST_F(MapSessionTest, AClosureTheSolvedGraphDisagreesWithIsQuarantined) {
@@ -255,7 +256,7 @@ TEST_F(MapSessionTest, AClosureTheSolvedGraphDisagreesWithIsQuarantined) {
   ASSERT_TRUE(detail.ok());
   bool audited = false;
   for (const CandidateAudit& audit : detail->audit) {
-    audited |= audit.stage == "backend" && audit.outcome == "rejected";
+    audited |= audit.stage == AuditStage::kBackend && audit.outcome == AuditOutcome::kRejected;
   }
   EXPECT_TRUE(audited);
   // The loop left the graph: only odometry edges.
@@ -335,7 +336,7 @@ TEST_F(MapSessionTest, LaserRevisitClosesWithTheRegisteredRelativePoseAndSurvive
   auto closures = store_.ListClosures(map_.id);
   ASSERT_GE(closures->size(), 1u);
   for (const ClosureRecord& closure : *closures) {
-    EXPECT_EQ(closure.detector, "scan_context+plicp");
+    EXPECT_EQ(closure.detector, ClosureDetector::kLaser);
     EXPECT_GT(closure.evidence.covariance[0], 0.0);
     const Pose2 true_relative = Between(truth[static_cast<size_t>(closure.matched.value())],
                                         truth[static_cast<size_t>(closure.query.value())]);
@@ -495,7 +496,7 @@ TEST_F(MapSessionTest, TheBayesFrameworkClosesAfterConsistentRevisits) {
   ASSERT_TRUE(detail.ok());
   bool believed = false;
   for (const CandidateAudit& audit : detail->audit) {
-    believed |= audit.stage == "bayes" && audit.outcome == "proposed";
+    believed |= audit.stage == AuditStage::kBayes && audit.outcome == AuditOutcome::kProposed;
   }
   EXPECT_TRUE(believed);
 }

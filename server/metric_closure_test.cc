@@ -82,7 +82,7 @@ TEST_F(MetricClosureTest, ClosuresCarryTheTrueRelativePoseAcrossARestart) {
   for (const ClosureRecord& c : closures) {
     SCOPED_TRACE(absl::StrFormat("closure %d: node %d -> %d, %s", c.id.value(), c.query.value(),
                                  c.matched.value(), c.evidence.method));
-    if (c.evidence.method.rfind("umeyama+panorama_depth", 0) != 0) continue;
+    if (c.evidence.method != PoseMethod::kPanoramaDepth) continue;
     ++metric;
     // A query after the restart matched a node from before it, whose depth
     // was decoded from SQLite.
@@ -107,7 +107,9 @@ TEST_F(MetricClosureTest, WithoutMetricPosesTheClosureClaimsTheMatchedNode) {
   const std::vector<ClosureRecord> closures = AcceptedClosures();
   ASSERT_GE(closures.size(), 4u);
   for (const ClosureRecord& c : closures) {
-    EXPECT_EQ(c.evidence.method.rfind("position_only", 0), 0u) << c.evidence.method;
+    EXPECT_TRUE(c.evidence.method == PoseMethod::kPositionOnly ||
+                c.evidence.method == PoseMethod::kPanoramaColumnShift)
+        << PoseMethodText(c.evidence);
     EXPECT_EQ(c.evidence.T_matched_query.x, 0.0);
     EXPECT_EQ(c.evidence.T_matched_query.y, 0.0);
     // ... which the truth says is 0.4 m off (or more).

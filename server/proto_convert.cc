@@ -1,5 +1,7 @@
 #include "server/proto_convert.h"
 
+#include "storage/audit_thresholds_json.h"
+
 namespace loopmap {
 
 KeyframeInput FromProto(const v1::Keyframe& keyframe) {
@@ -94,8 +96,8 @@ v1::Closure ToProto(const ClosureRecord& closure) {
   out.set_inliers(closure.evidence.inliers);
   *out.mutable_relative_pose() = ToProto(closure.evidence.T_matched_query);
   for (double c : closure.evidence.covariance) out.add_covariance(c);
-  out.set_method(closure.evidence.method);
-  out.set_detector(closure.detector);
+  out.set_method(PoseMethodText(closure.evidence));
+  out.set_detector(ClosureDetectorText(closure));
   out.set_reason(closure.reason);
   out.set_created_version(closure.created_version.value());
   return out;
@@ -105,15 +107,15 @@ v1::CandidateAuditRecord ToProto(const CandidateAudit& audit) {
   v1::CandidateAuditRecord out;
   out.set_query_node(audit.query.value());
   out.set_candidate_node(audit.candidate.value());
-  out.set_stage(audit.stage);
-  out.set_outcome(audit.outcome);
+  out.set_stage(AuditStageName(audit.stage));
+  out.set_outcome(AuditOutcomeName(audit.outcome));
   out.set_reason(audit.reason);
   out.set_appearance_score(audit.appearance_score);
   out.set_distance_m(audit.distance_m);
   out.set_variance_m(audit.variance_m);
   out.set_matches(audit.matches);
   out.set_inliers(audit.inliers);
-  out.set_thresholds(audit.thresholds);
+  out.set_thresholds(EncodeThresholdsJson(audit.thresholds));
   return out;
 }
 
@@ -231,10 +233,11 @@ v1::KeyframeResult ToProto(const KeyframeOutcome& outcome) {
     result.set_loop_outcome(v1::LOOP_OUTCOME_NONE);
   }
   for (const CandidateAudit& audit : edit.audit) {
-    if (audit.outcome != "rejected" && audit.outcome != "not_selected") continue;
+    if (audit.outcome != AuditOutcome::kRejected && audit.outcome != AuditOutcome::kNotSelected)
+      continue;
     v1::CandidateRejection* rejection = result.add_rejections();
     rejection->set_candidate_node(audit.candidate.value());
-    rejection->set_stage(audit.stage);
+    rejection->set_stage(AuditStageName(audit.stage));
     rejection->set_reason(audit.reason);
     rejection->set_appearance_score(audit.appearance_score);
   }

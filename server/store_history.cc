@@ -5,6 +5,7 @@
 #include "core/engine/prepare_keyframe.h"
 #include "loopmap/v1/map_service.pb.h"
 #include "server/proto_convert.h"
+#include "storage/whole_graph_read.h"
 
 namespace loopmap {
 
@@ -38,24 +39,12 @@ absl::StatusOr<PreparedKeyframe> StoreHistory::JournaledInput(const NodeRecord& 
 
 absl::StatusOr<std::vector<NodeRecord>> StoreHistory::NodesAt(VersionId version,
                                                               size_t* edge_count) {
-  GraphPageRequest request;
-  request.version = version;
-  request.limit = 10000;
-  std::vector<NodeRecord> nodes;
-  *edge_count = 0;
-  for (;;) {
-    LM_ASSIGN_OR_RETURN(GraphPage page, store_.ReadGraph(map_.id, request));
-    for (NodeRecord& node : page.nodes) nodes.push_back(std::move(node));
-    *edge_count += page.edges.size();
-    if (!page.nodes.empty()) request.after_node = nodes.back().id.value();
-    if (!page.edges.empty()) request.after_edge = page.edges.back().edge_id;
-    if (!page.more_nodes && !page.more_edges) break;
-  }
-  return nodes;
+  LM_ASSIGN_OR_RETURN(GraphPage graph, ReadWholeGraph(store_, map_.id, version, {}));
+  *edge_count = graph.edges.size();
+  return std::move(graph.nodes);
 }
 
-absl::StatusOr<PlannerState> StoreHistory::PlannerAfter(const std::string& robot_id,
-                                                        int64_t seq) {
+absl::StatusOr<PlannerState> StoreHistory::PlannerAfter(const std::string& robot_id, int64_t seq) {
   LM_ASSIGN_OR_RETURN(std::optional<JournalEntry> entry,
                       store_.FindJournal(map_.id, robot_id, seq));
   v1::KeyframeResult ack;

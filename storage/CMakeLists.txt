@@ -13,7 +13,10 @@ add_custom_command(
   COMMENT "Embedding schema migrations"
   VERBATIM)
 
+find_package(nlohmann_json 3 REQUIRED)
+
 add_library(loopmap_storage
+  audit_thresholds_json.cc
   internal/batch_check.cc
   memory/memory_map_store.cc
   sqlite/record_codec.cc
@@ -23,16 +26,21 @@ add_library(loopmap_storage
   sqlite/sqlite_map_reader.cc
   sqlite/sqlite_map_store.cc
   sqlite/sqlite_statement.cc
+  whole_graph_read.cc
   ${LOOPMAP_EMBEDDED_MIGRATIONS})
 add_library(loopmap::storage ALIAS loopmap_storage)
 target_link_libraries(loopmap_storage
   PUBLIC loopmap::records loopmap::base absl::status absl::statusor absl::synchronization
          absl::base absl::core_headers
-  PRIVATE SQLite::SQLite3 absl::strings absl::str_format absl::flat_hash_map absl::function_ref)
+  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json absl::strings absl::str_format absl::flat_hash_map absl::function_ref)
 
 loopmap_test(map_store_contract_test
   SOURCES map_store_contract_test.cc
   LIBS loopmap::storage absl::strings
+  LABELS unit)
+loopmap_test(audit_thresholds_json_test
+  SOURCES audit_thresholds_json_test.cc
+  LIBS loopmap::storage
   LABELS unit)
 loopmap_test(sqlite_map_store_test
   SOURCES sqlite/sqlite_map_store_test.cc

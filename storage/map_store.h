@@ -76,7 +76,7 @@ struct StoredEdge {
 // Everything needed to rebuild a map's in-memory state at its head.
 struct LoadedMap {
   MapRecord map;
-  VersionId head;  // Invalid when the map has no versions yet.
+  VersionId head;                 // Invalid when the map has no versions yet.
   std::vector<NodeRecord> nodes;  // By id; poses and variances at head.
   std::vector<StoredEdge> edges;
   std::vector<DescriptorRecord> descriptors;
@@ -89,10 +89,11 @@ struct LoadedMap {
 };
 
 struct GraphPageRequest {
-  VersionId version;         // Invalid means head.
-  int64_t after_node = -1;   // Nodes with id > after_node.
-  int64_t after_edge = -1;   // Edges with edge_id > after_edge.
-  int limit = 1000;          // Max nodes and max edges in the page.
+  VersionId version;                  // Invalid means head.
+  std::optional<NodeId> after_node;   // Nodes with id > after_node; unset: from the first.
+  std::optional<int64_t> after_edge;  // Edges with edge_id > after_edge; unset: from the first.
+  bool with_edges = true;             // False: nodes only (no edges, more_edges false).
+  int limit = 1000;                   // Max nodes and max edges in the page.
 };
 
 struct GraphPage {

@@ -18,6 +18,7 @@
 #include "storage/map_store.h"
 #include "storage/memory/memory_map_store.h"
 #include "storage/sqlite/sqlite_map_store.h"
+#include "storage/whole_graph_read.h"
 
 namespace loopmap {
 namespace {
@@ -72,7 +73,8 @@ JournaledEdit Keyframe(int64_t n, const std::string& robot = "r1") {
         GraphEdge{NodeId(n - 1), NodeId(n), EdgeKind::kOdometry, Pose2{1.0, 0.0, 0.0},
                   0.1,           0.02,      std::nullopt};
   }
-  edit.descriptors.push_back({NodeId(n), "haar", std::string("\0\1\2", 3) + std::to_string(n)});
+  edit.descriptors.push_back(
+      {NodeId(n), DescriptorRecordKind::kHaar, std::string("\0\1\2", 3) + std::to_string(n)});
   return item;
 }
 
@@ -95,9 +97,10 @@ ClosureRecord Closure(int64_t id, int64_t query, int64_t matched, ClosureState s
   closure.evidence.inliers = 31;
   closure.evidence.T_matched_query = {0.2, -0.1, 0.05};
   for (int i = 0; i < 9; ++i) closure.evidence.covariance[i] = 0.01 * (i + 1);
-  closure.evidence.method = "ransac_umeyama";
+  closure.evidence.method = PoseMethod::kPanoramaDepth;
+  closure.evidence.method_detail = "31 of 40 inliers, rmse 0.02 m";
   closure.created_version = VersionId(query);
-  closure.detector = "rank_based/haar";
+  closure.detector = ClosureDetector::kRankBased;
   closure.reason = "31 inliers >= 20";
   return closure;
 }
@@ -106,15 +109,17 @@ CandidateAudit Audit(int64_t query, int64_t candidate, std::optional<ClosureId> 
   CandidateAudit audit;
   audit.query = NodeId(query);
   audit.candidate = NodeId(candidate);
-  audit.stage = closure ? "selection" : "verification";
-  audit.outcome = closure ? "accepted" : "rejected";
+  audit.stage = closure ? AuditStage::kSelection : AuditStage::kVerification;
+  audit.outcome = closure ? AuditOutcome::kAccepted : AuditOutcome::kRejected;
   audit.reason = closure ? "31 inliers >= 20" : "12 inliers < 20";
   audit.appearance_score = 10.0 + candidate;
   audit.distance_m = 0.5;
   audit.variance_m = 1.5;
   audit.matches = 30;
   audit.inliers = closure ? 31 : 12;
-  audit.thresholds = R"({"min_inliers":20})";
+  audit.thresholds = {{"min_inliers", int64_t{20}},
+                      {"max_selection_distance_m", 0.5},
+                      {"gate_on_both_variances", true}};
   audit.closure = closure;
   return audit;
 }
@@ -223,7 +228,7 @@ TYPED_TEST(MapStoreContractTest, CommittedEditsAreReturnedByLoadMap) {
   batch[3].edit.version = {VersionId(3), VersionId(2), "keyframe", 2000, false, ""};
   batch[3].edit.node.id = NodeId(3);
   batch[3].edit.node.created_version = VersionId(3);
-  batch[3].edit.descriptors = {{NodeId(3), "orb", "orbdata"}};
+  batch[3].edit.descriptors = {{NodeId(3), DescriptorRecordKind::kOrb, "orbdata"}};
   batch[3].edit.loop_edge = GraphEdge{NodeId(0), NodeId(3), EdgeKind::kLoop, Pose2{0.1, 0.2, 0.3},
                                       0.4,       0.05,      std::nullopt};
   batch[3].edit.closure = Closure(0, 3, 0, ClosureState::kAccepted);
@@ -260,9 +265,9 @@ TYPED_TEST(MapStoreContractTest, CommittedEditsAreReturnedByLoadMap) {
 
   ASSERT_THAT(loaded->descriptors, SizeIs(4));
   EXPECT_EQ(loaded->descriptors[1].node, NodeId(1));
-  EXPECT_EQ(loaded->descriptors[1].kind, "haar");
+  EXPECT_EQ(loaded->descriptors[1].kind, DescriptorRecordKind::kHaar);
   EXPECT_EQ(loaded->descriptors[1].data, std::string("\0\1\2", 3) + "1");
-  EXPECT_EQ(loaded->descriptors[3].kind, "orb");
+  EXPECT_EQ(loaded->descriptors[3].kind, DescriptorRecordKind::kOrb);
 
   ASSERT_THAT(loaded->closures, SizeIs(1));
   EXPECT_EQ(loaded->closures[0].query, NodeId(3));
@@ -379,6 +384,29 @@ TYPED_TEST(MapStoreContractTest, GraphAtOldVersionShowsOldPoses) {
   EXPECT_EQ(loaded->nodes[1].T_world_node, (Pose2{1.5, 0.5, 0.1}));
 }
 
+TYPED_TEST(MapStoreContractTest, WholeGraphReadsEveryPageAtOneVersion) {
+  constexpr int kNodes = 23;
+  this->CommitKeyframes(kNodes, 5);
+  auto whole = ReadWholeGraph(*this->store_, this->map_, VersionId(), {.page_size = 4});
+  ASSERT_TRUE(whole.ok()) << whole.status();
+  EXPECT_EQ(whole->version, VersionId(kNodes - 1));
+  ASSERT_THAT(whole->nodes, SizeIs(kNodes));
+  ASSERT_THAT(whole->edges, SizeIs(kNodes - 1));
+  for (int i = 0; i < kNodes; ++i) EXPECT_EQ(whole->nodes[i].id, NodeId(i));
+  EXPECT_FALSE(whole->more_nodes || whole->more_edges);
+
+  auto nodes_only = ReadWholeGraph(*this->store_, this->map_, VersionId(10),
+                                   {.page_size = 3, .with_edges = false});
+  ASSERT_TRUE(nodes_only.ok()) << nodes_only.status();
+  EXPECT_EQ(nodes_only->version, VersionId(10));
+  EXPECT_THAT(nodes_only->nodes, SizeIs(11));
+  EXPECT_THAT(nodes_only->edges, SizeIs(0));
+
+  EXPECT_EQ(
+      ReadWholeGraph(*this->store_, this->map_, VersionId(), {.page_size = 0}).status().code(),
+      absl::StatusCode::kInvalidArgument);
+}
+
 TYPED_TEST(MapStoreContractTest, UnknownVersionIsNotFound) {
   this->CommitKeyframes(2, 2);
   auto page = this->store_->ReadGraph(this->map_, Page(VersionId(7)));
@@ -406,7 +434,7 @@ TYPED_TEST(MapStoreContractTest, PagingReturnsEveryNodeAndEdgeExactlyOnce) {
     ASSERT_LE(page->edges.size(), 7u);
     for (const NodeRecord& node : page->nodes) nodes.insert(node.id.value());
     for (const StoredEdge& edge : page->edges) edges.insert(edge.edge_id);
-    if (!page->nodes.empty()) request.after_node = page->nodes.back().id.value();
+    if (!page->nodes.empty()) request.after_node = page->nodes.back().id;
     if (!page->edges.empty()) request.after_edge = page->edges.back().edge_id;
     more_nodes = page->more_nodes;
     more_edges = page->more_edges;
@@ -568,9 +596,10 @@ TYPED_TEST(MapStoreContractTest, ClosuresAndAuditRoundTrip) {
   EXPECT_EQ(got.evidence.inliers, 31);
   EXPECT_EQ(got.evidence.T_matched_query, closure.evidence.T_matched_query);
   EXPECT_EQ(got.evidence.covariance, closure.evidence.covariance);
-  EXPECT_EQ(got.evidence.method, "ransac_umeyama");
+  EXPECT_EQ(got.evidence.method, PoseMethod::kPanoramaDepth);
+  EXPECT_EQ(got.evidence.method_detail, "31 of 40 inliers, rmse 0.02 m");
   EXPECT_EQ(got.created_version, VersionId(4));
-  EXPECT_EQ(got.detector, "rank_based/haar");
+  EXPECT_EQ(got.detector, ClosureDetector::kRankBased);
   EXPECT_EQ(got.reason, "31 inliers >= 20");
 
   auto detail = this->store_->GetClosure(this->map_, ClosureId(7));
@@ -580,15 +609,15 @@ TYPED_TEST(MapStoreContractTest, ClosuresAndAuditRoundTrip) {
   const CandidateAudit& accepted = detail->audit[0];
   EXPECT_EQ(accepted.query, NodeId(4));
   EXPECT_EQ(accepted.candidate, NodeId(1));
-  EXPECT_EQ(accepted.stage, "selection");
-  EXPECT_EQ(accepted.outcome, "accepted");
+  EXPECT_EQ(accepted.stage, AuditStage::kSelection);
+  EXPECT_EQ(accepted.outcome, AuditOutcome::kAccepted);
   EXPECT_EQ(accepted.reason, "31 inliers >= 20");
   EXPECT_DOUBLE_EQ(accepted.appearance_score, 11.0);
   EXPECT_DOUBLE_EQ(accepted.distance_m, 0.5);
   EXPECT_DOUBLE_EQ(accepted.variance_m, 1.5);
   EXPECT_EQ(accepted.matches, 30);
   EXPECT_EQ(accepted.inliers, 31);
-  EXPECT_EQ(accepted.thresholds, R"({"min_inliers":20})");
+  EXPECT_EQ(accepted.thresholds, Audit(4, 1, ClosureId(7)).thresholds);
   EXPECT_EQ(accepted.closure, ClosureId(7));
   EXPECT_EQ(detail->audit[1].candidate, NodeId(2));
   EXPECT_EQ(detail->audit[1].closure, std::nullopt);
@@ -688,7 +717,8 @@ JournaledEdit Replayed(int64_t seq, int64_t version, int64_t parent) {
   item.edit.node.created_version = VersionId(version);
   item.edit.node.T_world_node = {seq + 0.5, 1.0, 0.0};
   item.edit.node.variance = 0.01 * seq;
-  item.edit.descriptors = {{NodeId(seq), "haar", absl::StrCat("replayed ", seq)}};
+  item.edit.descriptors = {
+      {NodeId(seq), DescriptorRecordKind::kHaar, absl::StrCat("replayed ", seq)}};
   return item;
 }
 

@@ -18,11 +18,12 @@ absl::Status BowDetectorOptions::Validate() const {
   return absl::OkStatus();
 }
 
-std::string BowDetectorOptions::ThresholdsJson() const {
-  return absl::StrFormat(R"({"top_k":%d,"min_score":%g,"min_inliers":%d,"ransac_threshold_px":%g,)"
-                         R"("gate_min_radius_m":%g})",
-                         top_k, min_score, verifier.min_inliers, verifier.ransac_threshold_px,
-                         gate_min_radius_m);
+std::vector<AuditThreshold> BowDetectorOptions::Thresholds() const {
+  return {{"top_k", int64_t{top_k}},
+          {"min_score", min_score},
+          {"min_inliers", int64_t{verifier.min_inliers}},
+          {"ransac_threshold_px", verifier.ransac_threshold_px},
+          {"gate_min_radius_m", gate_min_radius_m}};
 }
 
 Detection DetectBow(const BowQuery& query, const BowMapView& map,
@@ -31,7 +32,7 @@ Detection DetectBow(const BowQuery& query, const BowMapView& map,
   if (query.bag == nullptr || query.features == nullptr || map.index.size() == 0) {
     return detection;
   }
-  const std::string thresholds = options.ThresholdsJson();
+  const std::vector<AuditThreshold> thresholds = options.Thresholds();
   const auto ranked = map.index.Query(*query.bag, static_cast<size_t>(options.top_k), map.eligible);
   const double gate_radius =
       std::max(options.gate_min_radius_m, options.gate_variance_scale * query.variance);
@@ -41,20 +42,20 @@ Detection DetectBow(const BowQuery& query, const BowMapView& map,
     CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance,
                                       map.graph.nodes[static_cast<size_t>(scored.id.value())],
                                       scored.score, thresholds);
-    audit.outcome = "rejected";
+    audit.outcome = AuditOutcome::kRejected;
     const ImageFeatures* candidate = map.features(scored.id);
     if (scored.score < options.min_score) {
-      audit.stage = "retrieval";
+      audit.stage = AuditStage::kRetrieval;
       audit.reason = absl::StrFormat("BoW score %.3f < %.3f", scored.score, options.min_score);
     } else if (audit.distance_m > gate_radius) {
-      audit.stage = "gate";
+      audit.stage = AuditStage::kGate;
       audit.reason =
           absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m, gate_radius);
     } else if (candidate == nullptr) {
-      audit.stage = "verification";
+      audit.stage = AuditStage::kVerification;
       audit.reason = "no stored features to verify with";
     } else {
-      audit.stage = "verification";
+      audit.stage = AuditStage::kVerification;
       absl::StatusOr<PerspectiveVerification> verification =
           VerifyPerspective(*query.features, *candidate, options.verifier);
       if (!verification.ok()) {
@@ -64,8 +65,8 @@ Detection DetectBow(const BowQuery& query, const BowMapView& map,
         audit.inliers = verification->inliers;
         audit.reason = verification->reason;
         if (verification->accepted) {
-          audit.stage = "selection";
-          audit.outcome = "not_selected";
+          audit.stage = AuditStage::kSelection;
+          audit.outcome = AuditOutcome::kNotSelected;
           const double rank = scored.score * verification->inliers;
           if (!best || rank > best_rank) {
             best = detection.audit.size();
@@ -87,7 +88,7 @@ Detection DetectBow(const BowQuery& query, const BowMapView& map,
   const double s2 = options.closure_position_sigma_m * options.closure_position_sigma_m;
   accepted.evidence.covariance = {
       s2, 0, 0, 0, s2, 0, 0, 0, options.heading_sigma_rad * options.heading_sigma_rad};
-  accepted.evidence.method = "position_only+bow+perspective";
+  accepted.evidence.method = PoseMethod::kBowPerspective;
   accepted.heading_sigma_rad = options.heading_sigma_rad;
   detection.accepted = accepted;
   return detection;

@@ -13,6 +13,7 @@
 #define LOOPMAP_CORE_DETECTION_BOW_DETECTOR_H_
 
 #include <string>
+#include <vector>
 
 #include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
@@ -48,7 +49,8 @@ struct BowDetectorOptions {
   double heading_sigma_rad = 0.5;  // A perspective match says little about yaw here.
 
   absl::Status Validate() const;
-  std::string ThresholdsJson() const;
+  // Recorded with every audited candidate.
+  std::vector<AuditThreshold> Thresholds() const;
 };
 
 struct BowQuery {

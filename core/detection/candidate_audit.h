@@ -16,7 +16,7 @@ namespace loopmap {
 // with positional `variance`; stage, outcome and reason are the caller's.
 inline CandidateAudit StartAudit(NodeId query, const Pose2& T_world_estimate, double variance,
                                  const GraphNode& candidate, double score,
-                                 const std::string& thresholds) {
+                                 const std::vector<AuditThreshold>& thresholds) {
   CandidateAudit audit;
   audit.query = query;
   audit.candidate = candidate.id;
@@ -30,7 +30,7 @@ inline CandidateAudit StartAudit(NodeId query, const Pose2& T_world_estimate, do
 // Marks `chosen` accepted with `reason`; the evidence starts from its numbers
 // (the caller adds the relative pose, covariance and method).
 inline ClosureEvidence AcceptAudited(CandidateAudit& chosen, std::string reason) {
-  chosen.outcome = "accepted";
+  chosen.outcome = AuditOutcome::kAccepted;
   chosen.reason = std::move(reason);
   ClosureEvidence evidence;
   evidence.appearance_score = chosen.appearance_score;

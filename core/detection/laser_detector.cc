@@ -28,16 +28,19 @@ absl::Status LaserDetectorOptions::Validate() const {
   return absl::OkStatus();
 }
 
-std::string LaserDetectorOptions::ThresholdsJson() const {
-  return absl::StrFormat(
-      R"({"top_k":%d,"verify_candidates":%d,"max_descriptor_distance":%g,)"
-      R"("gate_variance_scale":%g,"gate_on_both_variances":%s,"gate_min_radius_m":%g,"min_overlap":%g,"max_mean_residual_m":%g,)"
-      R"("min_information_condition":%g,"spatial_candidates":%d,"max_registrations":%d,)"
-      R"("max_free_space_violation":%g})",
-      top_k, verify_candidates, max_descriptor_distance, gate_variance_scale,
-      gate_on_both_variances ? "true" : "false", gate_min_radius_m, icp.min_overlap,
-      icp.max_mean_residual_m, icp.min_information_condition, spatial_candidates, max_registrations,
-      max_free_space_violation);
+std::vector<AuditThreshold> LaserDetectorOptions::Thresholds() const {
+  return {{"top_k", int64_t{top_k}},
+          {"verify_candidates", int64_t{verify_candidates}},
+          {"max_descriptor_distance", max_descriptor_distance},
+          {"gate_variance_scale", gate_variance_scale},
+          {"gate_on_both_variances", gate_on_both_variances},
+          {"gate_min_radius_m", gate_min_radius_m},
+          {"min_overlap", icp.min_overlap},
+          {"max_mean_residual_m", icp.max_mean_residual_m},
+          {"min_information_condition", icp.min_information_condition},
+          {"spatial_candidates", int64_t{spatial_candidates}},
+          {"max_registrations", int64_t{max_registrations}},
+          {"max_free_space_violation", max_free_space_violation}};
 }
 
 namespace {
@@ -64,7 +67,7 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
   if (query.descriptor == nullptr || query.points == nullptr || map.index.size() == 0) {
     return detection;
   }
-  const std::string thresholds = options.ThresholdsJson();
+  const std::vector<AuditThreshold> thresholds = options.Thresholds();
   const std::vector<ScanContextIndex::Match> matches =
       map.index.Query(*query.descriptor, static_cast<size_t>(options.top_k), map.eligible);
   const double gate_radius =
@@ -79,27 +82,29 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
   };
   std::vector<Candidate> candidates;
   std::vector<CandidateAudit> audits;
+  std::vector<bool> awaiting;  // Per audit record: its candidate is still to be registered.
   for (const ScanContextIndex::Match& match : matches) {
     const GraphNode& node = map.graph.nodes[static_cast<size_t>(match.id.value())];
     CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance, node,
                                       match.distance, thresholds);
-    audit.outcome = "rejected";
+    audit.outcome = AuditOutcome::kRejected;
     if (match.distance > options.max_descriptor_distance) {
-      audit.stage = "retrieval";
+      audit.stage = AuditStage::kRetrieval;
       audit.reason = absl::StrFormat("scan context distance %.3f > %.3f", match.distance,
                                      options.max_descriptor_distance);
     } else if (const double gate = PairGateRadius(query.variance, node.variance, options);
                audit.distance_m > gate) {
-      audit.stage = "gate";
+      audit.stage = AuditStage::kGate;
       audit.reason = absl::StrFormat(
           "distance %.2f m > variance gate %.2f m (%.1f x (%.2f m + %.2f m))", audit.distance_m,
           gate, options.gate_variance_scale, query.variance, node.variance);
     } else if (static_cast<int>(candidates.size()) >= options.verify_candidates) {
-      audit.stage = "verification";
+      audit.stage = AuditStage::kVerification;
       audit.reason = "not registered: verification budget spent on better candidates";
     } else {
       candidates.push_back({match.id, match.distance, match.yaw_candidate_query_rad});
     }
+    awaiting.push_back(audit.reason.empty());
     audits.push_back(std::move(audit));
   }
   if (options.spatial_candidates > 0) {
@@ -127,7 +132,8 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
       const GraphNode& node = map.graph.nodes[static_cast<size_t>(id.value())];
       CandidateAudit audit =
           StartAudit(query.id, query.T_world_estimate, query.variance, node, 1.0, thresholds);
-      audit.outcome = "rejected";
+      audit.outcome = AuditOutcome::kRejected;
+      awaiting.push_back(true);
       audits.push_back(std::move(audit));
     }
   }
@@ -142,11 +148,10 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
   // the registered ones; spatial ones follow.
   size_t audit_at = 0;
   for (const Candidate& candidate : candidates) {
-    while (audits[audit_at].candidate != candidate.id || !audits[audit_at].stage.empty()) {
-      ++audit_at;
-    }
+    while (audits[audit_at].candidate != candidate.id || !awaiting[audit_at]) ++audit_at;
+    awaiting[audit_at] = false;
     CandidateAudit& audit = audits[audit_at];
-    audit.stage = "verification";
+    audit.stage = AuditStage::kVerification;
     const GraphNode& node = map.graph.nodes[static_cast<size_t>(candidate.id.value())];
     const LaserPoints* reference = map.points(candidate.id);
     if (reference == nullptr) {
@@ -211,8 +216,8 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
         }
       }
       if (result.accepted) {
-        audit.stage = "selection";
-        audit.outcome = "not_selected";
+        audit.stage = AuditStage::kSelection;
+        audit.outcome = AuditOutcome::kNotSelected;
         if (result.overlap_ratio > best_overlap) {
           best_overlap = result.overlap_ratio;
           best = audit_at;
@@ -222,9 +227,6 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
       }
     }
     if (!tried) audit.reason = "not registered: registration budget spent on better candidates";
-  }
-  for (CandidateAudit& audit : audits) {
-    if (audit.stage.empty()) audit.stage = "verification";
   }
   detection.audit = std::move(audits);
   detection.retrieved = static_cast<int>(matches.size());
@@ -240,7 +242,7 @@ Detection DetectLaser(const LaserQuery& query, const LaserMapView& map,
     for (int c = 0; c < 3; ++c)
       accepted.evidence.covariance[3 * r + c] = best_result.covariance(r, c);
   }
-  accepted.evidence.method = "scan_context+plicp";
+  accepted.evidence.method = PoseMethod::kScanIcp;
   accepted.heading_sigma_rad = std::sqrt(std::max(best_result.covariance(2, 2), 1e-8));
   detection.accepted = accepted;
   return detection;

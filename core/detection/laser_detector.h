@@ -102,7 +102,8 @@ struct LaserDetectorOptions {
   double free_space_tolerance_m = 0.3;
 
   absl::Status Validate() const;
-  std::string ThresholdsJson() const;
+  // Recorded with every audited candidate.
+  std::vector<AuditThreshold> Thresholds() const;
 
   // ICP acceptance for the server: looser than the offline evaluation's
   // (overlap 0.8), because the server also gates each registration against

@@ -24,11 +24,11 @@ absl::Status ProposedLoopOptions::Validate() const {
   return absl::OkStatus();
 }
 
-std::string ProposedLoopOptions::ThresholdsJson() const {
-  return absl::StrFormat(
-      R"({"max_mahalanobis_sq":%g,"min_position_sigma_m":%g,"heading_sigma_per_metre":%g,)"
-      R"("min_heading_sigma_rad":%g})",
-      max_mahalanobis_sq, min_position_sigma_m, heading_sigma_per_metre, min_heading_sigma_rad);
+std::vector<AuditThreshold> ProposedLoopOptions::Thresholds() const {
+  return {{"max_mahalanobis_sq", max_mahalanobis_sq},
+          {"min_position_sigma_m", min_position_sigma_m},
+          {"heading_sigma_per_metre", heading_sigma_per_metre},
+          {"min_heading_sigma_rad", min_heading_sigma_rad}};
 }
 
 absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
@@ -36,7 +36,7 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     absl::FunctionRef<std::optional<NodeId>(double)> node_at_stamp,
     const ProposedLoopOptions& options) {
   ProposedLoopDecision decision;
-  const std::string thresholds = options.ThresholdsJson();
+  const std::vector<AuditThreshold> thresholds = options.Thresholds();
   struct Passing {
     double mahalanobis_sq;
     size_t audit;
@@ -74,9 +74,9 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
 
     CandidateAudit audit = StartAudit(query.id, query.T_world_estimate, query.variance, node,
                                       proposal.score, thresholds);
-    audit.stage = "proposed_gate";
+    audit.stage = AuditStage::kProposedGate;
     if (!(mahalanobis_sq <= options.max_mahalanobis_sq)) {
-      audit.outcome = "rejected";
+      audit.outcome = AuditOutcome::kRejected;
       audit.reason =
           absl::StrFormat("proposed by %s: Mahalanobis^2 %.2f > %.2f (innovation %.2f m, %.2f rad)",
                           proposal.source.empty() ? "the robot" : proposal.source, mahalanobis_sq,
@@ -84,7 +84,7 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
       decision.audit.push_back(std::move(audit));
       continue;
     }
-    audit.outcome = "not_selected";
+    audit.outcome = AuditOutcome::kNotSelected;
     audit.reason = absl::StrFormat("proposed by %s: Mahalanobis^2 %.2f <= %.2f",
                                    proposal.source.empty() ? "the robot" : proposal.source,
                                    mahalanobis_sq, options.max_mahalanobis_sq);
@@ -94,7 +94,8 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
     accepted.evidence.distance_m = audit.distance_m;
     accepted.evidence.T_matched_query = proposal.T_matched_query;
     accepted.evidence.covariance = proposal.covariance;
-    accepted.evidence.method = "proposed:" + (proposal.source.empty() ? "robot" : proposal.source);
+    accepted.evidence.method = PoseMethod::kProposed;
+    accepted.evidence.method_detail = proposal.source.empty() ? "robot" : proposal.source;
     accepted.heading_sigma_rad = std::sqrt(proposal.covariance[8]);
     passing.push_back({mahalanobis_sq, decision.audit.size(), {accepted, proposal.source}});
     decision.audit.push_back(std::move(audit));
@@ -111,7 +112,7 @@ absl::StatusOr<ProposedLoopDecision> GateProposedLoops(
                       return a.candidate.matched == p.accepted.candidate.matched;
                     });
     if (node_taken) continue;
-    decision.audit[p.audit].outcome = "accepted";
+    decision.audit[p.audit].outcome = AuditOutcome::kAccepted;
     decision.accepted.push_back(std::move(p.accepted));
   }
   return decision;

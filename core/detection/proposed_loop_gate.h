@@ -44,7 +44,8 @@ struct ProposedLoopOptions {
   int max_accepted_per_keyframe = 1;
 
   absl::Status Validate() const;
-  std::string ThresholdsJson() const;
+  // Recorded with every audited candidate.
+  std::vector<AuditThreshold> Thresholds() const;
 };
 
 struct ProposedLoopDecision {

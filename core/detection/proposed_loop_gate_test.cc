@@ -37,11 +37,13 @@ TEST(ProposedLoopGateTest, ConsistentProposalIsAcceptedWithItsOwnRelativePose) {
   const AcceptedCandidate& accepted = decision->accepted[0].candidate;
   EXPECT_EQ(accepted.matched, NodeId(2));
   EXPECT_EQ(accepted.evidence.T_matched_query.x, 0.25);
-  EXPECT_EQ(accepted.evidence.method, "proposed:scan_matcher");
+  EXPECT_EQ(accepted.evidence.method, PoseMethod::kProposed);
+  EXPECT_EQ(accepted.evidence.method_detail, "scan_matcher");
+  EXPECT_EQ(PoseMethodText(accepted.evidence), "proposed:scan_matcher");
   EXPECT_EQ(decision->accepted[0].source, "scan_matcher");
   ASSERT_EQ(decision->audit.size(), 1u);
-  EXPECT_EQ(decision->audit[0].outcome, "accepted");
-  EXPECT_EQ(decision->audit[0].stage, "proposed_gate");
+  EXPECT_EQ(decision->audit[0].outcome, AuditOutcome::kAccepted);
+  EXPECT_EQ(decision->audit[0].stage, AuditStage::kProposedGate);
 }
 
 TEST(ProposedLoopGateTest, ProposalFarFromTheEstimateIsRejectedAndAudited) {
@@ -52,9 +54,10 @@ TEST(ProposedLoopGateTest, ProposalFarFromTheEstimateIsRejectedAndAudited) {
   ASSERT_TRUE(decision.ok());
   EXPECT_TRUE(decision->accepted.empty());
   ASSERT_EQ(decision->audit.size(), 1u);
-  EXPECT_EQ(decision->audit[0].outcome, "rejected");
+  EXPECT_EQ(decision->audit[0].outcome, AuditOutcome::kRejected);
   EXPECT_NE(decision->audit[0].reason.find("Mahalanobis"), std::string::npos);
-  EXPECT_NE(decision->audit[0].thresholds.find("max_mahalanobis_sq"), std::string::npos);
+  EXPECT_EQ(decision->audit[0].thresholds, ProposedLoopOptions().Thresholds());
+  EXPECT_EQ(decision->audit[0].thresholds[0].name, "max_mahalanobis_sq");
 }
 
 TEST(ProposedLoopGateTest, TheMostConsistentOfSeveralIsChosen) {
@@ -65,8 +68,8 @@ TEST(ProposedLoopGateTest, TheMostConsistentOfSeveralIsChosen) {
   ASSERT_TRUE(decision.ok());
   ASSERT_EQ(decision->accepted.size(), 1u);  // One per keyframe by default.
   EXPECT_EQ(decision->accepted[0].candidate.matched, NodeId(3));
-  EXPECT_EQ(decision->audit[0].outcome, "not_selected");
-  EXPECT_EQ(decision->audit[1].outcome, "accepted");
+  EXPECT_EQ(decision->audit[0].outcome, AuditOutcome::kNotSelected);
+  EXPECT_EQ(decision->audit[1].outcome, AuditOutcome::kAccepted);
 }
 
 // With more allowed per keyframe (a pose-graph file's several loops on one
@@ -88,11 +91,12 @@ TEST(ProposedLoopGateTest, SeveralPassingProposalsAreAcceptedWhenAllowed) {
   EXPECT_EQ(decision->accepted[1].candidate.matched, NodeId(4));
   EXPECT_EQ(decision->accepted[2].candidate.matched, NodeId(2));
   ASSERT_EQ(decision->audit.size(), 5u);
-  EXPECT_EQ(decision->audit[0].outcome, "accepted");
-  EXPECT_EQ(decision->audit[1].outcome, "not_selected");  // Node 3 again, less consistent.
-  EXPECT_EQ(decision->audit[2].outcome, "accepted");
-  EXPECT_EQ(decision->audit[3].outcome, "rejected");
-  EXPECT_EQ(decision->audit[4].outcome, "accepted");
+  EXPECT_EQ(decision->audit[0].outcome, AuditOutcome::kAccepted);
+  EXPECT_EQ(decision->audit[1].outcome,
+            AuditOutcome::kNotSelected);  // Node 3 again, less consistent.
+  EXPECT_EQ(decision->audit[2].outcome, AuditOutcome::kAccepted);
+  EXPECT_EQ(decision->audit[3].outcome, AuditOutcome::kRejected);
+  EXPECT_EQ(decision->audit[4].outcome, AuditOutcome::kAccepted);
   options.max_accepted_per_keyframe = 0;
   EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
 }

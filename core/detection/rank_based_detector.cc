@@ -12,9 +12,9 @@
 namespace loopmap {
 namespace {
 
-void Reject(CandidateAudit& audit, const char* stage, std::string reason) {
+void Reject(CandidateAudit& audit, AuditStage stage, std::string reason) {
   audit.stage = stage;
-  audit.outcome = "rejected";
+  audit.outcome = AuditOutcome::kRejected;
   audit.reason = std::move(reason);
 }
 
@@ -26,7 +26,7 @@ ClosureEvidence PositionOnlyEvidence(const DetectionQuery& query, ClosureEvidenc
   evidence.T_matched_query = {0.0, 0.0, WrapAngle(heading_change)};
   const double s2 = options.closure_position_sigma_m * options.closure_position_sigma_m;
   evidence.covariance = {s2, 0, 0, 0, s2, 0, 0, 0, heading_sigma * heading_sigma};
-  evidence.method = query.panoramic ? "position_only+panorama_column_shift" : "position_only";
+  evidence.method = query.panoramic ? PoseMethod::kPanoramaColumnShift : PoseMethod::kPositionOnly;
   return evidence;
 }
 
@@ -56,7 +56,8 @@ std::optional<ClosureEvidence> MetricEvidence(const DetectionQuery& query,
   evidence.T_matched_query = registration->planar;
   evidence.T_matched_query.theta = WrapAngle(evidence.T_matched_query.theta);
   evidence.covariance = registration->covariance;
-  evidence.method = absl::StrFormat("umeyama+panorama_depth: %s", registration->reason);
+  evidence.method = PoseMethod::kPanoramaDepth;
+  evidence.method_detail = registration->reason;
   return evidence;
 }
 
@@ -67,7 +68,7 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
                           const PanoramaVerifierOptions& verifier_options) {
   Detection detection;
   if (query.signature == nullptr || map.haar.size() == 0) return detection;
-  const std::string thresholds = options.ThresholdsJson();
+  const std::vector<AuditThreshold> thresholds = options.Thresholds();
 
   const std::vector<HaarIndex::ScoredNode> ranked =
       map.haar.Query(*query.signature, static_cast<size_t>(options.top_s), map.eligible);
@@ -87,7 +88,7 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
                                       map.graph.nodes[static_cast<size_t>(scored.id.value())],
                                       scored.score, thresholds);
     if (!(scored.score < options.max_appearance_score)) {
-      Reject(audit, "retrieval",
+      Reject(audit, AuditStage::kRetrieval,
              absl::StrFormat("appearance score %.2f >= T_S %.2f", scored.score,
                              options.max_appearance_score));
       detection.audit.push_back(std::move(audit));
@@ -96,14 +97,14 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     ++detection.retrieved;
     if (audit.distance_m > gate_radius) {
       Reject(
-          audit, "gate",
+          audit, AuditStage::kGate,
           absl::StrFormat("distance %.2f m > variance gate %.2f m", audit.distance_m, gate_radius));
       detection.audit.push_back(std::move(audit));
       continue;
     }
     const ImageFeatures* candidate_features = map.features(scored.id);
     if (query.features == nullptr || candidate_features == nullptr) {
-      Reject(audit, "verification", "no image features to verify with");
+      Reject(audit, AuditStage::kVerification, "no image features to verify with");
       detection.audit.push_back(std::move(audit));
       continue;
     }
@@ -112,13 +113,13 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     audit.matches = verification.matches;
     audit.inliers = verification.inliers;
     if (verification.inliers < options.min_inliers) {
-      Reject(audit, "verification",
+      Reject(audit, AuditStage::kVerification,
              absl::StrFormat("%d inliers < %d", verification.inliers, options.min_inliers));
       detection.audit.push_back(std::move(audit));
       continue;
     }
-    audit.stage = "selection";
-    audit.outcome = "not_selected";
+    audit.stage = AuditStage::kSelection;
+    audit.outcome = AuditOutcome::kNotSelected;
     survivors.push_back({detection.audit.size(),
                          query.panoramic ? verification.heading_change_rad : 0.0,
                          query.panoramic ? std::max(verification.heading_sigma_rad, 1e-3)
@@ -141,7 +142,7 @@ Detection DetectRankBased(const DetectionQuery& query, const DetectionMapView& m
     }
   }
   if (!(chosen.distance_m < options.max_selection_distance_m)) {
-    Reject(chosen, "selection",
+    Reject(chosen, AuditStage::kSelection,
            absl::StrFormat("closest candidate at %.2f m >= T_D %.2f m", chosen.distance_m,
                            options.max_selection_distance_m));
     return detection;

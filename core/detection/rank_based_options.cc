@@ -35,12 +35,14 @@ absl::Status RankBasedOptions::Validate() const {
   return absl::OkStatus();
 }
 
-std::string RankBasedOptions::ThresholdsJson() const {
-  return absl::StrFormat(R"({"top_s":%d,"max_appearance_score":%g,"recent_exclusion_m":%g,)"
-                         R"("gate_variance_scale":%g,"gate_min_radius_m":%g,"min_inliers":%d,)"
-                         R"("max_selection_distance_m":%g})",
-                         top_s, max_appearance_score, recent_exclusion_m, gate_variance_scale,
-                         gate_min_radius_m, min_inliers, max_selection_distance_m);
+std::vector<AuditThreshold> RankBasedOptions::Thresholds() const {
+  return {{"top_s", int64_t{top_s}},
+          {"max_appearance_score", max_appearance_score},
+          {"recent_exclusion_m", recent_exclusion_m},
+          {"gate_variance_scale", gate_variance_scale},
+          {"gate_min_radius_m", gate_min_radius_m},
+          {"min_inliers", int64_t{min_inliers}},
+          {"max_selection_distance_m", max_selection_distance_m}};
 }
 
 }  // namespace loopmap

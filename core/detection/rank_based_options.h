@@ -3,8 +3,10 @@
 #define LOOPMAP_CORE_DETECTION_RANK_BASED_OPTIONS_H_
 
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
+#include "core/map_edit.h"
 #include "core/verification/panorama_registration.h"
 
 namespace loopmap {
@@ -61,8 +63,8 @@ struct RankBasedOptions {
   double non_panoramic_heading_sigma_rad = 0.5;
 
   absl::Status Validate() const;
-  // The thresholds as a JSON object, recorded with every audited candidate.
-  std::string ThresholdsJson() const;
+  // Recorded with every audited candidate.
+  std::vector<AuditThreshold> Thresholds() const;
 };
 
 }  // namespace loopmap

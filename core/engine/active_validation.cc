@@ -29,7 +29,7 @@ std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& cho
                                  const std::vector<CandidateAudit>& audit, const Pose2& estimate,
                                  const ValidationOptions& options) {
   const ClosureEvidence& evidence = choice.accepted.evidence;
-  if (choice.detector.starts_with("scan_context")) {
+  if (choice.detector == ClosureDetector::kLaser) {
     if (options.laser_doubtful_correction_m <= 0) return std::nullopt;
     const Pose2& matched =
         state.graph().nodes[static_cast<size_t>(choice.accepted.matched.value())].T_world_node;
@@ -38,13 +38,13 @@ std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& cho
     return absl::StrFormat("it moves the robot %.2f m > %.2f m", correction,
                            options.laser_doubtful_correction_m);
   }
-  if (choice.detector.starts_with("proposed/")) {
+  if (choice.detector == ClosureDetector::kProposed) {
     if (evidence.appearance_score >= options.proposed_uncertain_below_score) return std::nullopt;
     return absl::StrFormat("robot score %.2f < %.2f", evidence.appearance_score,
                            options.proposed_uncertain_below_score);
   }
   const bool image =
-      choice.detector.starts_with("rank_based") || choice.detector.starts_with("bow");
+      choice.detector == ClosureDetector::kRankBased || choice.detector == ClosureDetector::kBow;
   if (!image) return std::nullopt;
   if (evidence.inliers < options.uncertain_below_inliers) {
     return absl::StrFormat("%d inliers < %d", evidence.inliers, options.uncertain_below_inliers);
@@ -57,7 +57,8 @@ std::optional<std::string> Doubt(const MapState& state, const ClosureChoice& cho
   const Pose2& chosen =
       state.graph().nodes[static_cast<size_t>(choice.accepted.matched.value())].T_world_node;
   for (const CandidateAudit& other : audit) {
-    if (other.stage != "selection" || other.outcome != "not_selected") continue;
+    if (other.stage != AuditStage::kSelection || other.outcome != AuditOutcome::kNotSelected)
+      continue;
     if (other.inliers < options.ambiguous_inlier_ratio * evidence.inliers) continue;
     const double apart = Distance(
         state.graph().nodes[static_cast<size_t>(other.candidate.value())].T_world_node, chosen);
@@ -85,7 +86,7 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
   const bool laser = keyframe.scan_points.has_value() && keyframe.image.empty();
   const int min_inliers = laser ? 0 : options.validation.ValidatingMinInliers();
   for (const CandidateAudit& audit : edit.audit) {
-    if (audit.stage != "selection" || audit.outcome == "rejected") continue;
+    if (audit.stage != AuditStage::kSelection || audit.outcome == AuditOutcome::kRejected) continue;
     const CandidateAudit*& slot = audit.inliers >= min_inliers ? best : weak;
     if (slot == nullptr || audit.inliers > slot->inliers) slot = &audit;
   }

@@ -22,7 +22,7 @@ namespace loopmap::engine_internal {
 // What closes a keyframe, and how much the constraint is trusted.
 struct ClosureChoice {
   AcceptedCandidate accepted;
-  std::string detector;
+  ClosureDetector detector = ClosureDetector::kRankBased;
   std::string reason;
   double loop_variance = 0.0;
   // The loop edge's information when its source stated a covariance (a

@@ -19,8 +19,8 @@ absl::Status ValidationOptions::Validate() const {
   if (uncertain_below_inliers < 0) {
     return absl::InvalidArgumentError("validation.uncertain_below_inliers must be >= 0");
   }
-  if (validating_min_inliers < -1) {
-    return absl::InvalidArgumentError("validation.validating_min_inliers must be >= -1");
+  if (validating_min_inliers && *validating_min_inliers < 0) {
+    return absl::InvalidArgumentError("validation.validating_min_inliers must be >= 0");
   }
   if (!(expected_radius_m >= 0)) {
     return absl::InvalidArgumentError("validation.expected_radius_m must be >= 0");

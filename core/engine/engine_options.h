@@ -3,6 +3,8 @@
 #ifndef LOOPMAP_CORE_ENGINE_ENGINE_OPTIONS_H_
 #define LOOPMAP_CORE_ENGINE_ENGINE_OPTIONS_H_
 
+#include <optional>
+
 #include "absl/status/status.h"
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
@@ -13,6 +15,7 @@
 #include "core/detection/rank_based_options.h"
 #include "core/engine/incremental_backend.h"
 #include "core/engine/scan_odometry.h"
+#include "core/graph/node_diff.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "core/graph/relaxation.h"
 #include "core/graph/variance_model.h"
@@ -87,13 +90,13 @@ struct ValidationOptions {
   // closure's matched node validates; a match elsewhere invalidates (1.25 n x).
   double radius_per_attempt = 1.25;
   // Only a confident match judges a pending closure: one verified by at least
-  // this many inliers (-1: uncertain_below_inliers, the band's upper edge). A
+  // this many inliers (unset: uncertain_below_inliers, the band's upper edge). A
   // weaker match counts as no match at that attempt. Evidence from inside
   // the uncertain band cannot settle a doubt raised by evidence from inside
   // it: on the aliased-near world 19 of the 30 folds of the map began with a
   // pending closure "validated" by a 20-33 inlier match to the look-alike
   // corridor.
-  int validating_min_inliers = -1;
+  std::optional<int> validating_min_inliers;
   // A match also validates when it lies within this of where the closure,
   // if true, puts the robot (its corrected estimate carried on by odometry):
   // another pass through the same place has nodes metres from node k but
@@ -125,7 +128,7 @@ struct ValidationOptions {
   // map better than odometry in 20/20; 0.4: 0 of 40, 127 true revoked.
   double absence_margin_m = 0.3;
   int ValidatingMinInliers() const {
-    return validating_min_inliers >= 0 ? validating_min_inliers : uncertain_below_inliers;
+    return validating_min_inliers.value_or(uncertain_below_inliers);
   }
 
   absl::Status Validate() const;
@@ -194,6 +197,9 @@ struct EngineOptions {
   // Odometry jumps longer than this between two keyframes are refused as bad
   // input: they are a reset or a unit error, not motion.
   double max_step_m = 100.0;
+  // What an operator rollback reports of the nodes it moves: every node
+  // counts, the largest moves are listed.
+  NodeDiffOptions rollback_moves = {.min_move_m = 1e-3, .max_listed_moves = 100};
 
   absl::Status Validate() const;
 

@@ -147,23 +147,26 @@ absl::Status AddDescriptors(const PreparedKeyframe& keyframe, const EngineOption
                                                         signature.status().message()));
     }
     computed.signature = *std::move(signature);
-    edit.descriptors.push_back({id, "haar", EncodeHaarSignature(*computed.signature)});
+    edit.descriptors.push_back(
+        {id, DescriptorRecordKind::kHaar, EncodeHaarSignature(*computed.signature)});
   }
   if (keyframe.features) {
-    edit.descriptors.push_back({id, "orb", EncodeFeatures(*keyframe.features)});
+    edit.descriptors.push_back(
+        {id, DescriptorRecordKind::kOrb, EncodeFeatures(*keyframe.features)});
   }
   if (IsCameraKeyframe(keyframe)) {
-    edit.descriptors.push_back({id, "bow", ""});  // Marker: this node is in the BoW index.
+    edit.descriptors.push_back(
+        {id, DescriptorRecordKind::kBow, ""});  // Marker: this node is in the BoW index.
   }
   if (!input.raw_descriptor.empty()) {
-    edit.descriptors.push_back({id, "raw", input.raw_descriptor});
+    edit.descriptors.push_back({id, DescriptorRecordKind::kRaw, input.raw_descriptor});
   }
   if (input.panoramic && !input.depth.empty()) {
-    edit.descriptors.push_back({id, "depth", EncodeDepth(input.depth)});
+    edit.descriptors.push_back({id, DescriptorRecordKind::kDepth, EncodeDepth(input.depth)});
   }
   if (!input.scan_ranges.empty()) {
     edit.descriptors.push_back(
-        {id, "scan",
+        {id, DescriptorRecordKind::kScan,
          EncodeScan({input.scan_angle_min, input.scan_angle_increment, input.scan_ranges})});
   }
   return absl::OkStatus();
@@ -219,14 +222,13 @@ std::optional<NodeId> BayesCandidate(const MapState& state, const PreparedKeyfra
     CandidateAudit audit;
     audit.query = id;
     audit.candidate = best->node;
-    audit.stage = "bayes";
-    audit.outcome = proposal ? "proposed" : "rejected";
+    audit.stage = AuditStage::kBayes;
+    audit.outcome = proposal ? AuditOutcome::kProposed : AuditOutcome::kRejected;
     audit.reason =
         absl::StrFormat("posterior %.3f, with its neighbours %.3f %s %.2f (new place %.3f)",
                         best->posterior, best->neighbourhood,
                         proposal ? ">" : "<=", options.bayes.accept_posterior, filter.new_place());
-    audit.thresholds =
-        absl::StrFormat("{\"accept_posterior\": %.3f}", options.bayes.accept_posterior);
+    audit.thresholds = {{"accept_posterior", options.bayes.accept_posterior}};
     edit.audit.push_back(std::move(audit));
   }
   if (!proposal) return std::nullopt;
@@ -244,12 +246,12 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
   const KeyframeInput& input = keyframe.input;
   const NodeId id = edit.node.id;
   std::optional<ClosureChoice> choice;
-  auto take = [&](Detection& detection, std::string detector, std::string reason,
+  auto take = [&](Detection& detection, ClosureDetector detector, std::string reason,
                   double loop_variance) {
     for (CandidateAudit& audit : detection.audit) edit.audit.push_back(std::move(audit));
     if (detection.accepted && !choice) {
       choice = ClosureChoice{.accepted = *detection.accepted,
-                             .detector = std::move(detector),
+                             .detector = detector,
                              .reason = std::move(reason),
                              .loop_variance = loop_variance,
                              .loop_information = std::nullopt,
@@ -303,7 +305,7 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
       Detection detection =
           DetectBow({id, edit.node.T_world_node, edit.node.variance, &bag, &*keyframe.features},
                     {state.bow_index(), state.graph(), features, image_eligible}, options.camera);
-      take(detection, "bow+perspective", "perspective verification accepted",
+      take(detection, ClosureDetector::kBow, "perspective verification accepted",
            options.camera.closure_position_sigma_m);
     }
   } else if (signature) {
@@ -324,7 +326,7 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
     // The evidence's own sigma: the registration's for a metric closure,
     // closure_position_sigma_m for a position-only one.
     const double sigma = detection.accepted ? TranslationSigma(detection.accepted->evidence) : 0;
-    take(detection, "rank_based/haar+orb", reason, sigma);
+    take(detection, ClosureDetector::kRankBased, reason, sigma);
   }
   if (!choice && keyframe.scan_context && keyframe.scan_points) {
     auto points = [&](NodeId candidate) { return state.scan_points(candidate); };
@@ -333,7 +335,7 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                      &*keyframe.scan_points},
                     {state.scan_index(), state.graph(), points, eligible}, options.laser);
     const double sigma = detection.accepted ? TranslationSigma(detection.accepted->evidence) : 0;
-    take(detection, "scan_context+plicp", "ICP registration accepted", sigma);
+    take(detection, ClosureDetector::kLaser, "ICP registration accepted", sigma);
   }
   if (input.proposed_loops.empty()) return choice;
 
@@ -348,23 +350,22 @@ absl::StatusOr<std::optional<ClosureChoice>> FindClosure(
                                         input.robot_id, decision.status().message()));
   }
   for (CandidateAudit& audit : decision->audit) {
-    if (choice && audit.outcome != "rejected") {
-      audit.outcome = "not_selected";
+    if (choice && audit.outcome != AuditOutcome::kRejected) {
+      audit.outcome = AuditOutcome::kNotSelected;
       audit.reason += "; the map's own detector closed this keyframe";
     }
     edit.audit.push_back(std::move(audit));
   }
   if (!choice && !decision->accepted.empty()) {
     auto proposed = [](const ProposedLoopDecision::Accepted& accepted) {
-      return ClosureChoice{
-          .accepted = accepted.candidate,
-          .detector = "proposed/" + (accepted.source.empty() ? "robot" : accepted.source),
-          .reason = "robot proposal consistent with the map's estimate",
-          .loop_variance = TranslationSigma(accepted.candidate.evidence),
-          // The robot stated the loop's covariance: the optimiser reads it whole.
-          .loop_information =
-              InformationFromCovariance(accepted.candidate.evidence.covariance, kMinStatedSigma),
-          .additional = {}};
+      return ClosureChoice{.accepted = accepted.candidate,
+                           .detector = ClosureDetector::kProposed,
+                           .reason = "robot proposal consistent with the map's estimate",
+                           .loop_variance = TranslationSigma(accepted.candidate.evidence),
+                           // The robot stated the loop's covariance: the optimiser reads it whole.
+                           .loop_information = InformationFromCovariance(
+                               accepted.candidate.evidence.covariance, kMinStatedSigma),
+                           .additional = {}};
     };
     choice = proposed(decision->accepted.front());
     for (size_t k = 1; k < decision->accepted.size(); ++k) {
@@ -392,9 +393,9 @@ AdditionalLoop RecordClosure(const ClosureChoice& choice, ClosureId id, ClosureS
   closure.detector = choice.detector;
   closure.reason = choice.reason;
   for (CandidateAudit& audit : edit.audit) {
-    if (audit.candidate == accepted.matched && audit.outcome == "accepted") {
+    if (audit.candidate == accepted.matched && audit.outcome == AuditOutcome::kAccepted) {
       audit.closure = closure.id;
-      if (state == ClosureState::kPending) audit.outcome = "pending";
+      if (state == ClosureState::kPending) audit.outcome = AuditOutcome::kPending;
     }
   }
   GraphEdge& edge = loop.edge;
@@ -422,8 +423,9 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
       // Restoring a pending closure replays its keyframe with no closure at
       // all, so only an accepted closure brings others along.
       for (CandidateAudit& audit : edit.audit) {
-        if (audit.candidate != more.accepted.matched || audit.outcome != "accepted") continue;
-        audit.outcome = "not_selected";
+        if (audit.candidate != more.accepted.matched || audit.outcome != AuditOutcome::kAccepted)
+          continue;
+        audit.outcome = AuditOutcome::kNotSelected;
         audit.reason += "; the keyframe's closure is pending validation";
       }
       continue;
@@ -454,8 +456,8 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
       if (!audit.closure) continue;
       const bool additional = *audit.closure != closure.id;
       if (additional && audit.closure->value() <= closure.id.value()) continue;
-      audit.stage = "backend";
-      audit.outcome = "rejected";
+      audit.stage = AuditStage::kBackend;
+      audit.outcome = AuditOutcome::kRejected;
       audit.reason = why;
       if (additional) audit.closure.reset();  // Its record is not kept.
     }
@@ -547,8 +549,8 @@ absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const Prepare
   if (!*choice) return computed;
   if (force_no_closure) {
     for (CandidateAudit& audit : computed.edit.audit) {
-      if (audit.outcome != "accepted") continue;
-      audit.outcome = "rejected";
+      if (audit.outcome != AuditOutcome::kAccepted) continue;
+      audit.outcome = AuditOutcome::kRejected;
       audit.reason = *force_no_closure;
     }
     computed.edit.version.cause += ": forced to no loop closure (" + *force_no_closure + ")";

@@ -177,8 +177,8 @@ TEST(KeyframeProcessorTest, SeveralProposedLoopsCloseTogetherWhenAllowed) {
         EXPECT_EQ(edit.closure->id, ClosureId(1));
         int accepted = 0, not_selected = 0;
         for (const CandidateAudit& audit : edit.audit) {
-          accepted += audit.outcome == "accepted" ? 1 : 0;
-          not_selected += audit.outcome == "not_selected" ? 1 : 0;
+          accepted += audit.outcome == AuditOutcome::kAccepted ? 1 : 0;
+          not_selected += audit.outcome == AuditOutcome::kNotSelected ? 1 : 0;
         }
         if (pending) {
           EXPECT_EQ(edit.closure->state, ClosureState::kPending);
@@ -250,8 +250,8 @@ TEST(KeyframeProcessorTest, SamePlaceFarFromTheEstimateIsRejectedByTheGate) {
   bool gated = false;
   for (const CandidateAudit& audit : edit->audit) {
     if (audit.candidate == NodeId(0)) {
-      gated = audit.stage == "gate" && audit.outcome == "rejected";
-      EXPECT_NE(audit.thresholds.find("max_selection_distance_m"), std::string::npos);
+      gated = audit.stage == AuditStage::kGate && audit.outcome == AuditOutcome::kRejected;
+      EXPECT_EQ(audit.thresholds, EngineOptions().detection.Thresholds());
     }
   }
   EXPECT_TRUE(gated);

@@ -85,7 +85,7 @@ absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std
     MapEngine copy(std::make_unique<MapState>(*state_), options_, std::move(points), forced_);
     LM_ASSIGN_OR_RETURN(out.restoration,
                         copy.Restore(closure, actor, reason, nullptr, now_micros, history));
-    out.moved = DiffNodePoses(before, copy.state_->graph().nodes, 1e-3);
+    out.moved = DiffNodePoses(before, copy.state_->graph().nodes, options_.rollback_moves);
     return out;
   }
   points_ = std::move(points);
@@ -96,7 +96,7 @@ absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std
     return restored.status();
   }
   out.restoration = *std::move(restored);
-  out.moved = DiffNodePoses(before, state_->graph().nodes, 1e-3);
+  out.moved = DiffNodePoses(before, state_->graph().nodes, options_.rollback_moves);
   return out;
 }
 

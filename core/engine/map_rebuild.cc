@@ -7,14 +7,13 @@
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/laser/scan_context.h"
 #include "core/engine/scan_codec.h"
-#include "core/verification/laser/icp2d.h"
 #include "core/verification/feature_codec.h"
+#include "core/verification/laser/icp2d.h"
 
 namespace loopmap {
 namespace {
 
-absl::StatusOr<std::unique_ptr<MapState>> BuildState(StoredMap& map,
-                                                     const EngineOptions& options) {
+absl::StatusOr<std::unique_ptr<MapState>> BuildState(StoredMap& map, const EngineOptions& options) {
   auto state = std::make_unique<MapState>(map.id, map.name, options.haar.weight_set);
   // Descriptors arrive grouped by node; index them once.
   std::vector<NodeDescriptors> descriptors(map.nodes.size());
@@ -24,21 +23,33 @@ absl::StatusOr<std::unique_ptr<MapState>> BuildState(StoredMap& map,
       return absl::DataLossError(
           absl::StrFormat("map \"%s\": descriptor for unknown node %d", map.name, node));
     }
-    if (descriptor.kind == "haar") {
-      LM_ASSIGN_OR_RETURN(descriptors[node].signature, DecodeHaarSignature(descriptor.data));
-    } else if (descriptor.kind == "orb") {
-      LM_ASSIGN_OR_RETURN(descriptors[node].features, DecodeFeatures(descriptor.data));
-    } else if (descriptor.kind == "bow") {
-      descriptors[node].bag_of_words = true;
-    } else if (descriptor.kind == "depth") {
-      LM_ASSIGN_OR_RETURN(descriptors[node].depth, DecodeDepth(descriptor.data));
-    } else if (descriptor.kind == "scan") {
-      LM_ASSIGN_OR_RETURN(StoredScan scan, DecodeScan(descriptor.data));
-      LM_ASSIGN_OR_RETURN(descriptors[node].scan_context,
-                          MakeScanContext(scan.angle_min, scan.angle_increment, scan.ranges,
-                                          options.laser.descriptor));
-      descriptors[node].scan_points =
-          ScanToPoints(scan.angle_min, scan.angle_increment, scan.ranges);
+    NodeDescriptors& into = descriptors[node];
+    switch (descriptor.kind) {
+      case DescriptorRecordKind::kHaar: {
+        LM_ASSIGN_OR_RETURN(into.signature, DecodeHaarSignature(descriptor.data));
+        break;
+      }
+      case DescriptorRecordKind::kOrb: {
+        LM_ASSIGN_OR_RETURN(into.features, DecodeFeatures(descriptor.data));
+        break;
+      }
+      case DescriptorRecordKind::kBow:
+        into.bag_of_words = true;
+        break;
+      case DescriptorRecordKind::kDepth: {
+        LM_ASSIGN_OR_RETURN(into.depth, DecodeDepth(descriptor.data));
+        break;
+      }
+      case DescriptorRecordKind::kScan: {
+        LM_ASSIGN_OR_RETURN(StoredScan scan, DecodeScan(descriptor.data));
+        LM_ASSIGN_OR_RETURN(into.scan_context,
+                            MakeScanContext(scan.angle_min, scan.angle_increment, scan.ranges,
+                                            options.laser.descriptor));
+        into.scan_points = ScanToPoints(scan.angle_min, scan.angle_increment, scan.ranges);
+        break;
+      }
+      case DescriptorRecordKind::kRaw:
+        break;  // Kept for the client; no index reads it.
     }
   }
   for (size_t i = 0; i < map.nodes.size(); ++i) {

@@ -8,7 +8,8 @@
 namespace loopmap {
 
 NodeDiff DiffNodePoses(std::span<const GraphNode> from, std::span<const GraphNode> to,
-                       double min_move_m) {
+                       const NodeDiffOptions& options) {
+  const double min_move_m = options.min_move_m;
   absl::flat_hash_map<int64_t, const GraphNode*> before;
   before.reserve(from.size());
   for (const GraphNode& node : from) before[node.id.value()] = &node;
@@ -33,9 +34,13 @@ NodeDiff DiffNodePoses(std::span<const GraphNode> from, std::span<const GraphNod
   }
   diff.removed = static_cast<int64_t>(from.size()) - diff.compared;
   if (diff.moved > 0) diff.mean_moved_m = sum / static_cast<double>(diff.moved);
-  std::sort(diff.moves.begin(), diff.moves.end(), [](const NodeMove& x, const NodeMove& y) {
-    return x.moved_m != y.moved_m ? x.moved_m > y.moved_m : x.node < y.node;
-  });
+  const size_t listed =
+      std::min(diff.moves.size(), static_cast<size_t>(std::max(options.max_listed_moves, 0)));
+  std::partial_sort(diff.moves.begin(), diff.moves.begin() + static_cast<std::ptrdiff_t>(listed),
+                    diff.moves.end(), [](const NodeMove& x, const NodeMove& y) {
+                      return x.moved_m != y.moved_m ? x.moved_m > y.moved_m : x.node < y.node;
+                    });
+  diff.moves.resize(listed);
   return diff;
 }
 

@@ -325,7 +325,8 @@ void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> b
       data.closures[closure.id.value()] = closure;
       if (old_state != closure.state) {
         data.transitions.push_back({closure.id, old_state, closure.state, edit.version.id,
-                                    closure.detector, closure.reason, edit.version.created_micros});
+                                    ClosureDetectorText(closure), closure.reason,
+                                    edit.version.created_micros});
       }
     }
     for (const ClosureStateChange& change : edit.closure_changes) {
@@ -419,8 +420,11 @@ absl::StatusOr<GraphPage> MemoryMapStore::ReadGraph(MapId map, const GraphPageRe
   GraphPage page;
   page.version = view.version;
   const int64_t limit = static_cast<int64_t>(request.limit) + 1;
-  LM_RETURN_IF_ERROR(data->Nodes(view, request.after_node, limit, &page.nodes));
-  data->Edges(view, request.after_edge, limit, &page.edges);
+  constexpr int64_t kFirst = std::numeric_limits<int64_t>::min();
+  LM_RETURN_IF_ERROR(data->Nodes(view, request.after_node ? request.after_node->value() : kFirst,
+                                 limit, &page.nodes));
+  if (request.with_edges)
+    data->Edges(view, request.after_edge.value_or(kFirst), limit, &page.edges);
   const size_t max = static_cast<size_t>(request.limit);
   page.more_nodes = page.nodes.size() > max;
   page.more_edges = page.edges.size() > max;

@@ -108,7 +108,7 @@ TEST_F(MemoryMapStoreTest, ClosureTransitionsAreRecorded) {
   closure.matched = NodeId(0);
   closure.state = ClosureState::kPending;
   closure.created_version = VersionId(1);
-  closure.detector = "rank_based/haar";
+  closure.detector = ClosureDetector::kRankBased;
   item.edit.closure = closure;
   ASSERT_TRUE(store_.Commit(map_, {&item, 1}).ok());
   JournaledEdit later = Keyframe(2);
@@ -154,7 +154,7 @@ class MemoryRestorationTest : public MemoryMapStoreTest {
     closure.query = NodeId(2);
     closure.matched = NodeId(0);
     closure.created_version = VersionId(2);
-    closure.detector = "rank_based/haar";
+    closure.detector = ClosureDetector::kRankBased;
     batch[2].edit.closure = closure;
     ASSERT_TRUE(store_.Commit(map_, batch).ok());
   }

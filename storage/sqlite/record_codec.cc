@@ -2,6 +2,11 @@
 
 #include <bit>
 #include <cstdint>
+#include <initializer_list>
+#include <utility>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
 
 namespace loopmap::sqlite_internal {
 
@@ -20,6 +25,70 @@ std::optional<ClosureState> ParseClosureState(absl::string_view text) {
     if (text == ClosureStateName(state)) return state;
   }
   return std::nullopt;
+}
+
+namespace {
+
+// The enum value whose `name` is `text`, among `values`.
+template <typename Enum, typename NameFn>
+std::optional<Enum> ParseByName(absl::string_view text, std::initializer_list<Enum> values,
+                                NameFn name) {
+  for (Enum value : values) {
+    if (text == name(value)) return value;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<DescriptorRecordKind> ParseDescriptorRecordKind(absl::string_view text) {
+  using K = DescriptorRecordKind;
+  return ParseByName(text, {K::kHaar, K::kOrb, K::kRaw, K::kBow, K::kDepth, K::kScan},
+                     DescriptorRecordKindName);
+}
+
+std::optional<AuditStage> ParseAuditStage(absl::string_view text) {
+  using S = AuditStage;
+  return ParseByName(text,
+                     {S::kRetrieval, S::kGate, S::kVerification, S::kSelection, S::kBayes,
+                      S::kBackend, S::kProposedGate},
+                     AuditStageName);
+}
+
+std::optional<AuditOutcome> ParseAuditOutcome(absl::string_view text) {
+  using O = AuditOutcome;
+  return ParseByName(text, {O::kRejected, O::kAccepted, O::kPending, O::kNotSelected, O::kProposed},
+                     AuditOutcomeName);
+}
+
+std::optional<ClosureDetector> ParseClosureDetector(absl::string_view text) {
+  using D = ClosureDetector;
+  if (text == "rank_based/haar") return D::kRankBased;
+  if (absl::StartsWith(text, absl::StrCat(ClosureDetectorName(D::kProposed), "/"))) {
+    return D::kProposed;
+  }
+  return ParseByName(text, {D::kRankBased, D::kBow, D::kLaser}, ClosureDetectorName);
+}
+
+PoseMethod ParsePoseMethod(absl::string_view text, std::string* detail) {
+  using M = PoseMethod;
+  detail->clear();
+  // The two that carry a detail, then the plain names.
+  for (auto [method, separator] :
+       {std::pair{M::kPanoramaDepth, ": "}, std::pair{M::kProposed, ":"}}) {
+    const std::string prefix = absl::StrCat(PoseMethodName(method), separator);
+    if (absl::StartsWith(text, prefix)) {
+      *detail = std::string(text.substr(prefix.size()));
+      return method;
+    }
+  }
+  if (std::optional<PoseMethod> named = ParseByName(
+          text, {M::kPositionOnly, M::kPanoramaColumnShift, M::kBowPerspective, M::kScanIcp},
+          PoseMethodName)) {
+    return *named;
+  }
+  *detail = std::string(text);
+  return M::kUnknown;
 }
 
 namespace {

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "storage/audit_thresholds_json.h"
 #include "storage/internal/batch_check.h"
 #include "storage/sqlite/record_codec.h"
 
@@ -324,7 +325,7 @@ class BatchWriter {
     s->BindInt64(1, map_);
     s->BindInt64(2, descriptor.node.value());
     s->BindInt64(3, version);
-    s->BindText(4, descriptor.kind);
+    s->BindText(4, DescriptorRecordKindName(descriptor.kind));
     s->BindBlob(5, descriptor.data);
     return s->Run();
   }
@@ -335,15 +336,17 @@ class BatchWriter {
     s->BindOptionalInt64(2, version.valid() ? std::optional(version.value()) : std::nullopt);
     s->BindInt64(3, audit.query.value());
     s->BindInt64(4, audit.candidate.value());
-    s->BindText(5, audit.stage);
-    s->BindText(6, audit.outcome);
+    s->BindText(5, AuditStageName(audit.stage));
+    s->BindText(6, AuditOutcomeName(audit.outcome));
     s->BindText(7, audit.reason);
     s->BindDouble(8, audit.appearance_score);
     s->BindDouble(9, audit.distance_m);
     s->BindDouble(10, audit.variance_m);
     s->BindInt64(11, audit.matches);
     s->BindInt64(12, audit.inliers);
-    s->BindText(13, audit.thresholds);
+    // Bound text is not copied (SQLITE_STATIC): it must outlive Run().
+    const std::string thresholds = EncodeThresholdsJson(audit.thresholds);
+    s->BindText(13, thresholds);
     s->BindOptionalInt64(14, audit.closure ? std::optional(audit.closure->value()) : std::nullopt);
     return s->Run();
   }
@@ -360,7 +363,10 @@ class BatchWriter {
         LM_RETURN_IF_ERROR(s->column_status());
       }
     }
+    // Bound text is not copied (SQLITE_STATIC): these outlive both statements.
     const std::string covariance = EncodeCovariance(closure.evidence.covariance);
+    const std::string method = PoseMethodText(closure.evidence);
+    const std::string detector = ClosureDetectorText(closure);
     {
       LM_ASSIGN_OR_RETURN(StatementHandle s,
                           db_.Prepare(old_state ? kUpdateClosure : kInsertClosure));
@@ -378,9 +384,9 @@ class BatchWriter {
       s->BindDouble(11, evidence.T_matched_query.y);
       s->BindDouble(12, evidence.T_matched_query.theta);
       s->BindBlob(13, covariance);
-      s->BindText(14, evidence.method);
+      s->BindText(14, method);
       s->BindInt64(15, closure.created_version.value());
-      s->BindText(16, closure.detector);
+      s->BindText(16, detector);
       s->BindText(17, closure.reason);
       LM_RETURN_IF_ERROR(s->Run());
     }
@@ -396,7 +402,7 @@ class BatchWriter {
     }
     s->BindText(4, new_state);
     s->BindInt64(5, version.id.value());
-    s->BindText(6, closure.detector);
+    s->BindText(6, detector);
     s->BindText(7, closure.reason);
     s->BindInt64(8, version.created_micros);
     s->BindNull(9);

@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "base/status_macros.h"
+#include "storage/audit_thresholds_json.h"
 #include "storage/sqlite/record_codec.h"
 
 namespace loopmap::sqlite_internal {
@@ -251,12 +252,16 @@ absl::Status ReadDescriptors(Connection& db, MapId map, const VersionView& view,
     if (!row) break;
     DescriptorRecord descriptor;
     descriptor.node = NodeId(s->Int64(0));
-    descriptor.kind = s->Text(1);
+    const std::string kind = s->Text(1);
     descriptor.data = s->Blob(2);
-    if (!s->column_status().ok()) {
-      return RowError(s->column_status(), map,
-                      absl::StrCat("descriptor of node ", descriptor.node.value()));
+    const std::string row_name = absl::StrCat("descriptor of node ", descriptor.node.value());
+    if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+    std::optional<DescriptorRecordKind> parsed = ParseDescriptorRecordKind(kind);
+    if (!parsed) {
+      return RowError(absl::DataLossError(absl::StrCat("unknown kind \"", kind, "\"")), map,
+                      row_name);
     }
+    descriptor.kind = *parsed;
     descriptors->push_back(std::move(descriptor));
   }
   return absl::OkStatus();
@@ -283,9 +288,9 @@ absl::StatusOr<std::vector<ClosureRecord>> ReadClosures(Connection& db, MapId ma
     evidence.inliers = static_cast<int>(s->Int64(7));
     evidence.T_matched_query = {s->Double(8), s->Double(9), s->Double(10)};
     const std::string covariance = s->Blob(11);
-    evidence.method = s->Text(12);
+    const std::string method = s->Text(12);
     closure.created_version = VersionId(s->Int64(13));
-    closure.detector = s->Text(14);
+    const std::string detector = s->Text(14);
     closure.reason = s->Text(15);
     const std::string row_name = absl::StrCat("closure ", closure.id.value());
     if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
@@ -295,6 +300,13 @@ absl::StatusOr<std::vector<ClosureRecord>> ReadClosures(Connection& db, MapId ma
                       row_name);
     }
     closure.state = *parsed_state;
+    evidence.method = ParsePoseMethod(method, &evidence.method_detail);
+    std::optional<ClosureDetector> parsed_detector = ParseClosureDetector(detector);
+    if (!parsed_detector) {
+      return RowError(absl::DataLossError(absl::StrCat("unknown detector \"", detector, "\"")), map,
+                      row_name);
+    }
+    closure.detector = *parsed_detector;
     std::optional<std::array<double, 9>> parsed_covariance = DecodeCovariance(covariance);
     if (!parsed_covariance) {
       return RowError(absl::DataLossError(absl::StrCat("covariance has ", covariance.size(),
@@ -318,21 +330,32 @@ absl::StatusOr<std::vector<CandidateAudit>> ReadAudit(Connection& db, MapId map,
     CandidateAudit entry;
     entry.query = NodeId(s->Int64(0));
     entry.candidate = NodeId(s->Int64(1));
-    entry.stage = s->Text(2);
-    entry.outcome = s->Text(3);
+    const std::string stage = s->Text(2);
+    const std::string outcome = s->Text(3);
     entry.reason = s->Text(4);
     entry.appearance_score = s->Double(5);
     entry.distance_m = s->Double(6);
     entry.variance_m = s->Double(7);
     entry.matches = static_cast<int>(s->Int64(8));
     entry.inliers = static_cast<int>(s->Int64(9));
-    entry.thresholds = s->Text(10);
+    const std::string thresholds = s->Text(10);
     if (std::optional<int64_t> closure = s->OptionalInt64(11)) entry.closure = ClosureId(*closure);
-    if (!s->column_status().ok()) {
-      return RowError(
-          s->column_status(), map,
-          absl::StrCat("audit of node ", query.value(), " candidate ", entry.candidate.value()));
+    const std::string row_name =
+        absl::StrCat("audit of node ", query.value(), " candidate ", entry.candidate.value());
+    if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+    std::optional<AuditStage> parsed_stage = ParseAuditStage(stage);
+    std::optional<AuditOutcome> parsed_outcome = ParseAuditOutcome(outcome);
+    if (!parsed_stage || !parsed_outcome) {
+      return RowError(absl::DataLossError(absl::StrCat("unknown stage \"", stage,
+                                                       "\" or outcome \"", outcome, "\"")),
+                      map, row_name);
     }
+    entry.stage = *parsed_stage;
+    entry.outcome = *parsed_outcome;
+    absl::StatusOr<std::vector<AuditThreshold>> parsed_thresholds =
+        DecodeThresholdsJson(thresholds);
+    if (!parsed_thresholds.ok()) return RowError(parsed_thresholds.status(), map, row_name);
+    entry.thresholds = *std::move(parsed_thresholds);
     audit.push_back(std::move(entry));
   }
   return audit;

@@ -194,10 +194,14 @@ absl::StatusOr<GraphPage> SqliteMapStore::ReadGraph(MapId map, const GraphPageRe
     page.version = view.version;
     // One row past the limit tells whether another page follows.
     const int64_t limit = static_cast<int64_t>(request.limit) + 1;
-    LM_RETURN_IF_ERROR(
-        sqlite_internal::ReadNodes(db, map, view, request.after_node, limit, &page.nodes));
-    LM_RETURN_IF_ERROR(
-        sqlite_internal::ReadEdges(db, map, view, request.after_edge, limit, &page.edges));
+    constexpr int64_t kFirst = std::numeric_limits<int64_t>::min();
+    LM_RETURN_IF_ERROR(sqlite_internal::ReadNodes(
+        db, map, view, request.after_node ? request.after_node->value() : kFirst, limit,
+        &page.nodes));
+    if (request.with_edges) {
+      LM_RETURN_IF_ERROR(sqlite_internal::ReadEdges(
+          db, map, view, request.after_edge.value_or(kFirst), limit, &page.edges));
+    }
     return absl::OkStatus();
   }));
   const size_t limit = static_cast<size_t>(request.limit);

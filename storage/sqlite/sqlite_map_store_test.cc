@@ -94,7 +94,7 @@ GraphEdge OdometryEdge(int64_t from, int64_t to) {
   return edge;
 }
 
-GraphPageRequest Page(VersionId version, int64_t after_edge = -1) {
+GraphPageRequest Page(VersionId version, std::optional<int64_t> after_edge = std::nullopt) {
   GraphPageRequest request;
   request.version = version;
   request.after_edge = after_edge;
@@ -122,7 +122,7 @@ ClosureRecord Closure(int64_t id, int64_t query, ClosureState state) {
   closure.matched = NodeId(0);
   closure.state = state;
   closure.created_version = VersionId(query);
-  closure.detector = "rank_based/haar";
+  closure.detector = ClosureDetector::kRankBased;
   closure.reason = ClosureStateName(state);
   return closure;
 }
@@ -301,7 +301,7 @@ TEST_F(SqliteMapStoreTest, ClosureTransitionsAreRecordedAtCreationAndOnChange) {
   EXPECT_EQ(raw.Text("SELECT IFNULL(from_state, 'NULL') || '>' || to_state || '@' || version || "
                      "'/' || actor || '/' || at_micros FROM closure_transitions "
                      "ORDER BY transition_id LIMIT 1"),
-            "NULL>pending@1/rank_based/haar/1");
+            "NULL>pending@1/rank_based/haar+orb/1");
   EXPECT_EQ(raw.Text("SELECT from_state || '>' || to_state || '@' || version FROM "
                      "closure_transitions ORDER BY transition_id DESC LIMIT 1"),
             "pending>accepted@2");
@@ -329,6 +329,55 @@ TEST_F(SqliteMapStoreTest, CorruptClosureRowIsDataLoss) {
   EXPECT_THAT(closures.status().message(), HasSubstr("closure 3"));
   EXPECT_THAT(closures.status().message(), HasSubstr("maybe"));
   EXPECT_EQ(store->LoadMap(map).status().code(), absl::StatusCode::kDataLoss);
+}
+
+// The names the code decides on (descriptor kinds, detectors, audit stages,
+// outcomes and thresholds) are refused when no version wrote them, with the
+// row and the bad text named.
+TEST_F(SqliteMapStoreTest, UnknownNamesAreDataLossNamingTheRow) {
+  struct Case {
+    const char* update;
+    const char* row;
+    const char* text;
+  };
+  const Case cases[] = {
+      {"UPDATE descriptors SET kind = 'sift'", "descriptor of node 1", "sift"},
+      {"UPDATE closures SET detector = 'haar_only'", "closure 3", "haar_only"},
+      {"UPDATE candidate_audit SET stage = 'final'", "audit of node 1", "final"},
+      {"UPDATE candidate_audit SET outcome = 'maybe'", "audit of node 1", "maybe"},
+      {"UPDATE candidate_audit SET thresholds = '[20]'", "audit of node 1", "[20]"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.update);
+    std::filesystem::remove(path_);
+    MapId map;
+    {
+      auto store = OpenOrDie();
+      auto created = store->CreateMap("lab", "");
+      ASSERT_TRUE(created.ok());
+      map = created->id;
+      std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1)};
+      batch[1].edit.descriptors = {{NodeId(1), DescriptorRecordKind::kHaar, "sig"}};
+      batch[1].edit.closure = Closure(3, 1, ClosureState::kAccepted);
+      CandidateAudit audit;
+      audit.query = NodeId(1);
+      audit.stage = AuditStage::kSelection;
+      audit.outcome = AuditOutcome::kAccepted;
+      audit.thresholds = {{"min_inliers", int64_t{20}}};
+      audit.closure = ClosureId(3);
+      batch[1].edit.audit = {audit};
+      ASSERT_TRUE(store->Commit(map, batch).ok());
+      ASSERT_TRUE(store->LoadMap(map).ok());
+      ASSERT_TRUE(store->GetClosure(map, ClosureId(3)).ok());
+    }
+    RawDb(path_).Exec(c.update);
+    auto store = OpenOrDie();
+    absl::Status status = store->LoadMap(map).status();
+    if (status.ok()) status = store->GetClosure(map, ClosureId(3)).status();
+    ASSERT_EQ(status.code(), absl::StatusCode::kDataLoss) << status;
+    EXPECT_THAT(status.message(), HasSubstr(c.row));
+    EXPECT_THAT(status.message(), HasSubstr(c.text));
+  }
 }
 
 TEST_F(SqliteMapStoreTest, WrongColumnTypeIsDataLoss) {
@@ -480,6 +529,12 @@ TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
   ASSERT_TRUE(loaded.ok()) << loaded.status();
   EXPECT_EQ(loaded->head, VersionId(0));
   EXPECT_EQ(loaded->last_version, VersionId(1));
+  // The detector's old name reads as the rank-based detector; a method no
+  // version names is kept as it was stored.
+  ASSERT_THAT(loaded->closures, SizeIs(1));
+  EXPECT_EQ(loaded->closures[0].detector, ClosureDetector::kRankBased);
+  EXPECT_EQ(loaded->closures[0].evidence.method, PoseMethod::kUnknown);
+  EXPECT_EQ(PoseMethodText(loaded->closures[0].evidence), "m");
 
   // The migrated file takes restorations.
   JournaledEdit pure;

@@ -1,0 +1,50 @@
+// loopmapd's flags bind to its typed configuration: what each flag sets, and
+// what an unset optional flag leaves to the engine. (tests/flags_test.cc runs
+// the binaries themselves: --help, bad values, unknown flags.)
+#include "server/loopmapd.h"
+
+#include <gtest/gtest.h>
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+namespace loopmap {
+namespace {
+
+// Parses `args` into a fresh config; the CLI11 error text, if any, in `error`.
+LoopmapdConfig Parse(std::vector<std::string> args, std::string* error) {
+  LoopmapdConfig config;
+  CLI::App app;
+  AddLoopmapdFlags(app, config);
+  args.insert(args.begin(), "loopmapd");
+  std::vector<const char*> argv;
+  for (const std::string& arg : args) argv.push_back(arg.c_str());
+  error->clear();
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    *error = e.what();
+  }
+  return config;
+}
+
+TEST(LoopmapdFlagsTest, ValidatingMinInliersIsTheBandsEdgeUnlessSet) {
+  std::string error;
+  LoopmapdConfig config = Parse({"--db", "x.db"}, &error);
+  ASSERT_EQ(error, "");
+  const ValidationOptions& unset = config.session.engine.validation;
+  EXPECT_FALSE(unset.validating_min_inliers.has_value());
+  EXPECT_EQ(unset.ValidatingMinInliers(), unset.uncertain_below_inliers);
+
+  config = Parse({"--db", "x.db", "--validating-min-inliers", "0"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(config.session.engine.validation.validating_min_inliers, 0);
+  EXPECT_EQ(config.session.engine.validation.ValidatingMinInliers(), 0);
+
+  Parse({"--db", "x.db", "--validating-min-inliers", "-1"}, &error);
+  EXPECT_NE(error.find("--validating-min-inliers"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace loopmap
