@@ -92,7 +92,7 @@ Result RawInsert(const std::string& path, bool full_sync, int rows_per_txn, int 
 
 JournaledEdit Keyframe(int64_t n, const std::string& descriptor) {
   JournaledEdit item;
-  item.journal = {"r1", n, 0.1 * n, std::string(64, 'i'), std::string(32, 'a')};
+  item.journal = {"r1", n, 0.1 * n, std::string(64, 'i'), std::string(32, 'a'), std::nullopt};
   KeyframeEdit& edit = item.edit;
   edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n};
   edit.node.id = NodeId(n);

@@ -22,10 +22,15 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store, co
                                                              const Clock* clock) {
   LM_RETURN_IF_ERROR(options.Validate());
   LM_ASSIGN_OR_RETURN(LoadedMap loaded, store->LoadMap(map.id));
-  StoredMap stored{loaded.map.id,           loaded.map.name,
-                   loaded.head,             loaded.last_version,
-                   std::move(loaded.nodes), {},
-                   std::move(loaded.descriptors), std::move(loaded.closures), {}};
+  StoredMap stored{loaded.map.id,
+                   loaded.map.name,
+                   loaded.head,
+                   loaded.last_version,
+                   std::move(loaded.nodes),
+                   {},
+                   std::move(loaded.descriptors),
+                   std::move(loaded.closures),
+                   {}};
   stored.edges.reserve(loaded.edges.size());
   for (const StoredEdge& edge : loaded.edges) stored.edges.push_back(edge.edge);
   LM_ASSIGN_OR_RETURN(stored.restorations, store->ListRestorations(map.id));
@@ -209,10 +214,13 @@ absl::StatusOr<std::optional<v1::KeyframeResult>> MapSession::CommitRestoration(
       has_trigger = true;
     }
     JournaledEdit& journaled = batch.emplace_back();
-    journaled.journal = {step.robot_id, step.seq, step.stamp,
-                         step.trigger ? std::move(trigger_bytes)
-                                      : history.TakeInputBytes(step.robot_id, step.seq),
-                         acks.back().SerializeAsString()};
+    journaled.journal = {
+        step.robot_id,
+        step.seq,
+        step.stamp,
+        step.trigger ? std::move(trigger_bytes) : history.TakeInputBytes(step.robot_id, step.seq),
+        acks.back().SerializeAsString(),
+        step.outcome.navigation.state};
     journaled.edit = std::move(step.outcome.edit);
     journaled.replay = !step.trigger;
   }
@@ -258,8 +266,7 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
       continue;
     }
     history.SetUncommitted(&batch);
-    absl::StatusOr<InputOutcome> outcome =
-        engine_->Process(keyframe, clock_->NowMicros(), history);
+    absl::StatusOr<InputOutcome> outcome = engine_->Process(keyframe, clock_->NowMicros(), history);
     if (!outcome.ok()) {
       results.push_back(engine_->usable() ? outcome.status()
                                           : LatchFailedRestoration(outcome.status()));
@@ -290,8 +297,12 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
     }
     pending_navigation_[input.robot_id] = result.navigation();
     JournaledEdit journaled;
-    journaled.journal = {input.robot_id, input.seq, input.stamp, std::move(items[i].input_bytes),
-                         result.SerializeAsString()};
+    journaled.journal = {input.robot_id,
+                         input.seq,
+                         input.stamp,
+                         std::move(items[i].input_bytes),
+                         result.SerializeAsString(),
+                         step.navigation.state};
     journaled.edit = std::move(step.edit);
     batch.push_back(std::move(journaled));
     depends_on_commit.push_back(i);
@@ -340,9 +351,9 @@ absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, b
     report.restoration = std::move(outcome->restoration.record);
     return report;
   }
-  LM_RETURN_IF_ERROR(CommitRestoration(outcome->restoration.record, outcome->restoration.steps, "",
-                                       history)
-                         .status());
+  LM_RETURN_IF_ERROR(
+      CommitRestoration(outcome->restoration.record, outcome->restoration.steps, "", history)
+          .status());
   LM_ASSIGN_OR_RETURN(std::vector<RestorationRecord> restorations,
                       store_->ListRestorations(map_.id));
   if (!restorations.empty()) report.restoration = restorations.back();

@@ -147,6 +147,18 @@ TEST_F(MapSessionTest, AcksCarryTheNavigationTargetAndThePlannerSurvivesReopen) 
   ASSERT_TRUE(asked.ok());
   EXPECT_EQ(asked->target_node(), 0);
   EXPECT_EQ(session_->navigation("nobody").status().code(), absl::StatusCode::kNotFound);
+  // The planner is stored as its own record beside each ack, with what the
+  // ack does not say (how far the robot went since the target was chosen).
+  for (int64_t seq : {6, 10}) {
+    auto journal = store_.FindJournal(map_.id, "r1", seq);
+    ASSERT_TRUE(journal.ok() && journal->has_value()) << journal.status();
+    ASSERT_TRUE((*journal)->planner.has_value()) << seq;
+  }
+  const PlannerState stored = *(*store_.FindJournal(map_.id, "r1", 10))->planner;
+  EXPECT_EQ(stored.mode, PlannerMode::kLoopClosing);
+  EXPECT_NEAR(stored.distance_since_closure_m, 9.0, 1e-9);
+  EXPECT_EQ(stored.target, NodeId(0));
+  EXPECT_GT(stored.since_target_chosen_m, 0.0);
 
   Reopen();
   auto restored = session_->navigation("r1");

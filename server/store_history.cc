@@ -45,8 +45,20 @@ absl::StatusOr<std::vector<NodeRecord>> StoreHistory::NodesAt(VersionId version,
 }
 
 absl::StatusOr<PlannerState> StoreHistory::PlannerAfter(const std::string& robot_id, int64_t seq) {
-  LM_ASSIGN_OR_RETURN(std::optional<JournalEntry> entry,
-                      store_.FindJournal(map_.id, robot_id, seq));
+  std::optional<JournalEntry> entry;
+  if (uncommitted_ != nullptr) {
+    for (const JournaledEdit& pending : *uncommitted_) {
+      if (pending.journal.robot_id == robot_id && pending.journal.seq == seq) {
+        entry = pending.journal;
+      }
+    }
+  }
+  if (!entry) {
+    LM_ASSIGN_OR_RETURN(entry, store_.FindJournal(map_.id, robot_id, seq));
+  }
+  if (entry && entry->planner) return *entry->planner;
+  // Written before the store kept planner states: the ack's navigation says
+  // all of it but since_target_chosen_m (0: the next keyframe may retarget).
   v1::KeyframeResult ack;
   if (!entry || !ack.ParseFromString(entry->response)) {
     return absl::DataLossError(

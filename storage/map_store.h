@@ -22,6 +22,7 @@
 #include "base/strong_id.h"
 #include "core/graph/pose_graph.h"
 #include "core/map_edit.h"
+#include "core/planning/planner_state.h"
 
 namespace loopmap {
 
@@ -40,6 +41,11 @@ struct JournalEntry {
   double stamp = 0.0;
   std::string input;     // Opaque bytes (the server's serialized request).
   std::string response;  // Opaque bytes (the server's serialized ack).
+  // The robot's planner after this input, kept beside the ack (a replay
+  // replaces both). Absent in rows written before schema version 4. A
+  // pending validation's pre_commit_edges and rings are not kept: they
+  // follow from its restoration point.
+  std::optional<PlannerState> planner;
 };
 
 struct JournaledEdit {

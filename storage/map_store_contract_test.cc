@@ -56,7 +56,8 @@ struct InMemoryFake {
 // x = n on the line, with an odometry edge from node n - 1.
 JournaledEdit Keyframe(int64_t n, const std::string& robot = "r1") {
   JournaledEdit item;
-  item.journal = {robot, n, 0.5 * n, absl::StrCat("input ", n), absl::StrCat("ack ", n)};
+  item.journal = {robot,       n, 0.5 * n, absl::StrCat("input ", n), absl::StrCat("ack ", n),
+                  std::nullopt};
   KeyframeEdit& edit = item.edit;
   edit.version = {
       VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", 1000 + n, false, ""};
@@ -524,7 +525,7 @@ TYPED_TEST(MapStoreContractTest, MisshapenEditIsInvalidArgument) {
 
 TYPED_TEST(MapStoreContractTest, JournalOnlyEntryIsStored) {
   JournaledEdit item;
-  item.journal = {"operator:alice", 1, 3.0, "reject closure 4", "ok"};
+  item.journal = {"operator:alice", 1, 3.0, "reject closure 4", "ok", std::nullopt};
   this->CommitOk({item});
   auto entry = this->store_->FindJournal(this->map_, "operator:alice", 1);
   ASSERT_TRUE(entry.ok()) << entry.status();
@@ -803,6 +804,67 @@ TYPED_TEST(MapStoreContractTest, ReplayUpdatesTheJournalResponseOnly) {
   auto loaded = this->store_->LoadMap(this->map_);
   ASSERT_TRUE(loaded.ok()) << loaded.status();
   EXPECT_THAT(loaded->last_seq, ElementsAre(std::pair<std::string, int64_t>("r1", 5)));
+}
+
+TYPED_TEST(MapStoreContractTest, PlannerStateIsKeptWithItsJournalRowAndReplacedByAReplay) {
+  PlannerState validating;
+  validating.mode = PlannerMode::kActiveValidation;
+  validating.distance_since_closure_m = 7.25;
+  validating.target = NodeId(1);
+  validating.since_target_chosen_m = 1.5;
+  PendingValidation& v = validating.validation.emplace();
+  v.closure = ClosureId(9);
+  v.matched = NodeId(1);
+  v.restore_to = VersionId(2);
+  v.attempt = 2;
+  v.max_attempts = 4;
+  v.visit = NodeId(0);
+  v.undo_correction = {0.1, -0.2, 0.03};
+  v.pre_commit_edges = 17;  // Not kept: it follows from restore_to.
+  std::vector<JournaledEdit> batch = {Keyframe(0), Keyframe(1), Keyframe(2)};
+  batch[1].journal.planner = validating;
+  batch[2].journal.planner = PlannerState{};
+  this->CommitOk(batch);
+
+  auto read = [&](int64_t seq) {
+    auto entry = this->store_->FindJournal(this->map_, "r1", seq);
+    EXPECT_TRUE(entry.ok() && entry->has_value()) << entry.status();
+    return entry.ok() && entry->has_value() ? (*entry)->planner : std::nullopt;
+  };
+  EXPECT_FALSE(read(0).has_value());  // Written without one (as before schema 4).
+  std::optional<PlannerState> got = read(1);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->mode, PlannerMode::kActiveValidation);
+  EXPECT_DOUBLE_EQ(got->distance_since_closure_m, 7.25);
+  EXPECT_EQ(got->target, NodeId(1));
+  EXPECT_DOUBLE_EQ(got->since_target_chosen_m, 1.5);
+  ASSERT_TRUE(got->validation.has_value());
+  EXPECT_EQ(got->validation->closure, ClosureId(9));
+  EXPECT_EQ(got->validation->matched, NodeId(1));
+  EXPECT_EQ(got->validation->restore_to, VersionId(2));
+  EXPECT_EQ(got->validation->attempt, 2);
+  EXPECT_EQ(got->validation->max_attempts, 4);
+  EXPECT_EQ(got->validation->visit, NodeId(0));
+  EXPECT_EQ(got->validation->undo_correction, (Pose2{0.1, -0.2, 0.03}));
+  std::optional<PlannerState> plain = read(2);
+  ASSERT_TRUE(plain.has_value());
+  EXPECT_EQ(plain->mode, PlannerMode::kPureExploration);
+  EXPECT_FALSE(plain->target.has_value() || plain->validation.has_value());
+
+  // A replay replaces the planner with the ack, or removes it with none.
+  JournaledEdit again = Keyframe(1);
+  again.replay = true;
+  again.edit = {};
+  again.journal.planner = PlannerState{PlannerMode::kLoopClosing, 3.0, NodeId(0), 0.5, {}};
+  JournaledEdit bare = Keyframe(2);
+  bare.replay = true;
+  bare.edit = {};
+  this->CommitOk({again, bare});
+  got = read(1);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->mode, PlannerMode::kLoopClosing);
+  EXPECT_FALSE(got->validation.has_value());
+  EXPECT_FALSE(read(2).has_value());
 }
 
 TYPED_TEST(MapStoreContractTest, ReplayOfMissingJournalRowIsNotFoundAndChangesNothing) {

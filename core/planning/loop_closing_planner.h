@@ -34,10 +34,10 @@
 #include "absl/status/status.h"
 #include "base/strong_id.h"
 #include "core/graph/pose_graph.h"
+#include "core/planning/planner_state.h"
 
 namespace loopmap {
 
-enum class PlannerMode { kPureExploration = 1, kLoopClosing = 2, kActiveValidation = 3 };
 const char* PlannerModeName(PlannerMode mode);
 
 struct PlannerOptions {
@@ -61,42 +61,15 @@ struct PlannerOptions {
   // at every keyframe halved the server's keyframes per core on a 20k-node map.
   double retarget_every_m = 2.0;
 
-  double max_travel_m() const { return detection_radius_m / drift_rate; }   // D_max
-  double loop_closing_after_m() const;                                       // D_I
+  double max_travel_m() const { return detection_radius_m / drift_rate; }  // D_max
+  double loop_closing_after_m() const;                                     // D_I
   absl::Status Validate() const;
 };
 
-// A pending closure being validated (paper §5.2), carried with the robot.
-struct PendingValidation {
-  ClosureId closure;
-  NodeId matched;            // k, the node the closure matched.
-  VersionId restore_to;      // The restoration point: the version before it.
-  size_t pre_commit_edges = 0;  // Edges of the graph at the restoration point.
-  int attempt = 0;           // Keyframes taken since the closure.
-  std::optional<NodeId> visit;  // Where the robot was last sent.
-  // rings[h - 1]: the nodes h hops from k over the pre-commit edges. Those
-  // edges never change, so the rings are found once (O(edges)) and each
-  // later keyframe only picks among them; empty until first needed.
-  std::vector<std::vector<NodeId>> rings;
-  int max_attempts = 3;  // How many rings will be needed.
-  // T_pre * T_post^-1 for the robot's node at the commit: carries a pose the
-  // closure corrected back to where odometry alone put it, so a validating
-  // match can be weighed against the closure's absence (active_validation).
-  Pose2 undo_correction;
-};
-
-struct PlannerState {
-  PlannerMode mode = PlannerMode::kPureExploration;
-  double distance_since_closure_m = 0.0;  // D_F
-  std::optional<NodeId> target;
-  double since_target_chosen_m = 0.0;
-  std::optional<PendingValidation> validation;
-};
-
 struct PlannerInput {
-  const PoseGraph& graph;      // Including the robot's new node.
-  NodeId robot_node;           // The node just created for the robot.
-  double step_m = 0.0;         // Distance travelled since its previous node.
+  const PoseGraph& graph;  // Including the robot's new node.
+  NodeId robot_node;       // The node just created for the robot.
+  double step_m = 0.0;     // Distance travelled since its previous node.
   // The node the keyframe was validly closed against, if it was.
   std::optional<NodeId> closed_with;
   std::vector<double> frontier_headings;  // World frame, radians; may be empty.
@@ -107,7 +80,7 @@ struct PlannerInput {
 };
 
 struct PlannerDecision {
-  PlannerState state;          // To carry into the next decision.
+  PlannerState state;  // To carry into the next decision.
   std::optional<NodeId> target;
   Pose2 target_pose;
   std::optional<double> heading;  // Recommended world heading, if any was offered.

@@ -291,7 +291,9 @@ void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> b
     }
     if (!item.restoration || !item.journal.robot_id.empty()) {
       if (item.replay) {
-        data.journal.at({item.journal.robot_id, item.journal.seq}).response = item.journal.response;
+        JournalEntry& entry = data.journal.at({item.journal.robot_id, item.journal.seq});
+        entry.response = item.journal.response;
+        entry.planner = item.journal.planner;
       } else {
         data.journal[{item.journal.robot_id, item.journal.seq}] = item.journal;
       }

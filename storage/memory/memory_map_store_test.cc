@@ -22,7 +22,7 @@ GraphEdge OdometryEdge(int64_t from, int64_t to) {
 
 JournaledEdit Keyframe(int64_t n) {
   JournaledEdit item;
-  item.journal = {"r1", n, 0.1 * n, "in", "ack"};
+  item.journal = {"r1", n, 0.1 * n, "in", "ack", std::nullopt};
   item.edit.version = {
       VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n, false, ""};
   item.edit.node.id = NodeId(n);

@@ -52,6 +52,14 @@ constexpr char kUpdateClosure[] =
 constexpr char kInsertTransition[] =
     "INSERT INTO closure_transitions (map_id, closure_id, from_state, to_state, version, actor, "
     "reason, at_micros, restoration_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)";
+constexpr char kUpsertPlanner[] =
+    "INSERT OR REPLACE INTO planner_states (map_id, robot_id, seq, mode, distance_since_closure_m, "
+    "target_node, since_target_chosen_m, pending_closure, pending_matched, pending_restore_to, "
+    "pending_attempt, pending_max_attempts, pending_visit, pending_undo_x, pending_undo_y, "
+    "pending_undo_theta) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)";
+constexpr char kDeletePlanner[] =
+    "DELETE FROM planner_states WHERE map_id = ?1 AND robot_id = ?2 AND seq = ?3";
 constexpr char kReplayJournal[] =
     "UPDATE journal SET response = ?4 WHERE map_id = ?1 AND robot_id = ?2 AND seq = ?3";
 constexpr char kVersionExists[] = "SELECT 1 FROM map_versions WHERE map_id = ?1 AND version = ?2";
@@ -103,6 +111,7 @@ class BatchWriter {
       } else {
         LM_RETURN_IF_ERROR(Annotate(WriteJournal(item.journal), "journal"));
       }
+      LM_RETURN_IF_ERROR(Annotate(WritePlanner(item.journal), "planner state"));
     }
     if (edit.version.id.valid()) {
       LM_RETURN_IF_ERROR(
@@ -252,6 +261,41 @@ class BatchWriter {
     s->BindDouble(4, journal.stamp);
     s->BindBlob(5, journal.input);
     s->BindBlob(6, journal.response);
+    return s->Run();
+  }
+
+  // The planner row follows its journal row: replaced with it, removed when
+  // the new entry has none.
+  absl::Status WritePlanner(const JournalEntry& journal) {
+    if (!journal.planner) {
+      LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kDeletePlanner));
+      s->BindInt64(1, map_);
+      s->BindText(2, journal.robot_id);
+      s->BindInt64(3, journal.seq);
+      return s->Run();
+    }
+    const PlannerState& planner = *journal.planner;
+    LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kUpsertPlanner));
+    s->BindInt64(1, map_);
+    s->BindText(2, journal.robot_id);
+    s->BindInt64(3, journal.seq);
+    s->BindInt64(4, static_cast<int64_t>(planner.mode));
+    s->BindDouble(5, planner.distance_since_closure_m);
+    s->BindOptionalInt64(6, planner.target ? std::optional(planner.target->value()) : std::nullopt);
+    s->BindDouble(7, planner.since_target_chosen_m);
+    if (const std::optional<PendingValidation>& v = planner.validation) {
+      s->BindInt64(8, v->closure.value());
+      s->BindInt64(9, v->matched.value());
+      s->BindInt64(10, v->restore_to.value());
+      s->BindInt64(11, v->attempt);
+      s->BindInt64(12, v->max_attempts);
+      s->BindOptionalInt64(13, v->visit ? std::optional(v->visit->value()) : std::nullopt);
+      s->BindDouble(14, v->undo_correction.x);
+      s->BindDouble(15, v->undo_correction.y);
+      s->BindDouble(16, v->undo_correction.theta);
+    } else {
+      for (int column = 8; column <= 16; ++column) s->BindNull(column);
+    }
     return s->Run();
   }
 

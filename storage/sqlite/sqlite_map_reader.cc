@@ -80,6 +80,11 @@ constexpr char kSelectRevocations[] =
 constexpr char kSelectJournal[] =
     "SELECT robot_id, seq, stamp, input, response FROM journal "
     "WHERE map_id = ?1 AND robot_id = ?2 AND seq = ?3";
+constexpr char kSelectPlanner[] =
+    "SELECT mode, distance_since_closure_m, target_node, since_target_chosen_m, pending_closure, "
+    "pending_matched, pending_restore_to, pending_attempt, pending_max_attempts, pending_visit, "
+    "pending_undo_x, pending_undo_y, pending_undo_theta FROM planner_states "
+    "WHERE map_id = ?1 AND robot_id = ?2 AND seq = ?3";
 constexpr char kSelectLastSeq[] =
     "SELECT robot_id, MAX(seq) FROM journal WHERE map_id = ?1 GROUP BY robot_id "
     "ORDER BY robot_id";
@@ -451,6 +456,43 @@ absl::StatusOr<std::vector<RestorationRecord>> ReadRestorations(Connection& db, 
   return restorations;
 }
 
+namespace {
+
+absl::StatusOr<std::optional<PlannerState>> ReadPlanner(Connection& db, MapId map,
+                                                        const std::string& robot_id, int64_t seq,
+                                                        const std::string& journal_row) {
+  LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectPlanner));
+  s->BindInt64(1, map.value());
+  s->BindText(2, robot_id);
+  s->BindInt64(3, seq);
+  LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+  if (!row) return std::nullopt;
+  PlannerState planner;
+  const int64_t mode = s->Int64(0);
+  planner.distance_since_closure_m = s->Double(1);
+  if (std::optional<int64_t> target = s->OptionalInt64(2)) planner.target = NodeId(*target);
+  planner.since_target_chosen_m = s->Double(3);
+  if (std::optional<int64_t> closure = s->OptionalInt64(4)) {
+    PendingValidation& v = planner.validation.emplace();
+    v.closure = ClosureId(*closure);
+    v.matched = NodeId(s->Int64(5));
+    v.restore_to = VersionId(s->Int64(6));
+    v.attempt = static_cast<int>(s->Int64(7));
+    v.max_attempts = static_cast<int>(s->Int64(8));
+    if (std::optional<int64_t> visit = s->OptionalInt64(9)) v.visit = NodeId(*visit);
+    v.undo_correction = {s->Double(10), s->Double(11), s->Double(12)};
+  }
+  const std::string row_name = absl::StrCat("planner state of the ", journal_row);
+  if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+  if (mode < 1 || mode > 3) {
+    return RowError(absl::DataLossError(absl::StrCat("unknown mode ", mode)), map, row_name);
+  }
+  planner.mode = static_cast<PlannerMode>(mode);
+  return planner;
+}
+
+}  // namespace
+
 absl::StatusOr<std::optional<JournalEntry>> ReadJournal(Connection& db, MapId map,
                                                         const std::string& robot_id, int64_t seq) {
   LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectJournal));
@@ -465,10 +507,9 @@ absl::StatusOr<std::optional<JournalEntry>> ReadJournal(Connection& db, MapId ma
   entry.stamp = s->Double(2);
   entry.input = s->Blob(3);
   entry.response = s->Blob(4);
-  if (!s->column_status().ok()) {
-    return RowError(s->column_status(), map,
-                    absl::StrCat("journal entry of robot \"", robot_id, "\" seq ", seq));
-  }
+  const std::string row_name = absl::StrCat("journal entry of robot \"", robot_id, "\" seq ", seq);
+  if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+  LM_ASSIGN_OR_RETURN(entry.planner, ReadPlanner(db, map, robot_id, seq, row_name));
   return entry;
 }
 

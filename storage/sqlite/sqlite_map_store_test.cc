@@ -103,7 +103,7 @@ GraphPageRequest Page(VersionId version, std::optional<int64_t> after_edge = std
 
 JournaledEdit Keyframe(int64_t n) {
   JournaledEdit item;
-  item.journal = {"r1", n, 0.1 * n, "in", "ack"};
+  item.journal = {"r1", n, 0.1 * n, "in", "ack", std::nullopt};
   item.edit.version = {
       VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n, false, ""};
   item.edit.node.id = NodeId(n);
@@ -487,7 +487,7 @@ TEST_F(SqliteMapStoreTest, VersionTwoEdgesKeepTheirSigmasAfterTheMigration) {
       "INSERT INTO edges VALUES (1, 0, 0, 1, 'odometry', 1, 0, 0, 0.1, 0.02, 1);"));
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
-  EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), "3");
+  EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), "4");
   auto loaded = store->LoadMap(MapId(1));
   ASSERT_TRUE(loaded.ok()) << loaded.status();
   ASSERT_THAT(loaded->edges, SizeIs(1));
@@ -514,7 +514,7 @@ TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
   RawDb raw(path_);
-  EXPECT_EQ(raw.Text("PRAGMA user_version"), "3");
+  EXPECT_EQ(raw.Text("PRAGMA user_version"), "4");
   EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'restorations'"), "1");
   EXPECT_EQ(raw.Text("SELECT IFNULL(restoration_id, 'NULL') FROM closure_transitions"), "NULL");
 
