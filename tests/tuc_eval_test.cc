@@ -26,7 +26,9 @@ ReplayNumbers Parse(const std::string& out) {
     numbers.odometry_rmse = std::stod(m[1]);
     numbers.map_rmse = std::stod(m[2]);
   }
-  if (std::regex_search(out, m, std::regex(R"(ground truth: ([0-9]+), false \(> 2 m apart in truth\): ([0-9]+))"))) {
+  if (std::regex_search(
+          out, m,
+          std::regex(R"(ground truth: ([0-9]+), false \(> 2 m apart in truth\): ([0-9]+))"))) {
     numbers.closures = std::stoi(m[1]);
     numbers.false_closures = std::stoi(m[2]);
   }
@@ -47,18 +49,19 @@ TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
     const std::string map = "tuc" + score;
     auto created = RunLoopmap((*server)->address(), {"map", "create", map}, temp.path());
     ASSERT_TRUE(created.ok() && created->status.success());
-    auto replay = RunLoopmap((*server)->address(),
-                             {"replay", "--map", map, "--format", "tuc", "--quiet", "--min-score",
-                              score, (dir / "Corridor_Input.txt").string(), "--gt",
-                              (dir / "Corridor_GT.txt").string()},
-                             temp.path(), std::chrono::minutes(10));
+    auto replay = RunLoopmap(
+        (*server)->address(),
+        {"replay", "--map", map, "--format", "tuc", "--quiet", "--min-score", score,
+         (dir / "Corridor_Input.txt").string(), "--gt", (dir / "Corridor_GT.txt").string()},
+        temp.path(), std::chrono::minutes(10));
     ASSERT_TRUE(replay.ok()) << replay.status();
     ASSERT_TRUE(replay->status.success()) << replay->err;
     const ReplayNumbers numbers = Parse(replay->out);
-    std::printf("TUC corridor, min score %s: %d closures accepted, %d false; trajectory RMSE "
-                "odometry %.2f m, map %.2f m\n",
-                score.c_str(), numbers.closures, numbers.false_closures, numbers.odometry_rmse,
-                numbers.map_rmse);
+    std::printf(
+        "TUC corridor, min score %s: %d closures accepted, %d false; trajectory RMSE "
+        "odometry %.2f m, map %.2f m\n",
+        score.c_str(), numbers.closures, numbers.false_closures, numbers.odometry_rmse,
+        numbers.map_rmse);
     ASSERT_GE(numbers.map_rmse, 0) << replay->out;
     EXPECT_LT(numbers.map_rmse, 0.1 * numbers.odometry_rmse);
     // Every candidate goes through the chi-square gate; at the 0.8 score the

@@ -24,8 +24,7 @@ std::filesystem::path KittiDir() {
 // A camera at (tx, ty, tz) turned by `yaw` about the camera's y (down) axis.
 std::string PoseLine(double yaw, double tx, double ty, double tz) {
   const double c = std::cos(yaw), s = std::sin(yaw);
-  return absl::StrFormat("%.9e 0 %.9e %.9e 0 1 0 %.9e %.9e 0 %.9e %.9e\n", c, s, tx, ty, -s, c,
-                         tz);
+  return absl::StrFormat("%.9e 0 %.9e %.9e 0 1 0 %.9e %.9e 0 %.9e %.9e\n", c, s, tx, ty, -s, c, tz);
 }
 
 TEST(KittiReaderTest, ProjectsCameraPosesOntoTheGroundPlane) {
@@ -68,15 +67,13 @@ TEST(KittiReaderTest, WrongNumberCountNamesTheLine) {
 }
 
 TEST(KittiReaderTest, NonNumericFieldNamesTheField) {
-  absl::StatusOr<KittiPoses> poses =
-      ParseKittiPoses("1 0 0 0 0 1 0 zz 0 0 1 0\n", "bad.txt");
+  absl::StatusOr<KittiPoses> poses = ParseKittiPoses("1 0 0 0 0 1 0 zz 0 0 1 0\n", "bad.txt");
   ASSERT_FALSE(poses.ok());
   EXPECT_NE(poses.status().message().find("bad.txt:1: t_y 'zz' is not a finite number"),
             std::string::npos)
       << poses.status();
   poses = ParseKittiPoses("1 0 0 0 0 1 0 0 0 0 nan 0\n", "nan.txt");
-  EXPECT_NE(poses.status().message().find("nan.txt:1: R_22"), std::string::npos)
-      << poses.status();
+  EXPECT_NE(poses.status().message().find("nan.txt:1: R_22"), std::string::npos) << poses.status();
 }
 
 TEST(KittiReaderTest, NonOrthonormalRotationIsRejected) {
@@ -161,7 +158,8 @@ TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
     ASSERT_TRUE(poses.ok()) << poses.status();
     EXPECT_EQ(poses->T_world_robot.size(), frames) << seq;
   }
-  absl::StatusOr<std::vector<double>> times = ReadKittiTimes(dir / "odometry-gt-poses/times_00.txt");
+  absl::StatusOr<std::vector<double>> times =
+      ReadKittiTimes(dir / "odometry-gt-poses/times_00.txt");
   ASSERT_TRUE(times.ok()) << times.status();
   ASSERT_EQ(times->size(), 4541u);
   // 10 Hz: 4540 steps of ~0.1037 s.
@@ -193,9 +191,10 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
       min_negative = std::min(min_negative, d);
     }
   }
-  std::printf("seq 00: %d positives, max planar distance %.3f m, %d within 3 m, min gap %lld, "
-              "min negative distance %.2f m\n",
-              positives, max_positive, within_3m, static_cast<long long>(min_gap), min_negative);
+  std::printf(
+      "seq 00: %d positives, max planar distance %.3f m, %d within 3 m, min gap %lld, "
+      "min negative distance %.2f m\n",
+      positives, max_positive, within_3m, static_cast<long long>(min_gap), min_negative);
   EXPECT_EQ(positives, 7555);  // README.
   // README: positives 0.03-3.19 m apart (in 3-D), gap >= 934, negatives
   // >= 20 m. On the ground plane the positives are all < 3 m (measured max
@@ -237,8 +236,8 @@ TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
   // The nearest pass is frame 715 (measured 2.29 m; 720 is 3.45 m away).
   EXPECT_NEAR(static_cast<double>(found->match), 720.0, 10.0);
   EXPECT_LT(found->distance_m, 3.0);
-  const double heading_change = std::abs(WrapAngle(poses->T_world_robot[1500].theta -
-                                                   poses->T_world_robot[found->match].theta));
+  const double heading_change = std::abs(
+      WrapAngle(poses->T_world_robot[1500].theta - poses->T_world_robot[found->match].theta));
   EXPECT_GT(heading_change, std::numbers::pi / 2);  // Reverse direction.
 }
 
@@ -280,10 +279,11 @@ TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
           min_negative = std::min(min_negative, d);
         }
       }
-      std::printf("%s/%s: %d positives (max %.4f m, min gap %lld, %d with a revisit), "
-                  "%d negatives (min %.2f m)\n",
-                  list.c_str(), seq.c_str(), positives, max_positive,
-                  static_cast<long long>(min_gap), covered, negatives, min_negative);
+      std::printf(
+          "%s/%s: %d positives (max %.4f m, min gap %lld, %d with a revisit), "
+          "%d negatives (min %.2f m)\n",
+          list.c_str(), seq.c_str(), positives, max_positive, static_cast<long long>(min_gap),
+          covered, negatives, min_negative);
       // neg_10/00 lists 6852 positives (measured), not the README's 7555.
       if (list == "neg_1") EXPECT_EQ(positives, expected_positives) << seq;
       EXPECT_LT(max_positive, 3.0 + 1e-3) << list << "/" << seq;

@@ -70,8 +70,7 @@ TEST(VelodyneScanTest, KeepsTheNearestReturnPerBeamInsideTheHeightBand) {
 TEST(VelodyneScanTest, InvalidOptionsAreRejected) {
   PlanarScanOptions options;
   options.min_height_m = 2.0;
-  EXPECT_EQ(VelodyneToPlanarScan({}, options).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(VelodyneToPlanarScan({}, options).status().code(), absl::StatusCode::kInvalidArgument);
   options = {};
   options.num_beams = 2;
   EXPECT_FALSE(options.Validate().ok());
@@ -84,8 +83,7 @@ class KittiLoopPairRealDataTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const char* data = std::getenv("LOOPMAP_DATA");
-    const std::filesystem::path dir =
-        std::filesystem::path(data ? data : "") / "kitti";
+    const std::filesystem::path dir = std::filesystem::path(data ? data : "") / "kitti";
     if (data == nullptr || !std::filesystem::exists(dir / "lidar-loop-pairs-ssc/scans_seq08")) {
       GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
     }
@@ -114,9 +112,9 @@ class KittiLoopPairRealDataTest : public ::testing::Test {
   }
 
   double camera_distance_3d_m_ = 0;
-  double camera_distance_m_ = 0;   // Planar.
-  Pose2 T_720_1500_camera_;        // Planar, between the cameras.
-  Pose2 T_720_1500_truth_;         // Planar, between the Velodynes.
+  double camera_distance_m_ = 0;  // Planar.
+  Pose2 T_720_1500_camera_;       // Planar, between the cameras.
+  Pose2 T_720_1500_truth_;        // Planar, between the Velodynes.
   std::vector<std::vector<VelodynePoint>> clouds_;
   std::vector<LaserScan> scans_;  // 720, 1500.
 };
@@ -128,8 +126,8 @@ TEST_F(KittiLoopPairRealDataTest, GroundTruthIsAReverseDirectionRevisit) {
   EXPECT_NEAR(camera_distance_m_, 3.45, 0.01);
   EXPECT_EQ(clouds_[0].size(), 126661u);  // README.
   EXPECT_EQ(clouds_[1].size(), 126458u);
-  std::printf("GT T_velo720_velo1500: x %.3f y %.3f theta %.4f (|t| %.3f m)\n",
-              T_720_1500_truth_.x, T_720_1500_truth_.y, T_720_1500_truth_.theta,
+  std::printf("GT T_velo720_velo1500: x %.3f y %.3f theta %.4f (|t| %.3f m)\n", T_720_1500_truth_.x,
+              T_720_1500_truth_.y, T_720_1500_truth_.theta,
               std::hypot(T_720_1500_truth_.x, T_720_1500_truth_.y));
   // Opposite directions, though not exactly: 148 degrees apart.
   EXPECT_NEAR(T_720_1500_truth_.theta, -2.591, 0.001);
@@ -148,10 +146,10 @@ TEST_F(KittiLoopPairRealDataTest, ScanContextAndPlicpRecoverTheGroundTruthPoseWi
   // Scan Context over the outdoor range (the indoor default is 20 m).
   ScanContextOptions sc_options;
   sc_options.max_range_m = 50.0;
-  absl::StatusOr<ScanContext> sc_720 = MakeScanContext(
-      scans_[0].angle_min, scans_[0].angle_increment, scans_[0].ranges, sc_options);
-  absl::StatusOr<ScanContext> sc_1500 = MakeScanContext(
-      scans_[1].angle_min, scans_[1].angle_increment, scans_[1].ranges, sc_options);
+  absl::StatusOr<ScanContext> sc_720 =
+      MakeScanContext(scans_[0].angle_min, scans_[0].angle_increment, scans_[0].ranges, sc_options);
+  absl::StatusOr<ScanContext> sc_1500 =
+      MakeScanContext(scans_[1].angle_min, scans_[1].angle_increment, scans_[1].ranges, sc_options);
   ASSERT_TRUE(sc_720.ok() && sc_1500.ok());
   const ScanContextMatch match =
       MatchScanContexts(*sc_1500, *sc_720, sc_options.min_common_fraction);
@@ -179,11 +177,12 @@ TEST_F(KittiLoopPairRealDataTest, ScanContextAndPlicpRecoverTheGroundTruthPoseWi
       RegisterScans(reference, sensor, {0, 0, match.yaw_candidate_query_rad}, icp_options);
   const Pose2 error = Between(T_720_1500_truth_, icp.T_reference_sensor);
   const Pose2 camera_error = Between(T_720_1500_camera_, icp.T_reference_sensor);
-  std::printf("icp: x %.3f y %.3f theta %.4f, error vs Velodyne GT %.3f m (%.3f, %.3f) %.4f rad, "
-              "vs camera GT %.3f m; %s\n",
-              icp.T_reference_sensor.x, icp.T_reference_sensor.y, icp.T_reference_sensor.theta,
-              std::hypot(error.x, error.y), error.x, error.y, error.theta,
-              std::hypot(camera_error.x, camera_error.y), icp.reason.c_str());
+  std::printf(
+      "icp: x %.3f y %.3f theta %.4f, error vs Velodyne GT %.3f m (%.3f, %.3f) %.4f rad, "
+      "vs camera GT %.3f m; %s\n",
+      icp.T_reference_sensor.x, icp.T_reference_sensor.y, icp.T_reference_sensor.theta,
+      std::hypot(error.x, error.y), error.x, error.y, error.theta,
+      std::hypot(camera_error.x, camera_error.y), icp.reason.c_str());
   EXPECT_TRUE(icp.converged) << icp.reason;
   // Measured: 0.42 m (0.37 m along frame 720's heading) and 0.004 rad. The
   // offset is in the data, not ICP's basin: ICP started at the ground truth

@@ -20,7 +20,7 @@ TEST(TucRunTest, IntegratesVelocitiesIntoKeyframesAndAttachesCandidates) {
   for (int i = 0; i <= 30; ++i) {
     input += "odom2 " + std::to_string(0.1 * i) + " 1 0 0 0.01 0.01 0.001\n";
   }
-  input += "loop 2.5 0.2 0.9\n";  // Later time first, as in the real file.
+  input += "loop 2.5 0.2 0.9\n";   // Later time first, as in the real file.
   input += "loop 0.05 0.1 0.5\n";  // Both nearest keyframe 0: dropped.
   const auto path = Write("tuc_test_input.txt", input);
   auto run = ReadTucRun(path, "", {});

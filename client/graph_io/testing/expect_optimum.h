@@ -18,7 +18,8 @@ inline std::string DataPath(const std::string& relative) {
   return std::string(root != nullptr ? root : "../shared/data") + "/" + relative;
 }
 
-inline void ExpectOptimum(const std::string& relative, double optimum_chi2, Se2Initialization init) {
+inline void ExpectOptimum(const std::string& relative, double optimum_chi2,
+                          Se2Initialization init) {
   const std::string path = DataPath(relative);
   if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present (set LOOPMAP_DATA)";
   absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
