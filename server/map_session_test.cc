@@ -12,6 +12,7 @@
 #include "gtest/gtest.h"
 #include "server/testing/test_images.h"
 #include "storage/memory/memory_map_store.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -160,10 +161,10 @@ TEST_F(MapSessionTest, AcksCarryTheNavigationTargetAndThePlannerSurvivesReopen) 
 // Real camera images (RTAB-Map samples): a 4 x 4 m square of places 1..16,
 // then back at the start the robot sees image 41, a true revisit of image 1.
 TEST_F(MapSessionTest, CameraRevisitClosesThroughTheBagOfWordsOnRealData) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path dir =
-      std::filesystem::path(data ? data : "") / "images/rtabmap-samples-lcd/images";
-  if (!std::filesystem::exists(dir / "41.jpg")) GTEST_FAIL() << "no RTAB-Map images";
+  const absl::StatusOr<std::filesystem::path> image_41 =
+      testing::RealDataPath("images/rtabmap-samples-lcd/images/41.jpg");
+  ASSERT_TRUE(image_41.ok()) << image_41.status();
+  const std::filesystem::path dir = image_41->parent_path();
   // The detector alone: no validation (the 0.4 m of drift would make the
   // closure pending, and this log cannot be sent to look again).
   options_.engine.validation.uncertain_below_inliers = 0;

@@ -9,17 +9,18 @@
 // revisit recall, odometry and map RMSE after rigid alignment, time) goes to
 // <build>/carmen_drift_eval.md.
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <future>
 #include <regex>
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "gtest/gtest.h"
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/loopmapd_process.h"
+#include "tests/testing/real_data.h"
 #include "tests/testing/temp_dir.h"
 
 namespace loopmap::testing {
@@ -90,13 +91,14 @@ void Replay(const std::string& address, const std::filesystem::path& log,
 }
 
 TEST(CarmenEvalTest, NoFalseClosureAndACorrectedMapWithGivenAndDriftedOdometry) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path dir = std::filesystem::path(data ? data : "") / "laser/carmen";
+  const absl::StatusOr<std::filesystem::path> carmen = RealDataPath("laser/carmen");
+  ASSERT_TRUE(carmen.ok()) << carmen.status();
+  const std::filesystem::path& dir = *carmen;
   std::vector<CarmenRun> runs;
   for (const char* log : {"intel", "aces", "freiburg-079"}) {
-    if (!std::filesystem::exists(dir / (std::string(log) + "-corrected.log.gz"))) {
-      GTEST_FAIL() << "no " << log << " under " << dir << " (LOOPMAP_DATA)";
-    }
+    const absl::StatusOr<std::filesystem::path> path =
+        RealDataPath(absl::StrCat("laser/carmen/", log, "-corrected.log.gz"));
+    ASSERT_TRUE(path.ok()) << path.status();
     auto add = [&](double drift, int seed) {
       CarmenRun run;
       run.log = log;

@@ -3,12 +3,12 @@
 // robot-proposed loops: how many false closures the server accepts, and the
 // trajectory error against ground truth.
 #include <cstdio>
-#include <cstdlib>
 #include <regex>
 
 #include "gtest/gtest.h"
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/loopmapd_process.h"
+#include "tests/testing/real_data.h"
 #include "tests/testing/temp_dir.h"
 
 namespace loopmap::testing {
@@ -36,12 +36,10 @@ ReplayNumbers Parse(const std::string& out) {
 }
 
 TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path dir =
-      std::filesystem::path(data ? data : "") / "false-loops/tuc-corridor";
-  if (!std::filesystem::exists(dir / "Corridor_Input.txt")) {
-    GTEST_FAIL() << "no TUC corridor data under LOOPMAP_DATA";
-  }
+  const absl::StatusOr<std::filesystem::path> input =
+      RealDataPath("false-loops/tuc-corridor/Corridor_Input.txt");
+  ASSERT_TRUE(input.ok()) << input.status();
+  const std::filesystem::path dir = input->parent_path();
   TempDir temp("loopmap-tuc");
   auto server = LoopmapdProcess::Start({.db = temp / "map.db"});
   ASSERT_TRUE(server.ok()) << server.status();

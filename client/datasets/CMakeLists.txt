@@ -26,7 +26,8 @@ loopmap_test(odometry_drift_test SOURCES odometry_drift_test.cc
 loopmap_test(carmen_keyframe_log_test SOURCES carmen_keyframe_log_test.cc
   LIBS loopmap::datasets LABELS unit)
 # KITTI poses / times / SSC pairs, and Velodyne clouds as planar scans; the
-# real-data cases (LOOPMAP_DATA/kitti) take ~1 s and skip when it is absent.
+# real-data cases (LOOPMAP_DATA/kitti, RealData in their names, so eval) fail
+# when it is absent.
 loopmap_test(kitti_reader_test SOURCES kitti_reader_test.cc
   LIBS loopmap::datasets absl::str_format LABELS unit)
 loopmap_test(velodyne_scan_test SOURCES velodyne_scan_test.cc

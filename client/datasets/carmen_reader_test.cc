@@ -1,13 +1,13 @@
 #include "client/datasets/carmen_reader.h"
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <string>
 
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -92,13 +92,10 @@ TEST(CarmenReaderTest, ReadsPlainTextFiles) {
 }
 
 TEST(CarmenReaderTest, ReadsTheRealDataIntelLog) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path path =
-      std::filesystem::path(data ? data : "") / "laser/carmen/intel-corrected.log.gz";
-  if (data == nullptr || !std::filesystem::exists(path)) {
-    GTEST_FAIL() << "intel log not found at " << path << " (set LOOPMAP_DATA)";
-  }
-  absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("laser/carmen/intel-corrected.log.gz");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<CarmenLog> log = ReadCarmenLog(*path);
   ASSERT_TRUE(log.ok()) << log.status();
   ASSERT_EQ(log->scans.size(), 910u);
   EXPECT_EQ(log->odom_messages, 14541);

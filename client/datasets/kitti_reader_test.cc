@@ -9,17 +9,13 @@
 
 #include "absl/strings/str_format.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
-// LOOPMAP_DATA/kitti, or empty when the data are absent.
-std::filesystem::path KittiDir() {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr) return {};
-  const std::filesystem::path dir = std::filesystem::path(data) / "kitti";
-  return std::filesystem::exists(dir) ? dir : std::filesystem::path();
-}
+// LOOPMAP_DATA/kitti, or an error naming what is missing.
+absl::StatusOr<std::filesystem::path> KittiDir() { return testing::RealDataPath("kitti"); }
 
 // A camera at (tx, ty, tz) turned by `yaw` about the camera's y (down) axis.
 std::string PoseLine(double yaw, double tx, double ty, double tz) {
@@ -149,8 +145,9 @@ TEST(KittiReaderTest, VelodyneSitsBehindTheCamera) {
 }
 
 TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   for (const auto& [seq, frames] :
        std::vector<std::pair<std::string, size_t>>{{"00", 4541}, {"08", 4071}, {"06", 1101}}) {
     absl::StatusOr<KittiPoses> poses =
@@ -167,8 +164,9 @@ TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
 }
 
 TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/00.txt");
   ASSERT_TRUE(poses.ok()) << poses.status();
   absl::StatusOr<std::vector<KittiPair>> pairs =
@@ -220,8 +218,9 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
 
 // Seq 08 drives its loops in reverse; SSC's demo pair 720 / 1500 is one.
 TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
   ASSERT_TRUE(poses.ok()) << poses.status();
   absl::StatusOr<std::vector<KittiRevisit>> revisits = FindKittiRevisits(poses->T_world_robot);
@@ -245,8 +244,9 @@ TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
 // positive inside the default revisit rule (planar < 3 m, gap > 50) and found
 // by FindKittiRevisits, every negative far away.
 TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   const std::vector<std::pair<std::string, int>> readme_positives = {
       {"00", 7555}, {"02", 1684}, {"05", 4785}, {"06", 1578}, {"07", 1833}, {"08", 1994}};
   for (const auto& [seq, expected_positives] : readme_positives) {

@@ -1,23 +1,20 @@
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "client/datasets/carmen_reader.h"
 #include "client/datasets/laser_loop_eval.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
 absl::StatusOr<CarmenLog> RealLog(const std::string& name) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path path =
-      std::filesystem::path(data ? data : "") / "laser/carmen" / (name + "-corrected.log.gz");
-  if (data == nullptr || !std::filesystem::exists(path)) {
-    return absl::NotFoundError(path.string());
-  }
-  return ReadCarmenLog(path);
+  absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("laser/carmen/" + name + "-corrected.log.gz");
+  if (!path.ok()) return path.status();
+  return ReadCarmenLog(*path);
 }
 
 void ExpectLogMeetsTargets(const std::string& name) {

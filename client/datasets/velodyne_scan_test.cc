@@ -12,6 +12,7 @@
 #include "core/appearance/laser/scan_context.h"
 #include "core/verification/laser/icp2d.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -82,11 +83,10 @@ TEST(VelodyneScanTest, InvalidOptionsAreRejected) {
 class KittiLoopPairRealDataTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const char* data = std::getenv("LOOPMAP_DATA");
-    const std::filesystem::path dir = std::filesystem::path(data ? data : "") / "kitti";
-    if (data == nullptr || !std::filesystem::exists(dir / "lidar-loop-pairs-ssc/scans_seq08")) {
-      GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
-    }
+    const absl::StatusOr<std::filesystem::path> scans =
+        testing::RealDataPath("kitti/lidar-loop-pairs-ssc/scans_seq08");
+    ASSERT_TRUE(scans.ok()) << scans.status();
+    const std::filesystem::path dir = scans->parent_path().parent_path();  // .../kitti
     absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
     ASSERT_TRUE(poses.ok()) << poses.status();
     ASSERT_EQ(poses->T_world_robot.size(), 4071u);

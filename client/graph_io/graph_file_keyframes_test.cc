@@ -3,8 +3,8 @@
 #include <cmath>
 #include <filesystem>
 
-#include "client/graph_io/testing/expect_optimum.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -70,9 +70,10 @@ TEST(GraphFileKeyframesTest, AGapInTheChainNamesTheNode) {
 }
 
 TEST(GraphFileKeyframesTest, RealDataIntelBecomesOneChainWithItsLoopsProposed) {
-  const std::string path = testing::DataPath("pose-graphs/se-sync/intel.g2o");
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present (set LOOPMAP_DATA)";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/se-sync/intel.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<std::vector<GraphFileKeyframe>> keyframes = GraphFileKeyframes(*graph);
   ASSERT_TRUE(keyframes.ok()) << keyframes.status();

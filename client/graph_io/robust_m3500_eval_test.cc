@@ -9,10 +9,9 @@
 // (speed lives in bench/robust_bench.cc; the 2x target is missed); stage 4's
 // deterministic work is asserted: a converged solve and one capped update
 // (6 Ceres iterations measured).
-// Label eval. Skipped when the data is absent.
+// Label eval. Fails when the data is absent.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -21,6 +20,7 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -28,11 +28,10 @@ namespace {
 class RobustM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
 TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseLoop) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/carlone/input_M3500_g2o.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
   ASSERT_TRUE(clean.ok());

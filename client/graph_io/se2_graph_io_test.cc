@@ -1,9 +1,9 @@
 #include "client/graph_io/se2_graph_io.h"
 
-#include <cstdlib>
 #include <filesystem>
 
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -114,11 +114,10 @@ TEST(WriteSe2GraphTest, G2oAndToroRoundTripExactly) {
 }
 
 TEST(ReadSe2GraphFileTest, ReadsTheRealDataIntelGraph) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/se-sync/intel.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se2GraphFile> g = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/se-sync/intel.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> g = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(g.ok()) << g.status();
   EXPECT_EQ(g->problem.num_nodes(), 1728);
   EXPECT_EQ(g->problem.edges.size(), 2512u);
@@ -126,11 +125,10 @@ TEST(ReadSe2GraphFileTest, ReadsTheRealDataIntelGraph) {
 }
 
 TEST(ReadSe2GraphFileTest, ReadsTheEdgesOnlyRealDataManhattanGraph) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/se-sync/manhattan.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se2GraphFile> g = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/se-sync/manhattan.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> g = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(g.ok()) << g.status();
   EXPECT_EQ(g->problem.num_nodes(), 3500);
   EXPECT_EQ(g->problem.edges.size(), 5453u);

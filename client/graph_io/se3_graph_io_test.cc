@@ -1,10 +1,10 @@
 #include "client/graph_io/se3_graph_io.h"
 
-#include <cstdlib>
 #include <filesystem>
 
 #include "core/graph/optimizer/se3_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -84,11 +84,10 @@ TEST(OptimizeSe3Test, PerturbedLoopReturnsToZeroChi2) {
 }
 
 TEST(ReadSe3GraphFileTest, Sphere2500IsReadAndOptimised) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/se-sync/sphere2500.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se3GraphFile> g = ReadSe3GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/se-sync/sphere2500.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se3GraphFile> g = ReadSe3GraphFile(path->string());
   ASSERT_TRUE(g.ok()) << g.status();
   EXPECT_EQ(g->problem.num_nodes(), 2500);
   EXPECT_EQ(g->problem.edges.size(), 4949u);

@@ -1,7 +1,7 @@
 // The optimiser reaches the known optimum (g2o's chi2, ALGORITHMS.md §7) on
 // the larger standard graphs in LOOPMAP_DATA, including the two traps: LM from
-// city10000's file guess, and manhattan from chained odometry. Skipped when
-// the data is absent. Label eval (a few seconds each).
+// city10000's file guess, and manhattan from chained odometry. Fails when
+// the data is absent. Label eval.
 #include "client/graph_io/testing/expect_optimum.h"
 #include "gtest/gtest.h"
 

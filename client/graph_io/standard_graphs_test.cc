@@ -1,5 +1,6 @@
 // The optimiser reaches the known optimum (g2o's chi2, ALGORITHMS.md §7) on
-// the small standard benchmark graphs in LOOPMAP_DATA; skipped when absent.
+// the small standard benchmark graphs in LOOPMAP_DATA; fails when they are
+// absent (the cases are RealData, so `make eval` runs them).
 #include "client/graph_io/testing/expect_optimum.h"
 #include "gtest/gtest.h"
 

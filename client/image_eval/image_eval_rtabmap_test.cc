@@ -1,21 +1,21 @@
 // The full RTAB-Map sample evaluation (84 images), asserting the numbers this
 // implementation reaches so that regressions fail. LABELS eval (slow-ish).
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "client/image_eval/image_eval.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
 TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::string dir = data == nullptr ? "" : std::string(data) + "/images/rtabmap-samples-lcd";
-  if (dir.empty() || !std::filesystem::exists(dir)) GTEST_FAIL() << "LOOPMAP_DATA not set";
+  const absl::StatusOr<std::filesystem::path> dir =
+      testing::RealDataPath("images/rtabmap-samples-lcd");
+  ASSERT_TRUE(dir.ok()) << dir.status();
   ImageEvalOptions options;
-  options.dir = dir;
+  options.dir = dir->string();
   auto report = RunImageEval(options);
   ASSERT_TRUE(report.ok()) << report.status();
   EXPECT_EQ(report->images, 84);

@@ -2,19 +2,14 @@
 // revisits 41-44 (samples_GT.bmp: 41..44 close loops with 1..4).
 #include "client/image_eval/image_eval.h"
 
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
-
-std::string DatasetDir() {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  return data == nullptr ? "" : std::string(data) + "/images/rtabmap-samples-lcd";
-}
 
 TEST(ImageEvalTest, RejectsInvalidOptions) {
   ImageEvalOptions options;
@@ -27,10 +22,11 @@ TEST(ImageEvalTest, RejectsInvalidOptions) {
 }
 
 TEST(ImageEvalTest, RevisitsOfTheFirstImagesAreFoundOnASmallRealDataSubset) {
-  const std::string dir = DatasetDir();
-  if (dir.empty() || !std::filesystem::exists(dir)) GTEST_FAIL() << "LOOPMAP_DATA not set";
+  const absl::StatusOr<std::filesystem::path> dir =
+      testing::RealDataPath("images/rtabmap-samples-lcd");
+  ASSERT_TRUE(dir.ok()) << dir.status();
   ImageEvalOptions options;
-  options.dir = dir;
+  options.dir = dir->string();
   options.image_ids = {1, 2, 3, 4, 41, 42, 43, 44};
   auto report = RunImageEval(options);
   ASSERT_TRUE(report.ok()) << report.status();

@@ -1,9 +1,10 @@
 #include "client/tuc/tuc_run.h"
 
-#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -44,13 +45,10 @@ TEST(TucRunTest, BadLinesNameTheFileAndLine) {
 }
 
 TEST(TucRunTest, RealDataCorridorRunHasItsCandidates) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path dir =
-      std::filesystem::path(data ? data : "") / "false-loops/tuc-corridor";
-  if (!std::filesystem::exists(dir / "Corridor_Input.txt")) {
-    GTEST_FAIL() << "no TUC corridor data under LOOPMAP_DATA";
-  }
-  auto run = ReadTucRun(dir / "Corridor_Input.txt", dir / "Corridor_GT.txt", {});
+  const absl::StatusOr<std::filesystem::path> input =
+      testing::RealDataPath("false-loops/tuc-corridor/Corridor_Input.txt");
+  ASSERT_TRUE(input.ok()) << input.status();
+  auto run = ReadTucRun(*input, input->parent_path() / "Corridor_GT.txt", {});
   ASSERT_TRUE(run.ok()) << run.status();
   EXPECT_EQ(run->candidates_read, 10019);
   EXPECT_GT(run->keyframes.size(), 500u);

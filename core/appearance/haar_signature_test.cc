@@ -17,6 +17,7 @@
 #include "core/appearance/testing/synthetic_scene.h"
 #include "gtest/gtest.h"
 #include "opencv2/core.hpp"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -267,16 +268,15 @@ TEST(HaarSignatureTest, DecodeNeverAcceptsAnInvalidSignature) {
 }
 
 // ---------------------------------------------------------------------------
-// Real images: the RTAB-Map loop-closure sample sequence, when available.
+// Real images: the RTAB-Map loop-closure sample sequence (LOOPMAP_DATA).
 
-std::vector<std::filesystem::path> RealImagePaths() {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr || *data == '\0') return {};
-  const std::filesystem::path dir =
-      std::filesystem::path(data) / "images" / "rtabmap-samples-lcd" / "images";
+absl::StatusOr<std::vector<std::filesystem::path>> RealImagePaths() {
+  const absl::StatusOr<std::filesystem::path> dir =
+      testing::RealDataPath("images/rtabmap-samples-lcd/images");
+  if (!dir.ok()) return dir.status();
   std::vector<std::filesystem::path> paths;
   std::error_code error;
-  for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
+  for (const auto& entry : std::filesystem::directory_iterator(*dir, error)) {
     if (entry.path().extension() == ".jpg") paths.push_back(entry.path());
   }
   // Numeric order (1.jpg, 2.jpg, ..., 84.jpg) is the capture order.
@@ -287,11 +287,10 @@ std::vector<std::filesystem::path> RealImagePaths() {
 }
 
 TEST(HaarSignatureRealDataTest, EachImageScoresItselfBestOverTheSet) {
-  const std::vector<std::filesystem::path> paths = RealImagePaths();
-  if (paths.empty()) {
-    GTEST_FAIL() << "set LOOPMAP_DATA to a directory holding "
-                    "images/rtabmap-samples-lcd/images/*.jpg to run this test";
-  }
+  const absl::StatusOr<std::vector<std::filesystem::path>> found = RealImagePaths();
+  ASSERT_TRUE(found.ok()) << found.status();
+  const std::vector<std::filesystem::path>& paths = *found;
+  ASSERT_FALSE(paths.empty()) << "no *.jpg in LOOPMAP_DATA/images/rtabmap-samples-lcd/images";
   std::vector<HaarSignature> signatures;
   for (const auto& path : paths) {
     std::ifstream file(path, std::ios::binary);

@@ -17,6 +17,7 @@
 #include "opencv2/core.hpp"
 #include "opencv2/features2d.hpp"
 #include "opencv2/imgcodecs.hpp"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -148,12 +149,10 @@ class DescriptorMatcherRealDataTest : public ::testing::Test {
   static constexpr int kImages = 84;
 
   void SetUp() override {
-    const char* data = std::getenv("LOOPMAP_DATA");
-    if (data == nullptr || *data == '\0') GTEST_FAIL() << "LOOPMAP_DATA is not set";
-    root_ = std::filesystem::path(data) / "images" / "rtabmap-samples-lcd";
-    if (!std::filesystem::exists(root_ / "gt_pairs_DERIVED.txt")) {
-      GTEST_FAIL() << root_ << " has no gt_pairs_DERIVED.txt";
-    }
+    const absl::StatusOr<std::filesystem::path> gt_path =
+        testing::RealDataPath("images/rtabmap-samples-lcd/gt_pairs_DERIVED.txt");
+    ASSERT_TRUE(gt_path.ok()) << gt_path.status();
+    root_ = gt_path->parent_path();
     std::ifstream gt(root_ / "gt_pairs_DERIVED.txt");
     for (std::string line; std::getline(gt, line);) {
       if (line.empty() || line[0] == '#') continue;

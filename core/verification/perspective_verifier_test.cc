@@ -1,22 +1,22 @@
 #include "core/verification/perspective_verifier.h"
 
-#include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include "gtest/gtest.h"
 #include "opencv2/imgcodecs.hpp"
 #include "opencv2/imgproc.hpp"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
 absl::StatusOr<ImageFeatures> SampleFeatures(int image) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr) return absl::NotFoundError("LOOPMAP_DATA not set");
-  const std::string path =
-      std::string(data) + "/images/rtabmap-samples-lcd/images/" + std::to_string(image) + ".jpg";
-  const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
-  if (bgr.empty()) return absl::NotFoundError("missing " + path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("images/rtabmap-samples-lcd/images/" + std::to_string(image) + ".jpg");
+  if (!path.ok()) return path.status();
+  const cv::Mat bgr = cv::imread(path->string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) return absl::DataLossError(path->string() + " does not decode");
   return ExtractFeatures(bgr, PerspectiveFeatureOptions());
 }
 
@@ -48,7 +48,9 @@ TEST(PerspectiveVerifierTest, TooFewFeaturesIsARejectionNotAnError) {
 // 41 closes a loop with 1 (samples_GT.bmp); 41 and 20 are different places.
 TEST(PerspectiveVerifierTest, AcceptsARealDataRevisitAndRejectsADifferentPlace) {
   auto q = SampleFeatures(41), loop = SampleFeatures(1), other = SampleFeatures(20);
-  if (!q.ok() || !loop.ok() || !other.ok()) GTEST_FAIL() << "sample images unavailable";
+  ASSERT_TRUE(q.ok()) << q.status();
+  ASSERT_TRUE(loop.ok()) << loop.status();
+  ASSERT_TRUE(other.ok()) << other.status();
   for (PerspectiveModel model : {PerspectiveModel::kFundamental, PerspectiveModel::kHomography}) {
     PerspectiveVerifierOptions options;
     options.model = model;

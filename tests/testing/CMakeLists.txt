@@ -1,5 +1,7 @@
 # Helpers for integration tests: child processes (loopmapd, the loopmap CLI),
 # the gRPC health check, read-only SQLite probes and synthetic keyframes.
+# real_data.h (where a dataset sits under LOOPMAP_DATA) is header-only and
+# not in this library: any test or benchmark on real data includes it.
 add_library(loopmap_integration_testing
   child_process.cc
   keyframe_factory.cc

@@ -3,26 +3,21 @@
 #ifndef LOOPMAP_CLIENT_GRAPH_IO_TESTING_EXPECT_OPTIMUM_H_
 #define LOOPMAP_CLIENT_GRAPH_IO_TESTING_EXPECT_OPTIMUM_H_
 
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap::testing {
 
-inline std::string DataPath(const std::string& relative) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  return std::string(root != nullptr ? root : "../shared/data") + "/" + relative;
-}
-
 inline void ExpectOptimum(const std::string& relative, double optimum_chi2,
                           Se2Initialization init) {
-  const std::string path = DataPath(relative);
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present (set LOOPMAP_DATA)";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path = RealDataPath(relative);
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(graph.ok()) << graph.status();
   Se2OptimizerOptions options;
   options.initialization = init;

@@ -2,13 +2,14 @@
 
 #include <bit>
 #include <cstdio>
-#include <cstdlib>
+#include <filesystem>
 #include <random>
 #include <string>
 
 #include "core/verification/image_features.h"
 #include "gtest/gtest.h"
 #include "opencv2/imgcodecs.hpp"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -129,15 +130,14 @@ TEST(BowVocabularyTest, CellLookupIsExactWhenEveryCellIsProbedAndBoundedOtherwis
 // On real images the vocabulary grows with new views and saturates when the
 // same images come again.
 TEST(BowVocabularyTest, GrowsOnNewRealDataImagesThenSaturatesOnRepeatedOnes) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr) GTEST_FAIL() << "LOOPMAP_DATA not set";
   BowVocabulary vocabulary;
   std::vector<cv::Mat> descriptors;
   for (int i : {1, 2, 3}) {
-    const std::string path =
-        std::string(data) + "/images/rtabmap-samples-lcd/images/" + std::to_string(i) + ".jpg";
-    const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-    if (image.empty()) GTEST_FAIL() << "missing " << path;
+    const absl::StatusOr<std::filesystem::path> path =
+        testing::RealDataPath("images/rtabmap-samples-lcd/images/" + std::to_string(i) + ".jpg");
+    ASSERT_TRUE(path.ok()) << path.status();
+    const cv::Mat image = cv::imread(path->string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(image.empty()) << *path << " does not decode";
     auto features = ExtractFeatures(image, PerspectiveFeatureOptions());
     ASSERT_TRUE(features.ok()) << features.status();
     descriptors.push_back(features->descriptors);

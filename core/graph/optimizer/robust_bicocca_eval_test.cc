@@ -10,7 +10,6 @@
 // prefilter, gate+DCS) are printed for comparison. Label eval.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -27,26 +26,22 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
-
-std::string Dir() {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  return std::string(root ? root : "../shared/data") + "/false-loops/bicocca-b25b";
-}
 
 struct Truth {
   std::vector<bool> valid;  // Per graph vertex.
   std::vector<Eigen::Vector2d> position;
 };
 
-Truth LoadTruth(int num_vertices) {
+Truth LoadTruth(const std::string& dir, int num_vertices) {
   std::vector<double> stamps;
-  std::ifstream ts(Dir() + "/timestamps/B25b_timestamps.txt");
+  std::ifstream ts(dir + "/timestamps/B25b_timestamps.txt");
   for (double t; ts >> t;) stamps.push_back(t);
   std::vector<std::pair<double, Eigen::Vector2d>> gt;
-  std::ifstream csv(Dir() + "/timestamps/Bicocca_2009-02-25b-GT-extended.csv");
+  std::ifstream csv(dir + "/timestamps/Bicocca_2009-02-25b-GT-extended.csv");
   for (std::string line; std::getline(csv, line);) {
     double t, x, y, th;
     if (std::sscanf(line.c_str(), "%lf, %lf, %lf, %lf", &t, &x, &y, &th) == 4) {
@@ -99,9 +94,10 @@ double AlignedRmse(const std::vector<Pose2>& poses, const Truth& truth) {
 }
 
 // (threshold text, i, j) -> GT distance, for every loop of every file.
-std::map<std::string, std::map<std::pair<int64_t, int64_t>, double>> LoadLabels() {
+std::map<std::string, std::map<std::pair<int64_t, int64_t>, double>> LoadLabels(
+    const std::string& dir) {
   std::map<std::string, std::map<std::pair<int64_t, int64_t>, double>> labels;
-  std::ifstream csv(Dir() + "/loop_labels_DERIVED.csv");
+  std::ifstream csv(dir + "/loop_labels_DERIVED.csv");
   for (std::string line; std::getline(csv, line);) {
     char thr[16];
     long long i, j;
@@ -120,17 +116,20 @@ struct Row {
 };
 
 TEST(RobustBicoccaEvalTest, RobustPipelineAtThresholdZeroMatchesTheCleanGraph) {
-  if (!std::filesystem::exists(Dir() + "/B25b_0.000.g2o")) GTEST_FAIL() << Dir() << " not present";
-  const auto labels = LoadLabels();
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("false-loops/bicocca-b25b/B25b_0.000.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  const std::string dir = path->parent_path().string();
+  const auto labels = LoadLabels(dir);
   std::map<std::string, Row> rows;
   std::optional<Truth> truth;
   for (int t = 0; t <= 40; ++t) {
     char thr[16];
     std::snprintf(thr, sizeof(thr), "%.3f", t * 0.025);
     absl::StatusOr<Se2GraphFile> graph =
-        ReadSe2GraphFile(Dir() + "/B25b_" + std::string(thr) + ".g2o");
+        ReadSe2GraphFile(dir + "/B25b_" + std::string(thr) + ".g2o");
     ASSERT_TRUE(graph.ok()) << graph.status();
-    if (!truth) truth = LoadTruth(graph->problem.num_nodes());
+    if (!truth) truth = LoadTruth(dir, graph->problem.num_nodes());
     Row row{};
     std::vector<bool> is_false(graph->problem.edges.size(), false);
     const auto& file_labels = labels.at(thr);

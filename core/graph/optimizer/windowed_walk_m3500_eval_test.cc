@@ -12,10 +12,9 @@
 // Ceres re-solves, before Se2GaussNewton, 146-204 against 814-1020 ms).
 // Accuracy is asserted as issue 4 states it (within 1 cm of the clean
 // optimum, no false loop kept, >= 99 % of true loops kept). Label eval;
-// skipped when the data is absent.
+// fails when the data is absent.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -25,6 +24,7 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -58,11 +58,10 @@ Outcome Reject(const Se2Problem& original, const InjectedProblem& injected,
 class WindowedWalkM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
 TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForATenthOfTheWork) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/carlone/input_M3500_g2o.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
   ASSERT_TRUE(clean.ok());
