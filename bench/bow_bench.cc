@@ -80,7 +80,7 @@ BENCHMARK_TEMPLATE(BM_BowQuery, true)
 // Vocabulary lookup of one real image's 500 descriptors against the vocabulary
 // grown from all 84 images (the per-keyframe quantization cost).
 void BM_VocabularyQuantize(benchmark::State& state) {
-  const std::string dir = RtabmapImageDir() + "/images/";
+  const std::string dir = RtabmapImageDir().value() + "/images/";  // Checked in main.
   BowVocabulary vocabulary;
   cv::Mat query;
   for (int n = 1; std::filesystem::exists(dir + std::to_string(n) + ".jpg"); ++n) {
@@ -114,6 +114,10 @@ int main(int argc, char** argv) {
   if (std::optional<int> exit_code =
           loopmap::ParseFlags(app, static_cast<int>(split.ours.size()), split.ours.data())) {
     return *exit_code;
+  }
+  if (const absl::StatusOr<std::string> dir = loopmap::RtabmapImageDir(); !dir.ok()) {
+    std::fprintf(stderr, "bow_bench: %s\n", dir.status().ToString().c_str());
+    return 1;
   }
   std::vector<char*>& args = split.benchmark;
   std::string format = "--benchmark_format=json";

@@ -7,13 +7,19 @@
 
 #include "core/verification/image_features.h"
 #include "opencv2/imgcodecs.hpp"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
 RealStatistics MeasureRealStatistics() {
   RealStatistics stats;
-  const std::string dir = RtabmapImageDir() + "/images/";
+  const absl::StatusOr<std::string> root = RtabmapImageDir();
+  if (!root.ok()) {
+    std::fprintf(stderr, "bow workload: %s\n", root.status().ToString().c_str());
+    std::exit(1);
+  }
+  const std::string dir = *root + "/images/";
   BowVocabulary vocabulary;
   size_t descriptors = 0, half_descriptors = 0, half_words = 0;
   for (int n = 1; std::filesystem::exists(dir + std::to_string(n) + ".jpg"); ++n) {
@@ -40,9 +46,10 @@ RealStatistics MeasureRealStatistics() {
 
 }  // namespace
 
-std::string RtabmapImageDir() {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  return std::string(data ? data : "/work/shared/data") + "/images/rtabmap-samples-lcd";
+absl::StatusOr<std::string> RtabmapImageDir() {
+  absl::StatusOr<std::filesystem::path> dir = testing::RealDataPath("images/rtabmap-samples-lcd");
+  if (!dir.ok()) return dir.status();
+  return dir->string();
 }
 
 double RealStatistics::Vocabulary(double descriptors) const {

@@ -7,7 +7,9 @@
 // earlier occurrence (preferential attachment reproduces the real
 // document-frequency tail). The fresh-word rate follows Heaps' law fitted on
 // the real sequence, so the vocabulary keeps growing, ever more slowly.
-// Without the data a fixed bag size of 500 is used. Seeded, so runs compare.
+// Without the data the process exits with an error naming LOOPMAP_DATA: a
+// made-up workload would not measure what the benchmarks claim. Seeded, so
+// runs compare.
 #ifndef LOOPMAP_BENCH_BOW_WORKLOAD_H_
 #define LOOPMAP_BENCH_BOW_WORKLOAD_H_
 
@@ -16,13 +18,16 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/statusor.h"
 #include "core/appearance/bow/bow_bag.h"
 #include "core/appearance/bow/bow_vocabulary.h"
 
 namespace loopmap {
 
-// The sample images' folder: LOOPMAP_DATA, else ../shared/data's default.
-std::string RtabmapImageDir();
+// The sample images' folder, LOOPMAP_DATA/images/rtabmap-samples-lcd, or
+// NOT_FOUND naming LOOPMAP_DATA and the missing path
+// (tests/testing/real_data.h). A benchmark checks it before it starts.
+absl::StatusOr<std::string> RtabmapImageDir();
 
 // Heaps' law V(D) = k * D^beta for the vocabulary size after D descriptors,
 // fitted on the real sequence's first and second halves.
@@ -33,7 +38,8 @@ struct RealStatistics {
   double Vocabulary(double descriptors) const;
 };
 
-// Measured once per process (extracts ORB from the 84 images).
+// Measured once per process (extracts ORB from the 84 images); exits with
+// RtabmapImageDir's error when the images are absent.
 const RealStatistics& Statistics();
 
 class BagGenerator {

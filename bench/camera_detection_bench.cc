@@ -65,9 +65,9 @@ std::string Json(const Percentiles& p) {
                          p.mean);
 }
 
-std::vector<ImageFeatures> SampleFeatures() {
+std::vector<ImageFeatures> SampleFeatures(const std::string& root) {
   std::vector<ImageFeatures> out;
-  const std::string dir = RtabmapImageDir() + "/images/";
+  const std::string dir = root + "/images/";
   for (int n = 1; std::filesystem::exists(dir + std::to_string(n) + ".jpg"); ++n) {
     auto features = ExtractFeatures(cv::imread(dir + std::to_string(n) + ".jpg", cv::IMREAD_COLOR),
                                     PerspectiveFeatureOptions());
@@ -210,10 +210,15 @@ std::string Chart(const std::vector<SizeResult>& sizes, const Curve& exact, cons
 }
 
 int Run(int queries, const std::string& svg_path) {
-  const std::vector<ImageFeatures> samples = SampleFeatures();
+  const absl::StatusOr<std::string> root = RtabmapImageDir();
+  if (!root.ok()) {
+    std::fprintf(stderr, "camera_detection_bench: %s\n", root.status().ToString().c_str());
+    return 1;
+  }
+  const std::vector<ImageFeatures> samples = SampleFeatures(*root);
   if (samples.empty()) {
-    std::fprintf(stderr, "camera_detection_bench: no sample images under %s (LOOPMAP_DATA)\n",
-                 RtabmapImageDir().c_str());
+    std::fprintf(stderr, "camera_detection_bench: no sample image decodes under %s/images\n",
+                 root->c_str());
     return 1;
   }
   std::vector<SizeResult> sizes;

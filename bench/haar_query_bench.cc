@@ -4,13 +4,14 @@
 // Signatures are realistic rather than uniform random, because the cost of an
 // inverted-list query is dominated by how popular the query's coefficients
 // are: a pool is computed from real images (the RTAB-Map sample sequence under
-// $LOOPMAP_DATA, when present) and from synthetic scenes, and each indexed
+// $LOOPMAP_DATA, required) and from synthetic scenes, and each indexed
 // node is a pool signature with about a third of its coefficients replaced by
 // coefficients of other pool signatures (so low frequencies stay as popular as
 // in real images), a few signs flipped and its averages jittered.
 //
 //   haar_query_bench [--benchmark_format=console]
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -28,6 +29,7 @@
 #include "core/appearance/haar_signature.h"
 #include "core/appearance/image_codec.h"
 #include "core/appearance/testing/synthetic_scene.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -35,15 +37,15 @@ namespace {
 
 constexpr size_t kTopK = 10;
 constexpr int64_t kRecentExcluded = 50;  // The detector skips the newest nodes.
+constexpr char kRealImages[] = "images/rtabmap-samples-lcd/images";  // Under LOOPMAP_DATA.
 
 std::vector<HaarSignature> RealPool() {
   std::vector<HaarSignature> pool;
-  const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr) return pool;
-  const auto dir = std::filesystem::path(data) / "images" / "rtabmap-samples-lcd" / "images";
+  const absl::StatusOr<std::filesystem::path> dir = testing::RealDataPath(kRealImages);
+  if (!dir.ok()) return pool;  // main does not start without it.
   std::error_code error;
   std::vector<std::filesystem::path> paths;
-  for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
+  for (const auto& entry : std::filesystem::directory_iterator(*dir, error)) {
     if (entry.path().extension() == ".jpg") paths.push_back(entry.path());
   }
   std::sort(paths.begin(), paths.end());  // Deterministic pool order.
@@ -183,6 +185,10 @@ int main(int argc, char** argv) {
   if (std::optional<int> exit_code =
           loopmap::ParseFlags(app, static_cast<int>(split.ours.size()), split.ours.data())) {
     return *exit_code;
+  }
+  if (const auto dir = loopmap::testing::RealDataPath(loopmap::kRealImages); !dir.ok()) {
+    std::fprintf(stderr, "haar_query_bench: %s\n", dir.status().ToString().c_str());
+    return 1;
   }
   // JSON unless the caller asks for another format.
   std::vector<char*>& args = split.benchmark;

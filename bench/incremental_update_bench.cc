@@ -24,7 +24,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <ctime>
 #include <optional>
 #include <string>
@@ -36,6 +35,7 @@
 #include "core/engine/engine_options.h"
 #include "core/graph/optimizer/incremental_smoother.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -273,12 +273,18 @@ int main(int argc, char** argv) {
                  "IncrementalSmootherOptions::relinearize_top_budget")
       ->capture_default_str();
   if (std::optional<int> exit_code = loopmap::ParseBenchFlags(app, argc, argv)) return *exit_code;
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::string root = data ? data : "../shared/data";
   const loopmap::Graph graphs[] = {
-      {"M3500", "/pose-graphs/carlone/input_M3500_g2o.g2o", 5.0},
-      {"city10000", "/pose-graphs/se-sync/city10000.g2o", 20.0},
+      {"M3500", "pose-graphs/carlone/input_M3500_g2o.g2o", 5.0},
+      {"city10000", "pose-graphs/se-sync/city10000.g2o", 20.0},
   };
+  // Every graph's file before any output, so that a missing one fails alone.
+  for (const loopmap::Graph& g : graphs) {
+    if (!only.empty() && only != g.name) continue;
+    if (const auto path = loopmap::testing::RealDataPath(g.path); !path.ok()) {
+      std::fprintf(stderr, "incremental_update_bench: %s\n", path.status().ToString().c_str());
+      return 1;
+    }
+  }
   std::printf(
       "{\"benchmark\": \"incremental_update\", \"methods\": {\"incremental_smoother\": "
       "\"iSAM2-style Bayes tree, no Ceres, default IncrementalSmootherOptions\", "
@@ -286,7 +292,8 @@ int main(int argc, char** argv) {
   bool first = true;
   for (const loopmap::Graph& g : graphs) {
     if (!only.empty() && only != g.name) continue;
-    absl::StatusOr<loopmap::Se2GraphFile> file = loopmap::ReadSe2GraphFile(root + g.path);
+    absl::StatusOr<loopmap::Se2GraphFile> file =
+        loopmap::ReadSe2GraphFile(loopmap::testing::RealDataPath(g.path)->string());
     if (!file.ok()) {
       std::fprintf(stderr, "%s\n", std::string(file.status().message()).c_str());
       return 1;

@@ -11,10 +11,11 @@
 // Prints one JSON object: per configuration the keyframes, closures, the
 // per-keyframe wall time p50 / p99 / max and the total, and the scan
 // registration's own share (one FuseScanOdometry per keyframe, timed apart).
-// Data from LOOPMAP_DATA (default ../shared/data).
+// Data from LOOPMAP_DATA (tests/testing/real_data.h): an error when absent.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,7 @@
 #include "core/engine/keyframe_processor.h"
 #include "core/engine/prepare_keyframe.h"
 #include "core/engine/scan_odometry.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -126,12 +128,15 @@ int Main(int argc, char** argv) {
       ->check(AtLeast(0))
       ->capture_default_str();
   if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return *exit_code;
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::string path = absl::StrFormat("%s/laser/carmen/%s-corrected.log.gz",
-                                           data ? data : "../shared/data", log_name);
-  absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath(absl::StrFormat("laser/carmen/%s-corrected.log.gz", log_name));
+  if (!path.ok()) {
+    std::fprintf(stderr, "laser_keyframe_bench: %s\n", path.status().ToString().c_str());
+    return 1;
+  }
+  absl::StatusOr<CarmenLog> log = ReadCarmenLog(*path);
   if (!log.ok()) {
-    std::fprintf(stderr, "%s (set LOOPMAP_DATA)\n", log.status().ToString().c_str());
+    std::fprintf(stderr, "laser_keyframe_bench: %s\n", log.status().ToString().c_str());
     return 1;
   }
   std::vector<Pose2> all;

@@ -30,13 +30,16 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "ceres/ceres.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/se2_edge_cost.h"
 #include "core/graph/optimizer/se2_gauss_newton.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -165,10 +168,20 @@ void PrintRun(const char* name, const Run& run, double optimum, bool last) {
       (run.final_chi2 - optimum) / optimum, run.termination.c_str(), last ? "" : ",");
 }
 
+// `relative` under --data when given, else under LOOPMAP_DATA; NOT_FOUND
+// naming the missing path.
+absl::StatusOr<std::filesystem::path> DatasetPath(const std::string& root, const char* relative) {
+  if (root.empty()) return testing::RealDataPath(relative);
+  std::filesystem::path path = std::filesystem::path(root) / relative;
+  if (!std::filesystem::exists(path)) {
+    return absl::NotFoundError(absl::StrCat("--data ", root, " has no ", relative));
+  }
+  return path;
+}
+
 int Main(int argc, char** argv) {
   int repeats = 5;
-  const char* env_root = std::getenv("LOOPMAP_DATA");
-  std::string root = env_root != nullptr ? env_root : "../shared/data";
+  std::string root;  // Empty: LOOPMAP_DATA.
   std::string only;
   double ftol = Se2OptimizerOptions{}.function_tolerance;
   int threads = 1;
@@ -179,13 +192,25 @@ int Main(int argc, char** argv) {
   app.add_option("--repeats", repeats, "solves per dataset and solver; the median is reported")
       ->check(AtLeast(1))
       ->capture_default_str();
-  app.add_option("--data", root, "data root (default $LOOPMAP_DATA)")->capture_default_str();
+  app.add_option("--data", root, "data root instead of LOOPMAP_DATA")->default_str("$LOOPMAP_DATA");
   app.add_option("--only", only, "only the dataset of this name");
   app.add_option("--function_tolerance", ftol, "Ceres function tolerance")
       ->check(AtLeast(0))
       ->capture_default_str();
   app.add_option("--threads", threads, "Ceres threads")->check(AtLeast(1))->capture_default_str();
   if (std::optional<int> exit_code = ParseBenchFlags(app, argc, argv)) return *exit_code;
+  // Every dataset's file before any output: a missing one is an error, not a
+  // shorter report.
+  std::vector<std::pair<const Dataset*, std::filesystem::path>> runs;
+  for (const Dataset& d : kDatasets) {
+    if (!only.empty() && only != d.name) continue;
+    absl::StatusOr<std::filesystem::path> path = DatasetPath(root, d.path);
+    if (!path.ok()) {
+      std::fprintf(stderr, "pose_graph_bench: %s\n", path.status().ToString().c_str());
+      return 1;
+    }
+    runs.emplace_back(&d, *std::move(path));
+  }
   double load[3] = {0, 0, 0};
   if (FILE* f = std::fopen("/proc/loadavg", "r")) {
     if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
@@ -195,14 +220,9 @@ int Main(int argc, char** argv) {
   std::printf("  \"loadavg_at_start\": [%.2f, %.2f, %.2f],\n  \"datasets\": [\n", load[0], load[1],
               load[2]);
   bool first = true;
-  for (const Dataset& d : kDatasets) {
-    if (!only.empty() && only != d.name) continue;
-    const std::string path = root + "/" + d.path;
-    if (!std::filesystem::exists(path)) {
-      std::fprintf(stderr, "pose_graph_bench: skipping %s: %s not present\n", d.name, path.c_str());
-      continue;
-    }
-    absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  for (const auto& [dataset, path] : runs) {
+    const Dataset& d = *dataset;
+    absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path.string());
     if (!graph.ok()) {
       std::fprintf(stderr, "%s\n", std::string(graph.status().message()).c_str());
       return 1;

@@ -19,8 +19,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +29,7 @@
 #include "core/graph/optimizer/false_loop_injector.h"
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -45,10 +46,13 @@ bool Has(const std::vector<std::string>& list, const std::string& item) {
 
 int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wanted,
         const std::vector<std::string>& configs, bool plain_ls, int repeat) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/carlone/input_M3500_g2o.g2o");
+  if (!path.ok()) {
+    std::fprintf(stderr, "robust_bench: %s\n", path.status().ToString().c_str());
+    return 1;
+  }
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   if (!graph.ok()) {
     std::fprintf(stderr, "%s\n", std::string(graph.status().message()).c_str());
     return 1;

@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <random>
@@ -20,18 +21,18 @@
 #include "core/appearance/laser/scan_context_index.h"
 #include "core/detection/laser_detector.h"
 #include "core/verification/laser/icp2d.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
 const CarmenLog& Intel() {
   static const CarmenLog* log = [] {
-    const char* data = std::getenv("LOOPMAP_DATA");
-    const std::string path =
-        std::string(data ? data : "../shared/data") + "/laser/carmen/intel-corrected.log.gz";
-    absl::StatusOr<CarmenLog> l = ReadCarmenLog(path);
+    const absl::StatusOr<std::filesystem::path> path =
+        testing::RealDataPath("laser/carmen/intel-corrected.log.gz");
+    absl::StatusOr<CarmenLog> l = path.ok() ? ReadCarmenLog(*path) : path.status();
     if (!l.ok()) {
-      std::fprintf(stderr, "%s (set LOOPMAP_DATA)\n", l.status().ToString().c_str());
+      std::fprintf(stderr, "scan_context_bench: %s\n", l.status().ToString().c_str());
       std::exit(1);
     }
     return new CarmenLog(*std::move(l));

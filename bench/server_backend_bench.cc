@@ -29,8 +29,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/percentile.h"
@@ -41,6 +43,7 @@
 #include "core/engine/map_state.h"
 #include "core/engine/prepare_keyframe.h"
 #include "core/graph/optimizer/se2_optimizer.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -143,10 +146,10 @@ Se2Problem Prefix(const Se2Problem& file, size_t n) {
   return prefix;
 }
 
-std::string RunGraph(const Graph& g, const std::string& data, size_t limit,
+std::string RunGraph(const Graph& g, const std::filesystem::path& path, size_t limit,
                      const std::vector<std::string>& backends,
                      const IncrementalBackendOptions& incremental, int loops_per_keyframe) {
-  absl::StatusOr<Se2GraphFile> file = ReadSe2GraphFile(data + "/" + g.path);
+  absl::StatusOr<Se2GraphFile> file = ReadSe2GraphFile(path.string());
   if (!file.ok()) {
     std::fprintf(stderr, "%s: %s\n", g.name, file.status().ToString().c_str());
     return "null";
@@ -263,17 +266,25 @@ int main(int argc, char** argv) {
     incremental.smoother.relinearize_translation = relinearize;
     incremental.smoother.relinearize_rotation = relinearize;
   }
-  const char* env = std::getenv("LOOPMAP_DATA");
-  const std::string data = env != nullptr ? env : "../shared/data";
-  std::string out = "{\"benchmark\": \"server_backend\", \"graphs\": [";
-  bool first = true;
+  // Every graph's file before any run, so that a missing one fails alone.
+  std::vector<std::pair<const loopmap::Graph*, std::filesystem::path>> runs;
   for (const std::string& name : graphs) {
     for (const loopmap::Graph& g : kGraphs) {
       if (name != g.name) continue;
-      out += (first ? "" : ", ") +
-             loopmap::RunGraph(g, data, limit, backends, incremental, loops_per_keyframe);
-      first = false;
+      absl::StatusOr<std::filesystem::path> path = loopmap::testing::RealDataPath(g.path);
+      if (!path.ok()) {
+        std::fprintf(stderr, "server_backend_bench: %s\n", path.status().ToString().c_str());
+        return 1;
+      }
+      runs.emplace_back(&g, *std::move(path));
     }
+  }
+  std::string out = "{\"benchmark\": \"server_backend\", \"graphs\": [";
+  bool first = true;
+  for (const auto& [g, path] : runs) {
+    out += (first ? "" : ", ") +
+           loopmap::RunGraph(*g, path, limit, backends, incremental, loops_per_keyframe);
+    first = false;
   }
   std::printf("%s]}\n", out.c_str());
   return first ? 2 : 0;
