@@ -13,12 +13,13 @@
 //  - Results are ordered by ascending score, ties by ascending NodeId, so they
 //    do not depend on insertion order.
 //
-// Costs (m = 60, measured by bench/haar_query_bench.cc on a 2-core Xeon,
-// SSE2 build): a query takes ~0.1 ms at 10k nodes and ~1.2-1.5 ms at 100k
-// (brute force: ~17 ms and ~165-190 ms). Add is O(3m) amortised. Memory is
-// ~1.2-1.4 kB per node at 10k-100k nodes (uint32 postings or bitmap bits,
-// the int16 signature kept for BruteForceQuery, DC means, id, duplicate-id
-// set, vector growth slack) plus a fixed ~2.8 MB of list headers. Nodes are
+// Costs: a query walks only the lists of its 3m coefficients (plus the O(N)
+// DC pass), where BruteForceQuery scores every node; bench/haar_query_bench
+// measures both at 1k, 10k and 100k nodes, in the same run. Add is O(3m)
+// amortised. Memory per node is its postings (uint32 entries or bitmap
+// bits), the int16 signature kept for BruteForceQuery, DC means, id,
+// duplicate-id set and vector growth slack (the bench reports
+// bytes_per_node), plus a fixed set of list headers. Nodes are
 // only appended, except that Truncate drops the newest ones when a
 // restoration rewinds the map; a rebuilt index (from persisted signatures)
 // replaces an old one.

@@ -15,8 +15,9 @@ namespace {
 // Hamming distances between 32-byte ORB descriptors, as XOR + popcount over
 // four 64-bit words, straight into the float matrix the ratio test reads.
 // cv::batchDistance computes the same numbers, but calls a traced,
-// parallel_for-wrapped kernel per pair: measured 3.7-4.1 ms for 500 x 500
-// descriptors here against 0.5-0.8 ms for this loop.
+// parallel_for-wrapped kernel per pair, several times slower than this loop
+// on 500 x 500 descriptors (no benchmark isolates the matcher;
+// bench/camera_detection_bench times the verification it is part of).
 [[gnu::always_inline]] inline void OrbDistancesImpl(const cv::Mat& query, const cv::Mat& candidate,
                                                     cv::Mat& distances) {
   distances.create(query.rows, candidate.rows, CV_32F);

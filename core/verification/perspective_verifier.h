@@ -38,13 +38,14 @@ struct PerspectiveVerifierOptions {
   // error). Larger tolerates blur and lens distortion, admits more outliers.
   double ransac_threshold_px = 3.0;
   // Default kUsac: OpenCV's USAC (SPRT early rejection of bad models, local
-  // optimisation) instead of classic RANSAC. Measured on the RTAB-Map
-  // samples: the same AP 0.957 and recall 0.932 for the camera pipeline,
-  // 8 instead of 12 ms per query; one keyframe's detection + verification of
-  // 5 candidates (bench/camera_detection_bench, 100k nodes) p50 3.0 / p99
-  // 11 ms instead of 5.8 / 42 ms, because unrelated pairs, which classic
-  // RANSAC runs to max_iterations, are given up early. USAC finds a few more
-  // inliers in unrelated pairs (36 % of them pass 20 instead of 29 %).
+  // optimisation) instead of classic RANSAC. It keeps the camera pipeline's
+  // precision and recall and is faster, most of all in the tail, because
+  // unrelated pairs, which classic RANSAC runs to max_iterations, are given
+  // up early; bench/camera_detection_bench times one keyframe's detection +
+  // verification (p50 / p99), loopmap_image_eval (image_eval_rtabmap_test)
+  // the pipeline's AP, recall and time per query. USAC finds a few more
+  // inliers in unrelated pairs, so more of them pass a given min_inliers
+  // (the eval's false_pair_accept_rate).
   PerspectiveRansac ransac = PerspectiveRansac::kUsac;
   // Default 0.99. RANSAC confidence; with max_iterations bounds run time.
   double confidence = 0.99;

@@ -47,8 +47,9 @@ inline constexpr BowWordId kNoBowWord = 0xFFFFFFFFu;
 
 enum class BowLookup : uint8_t {
   // Multi-index hashing (below): exact, but the buckets fill as the
-  // vocabulary grows, and a lookup probes 272 of them: 4 ms per image at 19k
-  // words, 10 ms at 75k, 63 ms at 300k (bench/camera_detection_bench).
+  // vocabulary grows, and a lookup probes 272 of them, so an image's lookup
+  // slows with the vocabulary (bench/camera_detection_bench times it at
+  // growing sizes, beside kCells).
   kExact = 1,
   // Words grouped in cells around the first `cells` words (which, taken in
   // arrival order, follow the descriptors' density); a lookup scans the
@@ -66,17 +67,19 @@ struct BowVocabularyOptions {
   // [0, 47]: the exact lookup enumerates floor(radius / 16) bit flips per
   // chunk.
   int radius_bits = 31;
-  // Default kCells: at the sizes a map reaches it is the one that stays
-  // usable (one image quantized: 5.4 / 6.2 / 9.9 / 42 / 73 ms at 20k / 75k /
-  // 300k / 1.2M / 4.8M words, where exact takes 3.5 / 6.6 / 62 ms up to
-  // 300k; Heaps' law on the samples predicts 125k words at 1k nodes, 750k at
-  // 10k, 4.4M at 100k). On the RTAB-Map samples it makes 5 % more words and
-  // BoW retrieval AP 0.960 instead of 0.969; the full pipeline is unchanged
-  // (AP 0.957, recall 0.932 at 100 % precision).
+  // Default kCells: at the vocabulary sizes a map reaches (the vocabulary
+  // keeps growing with the map, by Heaps' law fitted on the samples in
+  // bench/bow_workload.h) it is the lookup that stays usable;
+  // bench/camera_detection_bench times one image's quantization with both
+  // as the vocabulary grows. The price of being approximate is a few more
+  // words and a little BoW retrieval precision, not the full pipeline's:
+  // loopmap_image_eval --lookup exact|cells measures both on the RTAB-Map
+  // samples (image_eval_rtabmap_test asserts the default's).
   BowLookup lookup = BowLookup::kCells;
-  // kCells only. Default 1024 cells, 4 probed per lookup (2: Bayes filter
-  // AP 0.894 instead of 0.961 on the samples; 256 cells: faster while small,
-  // slower large).
+  // kCells only. Default 1024 cells, 4 probed per lookup. Fewer probes miss
+  // more words and cost precision (loopmap_image_eval --probe_cells); fewer
+  // cells are cheaper while the vocabulary is small and dearer once it is
+  // large, since a cell then holds more words (bench/camera_detection_bench).
   int cells = 1024;
   int probe_cells = 4;
   absl::Status Validate() const;

@@ -44,7 +44,9 @@ struct ScanContextIndexOptions {
   // authors use 10 with a 360-degree lidar; a 180-degree scanner's ring key
   // changes with heading (the unobserved half differs), so more candidates
   // are needed for the same recall (an assumption; 10 vs 25 not yet measured).
-  // Cost: ~20 us of full distance per candidate at 20 x 60.
+  // Cost: one full distance (every column shift of 20 x 60) per candidate;
+  // bench/scan_context_bench's IndexedQuery against RingKeyOnly is the
+  // re-ranking's share.
   int num_candidates = 25;
   // Default 0.5; see ScanContextOptions::min_common_fraction.
   double min_common_fraction = 0.5;
