@@ -60,12 +60,12 @@ struct IncrementalBackendOptions {
   // Default 400. The settle updates stop, too, once they have re-eliminated
   // this many variables in all (0: no limit); what is left waits for the next
   // closures' updates. A work bound rather than a clock keeps the map
-  // deterministic. Measured (server_backend_bench, M3500 through the server's
-  // write path, time per closure; chi2 of the file's edges at the end 256.2
-  // in every case): no settling p50 1.8 / p99 5.5 ms; 400 p50 1.3 / p99
-  // 6.5 ms; 1000 p50 1.4 / p99 19 ms; unbounded p50 1.1 / p99 36 ms, spent
-  // in the large corrections after node 2600, when most of the graph passes
-  // the thresholds for many closures in a row.
+  // deterministic. Larger bounds gain little at the median and cost a long
+  // p99 tail, spent in M3500's large late corrections, when most of the
+  // graph passes the thresholds for many closures in a row, and the final
+  // chi2 does not change (bench/server_backend_bench --settle-variables N:
+  // time per closure through the server's write path, and the chi2 of the
+  // file's edges at the end).
   int max_settle_variables = 400;
   // Default true. Settling cut short by the two bounds above goes on at the
   // map's next keyframes, closure or not, within the same bounds each time,

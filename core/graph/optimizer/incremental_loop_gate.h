@@ -17,7 +17,7 @@
 // that fails along a recent search's path extended by odometry to its ends
 // (any path's covariance bounds the graph's from above, so failing along one
 // path is failing; the members of a group of false loops, consecutive pairs
-// between two places, each cost a search of ~1.5k nodes on M3500 before).
+// between two places, each cost a long search before).
 // The search propagates covariances as sums in world perturbations (no
 // trigonometry per step; the same first-order recurrence).
 //
@@ -25,26 +25,26 @@
 // followed by a warm least-squares re-solve over odometry up to its node plus
 // every accepted loop, so later loops are judged against a corrected
 // estimate. The re-solves run on Se2GaussNewton (se2_gauss_newton.h), which
-// takes Ceres' iterates without its per-solve set-up: on M3500 with 1000
-// false loops ~70 re-solves cost ~13 ms instead of ~45 ms, with the same
+// takes Ceres' iterates without its per-solve set-up, with the same
 // decisions (the walk is sensitive to where a capped solve stops, so the
 // solver follows Ceres step for step). What is left of the walk's time is
-// mostly the searches: at 1000 grouped false loops ~320 of them pass the
-// chain pre-test, a remembered path rejects ~230 of those and each of the
-// other ~90 settles ~1.5-3k nodes before the far end (the walk: 66 -> 38 ms;
-// random false loops: 25 ms).
+// mostly the searches, grouped false loops most: many of them pass the
+// chain pre-test, a remembered path rejects most of those, and each of the
+// others settles a good part of the graph before the far end.
+// bench/robust_bench reports the walk's resolves, searches and
+// nearby_path_rejected beside its time.
 //
 // Most re-solves are windowed (IncrementalLoopGateOptions::
 // windowed_resolves): only the nodes since the trajectory was last tied to
 // the map move, because the map behind them is held by the loops already
 // accepted; a full re-solve each time the solved graph doubles re-optimises
 // the map and measures sigma0^2, except once it cannot double again before
-// the walk ends (the caller's final solve re-optimises it all anyway; on
-// M3500 that last one, at node 3192, was a third of the walk's time). Why:
-// ~55 full re-solves of the growing graph were 90 % of the walk's time on
-// M3500 (9-19x the clean solve with 1000 false loops); windowed, the walk
-// frees ~4.7k nodes instead of ~99k with the same final verdicts
-// (windowed_walk_m3500_eval_test.cc, bench/robust_bench.cc).
+// the walk ends (the caller's final solve re-optimises it all anyway, and
+// that last full re-solve was a large share of the walk's time). Why: full
+// re-solves of the growing graph were most of the walk's time; windowed,
+// the walk frees a small fraction of the nodes with the same final verdicts
+// (windowed_walk_m3500_eval_test.cc asserts at most a tenth and prints the
+// counts; bench/robust_bench reports freed_nodes).
 //
 // Groups: the re-solve after a correcting loop is checked against the loops
 // accepted before it: if one of them now fails quarantine_chi2, the loop is

@@ -72,16 +72,14 @@ struct IncrementalSmootherOptions {
   // later updates (an Update with no new nodes or edges spends idle time on
   // them). After a large loop correction most of the graph exceeds the
   // thresholds for many updates in a row, and re-eliminating all of it each
-  // time costs about a full factorisation (~10 ms on M3500 here). The budget
-  // bounds that, but the estimate then trails the optimum longer. Measured
-  // here (incremental_update_bench, loop updates, wall time; gap = chi2 of
-  // the graph so far over the converged warm Ceres solve's, minus 1):
-  //   M3500      unlimited: p99 9.4 ms, max 15 ms; gap p99 0.18 %, max 18 %
-  //              400:       p99 2.9 ms, max 10 ms; gap p99 3.9 %,  max 51 %
-  //              200:       p99 5.1 ms, max 6 ms;  gap p99 28 % (every 10th)
-  //   city10000  unlimited: p99 8.8 ms, max 48 ms; gap p99 0.10 %, max 0.16 %
-  //              400:       p99 10.8 ms, max 18 ms; gap p99 0.15 %, max 0.41 %
-  // (city10000's gaps at every 20th loop update only.)
+  // time costs about a full factorisation. The budget bounds that, but the
+  // estimate then trails the optimum longer: 400 trades a lower p99 update time
+  // for a larger gap to the optimum than no limit, and a smaller budget is
+  // slower again on M3500, with a far larger gap.
+  // bench/incremental_update_bench --relinearize-top-budget N measures both on
+  // M3500 and city10000 (loop updates' p50 / p99 / max wall time; gap = chi2 of
+  // the graph so far over the converged warm Ceres solve's, minus 1, at every
+  // --baseline-every'th loop update).
   int relinearize_top_budget = 400;
   // Default 1e-3 (m and rad, max-abs). Back-substitution descends into a
   // clique only if a separator variable moved more than this in this solve.

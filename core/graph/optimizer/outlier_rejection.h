@@ -11,38 +11,31 @@
 //     calibrated variance factor); stage 4 as below, except that a rejected
 //     loop is readmitted by the walk's path test (first at the walk's
 //     estimate, so the converged solve already holds most loops that come
-//     back: 583 of ~820 at M3500 1000 random), and a kept loop is also
-//     quarantined in the graph's own noise units (chi2 / sigma0^2).
-//     Measured (M3500, seed 1, 10/100/1000 random/local/grouped): exact
-//     (RMSE <= 3.4e-4 m, 0 false, 100 % true kept) in all 9 configurations
-//     (1000 local kept 2 false loops, 0.024 m, before the sigma0^2
-//     quarantine). Bicocca threshold 0.0: ATE 0.930 m vs GPS, 0 false kept,
-//     81/247 non-false loops kept (0.925 m, 101/247 without that
-//     quarantine). With 1000 false loops (robust_bench --repeat 5, min;
-//     runs interleaved with the previous build, clean solve 50-51 ms):
-//     71-72 / 71-72 / 84 ms random / local / grouped, 1.39-1.43x /
-//     1.40-1.44x / 1.68x the clean solve (CPU time 1.28-1.32x / 1.29-1.32x /
-//     1.54x; the previous build, without the walk's remembered paths: 71 /
-//     71 / 112 ms, 2.23x, CPU 2.04x). The walk is 25 / 26 / 38 ms: its ~70
-//     re-solves ~13 ms (Se2GaussNewton, no Ceres set-up), the rest mostly
-//     path searches (incremental_loop_gate.h: at grouped ~320 false loops
-//     pass the odometry-chain pre-test, ~230 of them fail along a path
-//     remembered from their group, ~90 need a search that settles
-//     ~1.5-3k of the ~3.5k nodes).
-//     Stage 4 is ~45 ms: two Se2GaussNewton solves (6 iterations; 7
-//     factorisations of ~3.3 ms, the first writing the factor into fresh
-//     memory: ~500 page faults at ~18 us each on this VM; two analyses of
-//     ~3 ms) and ~6 ms of path tests for readmission.
-//   kGateRobust: stages 1-3 below (2 false at 1000 random, 68 at grouped
-//     1000 on M3500; 3.25 m on Bicocca 0.0). With 1000 false loops 5x
-//     (random), 16x (local) and 80-95x (grouped) the clean solve: the
-//     false loops the gate lets through slow the robust solve.
+//     back: robust_bench's pre_solve_readmitted), and a kept loop is also
+//     quarantined in the graph's own noise units (chi2 / sigma0^2), which
+//     is what keeps the last false loops out at 1000 local ones.
+//     Accuracy: client/graph_io/robust_m3500_eval_test.cc asserts issue 4's
+//     targets on M3500 (seed 1, 10/100/1000 random/local/grouped false
+//     loops) and core/graph/optimizer/robust_bicocca_eval_test.cc on real
+//     false loops against GPS. Time: bench/robust_bench, against the clean
+//     solve of the same graph in the same run (wall and CPU time, --repeat N
+//     for the fastest). Where it goes: the walk's re-solves run on
+//     Se2GaussNewton, without Ceres' set-up, and most of the rest of the
+//     walk is path searches (incremental_loop_gate.h; the bench's searches
+//     and nearby_path_rejected); stage 4 (final_ms) is two Se2GaussNewton
+//     solves, whose first factorisation writes the factor into fresh memory
+//     (page faults, se2_gauss_newton.h), and the readmission path tests.
+//   kGateRobust: stages 1-3 below. The gate lets through false loops the
+//     walk rejects, grouped ones most, and they slow the robust solve to a
+//     large multiple of the clean one (robust_bench --configs
+//     gate+dcs,gate+gnc-tls: false_accepted, x_clean_solve).
 // kGateRobust pipeline (each stage is cheap because the previous one removed
 // what makes the next one slow):
 //   1. kGate: the windowed pairwise-consistency gate (loop_consistency_gate.h)
 //      keeps loops that agree with a nearby loop. It removes ~99 % of random
 //      false loops, ~60 % of local ones, few grouped ones, and ~8 % of the true
-//      loops (lonely ones), all in ~2 ms on M3500.
+//      loops (lonely ones), cheaply (robust_bench's first_stage_ms, with
+//      the robust solve).
 //   2. kRobustSolve: a robust solve (default DCS, Phi = 1) of odometry + the
 //      gated loops. With the bulk of the outliers gone there is little
 //      fill-in, so it costs about a clean solve; DCS down-weights the grouped
@@ -92,18 +85,19 @@ struct OutlierRejectionOptions {
     kIncremental = 2,
   };
   // Default kIncremental: it meets issue 4's accuracy targets in all 9 M3500
-  // configurations and on Bicocca 0.0 where kGateRobust meets 5 and fails
-  // Bicocca (numbers above), and is faster too with 1000 false loops (M3500,
-  // an earlier build: 209 vs 294 ms random, 181 vs 882 local, 231 vs 5354
-  // grouped); kGateRobust keeps more true loops on the clean Bicocca graphs
-  // (0.5: 2.76 m vs 2.69 m, plain LS 1.00).
+  // configurations and on Bicocca 0.0, while kGateRobust misses several of
+  // the nine and fails Bicocca (the evals above assert the default; the
+  // Bicocca one prints gate+dcs beside it), and it is faster with many false
+  // loops (bench/robust_bench --configs incremental,gate+dcs). kGateRobust
+  // keeps more true loops on the clean Bicocca graphs (the eval's rows from
+  // threshold 0.5 up).
   Method method = Method::kIncremental;
   // Used by kIncremental.
   IncrementalLoopGateOptions incremental;
   // Default true. False skips stage 1 (the robust solve then sees every loop:
-  // exact with DCS but ~100x slower on M3500 with 1000 false loops). With
-  // kIncremental, false walks every loop (Bicocca 0.0: 1.62 m instead of
-  // 0.97 m; better at 0.4-0.5: 1.05 / 0.96 m instead of 3.03 / 2.64 m).
+  // exact with DCS but far slower with many false loops). With kIncremental,
+  // false walks every loop: worse on Bicocca at 0.0, better at 0.4-0.5
+  // (robust_bicocca_eval_test prints "incremental, no prefilter").
   bool use_gate = true;
   LoopGateOptions gate;
   // Default DCS with Phi = 1 from a spanning-tree guess over the gated graph.
@@ -150,9 +144,10 @@ struct OutlierRejectionOptions {
   // them and takes Ceres' iterates for final_solver's Levenberg-Marquardt;
   // its sparse_library and num_threads do not apply, and a
   // final_solver.method of kDogleg solves on Ceres. False solves on Ceres.
-  // Measured on M3500 from the spanning tree: the same 4 iterations and
-  // chi2, poses within 1e-12 m, 28-35 ms against Ceres' 67-110 ms (loaded
-  // machine); in stage 4 at 1000 false loops ~45 ms against ~95 ms.
+  // The same iterations and chi2, poses to round-off (se2_gauss_newton.h),
+  // without Ceres' per-solve set-up: bench/pose_graph_bench times the solve
+  // (loopmap_gauss_newton beside loopmap), bench/robust_bench stage 4
+  // (--configs incremental,incremental+ceres-final: final_ms).
   bool reuse_factorisation = true;
 
   absl::Status Validate() const;

@@ -31,8 +31,8 @@ absl::StatusOr<std::vector<double>> PathChi2AtSolution(
 
 // PathChi2AtSolution for repeated calls on one problem (outlier rejection's
 // stage 4 calls it up to once per round): the per-edge covariances and the
-// search's scratch are built once (~1 ms on M3500). `problem` must outlive
-// it. Not thread-safe.
+// search's scratch are built once, not per call. `problem` must outlive it.
+// Not thread-safe.
 class PathChi2Tester {
  public:
   explicit PathChi2Tester(const Se2Problem& problem,

@@ -27,9 +27,10 @@ namespace {
 // Gives `matrix` room for a quarter more entries when its storage was just
 // sized to fit them exactly (a first analysis, or growth past the room), so
 // that a slightly larger pattern later (outlier rejection readmits a few
-// loops after its first solve) fits without a reallocation: on this
-// machine a first touch of a fresh page costs ~18 us, and the factor and H
-// of M3500 reallocated cost ~900 page faults, ~7 ms (two factorisations).
+// loops after its first solve) fits without a reallocation: the first touch
+// of a fresh page is a page fault, and a reallocated factor and H pay one
+// per page, a cost of the order of the factorisations themselves
+// (bench/robust_bench's final_ms and final_pattern_reuses show it).
 // Call it before the entries are written: they are not kept.
 void KeepHeadroom(Eigen::SparseMatrix<double>* matrix) {
   const Eigen::Index size = matrix->data().size();
@@ -49,7 +50,7 @@ struct EdgeSlots {
 // analyzePattern copies the matrix into full symmetric storage even with
 // NaturalOrdering (SimplicialCholeskyBase::ordering tests for
 // NaturalOrdering<Index>, which cannot be the ordering of an int matrix);
-// the protected preordered analysis skips that (~1 ms on M3500).
+// the protected preordered analysis skips that copy.
 class PreorderedLdlt final : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper,
                                                           Eigen::NaturalOrdering<int>> {
  public:

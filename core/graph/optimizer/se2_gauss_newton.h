@@ -5,11 +5,12 @@
 // Why not Ceres: outlier rejection (outlier_rejection.h) solves the same
 // graph again and again from a good start with a few loops more or fewer.
 // Each Ceres solve builds its problem, program and Jacobian structure and
-// runs the symbolic factorisation (AMD and the elimination tree) anew: on
-// M3500 ~15 ms per solve, as much as three of its ~6 iterations. Here the
-// block pattern of the normal equations, its fill-reducing order (AMD over
-// the nodes, elimination_ordering.h) and the symbolic factorisation are
-// built once and reused by every solve whose edges fit the pattern (a
+// runs the symbolic factorisation (AMD and the elimination tree) anew, which
+// on M3500 costs as much as several of its iterations
+// (bench/pose_graph_bench: loopmap_gauss_newton beside the Ceres solvers).
+// Here the block pattern of the normal equations, its fill-reducing order
+// (AMD over the nodes, elimination_ordering.h) and the symbolic factorisation
+// are built once and reused by every solve whose edges fit the pattern (a
 // quarantined loop leaves zeros behind; only a readmitted one that adds a
 // block forces a new analysis), and an iteration is linearisation straight
 // into the kept matrix, a numeric LDL^T (Eigen's simplicial, natural order
@@ -91,11 +92,10 @@ class Se2GaussNewton {
   // from and into `poses`, holding every node with held[node]. `held` and
   // `poses` have one entry per node. The pattern is kept when it has exactly
   // these variables and a block for every active edge; otherwise it is
-  // rebuilt into the memory the last one used (on M3500 an analysis is
-  // ~3 ms, and the first factorisation into fresh memory took 7-11 ms
-  // instead of ~3.5 on this machine: page faults). INVALID_ARGUMENT for an
-  // index out of range or naming an unknown node, sizes that disagree, or
-  // options out of range.
+  // rebuilt into the memory the last one used (a new analysis is not free,
+  // and a first factorisation into fresh memory pays a page fault per page on
+  // top). INVALID_ARGUMENT for an index out of range or naming an unknown
+  // node, sizes that disagree, or options out of range.
   absl::StatusOr<Se2GaussNewtonSummary> Solve(const std::vector<Se2Edge>& edges,
                                               const std::vector<int>& active,
                                               const std::vector<bool>& held,

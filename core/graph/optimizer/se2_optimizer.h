@@ -11,7 +11,8 @@
 // file's guess, while Gauss-Newton reaches 511.985. The default here is LM with
 // an initial trust radius of 1e12, which makes the first steps Gauss-Newton
 // steps (the LM diagonal is scaled by 1/radius) and keeps LM's step rejection
-// as a safety net; it is also 3x faster than 1e4 on M3500. Ceres' line-search
+// as a safety net; it is also faster than 1e4 on M3500 (bench/pose_graph_bench:
+// ceres_default against ceres_tuned, the two radii). Ceres' line-search
 // minimiser offers no Gauss-Newton direction, so that is the closest choice.
 //
 // Guarantees: an expected outcome (did not converge, hit the iteration cap) is
@@ -56,7 +57,9 @@ struct Se2OptimizerOptions {
   // graphs and slower on large ones.
   SparseLibrary sparse_library = SparseLibrary::kSuiteSparse;
   // Default 1e12. Ceres' own default 1e4 damps the first steps heavily: on
-  // M3500 it needs ~3x the time, on city10000 it can stall in a local minimum.
+  // M3500 it needs several times the time (bench/pose_graph_bench), on
+  // city10000 it can stall in a local minimum (the trap
+  // standard_graphs_eval_test guards).
   double initial_trust_region_radius = 1e12;
   // Default 100. Upper bound on outer iterations; a solve that hits it reports
   // termination "NO_CONVERGENCE" and keeps its best poses.
@@ -75,7 +78,8 @@ struct Se2OptimizerOptions {
   // Default kSpanningTree. How Solve's first call initialises the poses.
   Se2Initialization initialization = Se2Initialization::kSpanningTree;
   // Default true. False uses the autodiff residual (same maths; for testing
-  // and benchmarking only; ~1.5-2x slower evaluation).
+  // and benchmarking only; slower to evaluate: bench/pose_graph_bench's
+  // ceres_* solvers use the autodiff residual).
   bool analytic_jacobian = true;
 
   // INVALID_ARGUMENT naming the field when a value is out of range.
