@@ -55,8 +55,9 @@ class MapClient {
   // calls `on_ack` for each ack, in order, from the calling thread. At most
   // `max_in_flight` keyframes are unacked at a time: enough to keep the
   // server's group commit full, few enough that an ack is not stuck behind
-  // thousands of queued keyframes (measured: p50 ack latency 20 ms with 512
-  // in flight, 170-600 ms with no cap, at the same throughput).
+  // thousands of queued keyframes: the cap bounds ack latency under load at
+  // no cost in throughput (bench/ingest_bench's run at client window 512
+  // reports ack_latency_ms beside keyframes/s).
   StreamSummary StreamKeyframes(const std::function<bool(v1::Keyframe*)>& next,
                                 const std::function<void(const v1::KeyframeResult&)>& on_ack,
                                 int max_in_flight = 512);

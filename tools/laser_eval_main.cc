@@ -9,9 +9,9 @@
 // It measures the descriptor and the registration on their own, with their
 // own thresholds, against corrected poses: NOT the server's detector
 // (DetectLaser: free-space agreement, variance gate, backend quarantine),
-// whose recall at zero false closures is higher (intel 0.62, aces 0.53,
-// freiburg-079 0.89 through loopmapd, session 3). For that, stream the log:
-// `loopmap replay --format carmen LOG.gz`, or tests/carmen_eval_test.cc.
+// whose recall at zero false closures is higher. For that, stream the log:
+// `loopmap replay --format carmen LOG.gz`, or tests/carmen_eval_test.cc,
+// whose table gives each run's revisit recall.
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>

@@ -48,7 +48,8 @@ struct LaserLoopEvalOptions {
   double true_loop_m = 1.0;
   double false_loop_m = 2.0;
   int top_k = 5;
-  // Default 3: candidates verified per query (ICP costs ~0.3 ms each).
+  // Default 3: candidates verified per query, each by an ICP (the report's
+  // icp_ms_mean; bench/scan_context_bench's IcpPair).
   int verify_candidates = 3;
   // Default 0.35: candidates farther in descriptor distance are not verified.
   double max_descriptor_distance = 0.35;

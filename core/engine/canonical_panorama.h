@@ -4,9 +4,11 @@
 // the same WORLD direction, using the robot's estimated heading, makes the
 // same place produce the same signature whatever the heading.
 //
-// Measured on the simulated "loop" world (87 keyframes, 38 true revisits):
-// raw panoramas put the true place first for 5 of 38 revisits; rolled by
-// the estimated heading, 34-38 of 38 (see the issue note).
+// On the simulated "loop" world raw panoramas seldom rank the true place
+// first for a revisit, and rolled by the estimated heading they mostly do.
+// No eval measures that rank on its own; the closed-loop runs that rely on
+// it are tests/integration/sim_test.cc (world "loop") and
+// tests/eval/sim_eval_test.cc.
 #ifndef LOOPMAP_CORE_ENGINE_CANONICAL_PANORAMA_H_
 #define LOOPMAP_CORE_ENGINE_CANONICAL_PANORAMA_H_
 

@@ -42,13 +42,14 @@ struct ScanOdometryOptions {
   int max_query_points = 200;
   // Default 100 (10 sigma): a registration this far from the odometry, given
   // both covariances, is a wrong fit, and the odometry is kept. Not the 99.9 %
-  // quantile 16.27: real odometry is worse than the 6 %/m model says (the dev
-  // CARMEN logs' ODOM between keyframes: median 4-7 cm / 0.02-0.04 rad off
-  // the corrected poses, p95 10-25 cm / 0.08-0.16 rad), so 16.27 refused a
-  // third of intel's registrations, and a chain of fused and unfused edges
-  // whose information disagrees bent its map (4.6 m RMSE against 0.16 m at
-  // 100, which still refuses fits with a heading 0.1 rad off a right
-  // odometry; numbers in the issue 18 note).
+  // quantile 16.27: real odometry is worse than the 6 %/m model says (the
+  // CARMEN logs' ODOM between keyframes against their corrected poses), so
+  // 16.27 refused a large share of intel's registrations, and a chain of
+  // fused and unfused edges whose information disagrees bent its map. 100
+  // still refuses a fit that contradicts a right odometry
+  // (scan_odometry_test). tests/carmen_eval_test.cc's table shows the map
+  // RMSE at this default; bench/laser_keyframe_bench counts the fused pairs
+  // (fused_pairs of pairs).
   double max_chi2 = 100.0;
   // Default 0.1. A registration whose translational information is this
   // ill-conditioned (Icp2dResult::information_condition: a corridor) says

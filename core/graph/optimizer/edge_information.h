@@ -6,8 +6,9 @@
 // import` sends as a covariance) or only its sigmas, whose information is
 // diag(1/v^2, 1/v^2, 1/theta_sigma^2). Stated information matters where it is
 // anisotropic: intel imported through the server's write path with its edges
-// read as isotropic ended at chi2 46.01 of the file's edges, 2 % above the
-// optimum 45.004696; read whole, at 45.0046958 (server_backend_bench, Ceres).
+// read as isotropic ends above the optimum of the file's edges, and read
+// whole at it (bench/server_backend_bench, Ceres: chi2_file_edges against
+// file_optimum_chi2).
 #ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_EDGE_INFORMATION_H_
 #define LOOPMAP_CORE_GRAPH_OPTIMIZER_EDGE_INFORMATION_H_
 
