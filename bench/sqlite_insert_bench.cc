@@ -1,9 +1,8 @@
 // sqlite_insert_bench: how close SqliteMapStore::Commit gets to raw SQLite.
 //
 // Baselines (raw SQLite, WAL, synchronous=FULL, 1 KiB blob rows):
-//   - 100 rows per transaction (what group commit can reach; team measured
-//     ~110k rows/s on this machine),
-//   - 1 row per fsync-ed transaction (~5.7k rows/s here).
+//   - 100 rows per transaction (what group commit can reach),
+//   - 1 row per fsync-ed transaction (what a commit per keyframe costs).
 // Then SqliteMapStore::Commit of KeyframeEdits (journal entry, version, node,
 // odometry edge, one 1 KiB descriptor each) at batch sizes 1, 10 and 100 on
 // the same kind of file, and LoadMap of the 100-batch map (restart cost).

@@ -3,8 +3,9 @@
 // verification (ratio test + RANSAC on the fundamental matrix); among the
 // verified candidates inside the variance gate, the one with the best BoW
 // score x inliers is accepted. On the RTAB-Map sample images this ranking
-// (bow_fused) gives AP 0.957 and recall 0.932 at 100 % precision, against
-// Haar's AP 0.427 for retrieval alone (loopmap_image_eval, make eval).
+// (bow_fused) is far ahead of Haar retrieval alone: loopmap_image_eval
+// measures both, and image_eval_rtabmap_test (make eval) asserts the
+// ranking's AP and recall at 100 % precision.
 //
 // Camera closures constrain position only, like the paper's: a single
 // perspective view gives no metric translation without depth.
@@ -33,12 +34,13 @@ inline PerspectiveVerifierOptions CameraVerifierOptions() {
 struct BowDetectorOptions {
   BowVocabularyOptions vocabulary;
   // >= 20 inliers at 3 px (the verifier's own default is 30). Random
-  // matches reach 15-25 inliers, but the ranking by BoW score x inliers, not
-  // the floor, is what separates here: on the RTAB-Map samples the floor at
-  // 30 rejects true revisits seen from afar (AP 0.946, recall 0.909 at 100 %
-  // precision), at 20 or 15 it gives AP 0.957 and recall 0.932; DBoW2 on the
-  // same images, 0.93-0.95 and 0.89-0.92. A closure below 100 inliers is
-  // still pending until validated (ValidationOptions).
+  // matches can reach that many, but the ranking by BoW score x inliers, not
+  // the floor, is what separates here: on the RTAB-Map samples a floor of 30
+  // rejects true revisits seen from afar and loses AP and recall, while 20
+  // and 15 do equally well, ahead of DBoW2 on the same images
+  // (loopmap_image_eval --min_inliers N; image_eval_rtabmap_test asserts
+  // the default's). A closure below 100 inliers is still pending until
+  // validated (ValidationOptions).
   PerspectiveVerifierOptions verifier = CameraVerifierOptions();
   int top_k = 5;           // Candidates retrieved and verified.
   double min_score = 0.0;  // BoW scores below this are not verified.

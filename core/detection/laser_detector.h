@@ -47,8 +47,10 @@ struct LaserDetectorOptions {
   // 0.67 / 2.76 at 1.0) and no run accepts a false closure. With the
   // odometry alone (--scan-odometry off) the query's gate at 1.5 let one
   // through on aces (drift 0.05, seed 2), as it had let 2 and 5 through
-  // before the free-space check below. More candidates pass: aces replays
-  // in ~3.2 s instead of ~1.6 s, freiburg-079 in ~12 s instead of ~9 s.
+  // before the free-space check below. More candidates pass, so more are
+  // registered and a replay takes longer (the time column of
+  // tests/carmen_eval_test.cc's table; bench/laser_keyframe_bench's
+  // baseline gates on the query's variance).
   double gate_variance_scale = 1.5;
   // False: the query's variance alone, as the image path gates (and this
   // detector did before; bench/laser_keyframe_bench's baseline).
@@ -107,17 +109,11 @@ struct LaserDetectorOptions {
   // ICP acceptance for the server: looser than the offline evaluation's
   // (overlap 0.8), because the server also gates each registration against
   // the robot's estimate and by free-space consistency, which remove the
-  // false fits a loose overlap lets in. Measured through loopmapd (replay
-  // --format carmen), closures < 1 m in truth / > 2 m on intel / aces /
-  // freiburg-079 (queries with a revisit: 415 / 57 / 267):
-  //  - overlap 0.65, condition 0.1, no free-space check: 188/0, 12/0, 204/0;
-  //  - overlap 0.5, condition 0.05, free-space <= 0.15: 233/0, 26/0, 228/0;
-  //  - overlap 0.45, same: 248/0, 27/0, 240/0; 0.4 (free-space <= 0.12):
-  //    253/0, 24/0, 246/0;
-  //  - overlap 0.45, free-space <= 0.15, with the covariance floor below:
-  //    259/0, 33/0, 238/0 (floor 0.03 m / 0.01 rad: 248/0, 29/0, 237/0;
-  //    0.05 / 0.015: 253/0, 31/0, 238/0; 0.12 / 0.03: 260/0, 33/0, 238/0);
-  //    free-space <= 0.12 (the default): 259/0, 30/0, 238/0.
+  // false fits a loose overlap lets in: loosening overlap and condition
+  // together with the free-space check closed more true revisits on all
+  // three CARMEN logs with still no false closure. Measure a change through
+  // loopmapd (`loopmap replay --format carmen`, or tests/carmen_eval_test.cc,
+  // whose table counts closures, false ones and revisit recall per run).
   // Widening the variance gate instead was measured when edges carried the
   // odometry alone (before scan-registered edges): scale 1.5 then let 2 false
   // closures through on aces and 5 on freiburg-079, past the gate the
@@ -125,12 +121,11 @@ struct LaserDetectorOptions {
   // scan-registered edges and the free-space check, 1.5 is the default
   // (gate_variance_scale; tests/carmen_eval_test.cc).
   // Covariance floor 0.08 m / 0.02 rad (was 0.01 m / 0.002 rad): accepted
-  // registrations are off by up to 0.07-0.11 m and 1.0-1.3 degrees against
-  // the corrected poses (loopmap_laser_eval, mean 0.02-0.05 m, 0.3-0.4
-  // degrees), so with the old floor correct closures on aces failed the
-  // backend's loop chi2 quarantine (chi2 20-38 > 16.27 at queries 353-356)
-  // and the rest bent the map: map RMSE after alignment intel / aces /
-  // freiburg-079 0.22 / 1.59 / 0.11 m before, 0.19 / 0.16 / 0.09 m now.
+  // registrations are off against the corrected poses by more than the old
+  // floor claimed (loopmap_laser_eval reports their translation and
+  // rotation errors), so with it correct closures on aces failed the
+  // backend's loop chi2 quarantine and the rest bent the map; the carmen
+  // table's map RMSE (tests/carmen_eval_test.cc) shows the floor's effect.
   static Icp2dOptions ServerIcpOptions() {
     Icp2dOptions options;
     options.min_overlap = 0.45;

@@ -16,11 +16,13 @@ struct RankBasedOptions {
   // T_S: a candidate's Haar score must be below this (lower is better). The
   // paper's -200 is unreachable with the published weights and m = 60 (best
   // possible about -60.8, ALGORITHMS.md §1.6). Calibrated on the simulated
-  // "loop" world, seeds 1-8, panoramas rolled to a canonical heading: true
-  // revisits score about -15 to -43, the best wrong place rarely below -20;
-  // -20 closed 7-35 loops per run, -15 closed 21-36 with none false (the
-  // correspondence check and T_D reject what retrieval lets through). On the
-  // RTAB-Map images true loops median -16.3, other pairs median -12.1.
+  // "loop" world, panoramas rolled to a canonical heading: true revisits
+  // mostly score below the best wrong place, and -15 closes more loops than
+  // -20 with none false (the correspondence check and T_D reject what
+  // retrieval lets through). Check a change with `loopmap sim --world loop
+  // --seed N` (tests/integration/sim_test.cc runs seed 1) and
+  // tests/eval/sim_eval_test.cc; on the RTAB-Map images loopmap_image_eval's
+  // haar_retrieval decisions carry the scores (decision score = -HaarScore).
   double max_appearance_score = -15.0;
   // Nodes of the same robot within this much travelled distance of the query
   // are already linked by odometry and trivially similar: excluded.
@@ -51,10 +53,11 @@ struct RankBasedOptions {
   // fewer verified inliers stays position-only. Such closures are held for
   // validation, and a look-alike's metric pose, with its centimetre sigma,
   // pulls the map into agreement with it before the validation judges it:
-  // on aliased-near (20 seeds) metric poses for every closure left 4 false
-  // closures in the final maps, all with 21-43 inliers. Even the metric pose
-  // with the position-only sigma left 22: a look-alike registers exactly as
-  // the twin place, which the validation then finds consistent.
+  // on aliased-near (tests/eval/sim_eval_test.cc, 20 seeds) metric poses for
+  // every closure left false closures, all below this many inliers, in the
+  // final maps. Even the metric pose with the position-only sigma left more:
+  // a look-alike registers exactly as the twin place, which the validation
+  // then finds consistent.
   int metric_min_inliers = 100;
   PanoramaRegistrationOptions registration;
   // Heading 1-sigma used when the image is not panoramic (no column shift).

@@ -70,13 +70,13 @@ absl::StatusOr<NodePlacement> PlaceNode(const MapState& state, const PreparedKey
     // axis (the larger of x and y) as a loop's are, summarise it for
     // relaxation and path variances (reading it as a radius, sqrt(var_x +
     // var_y), had halved the information when they were all the optimiser
-    // saw). Imported (server_backend_bench, Ceres), the chi2 of the file's
-    // own edges at the map's poses went from 49.35 (radius) to 46.01 (per
-    // axis) to the optimum 45.0047 (the whole information) on intel, and
-    // from 256.0 to the optimum 137.913 on M3500 with every loop kept
-    // (additional_loops).
+    // saw). Imported (bench/server_backend_bench, Ceres), the chi2 of the
+    // file's own edges at the map's poses comes nearer the file's optimum
+    // from radius to per axis, and reaches it with the whole information, on
+    // intel and on M3500 with every loop kept (additional_loops): the
+    // bench's chi2_file_edges against file_optimum_chi2.
     // And the optimiser reads all of it, correlations too: intel imported
-    // with its sigmas only ended 2 % above its optimum (edge_information.h).
+    // with its sigmas only ends above its optimum (edge_information.h).
     std::array<double, 9> covariance;
     std::copy(input.odometry_covariance.begin(), input.odometry_covariance.end(),
               covariance.begin());
