@@ -104,7 +104,7 @@ SizeResult RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& s
 
   std::vector<double> detect_ms, retrieval_ms, brute_ms;
   int accepted = 0;
-  // Brute force scans every node: fewer queries where it takes 100s of ms.
+  // Brute force scans every node: fewer queries at the sizes where it is slow.
   const int brute_queries = std::max(5, std::min(queries, 2'000'000 / nodes));
   for (int q = 0; q < queries; ++q) {
     const BowBag bag = generator.Next(/*grow=*/false);

@@ -20,7 +20,8 @@
 //                            [--baseline-every K] [--relinearize-top-budget N]
 //   --max-updates caps the baseline's solves (the smoother always streams the
 //   whole graph). Default: both graphs, baseline at every closure (city10000's
-//   baseline takes ~25 min; --baseline-every 20 takes ~1.5 min).
+//   baseline is by far the longest part; --baseline-every 20 makes it a quick
+//   run).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>

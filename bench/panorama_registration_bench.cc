@@ -9,7 +9,7 @@
 // translation / yaw error of both constraints against the truth, overall and
 // by offset; writes an SVG of error against offset.
 //   panorama_registration_bench [--pairs N] [--svg PATH]
-// (default 2000 pairs, panorama_registration.svg; about 10 s.)
+// (default 2000 pairs, panorama_registration.svg.)
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -6,11 +6,11 @@
 //                [--configs incremental,gate+dcs,gate+gnc-tls] [--plain-ls 0|1]
 //                [--repeat N]
 // --plain-ls 0 skips the plain least-squares solve of each polluted graph
-// (4-16 s each; its plain_ls_* fields then read 0). --repeat N (default 1)
-// runs the clean solve and each configuration N times and reports the
-// fastest (the results are deterministic; the minimum is robust to a
-// machine shared with other work). The *_cpu_ms fields are process CPU time
-// (std::clock) of the same calls, which other processes inflate less.
+// (the slowest solves of a run; its plain_ls_* fields then read 0). --repeat
+// N (default 1) runs the clean solve and each configuration N times and
+// reports the fastest (the results are deterministic; the minimum is robust
+// to a machine shared with other work). The *_cpu_ms fields are process CPU
+// time (std::clock) of the same calls, which other processes inflate less.
 // "incremental" is OutlierRejectionOptions::Method::kIncremental
 // (incremental_loop_gate.h); "incremental+ceres-final" the same with stage 4
 // solved on Ceres (reuse_factorisation = false; the same verdicts, poses
@@ -81,7 +81,7 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
       inject.count = count;
       absl::StatusOr<InjectedProblem> injected = InjectFalseLoops(graph->problem, inject);
       if (!injected.ok()) return 1;
-      // The plain solve of the polluted graph takes 4-16 s on M3500.
+      // The plain solve of the polluted graph is the run's slowest.
       Se2OptimizerResult plain;
       plain.poses = clean->poses;
       if (plain_ls) {

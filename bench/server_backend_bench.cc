@@ -24,7 +24,7 @@
 //                        [--relinearize X (m and rad)] [--top-budget N]
 //                        [--resume 0|1]
 //   the last five set EngineOptions::incremental (incremental_backend.h).
-// Default: intel and M3500, all nodes, ceres and incremental (~1.5 min).
+// Default: intel and M3500, all nodes, ceres and incremental.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>

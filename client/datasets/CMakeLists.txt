@@ -48,7 +48,7 @@ target_include_directories(loopmap_laser_eval PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 loopmap_test(laser_loop_eval_test SOURCES laser_loop_eval_test.cc
   LIBS loopmap::laser_loop_eval LABELS unit)
-# Whole logs (intel ~5 s, aces ~4 s, freiburg-079 ~1 min): eval, not unit.
+# Whole logs take too long for the fast suite: eval, not unit.
 loopmap_test(laser_loop_eval_real_test SOURCES laser_loop_eval_real_test.cc
   LIBS loopmap::laser_loop_eval LABELS eval)
 

@@ -3,12 +3,12 @@
 // (core/graph/optimizer/outlier_rejection.h, default: the time-ordered
 // incremental gate). Issue 4's accuracy target, asserted in all nine
 // configurations: within 1 cm RMSE of the outlier-free optimum, every
-// injected loop rejected, >= 99 % of true loops kept (measured: RMSE <= 1.4e-4
-// m, 100 % kept; 1000 local needed the quarantine in sigma0^2 units,
+// injected loop rejected, >= 99 % of true loops kept (the test prints what it
+// reaches; 1000 local needs the quarantine in sigma0^2 units,
 // outlier_rejection.h). Time against the clean solve is printed, not asserted
-// (speed lives in bench/robust_bench.cc; the 2x target is missed); stage 4's
-// deterministic work is asserted: a converged solve and one capped update
-// (6 Ceres iterations measured).
+// (speed lives in bench/robust_bench.cc, against issue 4's 2x target); stage
+// 4's deterministic work is asserted: a converged solve and one capped
+// update, at most 6 Ceres iterations in all.
 // Label eval. Fails when the data is absent.
 #include <cmath>
 #include <cstdio>

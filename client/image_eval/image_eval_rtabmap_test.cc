@@ -24,21 +24,20 @@ TEST(ImageEvalRtabmapTest, ReachesTheMeasuredPrecisionRecallOnTheRtabmapSamples)
     std::printf("%s AP %.4f R@100P %.4f R@1 %.4f R@5 %.4f verif %.4f ms %.2f\n", m.name.c_str(),
                 m.pr.average_precision, m.pr.recall_at_full_precision, m.recall_at_1, m.recall_at_5,
                 m.verification_success_rate, m.ms_per_query);
-    // The probabilistic framework as measured here: with the cell lookup
-    // AP 0.961, R@100P 0.841; gated by verification 0.856 / 0.795 (exact
-    // lookup: 0.924 / 0.818 and 0.863 / 0.841; the gated run misses the same
-    // 6 loop queries either way, one false decision ranks higher with
-    // cells). It must not regress.
+    // The probabilistic framework, alone and gated by verification: the
+    // limits sit below what it reaches with either lookup (printed above;
+    // loopmap_image_eval --lookup exact for the other), and it must not
+    // regress.
     if (m.name == "bow_bayes") {
       EXPECT_GT(m.pr.average_precision, 0.90);
       EXPECT_GT(m.pr.recall_at_full_precision, 0.80);
     }
     if (m.name == "bow_bayes_gated") EXPECT_GT(m.pr.recall_at_full_precision, 0.77);
     // The full pipeline the server runs (retrieval, verification, ranking by
-    // BoW score x inliers) ahead of DBoW2 measured on this machine on the
-    // same images (retrieval only, vocabulary trained on them): AP
-    // 0.93-0.95, recall 0.89-0.92 at 100 % precision. Measured: 0.957 /
-    // 0.932 (41 of 44 loop queries; one query more or less moves it 0.023).
+    // BoW score x inliers) must stay ahead of DBoW2 on the same images
+    // (retrieval only, its vocabulary trained on them; run outside this
+    // repository: AP 0.93-0.95, recall 0.89-0.92 at 100 % precision), hence
+    // the limits. One loop query of the 44 moves the recall by 0.023.
     if (m.name == "bow_fused") {
       EXPECT_GT(m.pr.average_precision, 0.95);
       EXPECT_GT(m.pr.recall_at_full_precision, 0.92);

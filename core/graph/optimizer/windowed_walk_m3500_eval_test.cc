@@ -4,15 +4,12 @@
 // with the default options must reach the same accuracy as with every
 // re-solve over the whole solved graph, for at most a tenth of the solver
 // work (free nodes summed over the re-solves, deterministic; wall time is
-// printed, speed is asserted only through that count). Measured: 4.6-4.7k
-// free nodes windowed (7.7-7.8k before the walk skipped its last full
-// re-solve, incremental_loop_gate.cc) against 89-99k full, the same verdict
-// counts, RMSE to the clean optimum 0.8-1.4e-4 m windowed and 3.2-3.3e-4 m
-// full; 74-145 ms windowed against 409-501 ms full (loaded machine; on
-// Ceres re-solves, before Se2GaussNewton, 146-204 against 814-1020 ms).
-// Accuracy is asserted as issue 4 states it (within 1 cm of the clean
-// optimum, no false loop kept, >= 99 % of true loops kept). Label eval;
-// fails when the data is absent.
+// printed, speed is asserted only through that count). The test prints both
+// runs' free nodes, verdicts, RMSE to the clean optimum and time; the walk
+// skipping its last full re-solve (incremental_loop_gate.cc) is part of the
+// windowed count. Accuracy is asserted as issue 4 states it (within 1 cm of
+// the clean optimum, no false loop kept, >= 99 % of true loops kept). Label
+// eval; fails when the data is absent.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
