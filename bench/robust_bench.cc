@@ -6,11 +6,11 @@
 //                [--configs incremental,gate+dcs,gate+gnc-tls] [--plain-ls 0|1]
 //                [--repeat N]
 // --plain-ls 0 skips the plain least-squares solve of each polluted graph
-// (4-16 s each; its plain_ls_* fields then read 0). --repeat N (default 1)
-// runs the clean solve and each configuration N times and reports the
-// fastest (the results are deterministic; the minimum is robust to a
-// machine shared with other work). The *_cpu_ms fields are process CPU time
-// (std::clock) of the same calls, which other processes inflate less.
+// (the slowest solves of a run; its plain_ls_* fields then read 0). --repeat
+// N (default 1) runs the clean solve and each configuration N times and
+// reports the fastest (the results are deterministic; the minimum is robust
+// to a machine shared with other work). The *_cpu_ms fields are process CPU
+// time (std::clock) of the same calls, which other processes inflate less.
 // "incremental" is OutlierRejectionOptions::Method::kIncremental
 // (incremental_loop_gate.h); "incremental+ceres-final" the same with stage 4
 // solved on Ceres (reuse_factorisation = false; the same verdicts, poses
@@ -19,8 +19,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +29,7 @@
 #include "core/graph/optimizer/false_loop_injector.h"
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/robust_se2_solver.h"
+#include "tests/testing/real_data.h"
 #include "tools/flags.h"
 
 namespace loopmap {
@@ -45,10 +46,13 @@ bool Has(const std::vector<std::string>& list, const std::string& item) {
 
 int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wanted,
         const std::vector<std::string>& configs, bool plain_ls, int repeat) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/carlone/input_M3500_g2o.g2o");
+  if (!path.ok()) {
+    std::fprintf(stderr, "robust_bench: %s\n", path.status().ToString().c_str());
+    return 1;
+  }
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   if (!graph.ok()) {
     std::fprintf(stderr, "%s\n", std::string(graph.status().message()).c_str());
     return 1;
@@ -77,7 +81,7 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
       inject.count = count;
       absl::StatusOr<InjectedProblem> injected = InjectFalseLoops(graph->problem, inject);
       if (!injected.ok()) return 1;
-      // The plain solve of the polluted graph takes 4-16 s on M3500.
+      // The plain solve of the polluted graph is the run's slowest.
       Se2OptimizerResult plain;
       plain.poses = clean->poses;
       if (plain_ls) {

@@ -3,12 +3,12 @@
 // robot-proposed loops: how many false closures the server accepts, and the
 // trajectory error against ground truth.
 #include <cstdio>
-#include <cstdlib>
 #include <regex>
 
 #include "gtest/gtest.h"
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/loopmapd_process.h"
+#include "tests/testing/real_data.h"
 #include "tests/testing/temp_dir.h"
 
 namespace loopmap::testing {
@@ -26,7 +26,9 @@ ReplayNumbers Parse(const std::string& out) {
     numbers.odometry_rmse = std::stod(m[1]);
     numbers.map_rmse = std::stod(m[2]);
   }
-  if (std::regex_search(out, m, std::regex(R"(ground truth: ([0-9]+), false \(> 2 m apart in truth\): ([0-9]+))"))) {
+  if (std::regex_search(
+          out, m,
+          std::regex(R"(ground truth: ([0-9]+), false \(> 2 m apart in truth\): ([0-9]+))"))) {
     numbers.closures = std::stoi(m[1]);
     numbers.false_closures = std::stoi(m[2]);
   }
@@ -34,12 +36,10 @@ ReplayNumbers Parse(const std::string& out) {
 }
 
 TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  const std::filesystem::path dir =
-      std::filesystem::path(data ? data : "") / "false-loops/tuc-corridor";
-  if (!std::filesystem::exists(dir / "Corridor_Input.txt")) {
-    GTEST_FAIL() << "no TUC corridor data under LOOPMAP_DATA";
-  }
+  const absl::StatusOr<std::filesystem::path> input =
+      RealDataPath("false-loops/tuc-corridor/Corridor_Input.txt");
+  ASSERT_TRUE(input.ok()) << input.status();
+  const std::filesystem::path dir = input->parent_path();
   TempDir temp("loopmap-tuc");
   auto server = LoopmapdProcess::Start({.db = temp / "map.db"});
   ASSERT_TRUE(server.ok()) << server.status();
@@ -47,18 +47,19 @@ TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
     const std::string map = "tuc" + score;
     auto created = RunLoopmap((*server)->address(), {"map", "create", map}, temp.path());
     ASSERT_TRUE(created.ok() && created->status.success());
-    auto replay = RunLoopmap((*server)->address(),
-                             {"replay", "--map", map, "--format", "tuc", "--quiet", "--min-score",
-                              score, (dir / "Corridor_Input.txt").string(), "--gt",
-                              (dir / "Corridor_GT.txt").string()},
-                             temp.path(), std::chrono::minutes(10));
+    auto replay = RunLoopmap(
+        (*server)->address(),
+        {"replay", "--map", map, "--format", "tuc", "--quiet", "--min-score", score,
+         (dir / "Corridor_Input.txt").string(), "--gt", (dir / "Corridor_GT.txt").string()},
+        temp.path(), std::chrono::minutes(10));
     ASSERT_TRUE(replay.ok()) << replay.status();
     ASSERT_TRUE(replay->status.success()) << replay->err;
     const ReplayNumbers numbers = Parse(replay->out);
-    std::printf("TUC corridor, min score %s: %d closures accepted, %d false; trajectory RMSE "
-                "odometry %.2f m, map %.2f m\n",
-                score.c_str(), numbers.closures, numbers.false_closures, numbers.odometry_rmse,
-                numbers.map_rmse);
+    std::printf(
+        "TUC corridor, min score %s: %d closures accepted, %d false; trajectory RMSE "
+        "odometry %.2f m, map %.2f m\n",
+        score.c_str(), numbers.closures, numbers.false_closures, numbers.odometry_rmse,
+        numbers.map_rmse);
     ASSERT_GE(numbers.map_rmse, 0) << replay->out;
     EXPECT_LT(numbers.map_rmse, 0.1 * numbers.odometry_rmse);
     // Every candidate goes through the chi-square gate; at the 0.8 score the

@@ -9,23 +9,18 @@
 
 #include "absl/strings/str_format.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
 
-// LOOPMAP_DATA/kitti, or empty when the data are absent.
-std::filesystem::path KittiDir() {
-  const char* data = std::getenv("LOOPMAP_DATA");
-  if (data == nullptr) return {};
-  const std::filesystem::path dir = std::filesystem::path(data) / "kitti";
-  return std::filesystem::exists(dir) ? dir : std::filesystem::path();
-}
+// LOOPMAP_DATA/kitti, or an error naming what is missing.
+absl::StatusOr<std::filesystem::path> KittiDir() { return testing::RealDataPath("kitti"); }
 
 // A camera at (tx, ty, tz) turned by `yaw` about the camera's y (down) axis.
 std::string PoseLine(double yaw, double tx, double ty, double tz) {
   const double c = std::cos(yaw), s = std::sin(yaw);
-  return absl::StrFormat("%.9e 0 %.9e %.9e 0 1 0 %.9e %.9e 0 %.9e %.9e\n", c, s, tx, ty, -s, c,
-                         tz);
+  return absl::StrFormat("%.9e 0 %.9e %.9e 0 1 0 %.9e %.9e 0 %.9e %.9e\n", c, s, tx, ty, -s, c, tz);
 }
 
 TEST(KittiReaderTest, ProjectsCameraPosesOntoTheGroundPlane) {
@@ -68,15 +63,13 @@ TEST(KittiReaderTest, WrongNumberCountNamesTheLine) {
 }
 
 TEST(KittiReaderTest, NonNumericFieldNamesTheField) {
-  absl::StatusOr<KittiPoses> poses =
-      ParseKittiPoses("1 0 0 0 0 1 0 zz 0 0 1 0\n", "bad.txt");
+  absl::StatusOr<KittiPoses> poses = ParseKittiPoses("1 0 0 0 0 1 0 zz 0 0 1 0\n", "bad.txt");
   ASSERT_FALSE(poses.ok());
   EXPECT_NE(poses.status().message().find("bad.txt:1: t_y 'zz' is not a finite number"),
             std::string::npos)
       << poses.status();
   poses = ParseKittiPoses("1 0 0 0 0 1 0 0 0 0 nan 0\n", "nan.txt");
-  EXPECT_NE(poses.status().message().find("nan.txt:1: R_22"), std::string::npos)
-      << poses.status();
+  EXPECT_NE(poses.status().message().find("nan.txt:1: R_22"), std::string::npos) << poses.status();
 }
 
 TEST(KittiReaderTest, NonOrthonormalRotationIsRejected) {
@@ -152,8 +145,9 @@ TEST(KittiReaderTest, VelodyneSitsBehindTheCamera) {
 }
 
 TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   for (const auto& [seq, frames] :
        std::vector<std::pair<std::string, size_t>>{{"00", 4541}, {"08", 4071}, {"06", 1101}}) {
     absl::StatusOr<KittiPoses> poses =
@@ -161,7 +155,8 @@ TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
     ASSERT_TRUE(poses.ok()) << poses.status();
     EXPECT_EQ(poses->T_world_robot.size(), frames) << seq;
   }
-  absl::StatusOr<std::vector<double>> times = ReadKittiTimes(dir / "odometry-gt-poses/times_00.txt");
+  absl::StatusOr<std::vector<double>> times =
+      ReadKittiTimes(dir / "odometry-gt-poses/times_00.txt");
   ASSERT_TRUE(times.ok()) << times.status();
   ASSERT_EQ(times->size(), 4541u);
   // 10 Hz: 4540 steps of ~0.1037 s.
@@ -169,8 +164,9 @@ TEST(KittiRealDataTest, FrameCountsMatchTheReadme) {
 }
 
 TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/00.txt");
   ASSERT_TRUE(poses.ok()) << poses.status();
   absl::StatusOr<std::vector<KittiPair>> pairs =
@@ -193,9 +189,10 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
       min_negative = std::min(min_negative, d);
     }
   }
-  std::printf("seq 00: %d positives, max planar distance %.3f m, %d within 3 m, min gap %lld, "
-              "min negative distance %.2f m\n",
-              positives, max_positive, within_3m, static_cast<long long>(min_gap), min_negative);
+  std::printf(
+      "seq 00: %d positives, max planar distance %.3f m, %d within 3 m, min gap %lld, "
+      "min negative distance %.2f m\n",
+      positives, max_positive, within_3m, static_cast<long long>(min_gap), min_negative);
   EXPECT_EQ(positives, 7555);  // README.
   // README: positives 0.03-3.19 m apart (in 3-D), gap >= 934, negatives
   // >= 20 m. On the ground plane the positives are all < 3 m (measured max
@@ -221,8 +218,9 @@ TEST(KittiRealDataTest, Seq00PositivePairsAreWithinThreeMetresInGroundTruth) {
 
 // Seq 08 drives its loops in reverse; SSC's demo pair 720 / 1500 is one.
 TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   absl::StatusOr<KittiPoses> poses = ReadKittiPoses(dir / "odometry-gt-poses/poses/08.txt");
   ASSERT_TRUE(poses.ok()) << poses.status();
   absl::StatusOr<std::vector<KittiRevisit>> revisits = FindKittiRevisits(poses->T_world_robot);
@@ -237,8 +235,8 @@ TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
   // The nearest pass is frame 715 (measured 2.29 m; 720 is 3.45 m away).
   EXPECT_NEAR(static_cast<double>(found->match), 720.0, 10.0);
   EXPECT_LT(found->distance_m, 3.0);
-  const double heading_change = std::abs(WrapAngle(poses->T_world_robot[1500].theta -
-                                                   poses->T_world_robot[found->match].theta));
+  const double heading_change = std::abs(
+      WrapAngle(poses->T_world_robot[1500].theta - poses->T_world_robot[found->match].theta));
   EXPECT_GT(heading_change, std::numbers::pi / 2);  // Reverse direction.
 }
 
@@ -246,8 +244,9 @@ TEST(KittiRealDataTest, Seq08Frame1500RevisitsTheReversePassNear720) {
 // positive inside the default revisit rule (planar < 3 m, gap > 50) and found
 // by FindKittiRevisits, every negative far away.
 TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
-  const std::filesystem::path dir = KittiDir();
-  if (dir.empty()) GTEST_FAIL() << "no kitti/ under LOOPMAP_DATA";
+  const absl::StatusOr<std::filesystem::path> kitti = KittiDir();
+  ASSERT_TRUE(kitti.ok()) << kitti.status();
+  const std::filesystem::path& dir = *kitti;
   const std::vector<std::pair<std::string, int>> readme_positives = {
       {"00", 7555}, {"02", 1684}, {"05", 4785}, {"06", 1578}, {"07", 1833}, {"08", 1994}};
   for (const auto& [seq, expected_positives] : readme_positives) {
@@ -280,10 +279,11 @@ TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
           min_negative = std::min(min_negative, d);
         }
       }
-      std::printf("%s/%s: %d positives (max %.4f m, min gap %lld, %d with a revisit), "
-                  "%d negatives (min %.2f m)\n",
-                  list.c_str(), seq.c_str(), positives, max_positive,
-                  static_cast<long long>(min_gap), covered, negatives, min_negative);
+      std::printf(
+          "%s/%s: %d positives (max %.4f m, min gap %lld, %d with a revisit), "
+          "%d negatives (min %.2f m)\n",
+          list.c_str(), seq.c_str(), positives, max_positive, static_cast<long long>(min_gap),
+          covered, negatives, min_negative);
       // neg_10/00 lists 6852 positives (measured), not the README's 7555.
       if (list == "neg_1") EXPECT_EQ(positives, expected_positives) << seq;
       EXPECT_LT(max_positive, 3.0 + 1e-3) << list << "/" << seq;

@@ -3,16 +3,15 @@
 // (core/graph/optimizer/outlier_rejection.h, default: the time-ordered
 // incremental gate). Issue 4's accuracy target, asserted in all nine
 // configurations: within 1 cm RMSE of the outlier-free optimum, every
-// injected loop rejected, >= 99 % of true loops kept (measured: RMSE <= 1.4e-4
-// m, 100 % kept; 1000 local needed the quarantine in sigma0^2 units,
+// injected loop rejected, >= 99 % of true loops kept (the test prints what it
+// reaches; 1000 local needs the quarantine in sigma0^2 units,
 // outlier_rejection.h). Time against the clean solve is printed, not asserted
-// (speed lives in bench/robust_bench.cc; the 2x target is missed); stage 4's
-// deterministic work is asserted: a converged solve and one capped update
-// (6 Ceres iterations measured).
-// Label eval. Skipped when the data is absent.
+// (speed lives in bench/robust_bench.cc, against issue 4's 2x target); stage
+// 4's deterministic work is asserted: a converged solve and one capped
+// update, at most 6 Ceres iterations in all.
+// Label eval. Fails when the data is absent.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -21,6 +20,7 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -28,11 +28,10 @@ namespace {
 class RobustM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
 TEST_P(RobustM3500EvalTest, PipelineRecoversTheCleanOptimumAndRejectsEveryFalseLoop) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/carlone/input_M3500_g2o.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
   ASSERT_TRUE(clean.ok());

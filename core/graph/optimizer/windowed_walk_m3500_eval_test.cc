@@ -4,18 +4,14 @@
 // with the default options must reach the same accuracy as with every
 // re-solve over the whole solved graph, for at most a tenth of the solver
 // work (free nodes summed over the re-solves, deterministic; wall time is
-// printed, speed is asserted only through that count). Measured: 4.6-4.7k
-// free nodes windowed (7.7-7.8k before the walk skipped its last full
-// re-solve, incremental_loop_gate.cc) against 89-99k full, the same verdict
-// counts, RMSE to the clean optimum 0.8-1.4e-4 m windowed and 3.2-3.3e-4 m
-// full; 74-145 ms windowed against 409-501 ms full (loaded machine; on
-// Ceres re-solves, before Se2GaussNewton, 146-204 against 814-1020 ms).
-// Accuracy is asserted as issue 4 states it (within 1 cm of the clean
-// optimum, no false loop kept, >= 99 % of true loops kept). Label eval;
-// skipped when the data is absent.
+// printed, speed is asserted only through that count). The test prints both
+// runs' free nodes, verdicts, RMSE to the clean optimum and time; the walk
+// skipping its last full re-solve (incremental_loop_gate.cc) is part of the
+// windowed count. Accuracy is asserted as issue 4 states it (within 1 cm of
+// the clean optimum, no false loop kept, >= 99 % of true loops kept). Label
+// eval; fails when the data is absent.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -25,6 +21,7 @@
 #include "core/graph/optimizer/outlier_rejection.h"
 #include "core/graph/optimizer/se2_optimizer.h"
 #include "gtest/gtest.h"
+#include "tests/testing/real_data.h"
 
 namespace loopmap {
 namespace {
@@ -58,11 +55,10 @@ Outcome Reject(const Se2Problem& original, const InjectedProblem& injected,
 class WindowedWalkM3500EvalTest : public ::testing::TestWithParam<FalseLoopOptions::Mode> {};
 
 TEST_P(WindowedWalkM3500EvalTest, WindowedReSolvesMatchFullOnesForATenthOfTheWork) {
-  const char* root = std::getenv("LOOPMAP_DATA");
-  const std::string path =
-      std::string(root ? root : "../shared/data") + "/pose-graphs/carlone/input_M3500_g2o.g2o";
-  if (!std::filesystem::exists(path)) GTEST_FAIL() << path << " not present";
-  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path);
+  const absl::StatusOr<std::filesystem::path> path =
+      testing::RealDataPath("pose-graphs/carlone/input_M3500_g2o.g2o");
+  ASSERT_TRUE(path.ok()) << path.status();
+  absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path->string());
   ASSERT_TRUE(graph.ok()) << graph.status();
   absl::StatusOr<Se2OptimizerResult> clean = OptimizeSe2(graph->problem);
   ASSERT_TRUE(clean.ok());
