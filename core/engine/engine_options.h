@@ -43,42 +43,40 @@ enum class GraphBackend {
 // proposal stream comes from a run that cannot be sent anywhere, so a pending
 // closure there could only ever time out.
 struct ValidationOptions {
+  // Every default below was chosen on the simulated aliased-near world (two
+  // corridors painted alike, so the detector is fooled): tests/eval/
+  // sim_eval_test.cc runs it for 20 seeds through loopmapd (make eval, table
+  // in build/sim_eval_aliased_near.md). To weigh another value, start
+  // loopmapd with its flag and run `loopmap sim --world aliased-near --seed N`.
+  //
   // Image closures (panorama rank-based, camera BoW) verified by fewer
   // inliers than this are pending; 0 disables. The paper's uncertain band is
   // 20-35 SURF correspondences; 20 is our detectors' own minimum too, but our
-  // Haar+ORB verifier counts more inliers than the paper's SURF, so the band's
-  // edge is calibrated for it: on the aliased-near world (20 seeds, 1816
-  // closures) every false closure had < 100 inliers (max 95, median 43) while
-  // true ones have a median of 171 (23 % below 100). With the edge at 35,
-  // 88 of 119 false closures stayed in the final maps; at 100 (with
-  // validating_min_inliers below), 1 of 37.
+  // Haar+ORB verifier counts many more inliers than SURF, so the band's edge
+  // is set where false closures end on aliased-near: at 35 most of them
+  // stayed in the final maps.
   int uncertain_below_inliers = 100;
   // An image closure is doubtful too when another verified candidate, at
   // least this far from the chosen one and with at least this fraction of
   // its inliers, looks as good: the place has a look-alike (perceptual
-  // aliasing), whatever the inlier count. 0 (default) disables: on the
-  // aliased-near world (20 seeds) 1.0 m left 84 false closures instead of 83
-  // and revoked about as many true ones, because the first false closure of a
-  // fold has no look-alike candidate yet (its true place is unvisited).
+  // aliasing), whatever the inlier count. 0 (default) disables: on
+  // aliased-near it left as many false closures and revoked as many true
+  // ones, because the first false closure of a fold has no look-alike
+  // candidate yet (its true place is unvisited).
   double ambiguous_alternative_m = 0.0;
   double ambiguous_inlier_ratio = 0.7;
   // An image closure that would move the robot farther than this from its
-  // estimate is doubtful too. 0 disables. On the aliased-near world every
-  // run's first false closure (the one a fold of the map starts from) moved
-  // the robot 0.64-1.0 m, while 1449 of 1710 true closures moved it less
-  // than 0.25 m and 70 more than 0.5 m. Measured over 20 seeds: false
-  // closures revoked 20 of 103 without, 31 of 119 with, true closures
-  // revoked 45 vs 44; validation still confirms most of them because the
-  // look-alike corridor goes on matching (their true place is unvisited).
+  // estimate is doubtful too. 0 disables. The first false closure of each
+  // fold of an aliased-near map moves the robot further than almost every
+  // true one does; validation still confirms some because the look-alike
+  // corridor goes on matching (their true place is unvisited).
   double doubtful_correction_m = 0.5;
   // A laser closure that would move the robot farther than this from its
   // estimate is pending until the next keyframes' registrations agree (the
   // rules below, any accepted registration judging); 0 (default) never.
-  // Through loopmapd on the dev CARMEN logs (make eval's 21 runs) at 1.0 m it
-  // caught nothing (no false closure is accepted without it) and cost aces
-  // revisits (facing recall 0.51-0.61 against 0.63-0.67, drift 0.05 seed 3
-  // map 0.84 m against 0.50): validation there takes the keyframes that would
-  // have closed the next loops. For a robot that is sent to look again.
+  // On the dev CARMEN logs (carmen_eval_test) no false laser closure needs
+  // it, and validation takes the keyframes that would have closed the next
+  // loops, costing revisits. For a robot that is sent to look again.
   double laser_doubtful_correction_m = 0.0;
   // Robot proposals whose own score is below this are pending; 0 (default)
   // never, for the reason above. For a robot that does obey navigation.
@@ -90,30 +88,24 @@ struct ValidationOptions {
   // closure's matched node validates; a match elsewhere invalidates (1.25 n x).
   double radius_per_attempt = 1.25;
   // Only a confident match judges a pending closure: one verified by at least
-  // this many inliers (unset: uncertain_below_inliers, the band's upper edge). A
-  // weaker match counts as no match at that attempt. Evidence from inside
+  // this many inliers (unset: uncertain_below_inliers, the band's upper edge).
+  // A weaker match counts as no match at that attempt. Evidence from inside
   // the uncertain band cannot settle a doubt raised by evidence from inside
-  // it: on the aliased-near world 19 of the 30 folds of the map began with a
-  // pending closure "validated" by a 20-33 inlier match to the look-alike
-  // corridor.
+  // it: on aliased-near most folds of the map began with a pending closure
+  // "validated" by a weak match to the look-alike corridor.
   std::optional<int> validating_min_inliers;
   // A match also validates when it lies within this of where the closure,
   // if true, puts the robot (its corrected estimate carried on by odometry):
   // another pass through the same place has nodes metres from node k but
-  // centimetres from the robot. Measured on aliased-near (20 seeds, band
-  // edge 100): true closures validated this way had their match within
-  // 0.46 m of that place; false ones, made 1.4 m off, 0.28-1.18 m. At
-  // 1.25 m (the attempt-1 radius) 10 false closures were validated, at 0.6 m
-  // 1 (validated by the 1.25 n x rule around node k instead).
+  // centimetres from the robot. A false closure's match lies farther from
+  // that place than a true one's; at the attempt-1 radius (1.25 m) many
+  // false closures were validated this way.
   double expected_radius_m = 0.6;
   // The paper's rule: a match within 1.25 n x of node k validates. False
-  // judges by where the closure puts the robot alone (expected_radius_m).
-  // Measured on aliased-near (20 seeds, before absence_margin_m): the
-  // paper's rule left 1 false closure of 37 (seed 6: its match 2.2 m from k
-  // at attempt 2, but 1.0 m from where the closure put the robot), map
-  // better than odometry in all 20 runs; off, 0 of 40 were left, but 129
-  // true closures were revoked instead of 112 and one run's map (seed 14,
-  // 3.83 m) was worse than its odometry (2.61 m).
+  // judges by where the closure puts the robot alone (expected_radius_m):
+  // that revokes more true closures and can leave a map worse than its
+  // odometry, while the rule's one weakness (a look-alike within 1.25 n x)
+  // is what absence_margin_m covers.
   bool validate_near_matched_node = true;
   // A match validates only if it favours the closure over its absence: it
   // must not lie closer, by more than this, to where odometry alone (the
@@ -121,11 +113,8 @@ struct ValidationOptions {
   // weighs the two hypotheses the paper's rule leaves unweighed: a look-alike
   // a metre or two away is within 1.25 n x of node k, yet the robot, there
   // all along, keeps matching where its odometry says it is. Negative
-  // disables. Measured on aliased-near (20 seeds, defaults otherwise): of 121
-  // validated true closures, the match was at most 0.29 m nearer the
-  // odometry-only place; the one false closure left (seed 6) 0.54 m. With
-  // 0.3: 0 false closures left of 40 (off: 1 of 37), 118 true revoked (112),
-  // map better than odometry in 20/20; 0.4: 0 of 40, 127 true revoked.
+  // disables. The margin sits between what true closures' matches show on
+  // aliased-near and what the false closure the paper's rule left showed.
   double absence_margin_m = 0.3;
   int ValidatingMinInliers() const {
     return validating_min_inliers.value_or(uncertain_below_inliers);
@@ -177,16 +166,13 @@ struct EngineOptions {
   ValidationOptions validation;        // Which closures are pending, and what judges them.
   QuarantineOptions quarantine;        // New loop's residual chi2 <= 16.27 after the solve.
   VarianceModelOptions variance;       // +6 % of distance travelled.
-  // Default: kCeres. On the simulated "loop" world (seeds 1-8) both backends
-  // see the same closures; Ceres converges where 20 relaxation sweeps leave
-  // most of a long loop's error in place (numbers in the issue note).
-  // kIncremental is 10-20x faster per closure on large maps (M3500 through
-  // the write path: p50 1.3 ms against 30 ms, server_backend_bench) but not
-  // yet as good in closed loop, 20 seeds each (summed map RMSE, true
-  // closures revoked; Ceres first): aliased-near 13.5 / 14.8 m, 6 / 29 (17
-  // seeds identical; seed 9 took another validation match); loop 2.38 /
-  // 2.74 m, 34 / 43; aliased 2.01 / 1.76 m, 46 / 42. No false closure left
-  // by either, every map better than its odometry.
+  // Default: kCeres, which converges where 20 relaxation sweeps leave most
+  // of a long loop's error in place (`loopmap sim --world loop` against a
+  // loopmapd --backend relaxation).
+  // kIncremental is much faster per closure on large maps
+  // (server_backend_bench) but revokes more true closures in closed loop
+  // (make eval: build/sim_eval_aliased_near_incremental.md against
+  // sim_eval_aliased_near.md).
   GraphBackend backend = GraphBackend::kCeres;
   RelaxationOptions relaxation;  // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
