@@ -159,7 +159,7 @@ int AlignSectorKeys(const ScanContext& query, const ScanContext& candidate,
 }
 
 ScanContextMatch MatchScanContexts(const ScanContext& query, const ScanContext& candidate,
-                                   double min_common_fraction, int search_radius) {
+                                   double min_common_fraction, std::optional<int> search_radius) {
   const int ns = query.num_sectors;
   auto yaw_of = [ns](int n) { return WrapAngle(n * kTwoPi / ns); };
   ScanContextMatch best;
@@ -178,11 +178,11 @@ ScanContextMatch MatchScanContexts(const ScanContext& query, const ScanContext& 
       best = {d, n, yaw, common};
     }
   };
-  if (search_radius < 0 || 2 * search_radius + 1 >= ns) {
+  if (!search_radius || *search_radius < 0 || 2 * *search_radius + 1 >= ns) {
     for (int n = 0; n < ns; ++n) consider(n);
   } else {
     const int center = AlignSectorKeys(query, candidate, min_common_fraction);
-    for (int dn = -search_radius; dn <= search_radius; ++dn) consider(center + dn);
+    for (int dn = -*search_radius; dn <= *search_radius; ++dn) consider(center + dn);
   }
   return best;
 }

@@ -47,6 +47,7 @@
 #define LOOPMAP_CORE_APPEARANCE_LASER_SCAN_CONTEXT_H_
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -110,11 +111,12 @@ struct ScanContextMatch {
 double ScanContextShiftDistance(const ScanContext& query, const ScanContext& candidate, int shift,
                                 double min_common_fraction, int* common_columns = nullptr);
 
-// D and n* over every shift, or (search_radius >= 0) only over shifts within
+// D and n* over every shift, or (with search_radius) only over shifts within
 // search_radius sectors of the sector-key alignment. Ties go to the smaller
 // |yaw|, then the smaller shift, so the result is deterministic.
 ScanContextMatch MatchScanContexts(const ScanContext& query, const ScanContext& candidate,
-                                   double min_common_fraction, int search_radius = -1);
+                                   double min_common_fraction,
+                                   std::optional<int> search_radius = std::nullopt);
 
 // The shift minimising the mean absolute sector-key difference over common
 // observed sectors (same admissibility rule as the full distance).

@@ -66,11 +66,11 @@ float SquaredDistance(const float* a, const float* b, int dims) {
 
 absl::Status ScanContextIndexOptions::Validate() const {
   if (num_candidates < 1 || !(min_common_fraction > 0.0 && min_common_fraction <= 1.0) ||
-      search_radius < -1) {
+      (search_radius && *search_radius < 0)) {
     return absl::InvalidArgumentError(
         absl::StrCat("invalid ScanContextIndexOptions: num_candidates ", num_candidates,
                      " (>= 1), min_common_fraction ", min_common_fraction,
-                     " ((0, 1]), search_radius ", search_radius, " (>= -1)"));
+                     " ((0, 1]), search_radius ", search_radius.value_or(0), " (unset or >= 0)"));
   }
   return absl::OkStatus();
 }

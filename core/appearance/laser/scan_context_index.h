@@ -28,6 +28,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -50,13 +51,14 @@ struct ScanContextIndexOptions {
   int num_candidates = 25;
   // Default 0.5; see ScanContextOptions::min_common_fraction.
   double min_common_fraction = 0.5;
-  // Default -1: re-rank over every shift. >= 0 restricts the full distance
-  // to shifts within this many sectors of the sector-key alignment (faster,
-  // less exact: the authors' SEARCH_RATIO 0.1 is radius 3 at 60 sectors).
-  int search_radius = -1;
+  // Unset (default): re-rank over every shift. Set, the full distance is
+  // taken only at shifts within this many sectors of the sector-key
+  // alignment (faster, less exact: the authors' SEARCH_RATIO 0.1 is radius 3
+  // at 60 sectors).
+  std::optional<int> search_radius;
 
   // INVALID_ARGUMENT unless num_candidates >= 1, 0 < min_common_fraction
-  // <= 1, search_radius >= -1.
+  // <= 1, search_radius unset or >= 0.
   absl::Status Validate() const;
 };
 

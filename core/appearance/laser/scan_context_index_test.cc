@@ -106,7 +106,8 @@ TEST(ScanContextIndexTest, ResultsAreSortedByDistanceThenId) {
 
 TEST(ScanContextIndexTest, InvalidOptionsAreRejected) {
   EXPECT_FALSE((ScanContextIndexOptions{.num_candidates = 0}).Validate().ok());
-  EXPECT_FALSE((ScanContextIndexOptions{.search_radius = -2}).Validate().ok());
+  EXPECT_FALSE((ScanContextIndexOptions{.search_radius = -1}).Validate().ok());
+  EXPECT_TRUE((ScanContextIndexOptions{.search_radius = 0}).Validate().ok());
   EXPECT_TRUE(ScanContextIndexOptions{}.Validate().ok());
 }
 
