@@ -1,5 +1,7 @@
 # Each benchmark prints JSON (Google Benchmark's --benchmark_format=json, or its
-# own JSON for end-to-end harnesses) and measures a baseline in the same run.
+# own JSON for end-to-end harnesses, built with nlohmann: base/json_number.h)
+# and measures a baseline in the same run.
+find_package(nlohmann_json 3 REQUIRED)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/haar_query_bench.cc)
   add_executable(haar_query_bench haar_query_bench.cc)
   target_link_libraries(haar_query_bench PRIVATE loopmap::appearance benchmark::benchmark
@@ -40,7 +42,6 @@ endif()
 # Restoration (rollback + replay of 10 inputs) at 1k/10k/100k nodes through a
 # real session on SQLite, beside reloading the map and re-optimising it.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rollback_bench.cc)
-  find_package(nlohmann_json 3 REQUIRED)
   add_executable(rollback_bench rollback_bench.cc)
   target_link_libraries(rollback_bench PRIVATE loopmap::server loopmap::optimizer
                         nlohmann_json::nlohmann_json absl::strings
@@ -75,14 +76,14 @@ loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
 # M3500 and city10000 streamed node by node, against a batch solve.
 add_executable(incremental_update_bench incremental_update_bench.cc)
 target_link_libraries(incremental_update_bench PRIVATE loopmap::graph_io loopmap::optimizer
-                      loopmap::engine
+                      loopmap::engine nlohmann_json::nlohmann_json
                       loopmap::flags CLI11::CLI11)
 
 # The server's write path per keyframe (prepare, compute, apply) fed a
 # standard pose graph as `loopmap import` does, Ceres vs incremental backend.
 add_executable(server_backend_bench server_backend_bench.cc)
 target_link_libraries(server_backend_bench PRIVATE loopmap::graph_io loopmap::engine
-                      absl::strings
+                      absl::strings nlohmann_json::nlohmann_json
                       loopmap::flags CLI11::CLI11)
 
 # The engine's keyframe step on a real CARMEN log, with scan-registered
@@ -90,7 +91,7 @@ target_link_libraries(server_backend_bench PRIVATE loopmap::graph_io loopmap::en
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/laser_keyframe_bench.cc)
   add_executable(laser_keyframe_bench laser_keyframe_bench.cc)
   target_link_libraries(laser_keyframe_bench PRIVATE loopmap::datasets loopmap::engine
-                        absl::strings absl::str_format
+                        absl::strings absl::str_format nlohmann_json::nlohmann_json
                         loopmap::flags CLI11::CLI11)
 endif()
 

@@ -24,6 +24,7 @@
 //   run).
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <optional>
@@ -31,6 +32,7 @@
 #include <utility>
 #include <vector>
 
+#include "base/json_number.h"
 #include "bench/percentile.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "core/engine/engine_options.h"
@@ -91,16 +93,16 @@ std::pair<Pose2, bool> Arrive(const Se2Problem& file, const std::vector<int>& ar
 }
 
 // The incremental smoother over the whole stream, then Converge; the JSON
-// object of its run. `batch_chi2` is the reference optimum. `checkpoint_chi2`
-// receives the chi2 of the graph so far after every `every`-th loop update
-// (where the baseline solves), untimed.
-std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2,
-                        const IncrementalSmootherOptions& options, int every,
-                        std::vector<double>* checkpoint_chi2) {
+// object of its run (null if the smoother fails). `batch_chi2` is the
+// reference optimum. `checkpoint_chi2` receives the chi2 of the graph so far
+// after every `every`-th loop update (where the baseline solves), untimed.
+nlohmann::ordered_json RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi2,
+                                   const IncrementalSmootherOptions& options, int every,
+                                   std::vector<double>* checkpoint_chi2) {
   const std::vector<std::vector<int>> arriving = Arrivals(file);
   absl::StatusOr<IncrementalSmoother> smoother =
       IncrementalSmoother::Create(file.poses[0], options);
-  if (!smoother.ok()) return "null";
+  if (!smoother.ok()) return nullptr;
   std::vector<double> node_ms, loop_ms, loop_cpu_ms, loop_top;
   int loops = 0;
   for (size_t n = 1; n < file.poses.size(); ++n) {
@@ -116,7 +118,7 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
     if (!summary.ok()) {
       std::fprintf(stderr, "%s: node %zu: %s\n", g.name, n,
                    std::string(summary.status().message()).c_str());
-      return "null";
+      return nullptr;
     }
     node_ms.push_back(ms);
     if (loop) {
@@ -137,33 +139,38 @@ std::string RunSmoother(const Graph& g, const Se2Problem& file, double batch_chi
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<IncrementalConvergeSummary> converged = smoother->Converge();
   const double converge_ms = MsSince(start);
-  if (!converged.ok()) return "null";
+  if (!converged.ok()) return nullptr;
   const double final_chi2 = Se2Chi2(file, smoother->Estimate());
-  char out[2048];
-  std::snprintf(out, sizeof(out),
-                R"({"loop_updates": %zu, "loop_update_ms": %s, "loop_updates_under_target": %d, )"
-                R"("loop_update_thread_cpu_ms": %s, "loop_updates_under_target_cpu": %d, )"
-                R"("node_updates": %zu, "node_update_ms": %s, "node_updates_under_target": %d, )"
-                R"("loop_update_top_variables": {"p50": %.0f, "p99": %.0f, "max": %.0f}, )"
-                R"("streamed_chi2": %.6f, "streamed_relative_gap": %.3e, "converge_passes": %d, )"
-                R"("converge_ms": %.1f, "converged_chi2": %.6f, "converged_relative_gap": %.3e})",
-                loop_ms.size(), PercentilesJson(loop_ms).c_str(), UnderTarget(loop_ms, g.target_ms),
-                PercentilesJson(loop_cpu_ms).c_str(), UnderTarget(loop_cpu_ms, g.target_ms),
-                node_ms.size(), PercentilesJson(node_ms).c_str(), UnderTarget(node_ms, g.target_ms),
-                Percentile(loop_top, 0.5), Percentile(loop_top, 0.99),
-                loop_top.empty() ? 0.0 : *std::max_element(loop_top.begin(), loop_top.end()),
-                streamed_chi2, (streamed_chi2 - batch_chi2) / batch_chi2, converged->passes,
-                converge_ms, final_chi2, (final_chi2 - batch_chi2) / batch_chi2);
-  return out;
+  // Counts of cliques, so integers.
+  const auto top = [&](double q) { return static_cast<int64_t>(Percentile(loop_top, q)); };
+  const int64_t top_max =
+      loop_top.empty() ? 0
+                       : static_cast<int64_t>(*std::max_element(loop_top.begin(), loop_top.end()));
+  return {{"loop_updates", loop_ms.size()},
+          {"loop_update_ms", PercentilesJson(loop_ms)},
+          {"loop_updates_under_target", UnderTarget(loop_ms, g.target_ms)},
+          {"loop_update_thread_cpu_ms", PercentilesJson(loop_cpu_ms)},
+          {"loop_updates_under_target_cpu", UnderTarget(loop_cpu_ms, g.target_ms)},
+          {"node_updates", node_ms.size()},
+          {"node_update_ms", PercentilesJson(node_ms)},
+          {"node_updates_under_target", UnderTarget(node_ms, g.target_ms)},
+          {"loop_update_top_variables", {{"p50", top(0.5)}, {"p99", top(0.99)}, {"max", top_max}}},
+          {"streamed_chi2", JsonNumber(streamed_chi2)},
+          {"streamed_relative_gap", JsonNumber((streamed_chi2 - batch_chi2) / batch_chi2)},
+          {"converge_passes", converged->passes},
+          {"converge_ms", JsonNumber(converge_ms)},
+          {"converged_chi2", JsonNumber(final_chi2)},
+          {"converged_relative_gap", JsonNumber((final_chi2 - batch_chi2) / batch_chi2)}};
 }
 
 // The warm full Ceres re-solve at every `every`-th node that brings a loop
-// edge, at most `max_updates` solves (0: no cap); the JSON object of its run.
+// edge, at most `max_updates` solves (0: no cap); the JSON object of its run
+// (null when `every` is 0).
 // `solved_chi2` receives each solve's final chi2 (the optimum of the graph so
 // far, unless Ceres stalls).
-std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int max_updates,
-                        std::vector<double>* solved_chi2) {
-  if (every <= 0) return "null";
+nlohmann::ordered_json RunBaseline(const Graph& g, const Se2Problem& file, int every,
+                                   int max_updates, std::vector<double>* solved_chi2) {
+  if (every <= 0) return nullptr;
   const Se2OptimizerOptions options = EngineOptions().optimizer;
   const std::vector<std::vector<int>> arriving = Arrivals(file);
   Se2Problem growing;
@@ -198,28 +205,27 @@ std::string RunBaseline(const Graph& g, const Se2Problem& file, int every, int m
                    Percentile(update_ms, 0.99));
     }
   }
-  char out[512];
-  std::snprintf(out, sizeof(out),
-                R"({"every": %d, "updates": %zu, "update_ms": %s, "updates_under_target": %d, )"
-                R"("streamed_final_chi2": %.6f})",
-                every, update_ms.size(), PercentilesJson(update_ms).c_str(),
-                UnderTarget(update_ms, g.target_ms), Se2Chi2(file, growing.poses));
-  return out;
+  return {{"every", every},
+          {"updates", update_ms.size()},
+          {"update_ms", PercentilesJson(update_ms)},
+          {"updates_under_target", UnderTarget(update_ms, g.target_ms)},
+          {"streamed_final_chi2", JsonNumber(Se2Chi2(file, growing.poses))}};
 }
 
 // Both methods on `file`; returns the JSON object of its run.
-std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int baseline_every,
-                const IncrementalSmootherOptions& smoother_options) {
+nlohmann::ordered_json Run(const Graph& g, const Se2Problem& file, int max_updates,
+                           int baseline_every, const IncrementalSmootherOptions& smoother_options) {
   Se2OptimizerOptions batch_options;  // The batch reference: spanning tree, LM.
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<Se2OptimizerResult> batch = OptimizeSe2(file, batch_options);
   const double batch_ms = MsSince(start);
   const double batch_chi2 = batch.ok() ? batch->summary.final_chi2 : -1.0;
   std::vector<double> smoother_chi2, baseline_chi2;
-  const std::string smoother =
+  nlohmann::ordered_json smoother =
       RunSmoother(g, file, batch_chi2, smoother_options, baseline_every, &smoother_chi2);
   std::fprintf(stderr, "incremental_update_bench: %s smoother done\n", g.name);
-  const std::string baseline = RunBaseline(g, file, baseline_every, max_updates, &baseline_chi2);
+  nlohmann::ordered_json baseline =
+      RunBaseline(g, file, baseline_every, max_updates, &baseline_chi2);
   // How far the smoother's estimate trails the optimum of the graph so far
   // (the baseline's converged solve) at the same updates.
   std::vector<double> gaps;
@@ -227,26 +233,23 @@ std::string Run(const Graph& g, const Se2Problem& file, int max_updates, int bas
     if (baseline_chi2[k] > 0)
       gaps.push_back((smoother_chi2[k] - baseline_chi2[k]) / baseline_chi2[k]);
   }
-  std::string out = "  {\"graph\": \"";
-  out += g.name;
-  char numbers[256];
-  std::snprintf(
-      numbers, sizeof(numbers),
-      R"(", "nodes": %d, "edges": %zu, "target_p99_ms": %.0f, "relinearize_top_budget": %d, )"
-      R"("batch_chi2": %.6f, )"
-      R"("batch_solve_ms": %.1f,)",
-      file.num_nodes(), file.edges.size(), g.target_ms, smoother_options.relinearize_top_budget,
-      batch_chi2, batch_ms);
-  out += numbers;
-  char gap[256];
-  std::snprintf(gap, sizeof(gap), R"({"checkpoints": %zu, "p50": %.3e, "p99": %.3e, "max": %.3e})",
-                gaps.size(), Percentile(gaps, 0.5), Percentile(gaps, 0.99),
-                gaps.empty() ? 0.0 : *std::max_element(gaps.begin(), gaps.end()));
-  out += "\n   \"incremental_smoother\": " + smoother +
-         ",\n   \"warm_ceres_baseline\": " + baseline +
-         ",\n   \"smoother_chi2_relative_gap_to_baseline_at_its_solves\": " +
-         (gaps.empty() ? std::string("null") : std::string(gap)) + "}";
-  return out;
+  nlohmann::ordered_json gap = nullptr;
+  if (!gaps.empty()) {
+    gap = {{"checkpoints", gaps.size()},
+           {"p50", JsonNumber(Percentile(gaps, 0.5))},
+           {"p99", JsonNumber(Percentile(gaps, 0.99))},
+           {"max", JsonNumber(*std::max_element(gaps.begin(), gaps.end()))}};
+  }
+  return {{"graph", g.name},
+          {"nodes", file.num_nodes()},
+          {"edges", file.edges.size()},
+          {"target_p99_ms", g.target_ms},
+          {"relinearize_top_budget", smoother_options.relinearize_top_budget},
+          {"batch_chi2", JsonNumber(batch_chi2)},
+          {"batch_solve_ms", JsonNumber(batch_ms)},
+          {"incremental_smoother", std::move(smoother)},
+          {"warm_ceres_baseline", std::move(baseline)},
+          {"smoother_chi2_relative_gap_to_baseline_at_its_solves", std::move(gap)}};
 }
 
 }  // namespace
@@ -286,11 +289,7 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::printf(
-      "{\"benchmark\": \"incremental_update\", \"methods\": {\"incremental_smoother\": "
-      "\"iSAM2-style Bayes tree, no Ceres, default IncrementalSmootherOptions\", "
-      "\"warm_ceres_baseline\": \"warm full Ceres re-solve (loopmapd today)\"}, \"runs\": [\n");
-  bool first = true;
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
   for (const loopmap::Graph& g : graphs) {
     if (!only.empty() && only != g.name) continue;
     absl::StatusOr<loopmap::Se2GraphFile> file =
@@ -299,12 +298,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", std::string(file.status().message()).c_str());
       return 1;
     }
-    std::printf(
-        "%s%s", first ? "" : ",\n",
-        loopmap::Run(g, file->problem, max_updates, baseline_every, smoother_options).c_str());
-    std::fflush(stdout);
-    first = false;
+    runs.push_back(loopmap::Run(g, file->problem, max_updates, baseline_every, smoother_options));
   }
-  std::printf("\n]}\n");
+  const nlohmann::ordered_json out = {
+      {"benchmark", "incremental_update"},
+      {"methods",
+       {{"incremental_smoother",
+         "iSAM2-style Bayes tree, no Ceres, default IncrementalSmootherOptions"},
+        {"warm_ceres_baseline", "warm full Ceres re-solve (loopmapd today)"}}},
+      {"runs", runs}};
+  std::printf("%s\n", loopmap::DumpJson(out, 2).c_str());
   return 0;
 }

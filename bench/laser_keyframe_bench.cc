@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "absl/strings/str_format.h"
+#include "base/json_number.h"
 #include "bench/percentile.h"
 #include "client/datasets/carmen_reader.h"
 #include "client/datasets/keyframe_selector.h"
@@ -105,11 +106,12 @@ std::vector<double> FusionTimes(const std::vector<const CarmenScan*>& scans,
   return ms;
 }
 
-std::string ResultJson(const Result& r) {
-  return absl::StrFormat(
-      R"({"keyframes": %d, "closures_accepted": %d, "per_keyframe_ms": %s, "total_ms": %.1f, "mean_ms": %.3f})",
-      r.keyframes, r.closures, PercentilesJson(r.step_ms), r.total_ms,
-      r.keyframes > 0 ? r.total_ms / r.keyframes : 0.0);
+nlohmann::ordered_json ResultJson(const Result& r) {
+  return {{"keyframes", r.keyframes},
+          {"closures_accepted", r.closures},
+          {"per_keyframe_ms", PercentilesJson(r.step_ms)},
+          {"total_ms", JsonNumber(r.total_ms)},
+          {"mean_ms", JsonNumber(r.keyframes > 0 ? r.total_ms / r.keyframes : 0.0)}};
 }
 
 int Main(int argc, char** argv) {
@@ -169,15 +171,20 @@ int Main(int argc, char** argv) {
   const Result pair = Stream(scans, *drifted, now, "+ both variances (default)");
   int fused_pairs = 0;
   const std::vector<double> fusion = FusionTimes(scans, *drifted, fused_pairs);
-  std::printf(
-      "{\"log\": \"%s\", \"drift\": %g, \"seed\": %d,\n \"before\": %s,\n "
-      "\"scan_odometry\": %s,\n \"scan_odometry_gate_1_5\": %s,\n \"default\": %s,\n "
-      "\"fuse_scan_odometry_ms\": %s, \"fused_pairs\": %d, \"pairs\": %d,\n "
-      "\"default_over_before\": %.3f}\n",
-      log_name.c_str(), drift.level, static_cast<int>(drift.seed), ResultJson(baseline).c_str(),
-      ResultJson(fused).c_str(), ResultJson(gate).c_str(), ResultJson(pair).c_str(),
-      PercentilesJson(fusion).c_str(), fused_pairs, static_cast<int>(fusion.size()),
-      baseline.total_ms > 0 ? pair.total_ms / baseline.total_ms : 0.0);
+  const nlohmann::ordered_json out = {
+      {"log", log_name},
+      {"drift", JsonNumber(drift.level)},
+      {"seed", static_cast<int>(drift.seed)},
+      {"before", ResultJson(baseline)},
+      {"scan_odometry", ResultJson(fused)},
+      {"scan_odometry_gate_1_5", ResultJson(gate)},
+      {"default", ResultJson(pair)},
+      {"fuse_scan_odometry_ms", PercentilesJson(fusion)},
+      {"fused_pairs", fused_pairs},
+      {"pairs", static_cast<int>(fusion.size())},
+      {"default_over_before",
+       JsonNumber(baseline.total_ms > 0 ? pair.total_ms / baseline.total_ms : 0.0)}};
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   return 0;
 }
 

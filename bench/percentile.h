@@ -1,14 +1,15 @@
 // Latency statistics the benchmarks share: the q-quantile of a sample by
 // index into the sorted values (no interpolation), as every benchmark here
-// reports p50 / p99 (0 when empty), its JSON form, and elapsed milliseconds.
+// reports p50 / p99 (0 when empty), its JSON form (base/json_number.h), and
+// elapsed milliseconds.
 #ifndef LOOPMAP_BENCH_PERCENTILE_H_
 #define LOOPMAP_BENCH_PERCENTILE_H_
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <string>
 #include <vector>
+
+#include "base/json_number.h"
 
 namespace loopmap {
 
@@ -18,12 +19,11 @@ inline double Percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
-// {"p50": .., "p99": .., "max": ..} of `v`, milliseconds to 3 decimals.
-inline std::string PercentilesJson(const std::vector<double>& v) {
-  char out[128];
-  std::snprintf(out, sizeof(out), R"({"p50": %.3f, "p99": %.3f, "max": %.3f})", Percentile(v, 0.5),
-                Percentile(v, 0.99), v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
-  return out;
+// {"p50": .., "p99": .., "max": ..} of `v` (0 when empty, null if not finite).
+inline nlohmann::ordered_json PercentilesJson(const std::vector<double>& v) {
+  return {{"p50", JsonNumber(Percentile(v, 0.5))},
+          {"p99", JsonNumber(Percentile(v, 0.99))},
+          {"max", JsonNumber(v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()))}};
 }
 
 // Wall milliseconds since `start`.

@@ -35,6 +35,7 @@
 #include <utility>
 #include <vector>
 
+#include "base/json_number.h"
 #include "bench/percentile.h"
 #include "client/graph_io/graph_file_keyframes.h"
 #include "client/graph_io/se2_graph_io.h"
@@ -146,16 +147,18 @@ Se2Problem Prefix(const Se2Problem& file, size_t n) {
   return prefix;
 }
 
-std::string RunGraph(const Graph& g, const std::filesystem::path& path, size_t limit,
-                     const std::vector<std::string>& backends,
-                     const IncrementalBackendOptions& incremental, int loops_per_keyframe) {
+// The graph's JSON object; null if its file does not read.
+nlohmann::ordered_json RunGraph(const Graph& g, const std::filesystem::path& path, size_t limit,
+                                const std::vector<std::string>& backends,
+                                const IncrementalBackendOptions& incremental,
+                                int loops_per_keyframe) {
   absl::StatusOr<Se2GraphFile> file = ReadSe2GraphFile(path.string());
   if (!file.ok()) {
     std::fprintf(stderr, "%s: %s\n", g.name, file.status().ToString().c_str());
-    return "null";
+    return nullptr;
   }
   absl::StatusOr<std::vector<GraphFileKeyframe>> keyframes = GraphFileKeyframes(*file);
-  if (!keyframes.ok()) return "null";
+  if (!keyframes.ok()) return nullptr;
   if (limit > 0 && limit < keyframes->size()) keyframes->resize(limit);
   const Se2Problem prefix = Prefix(file->problem, keyframes->size());
   // As `loopmap import` sets it: the file's most loops on one keyframe.
@@ -166,13 +169,14 @@ std::string RunGraph(const Graph& g, const std::filesystem::path& path, size_t l
     }
   }
   absl::StatusOr<Se2OptimizerResult> optimum = OptimizeSe2(prefix, Se2OptimizerOptions{});
-  std::string out =
-      "{\"graph\": \"" + std::string(g.name) +
-      "\", \"keyframes\": " + std::to_string(keyframes->size()) +
-      ", \"file_loops\": " + std::to_string(prefix.edges.size() - (keyframes->size() - 1)) +
-      ", \"loops_per_keyframe\": " + std::to_string(loops_per_keyframe) +
-      ", \"file_optimum_chi2\": " +
-      (optimum.ok() ? std::to_string(optimum->summary.final_chi2) : "null") + ", \"backends\": [";
+  nlohmann::ordered_json out = {
+      {"graph", g.name},
+      {"keyframes", keyframes->size()},
+      {"file_loops", prefix.edges.size() - (keyframes->size() - 1)},
+      {"loops_per_keyframe", loops_per_keyframe},
+      {"file_optimum_chi2",
+       optimum.ok() ? JsonNumber(optimum->summary.final_chi2) : nlohmann::ordered_json()}};
+  nlohmann::ordered_json backend_json = nlohmann::ordered_json::array();
   std::vector<std::pair<std::string, Run>> runs;
   for (const std::string& name : backends) {
     const GraphBackend backend = name == "ceres"         ? GraphBackend::kCeres
@@ -181,34 +185,32 @@ std::string RunGraph(const Graph& g, const std::filesystem::path& path, size_t l
     std::fprintf(stderr, "server_backend_bench: %s with %s\n", g.name, name.c_str());
     Run run = Stream((std::string(g.name) + "/" + name).c_str(), *keyframes, prefix, backend,
                      incremental, loops_per_keyframe);
-    char line[512];
-    std::snprintf(line, sizeof(line),
-                  R"(%s{"backend": "%s", "ok": %s, "closures": %d, "closure_ms": %s, )"
-                  R"("resumed_keyframes": %zu, "resumed_ms": %s, )"
-                  R"("total_s": %.2f, "chi2_file_edges": %.9g})",
-                  runs.empty() ? "" : ", ", name.c_str(), run.ok ? "true" : "false", run.closures,
-                  PercentilesJson(run.closure_ms).c_str(), run.resumed_ms.size(),
-                  PercentilesJson(run.resumed_ms).c_str(), run.total_s, run.chi2);
-    out += line;
+    backend_json.push_back({{"backend", name},
+                            {"ok", run.ok},
+                            {"closures", run.closures},
+                            {"closure_ms", PercentilesJson(run.closure_ms)},
+                            {"resumed_keyframes", run.resumed_ms.size()},
+                            {"resumed_ms", PercentilesJson(run.resumed_ms)},
+                            {"total_s", JsonNumber(run.total_s)},
+                            {"chi2_file_edges", JsonNumber(run.chi2)}});
     runs.emplace_back(name, std::move(run));
   }
-  out += "]";
+  out["backends"] = std::move(backend_json);
   // The baseline is the first backend listed (ceres by default).
   for (size_t k = 1; k < runs.size(); ++k) {
     const Run& base = runs[0].second;
     const Run& other = runs[k].second;
     if (!base.ok || !other.ok) continue;
-    char line[256];
-    std::snprintf(line, sizeof(line),
-                  R"(, "%s_vs_%s": {"closure_p50_speedup": %.1f, "closure_p99_speedup": %.1f, )"
-                  R"("total_speedup": %.1f, "chi2_ratio": %.6f})",
-                  runs[k].first.c_str(), runs[0].first.c_str(),
-                  Percentile(base.closure_ms, 0.5) / Percentile(other.closure_ms, 0.5),
-                  Percentile(base.closure_ms, 0.99) / Percentile(other.closure_ms, 0.99),
-                  base.total_s / other.total_s, other.chi2 / base.chi2);
-    out += line;
+    // No closures (percentiles 0) make a speedup null (JsonNumber).
+    out[runs[k].first + "_vs_" + runs[0].first] = {
+        {"closure_p50_speedup",
+         JsonNumber(Percentile(base.closure_ms, 0.5) / Percentile(other.closure_ms, 0.5))},
+        {"closure_p99_speedup",
+         JsonNumber(Percentile(base.closure_ms, 0.99) / Percentile(other.closure_ms, 0.99))},
+        {"total_speedup", JsonNumber(base.total_s / other.total_s)},
+        {"chi2_ratio", JsonNumber(other.chi2 / base.chi2)}};
   }
-  return out + "}";
+  return out;
 }
 
 }  // namespace
@@ -279,13 +281,12 @@ int main(int argc, char** argv) {
       runs.emplace_back(&g, *std::move(path));
     }
   }
-  std::string out = "{\"benchmark\": \"server_backend\", \"graphs\": [";
-  bool first = true;
+  nlohmann::ordered_json results = nlohmann::ordered_json::array();
   for (const auto& [g, path] : runs) {
-    out += (first ? "" : ", ") +
-           loopmap::RunGraph(*g, path, limit, backends, incremental, loops_per_keyframe);
-    first = false;
+    results.push_back(
+        loopmap::RunGraph(*g, path, limit, backends, incremental, loops_per_keyframe));
   }
-  std::printf("%s]}\n", out.c_str());
-  return first ? 2 : 0;
+  const nlohmann::ordered_json out = {{"benchmark", "server_backend"}, {"graphs", results}};
+  std::printf("%s\n", loopmap::DumpJson(out).c_str());
+  return runs.empty() ? 2 : 0;
 }
