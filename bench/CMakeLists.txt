@@ -61,13 +61,13 @@ target_link_libraries(bow_bench PRIVATE loopmap_bench_bow_workload benchmark::be
                       loopmap::flags CLI11::CLI11)
 add_executable(camera_detection_bench camera_detection_bench.cc log_log_svg.cc)
 target_link_libraries(camera_detection_bench PRIVATE loopmap_bench_bow_workload
-                      loopmap::detection absl::str_format
+                      loopmap::detection absl::str_format nlohmann_json::nlohmann_json
                       loopmap::flags CLI11::CLI11)
 # A panorama closure's metric pose (RANSAC + Umeyama on depth) against the
 # position-only constraint, on simulator-rendered pairs.
 add_executable(panorama_registration_bench panorama_registration_bench.cc log_log_svg.cc)
 target_link_libraries(panorama_registration_bench PRIVATE loopmap::panorama_registration
-                      loopmap::engine loopmap::sim absl::str_format
+                      loopmap::engine loopmap::sim absl::str_format nlohmann_json::nlohmann_json
                       loopmap::flags CLI11::CLI11)
 loopmap_test(log_log_svg_test SOURCES log_log_svg_test.cc log_log_svg.cc
   LIBS loopmap::base absl::str_format LABELS unit)

@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "absl/strings/str_format.h"
+#include "base/json_number.h"
 #include "bench/bow_workload.h"
 #include "bench/log_log_svg.h"
 #include "bench/percentile.h"
@@ -60,9 +60,10 @@ Percentiles Summarise(std::vector<double> ms) {
   return p;
 }
 
-std::string Json(const Percentiles& p) {
-  return absl::StrFormat(R"({"p50_ms": %.3f, "p99_ms": %.3f, "mean_ms": %.3f})", p.p50, p.p99,
-                         p.mean);
+nlohmann::ordered_json Json(const Percentiles& p) {
+  return {{"p50_ms", JsonNumber(p.p50)},
+          {"p99_ms", JsonNumber(p.p99)},
+          {"mean_ms", JsonNumber(p.mean)}};
 }
 
 std::vector<ImageFeatures> SampleFeatures(const std::string& root) {
@@ -80,7 +81,7 @@ std::vector<ImageFeatures> SampleFeatures(const std::string& root) {
 struct SizeResult {
   int nodes = 0;
   Percentiles detect, retrieval, brute;
-  std::string json;
+  nlohmann::ordered_json json;
 };
 
 SizeResult RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& samples) {
@@ -131,15 +132,17 @@ SizeResult RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& s
   }
   std::fprintf(stderr, "camera_detection_bench: %d nodes: p50 %.2f ms\n", nodes,
                Summarise(detect_ms).p50);
-  SizeResult result{nodes, Summarise(detect_ms), Summarise(retrieval_ms), Summarise(brute_ms), ""};
-  result.json = absl::StrFormat(
-      R"(    {"nodes": %d, "queries": %d, "mean_bag_words": %.1f, "bytes_per_node": %.0f, )"
-      R"("vocabulary_words_by_heaps_law": %.0f, "accepted_fraction": %.3f,)"
-      "\n     \"detect_and_verify\": %s,\n     \"retrieval_only\": %s,\n"
-      R"(     "brute_force_retrieval_and_verify": %s, "brute_force_queries": %d})",
-      nodes, queries, words / nodes, static_cast<double>(index.MemoryBytes()) / nodes,
-      Statistics().Vocabulary(words), static_cast<double>(accepted) / queries, Json(result.detect),
-      Json(result.retrieval), Json(result.brute), brute_queries);
+  SizeResult result{nodes, Summarise(detect_ms), Summarise(retrieval_ms), Summarise(brute_ms), {}};
+  result.json = {{"nodes", nodes},
+                 {"queries", queries},
+                 {"mean_bag_words", JsonNumber(words / nodes)},
+                 {"bytes_per_node", JsonNumber(static_cast<double>(index.MemoryBytes()) / nodes)},
+                 {"vocabulary_words_by_heaps_law", JsonNumber(Statistics().Vocabulary(words))},
+                 {"accepted_fraction", JsonNumber(static_cast<double>(accepted) / queries)},
+                 {"detect_and_verify", Json(result.detect)},
+                 {"retrieval_only", Json(result.retrieval)},
+                 {"brute_force_retrieval_and_verify", Json(result.brute)},
+                 {"brute_force_queries", brute_queries}};
   return result;
 }
 
@@ -150,7 +153,7 @@ SizeResult RunAtSize(int nodes, int queries, const std::vector<ImageFeatures>& s
 // `largest` words.
 struct Curve {
   std::vector<std::pair<double, double>> words_ms;  // (words, p50 ms)
-  std::string json;
+  nlohmann::ordered_json json = nlohmann::ordered_json::array();
 };
 
 Curve QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup lookup, size_t largest) {
@@ -162,7 +165,6 @@ Curve QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup lookup,
   const cv::Mat& query = samples[samples.size() / 2].descriptors;
   std::mt19937 rng(11);
   Curve curve;
-  std::string& out = curve.json;
   for (size_t target = 0; target <= largest; target = target == 0 ? 75'000 : target * 4) {
     while (vocabulary.size() < target) {
       cv::Mat batch(500, BowVocabulary::kDescriptorBytes, CV_8U);
@@ -180,9 +182,10 @@ Curve QuantizeCurve(const std::vector<ImageFeatures>& samples, BowLookup lookup,
     const char* name = lookup == BowLookup::kExact ? "exact" : "cells";
     std::fprintf(stderr, "camera_detection_bench: quantize (%s) at %zu words: %.2f ms\n", name,
                  vocabulary.size(), Summarise(ms).p50);
-    absl::StrAppendFormat(
-        &out, R"(%s    {"lookup": "%s", "words": %zu, "descriptors": %d, "quantize": %s})",
-        out.empty() ? "" : ",\n", name, vocabulary.size(), query.rows, Json(Summarise(ms)));
+    curve.json.push_back({{"lookup", name},
+                          {"words", vocabulary.size()},
+                          {"descriptors", query.rows},
+                          {"quantize", Json(Summarise(ms))}});
     curve.words_ms.emplace_back(static_cast<double>(vocabulary.size()), Summarise(ms).p50);
   }
   return curve;
@@ -222,18 +225,21 @@ int Run(int queries, const std::string& svg_path) {
     return 1;
   }
   std::vector<SizeResult> sizes;
-  std::string runs;
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
   for (const int nodes : {1000, 10'000, 100'000}) {
     sizes.push_back(RunAtSize(nodes, queries, samples));
-    absl::StrAppend(&runs, runs.empty() ? "" : ",\n", sizes.back().json);
+    runs.push_back(sizes.back().json);
   }
   const Curve exact = QuantizeCurve(samples, BowLookup::kExact, 300'000);
   const Curve cells = QuantizeCurve(samples, BowLookup::kCells, 4'800'000);
-  std::printf(
-      "{\"bench\": \"camera_detection\", \"top_k\": %d, \"min_inliers\": %d,\n"
-      " \"runs\": [\n%s\n ],\n \"quantize_one_image\": [\n%s,\n%s\n ]}\n",
-      BowDetectorOptions().top_k, BowDetectorOptions().verifier.min_inliers, runs.c_str(),
-      exact.json.c_str(), cells.json.c_str());
+  nlohmann::ordered_json quantize = exact.json;
+  quantize.insert(quantize.end(), cells.json.begin(), cells.json.end());
+  const nlohmann::ordered_json out = {{"bench", "camera_detection"},
+                                      {"top_k", BowDetectorOptions().top_k},
+                                      {"min_inliers", BowDetectorOptions().verifier.min_inliers},
+                                      {"runs", runs},
+                                      {"quantize_one_image", quantize}};
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   if (!svg_path.empty()) {
     std::ofstream(svg_path) << Chart(sizes, exact, cells);
     std::fprintf(stderr, "camera_detection_bench: chart in %s\n", svg_path.c_str());

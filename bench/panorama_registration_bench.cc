@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "absl/strings/str_format.h"
+#include "base/json_number.h"
 #include "bench/log_log_svg.h"
 #include "bench/percentile.h"
 #include "client/sim/renderer.h"
@@ -146,17 +146,28 @@ int Main(int argc, char** argv) {
       metric.push_back(p.metric_error_m);
       metric_yaw.push_back(p.metric_yaw_error);
     }
-    return absl::StrFormat(
-        R"({"min_inliers": %d, "verified": %d, "registered": %d,)"
-        R"( "metric": {"translation_error_m": {"median": %.4f, "p90": %.4f, "max": %.4f},)"
-        R"( "yaw_error_rad": {"median": %.5f, "p90": %.5f}},)"
-        R"( "position_only": {"translation_error_m": {"median": %.4f, "p90": %.4f, "max": %.4f},)"
-        R"( "yaw_error_rad": {"median": %.5f, "p90": %.5f}},)"
-        R"( "register_ms": {"p50": %.3f, "p99": %.3f}})",
-        min_inliers, verified, registered, Median(metric), Percentile(metric, 0.9), Max(metric),
-        Median(metric_yaw), Percentile(metric_yaw, 0.9), Median(position),
-        Percentile(position, 0.9), Max(position), Median(shift_yaw), Percentile(shift_yaw, 0.9),
-        Percentile(reg, 0.5), Percentile(reg, 0.99));
+    return nlohmann::ordered_json{
+        {"min_inliers", min_inliers},
+        {"verified", verified},
+        {"registered", registered},
+        {"metric",
+         {{"translation_error_m",
+           {{"median", JsonNumber(Median(metric))},
+            {"p90", JsonNumber(Percentile(metric, 0.9))},
+            {"max", JsonNumber(Max(metric))}}},
+          {"yaw_error_rad",
+           {{"median", JsonNumber(Median(metric_yaw))},
+            {"p90", JsonNumber(Percentile(metric_yaw, 0.9))}}}}},
+        {"position_only",
+         {{"translation_error_m",
+           {{"median", JsonNumber(Median(position))},
+            {"p90", JsonNumber(Percentile(position, 0.9))},
+            {"max", JsonNumber(Max(position))}}},
+          {"yaw_error_rad",
+           {{"median", JsonNumber(Median(shift_yaw))},
+            {"p90", JsonNumber(Percentile(shift_yaw, 0.9))}}}}},
+        {"register_ms",
+         {{"p50", JsonNumber(Percentile(reg, 0.5))}, {"p99", JsonNumber(Percentile(reg, 0.99))}}}};
   };
   std::vector<double> verify_ms;
   for (const PairResult& p : results) verify_ms.push_back(p.verify_ms);
@@ -168,7 +179,7 @@ int Main(int argc, char** argv) {
                  {}};
   SvgSeries metric_series{"RANSAC + Umeyama on depth (>= 100 inliers)", "#1f77b4", {}};
   SvgSeries position_series{"position-only baseline", "#d62728", {}};
-  std::string bins = "[";
+  nlohmann::ordered_json bins = nlohmann::ordered_json::array();
   for (int b = 0; b < 10; ++b) {
     const double lo = 0.1 * b, hi = lo + 0.1;
     std::vector<double> m, pos;
@@ -181,26 +192,27 @@ int Main(int argc, char** argv) {
     const double centre = 0.5 * (lo + hi);
     metric_series.points.push_back({centre, std::max(Median(m), 1e-4)});
     position_series.points.push_back({centre, Median(pos)});
-    absl::StrAppendFormat(&bins,
-                          "%s{\"offset_m\": [%.1f, %.1f], \"pairs\": %d, "
-                          "\"metric_median_m\": %.4f, \"position_only_median_m\": %.4f}",
-                          bins.size() > 1 ? ", " : "", lo, hi, static_cast<int>(pos.size()),
-                          Median(m), Median(pos));
+    // The bin's edges to one decimal, as labels (0.3, not 0.30000000000000004).
+    const auto edge = [](double x) { return std::round(x * 10) / 10; };
+    bins.push_back({{"offset_m", {edge(lo), edge(hi)}},
+                    {"pairs", static_cast<int>(pos.size())},
+                    {"metric_median_m", JsonNumber(Median(m))},
+                    {"position_only_median_m", JsonNumber(Median(pos))}});
   }
-  bins += "]";
   panel.series = {metric_series, position_series};
   std::ofstream(svg_path) << LogLogSvg({panel});
 
-  std::printf(
-      "%s",
-      absl::StrFormat(
-          "{\"bench\": \"panorama_registration\", \"world\": \"loop\", \"pairs\": %d,\n"
-          " \"verify_ms\": {\"p50\": %.3f, \"p99\": %.3f},\n"
-          " \"server_metric_pairs\": %s,\n \"all_verified_pairs\": %s,\n \"by_offset\": %s,\n"
-          " \"svg\": \"%s\"}\n",
-          static_cast<int>(results.size()), Percentile(verify_ms, 0.5), Percentile(verify_ms, 0.99),
-          summary(100), summary(engine.verifier.min_inliers), bins, svg_path)
-          .c_str());
+  const nlohmann::ordered_json out = {{"bench", "panorama_registration"},
+                                      {"world", "loop"},
+                                      {"pairs", static_cast<int>(results.size())},
+                                      {"verify_ms",
+                                       {{"p50", JsonNumber(Percentile(verify_ms, 0.5))},
+                                        {"p99", JsonNumber(Percentile(verify_ms, 0.99))}}},
+                                      {"server_metric_pairs", summary(100)},
+                                      {"all_verified_pairs", summary(engine.verifier.min_inliers)},
+                                      {"by_offset", bins},
+                                      {"svg", svg_path}};
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   return 0;
 }
 
