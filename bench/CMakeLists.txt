@@ -28,7 +28,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pose_graph_bench.cc)
   add_executable(pose_graph_bench pose_graph_bench.cc)
   target_link_libraries(pose_graph_bench PRIVATE loopmap::graph_io loopmap::optimizer Ceres::ceres
-                        loopmap::flags CLI11::CLI11)
+                        nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 endif()
 
 # Robust back end on M3500 with injected false loops: RejectOutlierLoops (DCS
@@ -36,7 +36,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/robust_bench.cc)
   add_executable(robust_bench robust_bench.cc)
   target_link_libraries(robust_bench PRIVATE loopmap::graph_io loopmap::optimizer
-                        loopmap::flags CLI11::CLI11)
+                        nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 endif()
 
 # Restoration (rollback + replay of 10 inputs) at 1k/10k/100k nodes through a

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "base/json_number.h"
 #include "ceres/ceres.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/se2_edge_cost.h"
@@ -159,13 +160,24 @@ Run Median(int repeats, const std::function<Run()>& once) {
   return median;
 }
 
-void PrintRun(const char* name, const Run& run, double optimum, bool last) {
-  std::printf(
-      "      \"%s\": {\"solve_ms\": %.3f, \"setup_and_solve_ms\": %.3f, \"iterations\": %d, "
-      "\"initial_chi2\": %.9g, \"final_chi2\": %.9f, \"relative_gap\": %.3e, "
-      "\"termination\": \"%s\"}%s\n",
-      name, run.solve_s * 1e3, run.total_s * 1e3, run.iterations, run.initial_chi2, run.final_chi2,
-      (run.final_chi2 - optimum) / optimum, run.termination.c_str(), last ? "" : ",");
+nlohmann::ordered_json RunJson(const Run& run, double optimum) {
+  return {{"solve_ms", JsonNumber(run.solve_s * 1e3)},
+          {"setup_and_solve_ms", JsonNumber(run.total_s * 1e3)},
+          {"iterations", run.iterations},
+          {"initial_chi2", JsonNumber(run.initial_chi2)},
+          {"final_chi2", JsonNumber(run.final_chi2)},
+          {"relative_gap", JsonNumber((run.final_chi2 - optimum) / optimum)},
+          {"termination", run.termination}};
+}
+
+// /proc/loadavg's three averages ({-1, 0, 0} if unreadable, {0, 0, 0} if absent).
+nlohmann::ordered_json LoadAverages() {
+  double load[3] = {0, 0, 0};
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
+    std::fclose(f);
+  }
+  return {load[0], load[1], load[2]};
 }
 
 // `relative` under --data when given, else under LOOPMAP_DATA; NOT_FOUND
@@ -211,15 +223,10 @@ int Main(int argc, char** argv) {
     }
     runs.emplace_back(&d, *std::move(path));
   }
-  double load[3] = {0, 0, 0};
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
-    std::fclose(f);
-  }
-  std::printf("{\n  \"benchmark\": \"pose_graph_bench\",\n  \"repeats\": %d,\n", repeats);
-  std::printf("  \"loadavg_at_start\": [%.2f, %.2f, %.2f],\n  \"datasets\": [\n", load[0], load[1],
-              load[2]);
-  bool first = true;
+  nlohmann::ordered_json out = {{"benchmark", "pose_graph_bench"},
+                                {"repeats", repeats},
+                                {"loadavg_at_start", LoadAverages()}};
+  nlohmann::ordered_json datasets = nlohmann::ordered_json::array();
   for (const auto& [dataset, path] : runs) {
     const Dataset& d = *dataset;
     absl::StatusOr<Se2GraphFile> graph = ReadSe2GraphFile(path.string());
@@ -241,27 +248,25 @@ int Main(int argc, char** argv) {
     const Run c = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e4); });
     const Run e = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e12); });
 
-    std::printf("%s    {\"name\": \"%s\", \"nodes\": %d, \"edges\": %zu, \"optimum_chi2\": %.6f,\n",
-                first ? "" : ",\n", d.name, problem.num_nodes(), problem.edges.size(),
-                d.optimum_chi2);
-    std::printf("     \"initialisation\": \"tree\",\n     \"solvers\": {\n");
-    PrintRun("loopmap", a, d.optimum_chi2, false);
-    PrintRun("loopmap_eigen", b, d.optimum_chi2, false);
-    PrintRun("loopmap_gauss_newton", g, d.optimum_chi2, false);
-    PrintRun("ceres_default", c, d.optimum_chi2, false);
-    PrintRun("ceres_tuned", e, d.optimum_chi2, true);
-    std::printf(
-        "     },\n     \"ratio_vs_ceres_default\": %.2f, \"ratio_vs_ceres_tuned\": %.2f, "
-        "\"gauss_newton_ratio_vs_ceres_tuned\": %.2f}",
-        c.solve_s / a.solve_s, e.solve_s / a.solve_s, e.solve_s / g.solve_s);
-    first = false;
-    std::fflush(stdout);
+    datasets.push_back({{"name", d.name},
+                        {"nodes", problem.num_nodes()},
+                        {"edges", problem.edges.size()},
+                        {"optimum_chi2", d.optimum_chi2},
+                        {"initialisation", "tree"},
+                        {"solvers",
+                         {{"loopmap", RunJson(a, d.optimum_chi2)},
+                          {"loopmap_eigen", RunJson(b, d.optimum_chi2)},
+                          {"loopmap_gauss_newton", RunJson(g, d.optimum_chi2)},
+                          {"ceres_default", RunJson(c, d.optimum_chi2)},
+                          {"ceres_tuned", RunJson(e, d.optimum_chi2)}}},
+                        // A solve too fast for the clock makes a ratio null (JsonNumber).
+                        {"ratio_vs_ceres_default", JsonNumber(c.solve_s / a.solve_s)},
+                        {"ratio_vs_ceres_tuned", JsonNumber(e.solve_s / a.solve_s)},
+                        {"gauss_newton_ratio_vs_ceres_tuned", JsonNumber(e.solve_s / g.solve_s)}});
   }
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
-    std::fclose(f);
-  }
-  std::printf("\n  ],\n  \"loadavg_at_end\": [%.2f, %.2f, %.2f]\n}\n", load[0], load[1], load[2]);
+  out["datasets"] = std::move(datasets);
+  out["loadavg_at_end"] = LoadAverages();
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   return 0;
 }
 

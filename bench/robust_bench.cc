@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "base/json_number.h"
 #include "client/graph_io/se2_graph_io.h"
 #include "core/graph/optimizer/false_loop_injector.h"
 #include "core/graph/optimizer/outlier_rejection.h"
@@ -68,10 +69,7 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
     clean_cpu_ms = std::min(clean_cpu_ms, CpuMs() - cpu_start);
     clean_ms = std::min(clean_ms, again->summary.solve_seconds * 1e3);
   }
-  std::printf(
-      "{\"dataset\": \"M3500\", \"clean_solve_ms\": %.2f, \"clean_cpu_ms\": %.2f, \"runs\": [\n",
-      clean_ms, clean_cpu_ms);
-  bool first = true;
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
   for (int mode = 1; mode <= 3; ++mode) {
     const std::string mode_name(FalseLoopModeName(static_cast<FalseLoopOptions::Mode>(mode)));
     if (!Has(modes_wanted, mode_name)) continue;
@@ -128,31 +126,40 @@ int Run(const std::vector<int>& counts, const std::vector<std::string>& modes_wa
           ++true_loops;
           true_kept += r->keep[k] ? 1 : 0;
         }
-        std::printf(
-            "%s  {\"mode\": \"%s\", \"false_loops\": %d, \"config\": \"%s\", "
-            "\"rmse_to_clean_m\": %.5f, \"false_accepted\": %d, \"true_kept_pct\": %.2f, "
-            "\"total_ms\": %.2f, \"x_clean_solve\": %.2f, \"first_stage_ms\": %.2f, \"final_ms\": "
-            "%.2f, \"plain_ls_rmse_m\": %.4f, "
-            "\"plain_ls_ms\": %.2f, \"resolves\": %d, \"freed_nodes\": %lld, \"searches\": %d, "
-            "\"nearby_path_rejected\": %d, \"quarantined\": %d, "
-            "\"variance_factor\": %.4g, \"pre_solve_readmitted\": %d, \"final_solves\": %d, "
-            "\"final_iterations\": %d, \"final_pattern_reuses\": %d, "
-            "\"total_cpu_ms\": %.2f, \"x_clean_cpu\": %.2f}",
-            first ? "" : ",\n", mode_name.c_str(), count, config.c_str(),
-            PositionRmse(r->poses, clean->poses), false_accepted, 100.0 * true_kept / true_loops,
-            r->total_seconds * 1e3, r->total_seconds * 1e3 / clean_ms,
-            (r->gate_seconds + r->robust_seconds) * 1e3, r->final_seconds * 1e3,
-            PositionRmse(plain.poses, clean->poses), plain.summary.solve_seconds * 1e3,
-            r->incremental_resolves, static_cast<long long>(r->incremental_freed_nodes),
-            r->incremental_searches, r->incremental_nearby_path_rejected, r->quarantined,
-            r->variance_factor, r->pre_solve_readmitted, r->final_solves, r->final_iterations,
-            r->final_pattern_reuses, cpu_ms, cpu_ms / clean_cpu_ms);
-        std::fflush(stdout);
-        first = false;
+        // A graph without true loops, or a clean solve too fast for the
+        // clock, makes a ratio null (JsonNumber).
+        runs.push_back({{"mode", mode_name},
+                        {"false_loops", count},
+                        {"config", config},
+                        {"rmse_to_clean_m", JsonNumber(PositionRmse(r->poses, clean->poses))},
+                        {"false_accepted", false_accepted},
+                        {"true_kept_pct", JsonNumber(100.0 * true_kept / true_loops)},
+                        {"total_ms", JsonNumber(r->total_seconds * 1e3)},
+                        {"x_clean_solve", JsonNumber(r->total_seconds * 1e3 / clean_ms)},
+                        {"first_stage_ms", JsonNumber((r->gate_seconds + r->robust_seconds) * 1e3)},
+                        {"final_ms", JsonNumber(r->final_seconds * 1e3)},
+                        {"plain_ls_rmse_m", JsonNumber(PositionRmse(plain.poses, clean->poses))},
+                        {"plain_ls_ms", JsonNumber(plain.summary.solve_seconds * 1e3)},
+                        {"resolves", r->incremental_resolves},
+                        {"freed_nodes", r->incremental_freed_nodes},
+                        {"searches", r->incremental_searches},
+                        {"nearby_path_rejected", r->incremental_nearby_path_rejected},
+                        {"quarantined", r->quarantined},
+                        {"variance_factor", JsonNumber(r->variance_factor)},
+                        {"pre_solve_readmitted", r->pre_solve_readmitted},
+                        {"final_solves", r->final_solves},
+                        {"final_iterations", r->final_iterations},
+                        {"final_pattern_reuses", r->final_pattern_reuses},
+                        {"total_cpu_ms", JsonNumber(cpu_ms)},
+                        {"x_clean_cpu", JsonNumber(cpu_ms / clean_cpu_ms)}});
       }
     }
   }
-  std::printf("\n]}\n");
+  const nlohmann::ordered_json out = {{"dataset", "M3500"},
+                                      {"clean_solve_ms", JsonNumber(clean_ms)},
+                                      {"clean_cpu_ms", JsonNumber(clean_cpu_ms)},
+                                      {"runs", runs}};
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   return 0;
 }
 
