@@ -20,7 +20,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ingest_bench.cc)
     ingest_workload.cc)
   target_link_libraries(ingest_bench PRIVATE loopmap::server loopmap::client SQLite::SQLite3
                         opencv_imgcodecs opencv_imgproc absl::strings absl::str_format
-                        loopmap::flags CLI11::CLI11)
+                        nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 endif()
 
 # SE(2) pose-graph optimisation on the standard graphs (LOOPMAP_DATA), loopmap's

@@ -38,8 +38,8 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
 #include "absl/strings/strip.h"
+#include "base/json_number.h"
 #include "bench/ingest_baseline.h"
 #include "bench/ingest_client.h"
 #include "bench/ingest_server.h"
@@ -103,15 +103,6 @@ std::string FirstLine(const std::string& path, const std::string& prefix = "") {
   return "";
 }
 
-std::string Quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out.push_back('\\');
-    if (static_cast<unsigned char>(c) >= 0x20) out.push_back(c);
-  }
-  return out + "\"";
-}
-
 IngestResult RunIngest(IngestClient& client, const IngestRun& run, const std::string& db_path,
                        bool full_sync) {
   ServerConfig config;
@@ -155,47 +146,67 @@ IngestResult RunIngest(IngestClient& client, const IngestRun& run, const std::st
   return result;
 }
 
-std::string ToJson(const IngestResult& r) {
+// Rates over a zero time (a run that acked nothing, a clock too coarse) are
+// null (JsonNumber).
+nlohmann::ordered_json ToJson(const IngestResult& r) {
   const ClientReport& c = r.client;
   const double acked = static_cast<double>(std::max<int64_t>(1, c.acked));
-  return absl::StrFormat(
-      R"({"kind": "%s", "max_batch": %d, "streams": %d, "client_window": %d, "keyframes": %d, )"
-      R"("ok": %s, "error": %s, "sent": %d, "acked": %d, "wall_s": %.4f, "keyframes_per_s": %.0f, )"
-      R"("ack_latency_ms": {"mean": %.3f, "p50": %.3f, "p99": %.3f, "max": %.3f}, )"
-      R"("server_cpu_s": {"user": %.4f, "system": %.4f, "total": %.4f}, )"
-      R"("server_cpu_us_per_keyframe": %.1f, "keyframes_per_server_core_s": %.0f, )"
-      R"("server_cores_busy": %.2f, "server_context_switches_per_keyframe": %.2f, )"
-      R"("client_cpu_s": %.4f, "loop_outcomes": {"none": %d, "candidates_rejected": %d, )"
-      R"("closure_accepted": %d}, "db_bytes_per_keyframe": %.0f})",
-      KindName(r.run.kind), r.run.max_batch, r.run.streams, r.run.window, r.run.keyframes,
-      c.ok ? "true" : "false", Quote(c.error), c.sent, c.acked, c.wall_s, r.keyframes_per_s(),
-      c.latency_mean_ms, c.latency_p50_ms, c.latency_p99_ms, c.latency_max_ms, r.server.user_s,
-      r.server.system_s, r.server_cpu_s(), 1e6 * r.server_cpu_s() / acked, r.keyframes_per_core_s(),
-      r.server_cpu_s() / c.wall_s, static_cast<double>(r.server.context_switches) / acked,
-      c.client_cpu_s, c.outcome_none, c.outcome_rejected, c.outcome_accepted,
-      static_cast<double>(r.db_bytes) / acked);
+  return {{"kind", KindName(r.run.kind)},
+          {"max_batch", r.run.max_batch},
+          {"streams", r.run.streams},
+          {"client_window", r.run.window},
+          {"keyframes", r.run.keyframes},
+          {"ok", c.ok},
+          {"error", c.error},
+          {"sent", c.sent},
+          {"acked", c.acked},
+          {"wall_s", JsonNumber(c.wall_s)},
+          {"keyframes_per_s", JsonNumber(r.keyframes_per_s())},
+          {"ack_latency_ms",
+           {{"mean", JsonNumber(c.latency_mean_ms)},
+            {"p50", JsonNumber(c.latency_p50_ms)},
+            {"p99", JsonNumber(c.latency_p99_ms)},
+            {"max", JsonNumber(c.latency_max_ms)}}},
+          {"server_cpu_s",
+           {{"user", JsonNumber(r.server.user_s)},
+            {"system", JsonNumber(r.server.system_s)},
+            {"total", JsonNumber(r.server_cpu_s())}}},
+          {"server_cpu_us_per_keyframe", JsonNumber(1e6 * r.server_cpu_s() / acked)},
+          {"keyframes_per_server_core_s", JsonNumber(r.keyframes_per_core_s())},
+          {"server_cores_busy", JsonNumber(r.server_cpu_s() / c.wall_s)},
+          {"server_context_switches_per_keyframe",
+           JsonNumber(static_cast<double>(r.server.context_switches) / acked)},
+          {"client_cpu_s", JsonNumber(c.client_cpu_s)},
+          {"loop_outcomes",
+           {{"none", c.outcome_none},
+            {"candidates_rejected", c.outcome_rejected},
+            {"closure_accepted", c.outcome_accepted}}},
+          {"db_bytes_per_keyframe", JsonNumber(static_cast<double>(r.db_bytes) / acked)}};
 }
 
-std::string ToJson(const BaselineResult& b, const char* when) {
-  return absl::StrFormat(
-      R"({"name": "raw_sqlite_1KiB_blob", "when": "%s", "rows_per_txn": %d, "rows": %d, )"
-      R"("seconds": %.4f, "rows_per_s": %.0f})",
-      when, b.rows_per_txn, b.rows, b.seconds, b.rows_per_s());
+nlohmann::ordered_json ToJson(const BaselineResult& b, const char* when) {
+  return {{"name", "raw_sqlite_1KiB_blob"},   {"when", when},
+          {"rows_per_txn", b.rows_per_txn},   {"rows", b.rows},
+          {"seconds", JsonNumber(b.seconds)}, {"rows_per_s", JsonNumber(b.rows_per_s())}};
 }
 
-std::string ToJson(KeyframeKind kind, const StageCosts& s) {
-  auto stage = [](const StageCost& c) {
-    return absl::StrFormat(R"({"cpu_us": %.1f, "wall_us": %.1f})", c.cpu_us_per_keyframe,
-                           c.wall_us_per_keyframe);
+nlohmann::ordered_json ToJson(KeyframeKind kind, const StageCosts& s) {
+  auto stage = [](const StageCost& c) -> nlohmann::ordered_json {
+    return {{"cpu_us", JsonNumber(c.cpu_us_per_keyframe)},
+            {"wall_us", JsonNumber(c.wall_us_per_keyframe)}};
   };
   const double cpu = s.proto.cpu_us_per_keyframe + s.prepare.cpu_us_per_keyframe +
                      s.engine.cpu_us_per_keyframe + s.commit.cpu_us_per_keyframe;
-  return absl::StrFormat(
-      R"({"kind": "%s", "keyframes": %d, "commit_batch": %d, "per_keyframe": {"proto": %s, )"
-      R"("prepare": %s, "engine": %s, "commit": %s}, "cpu_us_sum": %.1f, )"
-      R"("keyframes_per_core_s_without_grpc": %.0f})",
-      KindName(kind), s.keyframes, s.batch, stage(s.proto), stage(s.prepare), stage(s.engine),
-      stage(s.commit), cpu, 1e6 / cpu);
+  return {{"kind", KindName(kind)},
+          {"keyframes", s.keyframes},
+          {"commit_batch", s.batch},
+          {"per_keyframe",
+           {{"proto", stage(s.proto)},
+            {"prepare", stage(s.prepare)},
+            {"engine", stage(s.engine)},
+            {"commit", stage(s.commit)}}},
+          {"cpu_us_sum", JsonNumber(cpu)},
+          {"keyframes_per_core_s_without_grpc", JsonNumber(1e6 / cpu)}};
 }
 
 // The exit code when the command line says not to run (--help, a usage
@@ -274,7 +285,7 @@ int Main(int argc, char** argv) {
   }
 
   std::fprintf(stderr, "ingest_bench: stages without gRPC\n");
-  std::vector<std::string> stages;
+  nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (auto [kind, n] : {std::pair(KeyframeKind::kDescriptor, flags.n),
                          std::pair(KeyframeKind::kPanorama, flags.png_n)}) {
     const Workload workload(kind);
@@ -310,46 +321,61 @@ int Main(int argc, char** argv) {
     }
   }
 
-  std::vector<std::string> baseline_json, ingest_json;
+  nlohmann::ordered_json baseline_json = nlohmann::ordered_json::array();
+  nlohmann::ordered_json ingest_json = nlohmann::ordered_json::array();
   for (const BaselineResult& b : before) baseline_json.push_back(ToJson(b, "before"));
   for (const BaselineResult& b : after) baseline_json.push_back(ToJson(b, "after"));
   for (const IngestResult& r : results) ingest_json.push_back(ToJson(r));
   utsname host{};
   uname(&host);
-  absl::PrintF(
-      "{\n  \"benchmark\": \"ingest\",\n  \"ok\": %s,\n"
-      "  \"machine\": {\"nproc\": %d, \"cpu\": %s, \"kernel\": \"%s\", "
-      "\"loadavg_start\": \"%s\", \"loadavg_end\": \"%s\", \"tmp_dir\": %s},\n"
-      "  \"config\": {\"synchronous\": \"%s\", \"journal_mode\": \"WAL\", "
-      "\"descriptor_bytes\": %zu, \"descriptor_keyframes\": %d, \"panorama_keyframes\": %d, "
-      "\"panorama_mean_png_bytes\": %.0f, \"panorama_places_per_lap\": %d, "
-      "\"transport\": \"gRPC over TCP 127.0.0.1, one connection and one map per stream\", "
-      "\"server\": \"in-process loopmapd assembly (SqliteMapStore, MapRegistry, MapServiceImpl, "
-      "ServerBuilder), default MapServiceOptions\", "
-      "\"server_cpu\": \"getrusage(RUSAGE_SELF) of the server process over the timed span; the "
-      "client runs in a forked child\", \"ack_latency\": \"client send (before Write) to ack "
-      "read, every keyframe\", \"client_window_0\": \"client pipelines freely (server "
-      "max_in_flight_per_stream bounds it)\"},\n"
-      "  \"baselines\": [\n    %s\n  ],\n  \"ingest\": [\n    %s\n  ],\n"
-      "  \"stages_without_grpc\": [\n    %s\n  ],\n"
-      "  \"ratios\": {\"ingest_b256_vs_raw_100_per_txn\": %.3f, "
-      "\"ingest_b256_vs_raw_1_per_txn\": %.2f, \"ingest_b1_vs_raw_1_per_txn\": %.3f, "
-      "\"raw_100_per_txn_rows_per_s\": %.0f, \"raw_1_per_txn_rows_per_s\": %.0f},\n"
-      "  \"aim\": {\"descriptor_keyframes_per_server_core_s\": %.0f, \"best_measured\": %.0f, "
-      "\"met\": %s},\n"
-      "  \"reference_rows_per_s\": {\"raw_100_per_txn\": 110000, \"raw_1_per_txn\": 5700},\n"
-      "  \"total_seconds\": %.1f\n}\n",
-      all_ok ? "true" : "false", sysconf(_SC_NPROCESSORS_ONLN),
-      Quote(FirstLine("/proc/cpuinfo", "model name\t: ")), host.release, load_start,
-      FirstLine("/proc/loadavg"), Quote(dir.parent_path().string()),
-      flags.full_sync ? "FULL" : "NORMAL", Workload::kDescriptorBytes, flags.n, flags.png_n,
-      Workload(KeyframeKind::kPanorama).mean_image_bytes(), Workload::kPlaces,
-      absl::StrJoin(baseline_json, ",\n    "), absl::StrJoin(ingest_json, ",\n    "),
-      absl::StrJoin(stages, ",\n    "), b256.keyframes_per_s() / raw_100,
-      b256.keyframes_per_s() / raw_1, b1.keyframes_per_s() / raw_1, raw_100, raw_1,
-      kAimKeyframesPerCoreSecond, best_per_core,
-      best_per_core >= kAimKeyframesPerCoreSecond ? "true" : "false",
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  const nlohmann::ordered_json machine = {{"nproc", sysconf(_SC_NPROCESSORS_ONLN)},
+                                          {"cpu", FirstLine("/proc/cpuinfo", "model name\t: ")},
+                                          {"kernel", std::string(host.release)},
+                                          {"loadavg_start", load_start},
+                                          {"loadavg_end", FirstLine("/proc/loadavg")},
+                                          {"tmp_dir", dir.parent_path().string()}};
+  const nlohmann::ordered_json config = {
+      {"synchronous", flags.full_sync ? "FULL" : "NORMAL"},
+      {"journal_mode", "WAL"},
+      {"descriptor_bytes", Workload::kDescriptorBytes},
+      {"descriptor_keyframes", flags.n},
+      {"panorama_keyframes", flags.png_n},
+      {"panorama_mean_png_bytes", JsonNumber(Workload(KeyframeKind::kPanorama).mean_image_bytes())},
+      {"panorama_places_per_lap", Workload::kPlaces},
+      {"transport", "gRPC over TCP 127.0.0.1, one connection and one map per stream"},
+      {"server",
+       "in-process loopmapd assembly (SqliteMapStore, MapRegistry, MapServiceImpl, "
+       "ServerBuilder), default MapServiceOptions"},
+      {"server_cpu",
+       "getrusage(RUSAGE_SELF) of the server process over the timed span; the client runs in a "
+       "forked child"},
+      {"ack_latency", "client send (before Write) to ack read, every keyframe"},
+      {"client_window_0", "client pipelines freely (server max_in_flight_per_stream bounds it)"}};
+  const nlohmann::ordered_json ratios = {
+      {"ingest_b256_vs_raw_100_per_txn", JsonNumber(b256.keyframes_per_s() / raw_100)},
+      {"ingest_b256_vs_raw_1_per_txn", JsonNumber(b256.keyframes_per_s() / raw_1)},
+      {"ingest_b1_vs_raw_1_per_txn", JsonNumber(b1.keyframes_per_s() / raw_1)},
+      {"raw_100_per_txn_rows_per_s", JsonNumber(raw_100)},
+      {"raw_1_per_txn_rows_per_s", JsonNumber(raw_1)}};
+  const nlohmann::ordered_json aim = {
+      {"descriptor_keyframes_per_server_core_s", kAimKeyframesPerCoreSecond},
+      {"best_measured", JsonNumber(best_per_core)},
+      {"met", best_per_core >= kAimKeyframesPerCoreSecond}};
+  const nlohmann::ordered_json out = {
+      {"benchmark", "ingest"},
+      {"ok", all_ok},
+      {"machine", machine},
+      {"config", config},
+      {"baselines", baseline_json},
+      {"ingest", ingest_json},
+      {"stages_without_grpc", stages},
+      {"ratios", ratios},
+      {"aim", aim},
+      {"reference_rows_per_s", {{"raw_100_per_txn", 110000}, {"raw_1_per_txn", 5700}}},
+      {"total_seconds",
+       JsonNumber(
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count())}};
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   return all_ok ? 0 : 1;
 }
 
