@@ -22,8 +22,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
+#include "base/json_number.h"
 #include "storage/sqlite/sqlite_map_store.h"
 #include "tools/flags.h"
 
@@ -39,11 +38,14 @@ struct Result {
   double seconds = 0.0;
 };
 
-std::string ToJson(const Result& r) {
-  return absl::StrFormat(
-      R"({"name": "%s", "rows_per_txn": %d, "rows": %d, "seconds": %.4f, "rows_per_s": %.0f, "txn_per_s": %.0f})",
-      r.name, r.rows_per_txn, r.rows, r.seconds, r.rows / r.seconds,
-      r.rows / r.seconds / r.rows_per_txn);
+// A run too fast for the clock makes its rates null (JsonNumber).
+nlohmann::ordered_json ToJson(const Result& r) {
+  return {{"name", r.name},
+          {"rows_per_txn", r.rows_per_txn},
+          {"rows", r.rows},
+          {"seconds", JsonNumber(r.seconds)},
+          {"rows_per_s", JsonNumber(r.rows / r.seconds)},
+          {"txn_per_s", JsonNumber(r.rows / r.seconds / r.rows_per_txn)}};
 }
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
@@ -177,13 +179,15 @@ int Main(int argc, char** argv) {
   }
   std::filesystem::remove_all(dir);
 
-  std::vector<std::string> json;
+  nlohmann::ordered_json json = nlohmann::ordered_json::array();
   for (const Result& r : results) json.push_back(ToJson(r));
-  std::printf(
-      "{\n  \"benchmark\": \"sqlite_insert\",\n  \"synchronous\": \"%s\",\n  \"blob_bytes\": "
-      "%zu,\n  \"reference_rows_per_s\": {\"raw_100_per_txn\": 110000, \"raw_1_per_txn\": "
-      "5700},\n  \"results\": [\n    %s\n  ]\n}\n",
-      full_sync ? "FULL" : "NORMAL", kBlobBytes, absl::StrJoin(json, ",\n    ").c_str());
+  const nlohmann::ordered_json out = {
+      {"benchmark", "sqlite_insert"},
+      {"synchronous", full_sync ? "FULL" : "NORMAL"},
+      {"blob_bytes", kBlobBytes},
+      {"reference_rows_per_s", {{"raw_100_per_txn", 110000}, {"raw_1_per_txn", 5700}}},
+      {"results", json}};
+  std::printf("%s\n", DumpJson(out, 2).c_str());
   return 0;
 }
 

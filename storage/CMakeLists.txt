@@ -54,5 +54,5 @@ loopmap_test(memory_map_store_test
 if(LOOPMAP_BUILD_BENCH)
   add_executable(sqlite_insert_bench ${PROJECT_SOURCE_DIR}/bench/sqlite_insert_bench.cc)
   target_link_libraries(sqlite_insert_bench PRIVATE loopmap::storage SQLite::SQLite3
-                        absl::strings absl::str_format)
+                        absl::strings nlohmann_json::nlohmann_json)
 endif()
