@@ -1,6 +1,7 @@
 #include "client/image_eval/image_eval.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -8,6 +9,7 @@
 #include <utility>
 
 #include "absl/strings/str_format.h"
+#include "base/json_number.h"
 #include "base/status_macros.h"
 #include "core/appearance/bow/bow_bag.h"
 #include "core/appearance/haar_index.h"
@@ -380,45 +382,51 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
 }
 
 std::string ImageEvalReportToJson(const ImageEvalReport& report, const ImageEvalOptions& options) {
-  std::string out = absl::StrFormat(
-      "{\n  \"dataset\": \"%s\",\n  \"protocol\": \"image i queries images j <= i - %d; one "
-      "decision per query (top-1 retrieval, or the most-inlier of top %d verified)\",\n"
-      "  \"images\": %d,\n  \"queries_with_loop\": %d,\n  \"ground_truth_pairs\": %d,\n"
-      "  \"vocabulary_radius_bits\": %d,\n  \"vocabulary_words\": %d,\n"
-      "  \"verifier_min_inliers\": %d,\n"
-      "  \"ms_orb_extraction\": %.3f,\n  \"ms_haar_signature\": %.3f,\n"
-      "  \"ms_bow_insert\": %.3f,\n  \"methods\": [\n",
-      options.dir, options.exclude_recent + 1, options.top_k, report.images,
-      report.queries_with_loop, report.ground_truth_pairs, options.vocabulary.radius_bits,
-      report.vocabulary_words, options.verifier.min_inliers, report.ms_orb_extraction,
-      report.ms_haar_signature, report.ms_bow_insert);
-  for (size_t i = 0; i < report.methods.size(); ++i) {
-    const MethodReport& m = report.methods[i];
-    absl::StrAppendFormat(
-        &out,
-        "    {\"name\": \"%s\", \"average_precision\": %.4f, \"recall_at_100_precision\": %.4f, "
-        "\"threshold_at_100_precision\": %.4f, \"recall_at_1\": %.4f, \"recall_at_5\": %.4f, "
-        "\"verified_pairs\": %d, \"true_pair_accept_rate\": %.4f, "
-        "\"false_pair_accept_rate\": %.4f, \"verification_success_rate\": %.4f, "
-        "\"ms_per_query\": %.3f, \"pr_curve_threshold_precision_recall\": [",
-        m.name, m.pr.average_precision, m.pr.recall_at_full_precision,
-        std::isfinite(m.pr.threshold_at_full_precision) ? m.pr.threshold_at_full_precision : -1.0,
-        m.recall_at_1, m.recall_at_5, m.verified_pairs, m.true_pair_accept_rate,
-        m.false_pair_accept_rate, m.verification_success_rate, m.ms_per_query);
-    for (size_t p = 0; p < m.pr.curve.size(); ++p) {
-      absl::StrAppendFormat(&out, "%s[%.4f, %.4f, %.4f]", p ? ", " : "", m.pr.curve[p].threshold,
-                            m.pr.curve[p].precision, m.pr.curve[p].recall);
+  nlohmann::ordered_json methods = nlohmann::ordered_json::array();
+  for (const MethodReport& m : report.methods) {
+    nlohmann::ordered_json curve = nlohmann::ordered_json::array();
+    for (const PrPoint& p : m.pr.curve) {
+      curve.push_back({JsonNumber(p.threshold), JsonNumber(p.precision), JsonNumber(p.recall)});
     }
-    absl::StrAppend(&out, "], \"decisions_query_candidate_score_correct_loop\": [");
-    for (size_t d = 0; d < m.decisions.size(); ++d) {
-      const QueryDecision& q = m.decisions[d];
-      absl::StrAppendFormat(&out, "%s[%d, %d, %.4f, %d, %d]", d ? ", " : "", q.query, q.candidate,
-                            q.score, q.correct ? 1 : 0, q.has_loop ? 1 : 0);
+    nlohmann::ordered_json decisions = nlohmann::ordered_json::array();
+    for (const QueryDecision& q : m.decisions) {
+      decisions.push_back(
+          {q.query, q.candidate, JsonNumber(q.score), q.correct ? 1 : 0, q.has_loop ? 1 : 0});
     }
-    absl::StrAppend(&out, "]}", i + 1 < report.methods.size() ? ",\n" : "\n");
+    methods.push_back(
+        {{"name", m.name},
+         {"average_precision", JsonNumber(m.pr.average_precision)},
+         {"recall_at_100_precision", JsonNumber(m.pr.recall_at_full_precision)},
+         // -1 when no threshold reaches full precision (+inf in PrSummary).
+         {"threshold_at_100_precision", std::isfinite(m.pr.threshold_at_full_precision)
+                                            ? m.pr.threshold_at_full_precision
+                                            : -1.0},
+         {"recall_at_1", JsonNumber(m.recall_at_1)},
+         {"recall_at_5", JsonNumber(m.recall_at_5)},
+         {"verified_pairs", m.verified_pairs},
+         {"true_pair_accept_rate", JsonNumber(m.true_pair_accept_rate)},
+         {"false_pair_accept_rate", JsonNumber(m.false_pair_accept_rate)},
+         {"verification_success_rate", JsonNumber(m.verification_success_rate)},
+         {"ms_per_query", JsonNumber(m.ms_per_query)},
+         {"pr_curve_threshold_precision_recall", std::move(curve)},
+         {"decisions_query_candidate_score_correct_loop", std::move(decisions)}});
   }
-  absl::StrAppend(&out, "  ]\n}\n");
-  return out;
+  const nlohmann::ordered_json out = {
+      {"dataset", options.dir},
+      {"protocol", absl::StrFormat("image i queries images j <= i - %d; one decision per query "
+                                   "(top-1 retrieval, or the most-inlier of top %d verified)",
+                                   options.exclude_recent + 1, options.top_k)},
+      {"images", report.images},
+      {"queries_with_loop", report.queries_with_loop},
+      {"ground_truth_pairs", report.ground_truth_pairs},
+      {"vocabulary_radius_bits", options.vocabulary.radius_bits},
+      {"vocabulary_words", report.vocabulary_words},
+      {"verifier_min_inliers", options.verifier.min_inliers},
+      {"ms_orb_extraction", JsonNumber(report.ms_orb_extraction)},
+      {"ms_haar_signature", JsonNumber(report.ms_haar_signature)},
+      {"ms_bow_insert", JsonNumber(report.ms_bow_insert)},
+      {"methods", std::move(methods)}};
+  return DumpJson(out, 2) + "\n";
 }
 
 }  // namespace loopmap
