@@ -3,6 +3,7 @@
 # Readers for real recorded datasets (CARMEN laser logs), keyframe selection,
 # and conversion to the keyframe log that `loopmap replay` streams.
 find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 add_library(loopmap_datasets
   carmen_reader.cc
@@ -39,7 +40,7 @@ add_library(loopmap_laser_loop_eval laser_loop_eval.cc)
 add_library(loopmap::laser_loop_eval ALIAS loopmap_laser_loop_eval)
 target_link_libraries(loopmap_laser_loop_eval
   PUBLIC loopmap::datasets loopmap::scan_descriptor loopmap::icp2d
-  PRIVATE absl::strings absl::str_format)
+  PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(loopmap_laser_eval ${PROJECT_SOURCE_DIR}/tools/laser_eval_main.cc)
 target_link_libraries(loopmap_laser_eval PRIVATE loopmap::laser_loop_eval opencv_core

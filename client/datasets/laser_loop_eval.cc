@@ -6,8 +6,7 @@
 #include <numbers>
 #include <utility>
 
-#include "absl/strings/str_cat.h"
-#include "absl/strings/str_format.h"
+#include "base/json_number.h"
 #include "base/strong_id.h"
 
 namespace loopmap {
@@ -207,29 +206,45 @@ LaserLoopEvalReport EvaluateLaserLoops(const CarmenLog& log, const std::string& 
 }
 
 std::string LaserLoopEvalReportJson(const LaserLoopEvalReport& r) {
-  std::string curve;
+  nlohmann::ordered_json curve = nlohmann::ordered_json::array();
   for (const PrPoint& p : r.pr_curve) {
-    absl::StrAppend(&curve, curve.empty() ? "" : ",",
-                    absl::StrFormat("[%.4f,%.4f,%.4f]", p.threshold, p.precision, p.recall));
+    curve.push_back({JsonNumber(p.threshold), JsonNumber(p.precision), JsonNumber(p.recall)});
   }
-  return absl::StrFormat(
-      R"({"log":"%s","scans":%d,"keyframes":%d,"queries_with_loop":%d,"detections":%d,)"
-      R"("true_detections":%d,"ambiguous_detections":%d,"false_detections_over_2m":%d,)"
-      R"("average_precision":%.4f,"recall_at_100_precision":%.4f,)"
-      R"("average_precision_strict":%.4f,"recall_at_100_precision_strict":%.4f,)"
-      R"("recall_at_1":%.4f,"recall_at_5":%.4f,"verification_success":%.4f,)"
-      R"("verified_true":%d,"attempted_true":%d,"verified_false":%d,"attempted_false":%d,)"
-      R"("translation_error_m":{"mean":%.4f,"median":%.4f,"max":%.4f},)"
-      R"("rotation_error_deg":{"mean":%.3f,"median":%.3f,"max":%.3f},)"
-      R"("time_per_keyframe_ms":{"p50":%.3f,"p99":%.3f,"max":%.3f},"icp_ms_mean":%.3f,)"
-      R"("pr_curve_threshold_precision_recall":[%s]})",
-      r.log, r.scans, r.keyframes, r.queries_with_loop, r.detections, r.true_detections,
-      r.ambiguous_detections, r.false_detections, r.average_precision, r.recall_at_full_precision,
-      r.average_precision_strict, r.recall_at_full_precision_strict, r.recall_at_1, r.recall_at_5,
-      r.verification_success, r.verified_true, r.attempted_true, r.verified_false,
-      r.attempted_false, r.translation_error_mean_m, r.translation_error_median_m,
-      r.translation_error_max_m, r.rotation_error_mean_deg, r.rotation_error_median_deg,
-      r.rotation_error_max_deg, r.time_p50_ms, r.time_p99_ms, r.time_max_ms, r.icp_ms_mean, curve);
+  const nlohmann::ordered_json out = {
+      {"log", r.log},
+      {"scans", r.scans},
+      {"keyframes", r.keyframes},
+      {"queries_with_loop", r.queries_with_loop},
+      {"detections", r.detections},
+      {"true_detections", r.true_detections},
+      {"ambiguous_detections", r.ambiguous_detections},
+      {"false_detections_over_2m", r.false_detections},
+      {"average_precision", JsonNumber(r.average_precision)},
+      {"recall_at_100_precision", JsonNumber(r.recall_at_full_precision)},
+      {"average_precision_strict", JsonNumber(r.average_precision_strict)},
+      {"recall_at_100_precision_strict", JsonNumber(r.recall_at_full_precision_strict)},
+      {"recall_at_1", JsonNumber(r.recall_at_1)},
+      {"recall_at_5", JsonNumber(r.recall_at_5)},
+      {"verification_success", JsonNumber(r.verification_success)},
+      {"verified_true", r.verified_true},
+      {"attempted_true", r.attempted_true},
+      {"verified_false", r.verified_false},
+      {"attempted_false", r.attempted_false},
+      {"translation_error_m",
+       {{"mean", JsonNumber(r.translation_error_mean_m)},
+        {"median", JsonNumber(r.translation_error_median_m)},
+        {"max", JsonNumber(r.translation_error_max_m)}}},
+      {"rotation_error_deg",
+       {{"mean", JsonNumber(r.rotation_error_mean_deg)},
+        {"median", JsonNumber(r.rotation_error_median_deg)},
+        {"max", JsonNumber(r.rotation_error_max_deg)}}},
+      {"time_per_keyframe_ms",
+       {{"p50", JsonNumber(r.time_p50_ms)},
+        {"p99", JsonNumber(r.time_p99_ms)},
+        {"max", JsonNumber(r.time_max_ms)}}},
+      {"icp_ms_mean", JsonNumber(r.icp_ms_mean)},
+      {"pr_curve_threshold_precision_recall", std::move(curve)}};
+  return DumpJson(out);
 }
 
 }  // namespace loopmap
