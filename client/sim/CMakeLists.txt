@@ -30,9 +30,10 @@ foreach(test wall_texture_test world_test route_test renderer_test odometry_nois
 endforeach()
 
 # Writes a panorama, a world map and a short log to a directory for eyeballing.
+find_package(nlohmann_json 3 REQUIRED)
 add_executable(loopmap_sim_preview sim_preview_main.cc)
 target_link_libraries(loopmap_sim_preview PRIVATE loopmap::sim opencv_imgcodecs absl::strings
-                      loopmap::flags CLI11::CLI11)
+                      nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 
 # The closed-loop robot of `loopmap sim`: the simulator driven by the server's
 # acks over MapClient (so it needs the wire API, which loopmap_sim does not).

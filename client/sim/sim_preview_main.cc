@@ -12,6 +12,7 @@
 #include <string>
 
 #include "absl/strings/str_format.h"
+#include "base/json_number.h"
 #include "client/sim/renderer.h"
 #include "client/sim/simulator.h"
 #include "client/sim/world.h"
@@ -53,14 +54,18 @@ int Run(const std::filesystem::path& out_dir, const SimOptions& options) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - log_start).count();
   if (!logged.ok()) return std::fprintf(stderr, "%s\n", logged.status().ToString().c_str()), 1;
   const SimSummary s = Summarize(*keyframes);
-  std::printf(
-      "{\"world\": \"%s\", \"seed\": %llu, \"keyframes\": %d, \"distance_m\": %.2f, "
-      "\"final_odom_error_m\": %.3f, \"final_drift_fraction\": %.4f, \"max_odom_error_m\": %.3f, "
-      "\"final_heading_error_rad\": %.4f, \"render_ms_per_panorama\": %.3f, \"log_write_s\": "
-      "%.3f}\n",
-      options.world.c_str(), static_cast<unsigned long long>(options.seed), s.keyframes,
-      s.distance_m, s.final_odom_error_m, s.final_drift_fraction, s.max_odom_error_m,
-      s.final_heading_error_rad, 1e3 * render_seconds / std::max(1, s.keyframes), log_seconds);
+  const nlohmann::ordered_json out = {
+      {"world", options.world},
+      {"seed", options.seed},
+      {"keyframes", s.keyframes},
+      {"distance_m", JsonNumber(s.distance_m)},
+      {"final_odom_error_m", JsonNumber(s.final_odom_error_m)},
+      {"final_drift_fraction", JsonNumber(s.final_drift_fraction)},
+      {"max_odom_error_m", JsonNumber(s.max_odom_error_m)},
+      {"final_heading_error_rad", JsonNumber(s.final_heading_error_rad)},
+      {"render_ms_per_panorama", JsonNumber(1e3 * render_seconds / std::max(1, s.keyframes))},
+      {"log_write_s", JsonNumber(log_seconds)}};
+  std::printf("%s\n", DumpJson(out).c_str());
   return 0;
 }
 
