@@ -8,6 +8,7 @@
 #include <sstream>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "base/json_number.h"
 #include "base/status_macros.h"
@@ -426,7 +427,25 @@ std::string ImageEvalReportToJson(const ImageEvalReport& report, const ImageEval
       {"ms_haar_signature", JsonNumber(report.ms_haar_signature)},
       {"ms_bow_insert", JsonNumber(report.ms_bow_insert)},
       {"methods", std::move(methods)}};
-  return DumpJson(out, 2) + "\n";
+  // One top-level key per line and one method per line: dump(2) would put
+  // every point of the PR curves on a line of its own (thousands of lines).
+  std::string text = "{\n";
+  bool first_key = true;
+  for (const auto& [key, value] : out.items()) {
+    absl::StrAppend(&text, first_key ? "" : ",\n", "  ", DumpJson(nlohmann::ordered_json(key)),
+                    ": ");
+    first_key = false;
+    if (!value.is_array()) {
+      absl::StrAppend(&text, DumpJson(value));
+      continue;
+    }
+    absl::StrAppend(&text, "[");
+    for (size_t i = 0; i < value.size(); ++i) {
+      absl::StrAppend(&text, i == 0 ? "\n    " : ",\n    ", DumpJson(value[i]));
+    }
+    absl::StrAppend(&text, value.empty() ? "]" : "\n  ]");
+  }
+  return text + "\n}\n";
 }
 
 }  // namespace loopmap
