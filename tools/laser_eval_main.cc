@@ -140,6 +140,7 @@ int Main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", log.status().ToString().c_str());
       return 1;
     }
+    if (!log->warning.empty()) std::fprintf(stderr, "warning: %s\n", log->warning.c_str());
     reports.push_back(EvaluateLaserLoops(*log, Basename(path), options));
     absl::StrAppend(&json, reports.size() > 1 ? ",\n" : "",
                     LaserLoopEvalReportJson(reports.back()));

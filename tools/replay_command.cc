@@ -124,6 +124,8 @@ absl::StatusOr<ReplayInput> OpenCarmen(const ReplayFlags& flags) {
   const OdometryDriftOptions& drift = flags.drift;
   LM_RETURN_IF_ERROR(drift.Validate());
   LM_ASSIGN_OR_RETURN(CarmenLog log, ReadCarmenLog(flags.path));
+  if (!log.warning.empty())
+    std::fprintf(stderr, "loopmap replay: warning: %s\n", log.warning.c_str());
   std::vector<Pose2> odometry;
   for (const CarmenScan& scan : log.scans) odometry.push_back(scan.T_odom_robot);
   const std::vector<size_t> selected = SelectKeyframes(odometry);

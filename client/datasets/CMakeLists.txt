@@ -16,10 +16,10 @@ add_library(loopmap_datasets
 add_library(loopmap::datasets ALIAS loopmap_datasets)
 target_link_libraries(loopmap_datasets
   PUBLIC loopmap::base loopmap::keyframe_log absl::status absl::statusor absl::span
-  PRIVATE ZLIB::ZLIB absl::strings absl::str_format)
+  PRIVATE ZLIB::ZLIB absl::strings absl::str_format absl::flat_hash_map)
 
 loopmap_test(carmen_reader_test SOURCES carmen_reader_test.cc
-  LIBS loopmap::datasets LABELS unit)
+  LIBS loopmap::datasets ZLIB::ZLIB absl::strings absl::str_format LABELS unit)
 loopmap_test(keyframe_selector_test SOURCES keyframe_selector_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(odometry_drift_test SOURCES odometry_drift_test.cc

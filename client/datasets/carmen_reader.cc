@@ -8,8 +8,10 @@
 #include <system_error>
 #include <utility>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "base/status_macros.h"
@@ -106,6 +108,8 @@ absl::StatusOr<CarmenLog> ParseCarmenLog(const std::string& text, const std::str
   LM_RETURN_IF_ERROR(options.Validate());
   CarmenLog log;
   std::vector<OdomSample> odom;
+  // For each scan, how many ODOM messages came before it in the file.
+  std::vector<size_t> odom_before;
   int64_t line_number = 0;
   for (absl::string_view line : absl::StrSplit(text, '\n')) {
     ++line_number;
@@ -119,18 +123,39 @@ absl::StatusOr<CarmenLog> ParseCarmenLog(const std::string& text, const std::str
     } else if (tokens[0] == "FLASER") {
       LM_ASSIGN_OR_RETURN(CarmenScan s, ParseFlaser(tokens, name, line_number, options));
       log.scans.push_back(std::move(s));
+      odom_before.push_back(odom.size());
     }
   }
   if (log.scans.empty()) {
     return absl::InvalidArgumentError(absl::StrCat(name, ": no FLASER message"));
   }
   if (odom.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(name, ": no ODOM message"));
+    return absl::InvalidArgumentError(absl::StrCat(name, ": no ODOM message, so the scan at line ",
+                                                   log.scans.front().line, " has no odometry"));
+  }
+  log.odom_messages = static_cast<int64_t>(odom.size());
+  // Two scans with one stamp: the stamps are too coarse to order messages by.
+  absl::flat_hash_map<double, int64_t> first_line_of_stamp;
+  for (const CarmenScan& s : log.scans) {
+    auto [it, inserted] = first_line_of_stamp.try_emplace(s.stamp, s.line);
+    if (inserted) continue;
+    log.pairing = CarmenOdometryPairing::kLastBeforeInFile;
+    log.warning = absl::StrFormat(
+        "%s: the scans at lines %d and %d share the stamp %.6f (%d distinct stamps for %d "
+        "scans): the stamps are too coarse to interpolate odometry by, so each scan takes the "
+        "last ODOM message before it in the file",
+        name, it->second, s.line, s.stamp, first_line_of_stamp.size(), log.scans.size());
+    break;
+  }
+  if (log.pairing == CarmenOdometryPairing::kLastBeforeInFile) {
+    for (size_t i = 0; i < log.scans.size(); ++i) {
+      log.scans[i].T_odom_robot = odom[odom_before[i] == 0 ? 0 : odom_before[i] - 1].pose;
+    }
+    return log;
   }
   std::stable_sort(odom.begin(), odom.end(),
                    [](const OdomSample& a, const OdomSample& b) { return a.stamp < b.stamp; });
   for (CarmenScan& s : log.scans) s.T_odom_robot = Interpolate(odom, s.stamp);
-  log.odom_messages = static_cast<int64_t>(odom.size());
   return log;
 }
 

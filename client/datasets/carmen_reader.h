@@ -11,7 +11,14 @@
 // interpolated at the scan's timestamp (heading along the shorter arc). ODOM
 // timestamps are not monotonic in these files (intel: 1498 steps back), so the
 // messages are stably sorted by timestamp first; a scan outside the ODOM time
-// span takes the nearest ODOM pose. Note (measured): in these corrected logs
+// span takes the nearest ODOM pose.
+// Some public logs were written with too few digits in their stamps: runs of
+// scans then carry the same stamp, and interpolating by stamp gives them all
+// one pose (a replay then sees the robot stand still). A laser takes no two
+// scans at the same instant, so when two FLASER messages share a stamp the
+// stamps cannot order the messages, and each scan instead takes the pose of
+// the last ODOM message before it in the file (the first one, for scans
+// before any); CarmenLog::warning says so. Note (measured): in these corrected logs
 // ODOM stays within ~0.2 m / 0.15 rad of the corrected pose, i.e. it is not the
 // robot's drifting raw odometry, whatever its name says.
 //
@@ -23,8 +30,8 @@
 //
 // Input may be plain text or gzip (zlib reads both). Errors: NOT_FOUND for a
 // missing file, UNAVAILABLE for read failures, INVALID_ARGUMENT naming the file
-// and 1-based line for a malformed message, and for a log with no FLASER or no
-// ODOM message.
+// and 1-based line for a malformed message, for a log with no FLASER message,
+// and for one with no ODOM message (naming the first scan's line).
 //
 // Thread-safety: reentrant.
 #ifndef LOOPMAP_CLIENT_DATASETS_CARMEN_READER_H_
@@ -60,9 +67,16 @@ struct CarmenScan {
   Pose2 T_world_robot;  // The corrected pose (ground truth).
 };
 
+// How the scans got their odometry (see the header comment).
+enum class CarmenOdometryPairing { kInterpolatedByStamp, kLastBeforeInFile };
+
 struct CarmenLog {
   std::vector<CarmenScan> scans;  // In file order.
   int64_t odom_messages = 0;
+  CarmenOdometryPairing pairing = CarmenOdometryPairing::kInterpolatedByStamp;
+  // Empty, or why the odometry was not interpolated by stamp: callers show it
+  // to the user.
+  std::string warning;
 };
 
 absl::StatusOr<CarmenLog> ReadCarmenLog(const std::filesystem::path& path,

@@ -1,11 +1,20 @@
 #include "client/datasets/carmen_reader.h"
 
+#include <zlib.h>
+
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <string>
+#include <vector>
 
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "client/datasets/keyframe_selector.h"
 #include "gtest/gtest.h"
 #include "tests/testing/real_data.h"
 
@@ -89,6 +98,84 @@ TEST(CarmenReaderTest, ReadsPlainTextFiles) {
   absl::StatusOr<CarmenLog> log = ReadCarmenLog(path);
   ASSERT_TRUE(log.ok()) << log.status();
   EXPECT_EQ(log->scans.size(), 2u);
+}
+
+// Stamps written with too few digits: every message carries stamp 7, so by
+// stamp every scan would get one pose. Each takes the ODOM before it instead.
+TEST(CarmenReaderTest, ScansSharingAStampTakeTheOdometryBeforeThemInTheFile) {
+  constexpr char kCoarse[] =
+      "FLASER 4 1 1 1 1 0 0 0 0 0 0 7 h 7\n"  // Before any ODOM: the first one.
+      "ODOM 1 0 0 0 0 0 7 h 7\n"
+      "FLASER 4 1 1 1 1 1 0 0 1 0 0 7 h 7\n"
+      "ODOM 2 0 0 0 0 0 7 h 7\n"
+      "ODOM 3 0 0.3 0 0 0 7 h 7\n"
+      "FLASER 4 1 1 1 1 3 0 0 3 0 0 7 h 7\n";
+  absl::StatusOr<CarmenLog> log = ParseCarmenLog(kCoarse, "coarse.log");
+  ASSERT_TRUE(log.ok()) << log.status();
+  EXPECT_EQ(log->pairing, CarmenOdometryPairing::kLastBeforeInFile);
+  EXPECT_NE(log->warning.find("lines 1 and 3 share the stamp 7"), std::string::npos)
+      << log->warning;
+  ASSERT_EQ(log->scans.size(), 3u);
+  EXPECT_EQ(log->scans[0].T_odom_robot, (Pose2{1, 0, 0}));
+  EXPECT_EQ(log->scans[1].T_odom_robot, (Pose2{1, 0, 0}));
+  EXPECT_EQ(log->scans[2].T_odom_robot, (Pose2{3, 0, 0.3}));
+
+  // Distinct scan stamps (ODOM ties and steps back are normal): by stamp.
+  absl::StatusOr<CarmenLog> fine = ParseCarmenLog(kLog, "inline.log");
+  ASSERT_TRUE(fine.ok()) << fine.status();
+  EXPECT_EQ(fine->pairing, CarmenOdometryPairing::kInterpolatedByStamp);
+  EXPECT_EQ(fine->warning, "");
+}
+
+// A public log whose stamps lost their digits, made from each dev log by
+// flooring every stamp to a minute: it must stream about as many keyframes
+// as the original (within 10 %), instead of the robot standing still.
+TEST(CarmenReaderTest, RealDataLogsWithMinuteStampsKeepTheirKeyframes) {
+  for (const char* name : {"intel", "aces", "freiburg-079"}) {
+    SCOPED_TRACE(name);
+    const absl::StatusOr<std::filesystem::path> path =
+        testing::RealDataPath(absl::StrCat("laser/carmen/", name, "-corrected.log.gz"));
+    ASSERT_TRUE(path.ok()) << path.status();
+    absl::StatusOr<CarmenLog> original = ReadCarmenLog(*path);
+    ASSERT_TRUE(original.ok()) << original.status();
+    ASSERT_EQ(original->pairing, CarmenOdometryPairing::kInterpolatedByStamp);
+
+    gzFile file = gzopen(path->c_str(), "rb");
+    ASSERT_NE(file, nullptr);
+    std::string text;
+    char buffer[1 << 16];
+    for (int got; (got = gzread(file, buffer, sizeof(buffer))) > 0;) text.append(buffer, got);
+    gzclose(file);
+    std::string coarse;
+    for (absl::string_view line : absl::StrSplit(text, '\n')) {
+      std::vector<std::string> tokens = absl::StrSplit(line, ' ', absl::SkipEmpty());
+      std::vector<size_t> stamps;  // The timestamp and logger_timestamp fields.
+      if (!tokens.empty() && tokens[0] == "ODOM" && tokens.size() >= 10) stamps = {7, 9};
+      if (!tokens.empty() && tokens[0] == "FLASER" && tokens.size() > 2) {
+        const size_t n = std::stoul(tokens[1]);
+        if (tokens.size() >= n + 11) stamps = {n + 8, n + 10};
+      }
+      for (size_t i : stamps) {
+        tokens[i] = absl::StrFormat("%g", 60.0 * std::floor(std::stod(tokens[i]) / 60.0));
+      }
+      absl::StrAppend(&coarse, absl::StrJoin(tokens, " "), "\n");
+    }
+    absl::StatusOr<CarmenLog> rounded = ParseCarmenLog(coarse, "rounded.log");
+    ASSERT_TRUE(rounded.ok()) << rounded.status();
+    EXPECT_EQ(rounded->pairing, CarmenOdometryPairing::kLastBeforeInFile);
+    EXPECT_NE(rounded->warning, "");
+    ASSERT_EQ(rounded->scans.size(), original->scans.size());
+
+    auto keyframes = [](const CarmenLog& log) {
+      std::vector<Pose2> odometry;
+      for (const CarmenScan& scan : log.scans) odometry.push_back(scan.T_odom_robot);
+      return SelectKeyframes(odometry).size();
+    };
+    const double want = static_cast<double>(keyframes(*original));
+    const double got = static_cast<double>(keyframes(*rounded));
+    std::printf("%s: %.0f keyframes from the log, %.0f with minute stamps\n", name, want, got);
+    EXPECT_NEAR(got, want, 0.1 * want);
+  }
 }
 
 TEST(CarmenReaderTest, ReadsTheRealDataIntelLog) {
