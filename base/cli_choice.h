@@ -11,14 +11,18 @@
 
 namespace loopmap {
 
-// --help shows the word of the value `target` holds now (nothing when it
-// holds none of them); any other word is an error naming the flag.
+// --help shows the word of the value `target` holds now (the first in
+// alphabetical order when several words mean it, nothing when it holds none
+// of them); any other word is an error naming the flag.
 template <typename T>
 CLI::Option* AddChoice(CLI::App& app, const std::string& name, T& target,
                        const std::map<std::string, T>& words, const std::string& help) {
   std::string current;
   for (const auto& [word, value] : words) {
-    if (value == target) current = word;
+    if (value == target) {
+      current = word;
+      break;
+    }
   }
   return app
       .add_option_function<std::string>(

@@ -20,10 +20,18 @@
 //   ceres_default      AutoDiffCostFunction of Se2EdgeResidual, default
 //                      ceres::Solver::Options (LM, radius 1e4, tolerances 1e-6)
 //   ceres_tuned        the same with initial_trust_region_radius 1e12
+//   optimize_default   OptimizeSe2 with default options: what `loopmap
+//                      optimize` and the server's batch solve run
+//                      (Se2GaussNewton); timed from the call, initial guess
+//                      included, so set-up and solve are one number
+//   optimize_ceres     the same with backend kCeres (the Ceres path)
 //
 // "ratio_vs_*" = that solver's median solve time / loopmap's.
+// "optimize_speedup_vs_ceres" = optimize_ceres' median time / optimize_default's;
+// "optimize_max_position_difference_m" between their solutions.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -114,6 +122,34 @@ Run RunGaussNewton(const Se2Problem& problem, const std::vector<Pose2>& initial,
   run.iterations = s->iterations;
   run.termination = s->converged ? "CONVERGENCE" : "NO_CONVERGENCE";
   return run;
+}
+
+// OptimizeSe2 end to end, as a user calls it; `poses` receives the solution.
+Run RunOptimize(const Se2Problem& problem, const Se2OptimizerOptions& options,
+                std::vector<Pose2>* poses) {
+  const auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, options);
+  Run run;
+  run.total_s = Seconds(start);
+  run.solve_s = run.total_s;
+  if (!result.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(result.status().message()).c_str());
+    std::exit(1);
+  }
+  run.initial_chi2 = result->summary.initial_chi2;
+  run.final_chi2 = result->summary.final_chi2;
+  run.iterations = result->summary.iterations;
+  run.termination = result->summary.termination;
+  *poses = std::move(result->poses);
+  return run;
+}
+
+double MaxPositionDifference(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  double max_m = 0;
+  for (size_t k = 0; k < a.size() && k < b.size(); ++k) {
+    max_m = std::max(max_m, std::hypot(a[k].x - b[k].x, a[k].y - b[k].y));
+  }
+  return max_m;
 }
 
 // Plain Ceres: autodiff residual, one 3-vector per pose, node 0 constant.
@@ -247,6 +283,11 @@ int Main(int argc, char** argv) {
     const Run g = Median(repeats, [&] { return RunGaussNewton(problem, initial, ours); });
     const Run c = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e4); });
     const Run e = Median(repeats, [&] { return RunPlainCeres(problem, initial, 1e12); });
+    Se2OptimizerOptions user_ceres = ours;
+    user_ceres.backend = Se2OptimizerOptions::Backend::kCeres;
+    std::vector<Pose2> default_poses, ceres_poses;
+    const Run u = Median(repeats, [&] { return RunOptimize(problem, ours, &default_poses); });
+    const Run v = Median(repeats, [&] { return RunOptimize(problem, user_ceres, &ceres_poses); });
 
     datasets.push_back({{"name", d.name},
                         {"nodes", problem.num_nodes()},
@@ -258,11 +299,16 @@ int Main(int argc, char** argv) {
                           {"loopmap_eigen", RunJson(b, d.optimum_chi2)},
                           {"loopmap_gauss_newton", RunJson(g, d.optimum_chi2)},
                           {"ceres_default", RunJson(c, d.optimum_chi2)},
-                          {"ceres_tuned", RunJson(e, d.optimum_chi2)}}},
+                          {"ceres_tuned", RunJson(e, d.optimum_chi2)},
+                          {"optimize_default", RunJson(u, d.optimum_chi2)},
+                          {"optimize_ceres", RunJson(v, d.optimum_chi2)}}},
                         // A solve too fast for the clock makes a ratio null (JsonNumber).
                         {"ratio_vs_ceres_default", JsonNumber(c.solve_s / a.solve_s)},
                         {"ratio_vs_ceres_tuned", JsonNumber(e.solve_s / a.solve_s)},
-                        {"gauss_newton_ratio_vs_ceres_tuned", JsonNumber(e.solve_s / g.solve_s)}});
+                        {"gauss_newton_ratio_vs_ceres_tuned", JsonNumber(e.solve_s / g.solve_s)},
+                        {"optimize_speedup_vs_ceres", JsonNumber(v.total_s / u.total_s)},
+                        {"optimize_max_position_difference_m",
+                         JsonNumber(MaxPositionDifference(default_poses, ceres_poses))}});
   }
   out["datasets"] = std::move(datasets);
   out["loadavg_at_end"] = LoadAverages();

@@ -3,8 +3,9 @@
 // SQLite around it) fed a standard pose graph the way `loopmap import` feeds
 // it: chained odometry, every loop edge a robot-proposed loop on its later
 // keyframe. Each backend runs the same stream in the same process:
-//   ceres        GraphBackend::kCeres, the warm-started Ceres solve of the
-//                whole graph after every closure (the baseline);
+//   ceres        GraphBackend::kBatch, the warm-started batch solve of the
+//                whole graph after every closure (the baseline; on
+//                Se2GaussNewton, Ceres' iterates, as loopmapd by default);
 //   incremental  GraphBackend::kIncremental, the iSAM2-style smoother kept
 //                between closures (core/engine/incremental_backend.h);
 //   relaxation   GraphBackend::kRelaxation, the paper's (opt-in: it does not
@@ -179,7 +180,7 @@ nlohmann::ordered_json RunGraph(const Graph& g, const std::filesystem::path& pat
   nlohmann::ordered_json backend_json = nlohmann::ordered_json::array();
   std::vector<std::pair<std::string, Run>> runs;
   for (const std::string& name : backends) {
-    const GraphBackend backend = name == "ceres"         ? GraphBackend::kCeres
+    const GraphBackend backend = name == "ceres"         ? GraphBackend::kBatch
                                  : name == "incremental" ? GraphBackend::kIncremental
                                                          : GraphBackend::kRelaxation;
     std::fprintf(stderr, "server_backend_bench: %s with %s\n", g.name, name.c_str());

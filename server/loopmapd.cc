@@ -33,10 +33,16 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
              {"normal", SqliteOptions::Synchronous::kNormal}},
             "full: fsync every commit (survives power loss); normal: survives kill -9 only");
   AddChoice(app, "--backend", engine.backend,
-            {{"ceres", GraphBackend::kCeres},
+            {{"batch", GraphBackend::kBatch},
+             {"ceres", GraphBackend::kBatch},  // The older name of batch.
              {"incremental", GraphBackend::kIncremental},
              {"relaxation", GraphBackend::kRelaxation}},
-            "graph correction after a closure");
+            "graph correction after a closure (batch: the whole graph by least squares)");
+  AddChoice(app, "--batch-solver", engine.optimizer.backend,
+            {{"gauss-newton", Se2OptimizerOptions::Backend::kGaussNewton},
+             {"ceres", Se2OptimizerOptions::Backend::kCeres}},
+            "--backend batch: Ceres' Levenberg-Marquardt iterates without Ceres (gauss-newton) "
+            "or Ceres itself");
   app.add_option("--uncertain-below-inliers", engine.validation.uncertain_below_inliers,
                  "image closures verified by fewer inliers are pending until validated; 0 = never")
       ->check(CLI::NonNegativeNumber)

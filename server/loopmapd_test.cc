@@ -46,5 +46,24 @@ TEST(LoopmapdFlagsTest, ValidatingMinInliersIsTheBandsEdgeUnlessSet) {
   EXPECT_NE(error.find("--validating-min-inliers"), std::string::npos) << error;
 }
 
+TEST(LoopmapdFlagsTest, BatchBackendSolvesOnGaussNewtonUnlessCeresIsAsked) {
+  std::string error;
+  LoopmapdConfig config = Parse({"--db", "x.db"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(config.session.engine.backend, GraphBackend::kBatch);
+  EXPECT_EQ(config.session.engine.optimizer.backend, Se2OptimizerOptions::Backend::kGaussNewton);
+  // The warm start the engine relies on survives the flag.
+  config = Parse({"--db", "x.db", "--batch-solver", "ceres"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(config.session.engine.optimizer.backend, Se2OptimizerOptions::Backend::kCeres);
+  EXPECT_EQ(config.session.engine.optimizer.initialization, Se2Initialization::kFromProblem);
+  // "ceres" stays a name of the batch backend, as before the rename.
+  config = Parse({"--db", "x.db", "--backend", "ceres"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_EQ(config.session.engine.backend, GraphBackend::kBatch);
+  Parse({"--db", "x.db", "--batch-solver", "dogleg"}, &error);
+  EXPECT_NE(error.find("--batch-solver"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace loopmap

@@ -427,7 +427,7 @@ class MapSessionBackendTest : public MapSessionTest,
 };
 
 INSTANTIATE_TEST_SUITE_P(Backends, MapSessionBackendTest,
-                         ::testing::Values(GraphBackend::kCeres, GraphBackend::kIncremental,
+                         ::testing::Values(GraphBackend::kBatch, GraphBackend::kIncremental,
                                            GraphBackend::kRelaxation));
 
 TEST_P(MapSessionBackendTest, RevisitingAPlaceClosesTheLoopAndCorrectsTheGraph) {

@@ -1,9 +1,15 @@
 // loopmap optimize FILE [--gt FILE] [--json] [--init tree|file|odometry]
-//                       [--robust [--out FILE.png]]
+//                       [--solver gauss-newton|ceres] [--robust]
+//                       [-o FILE.g2o] [--picture FILE.png]
 //
 // Offline SE(2) optimisation of a g2o or TORO file with loopmap's optimiser
 // (no server). Prints initial/final chi2 (g2o's convention), iterations and
-// solve time; with --gt, the trajectory error of the initial guess and of the
+// solve time. --solver picks the backend of the plain solve (default
+// gauss-newton: Ceres' Levenberg-Marquardt iterates without Ceres' set-up,
+// se2_optimizer.h; ceres: Ceres itself). -o writes the solution as g2o (the
+// vertices at their optimised poses, the edges the solve kept, FIX lines for
+// the gauge), as g2o's own tool does; the input file is never touched. With
+// --gt, the trajectory error of the initial guess and of the
 // result against ground truth. Two errors are reported, each the RMSE of
 // positions over the nodes that have truth:
 //   anchored  both trajectories expressed relative to their first pose (how
@@ -19,10 +25,11 @@
 // --robust decides every loop edge first (RejectOutlierLoops, its default
 // incremental method: outlier_rejection.h) and reports the solution over the
 // loops it keeps, with how many it rejected and where; --json lists each
-// rejected loop by its file ids with the reason; --out FILE.png draws the
-// solution with its kept loops green and its rejected ones red. For files
-// whose loops may be false (Bicocca's at a low threshold, a front end's raw
-// output); --init does not apply.
+// rejected loop by its file ids with the reason, and -o writes only the kept
+// loops. For files whose loops may be false (Bicocca's at a low threshold, a
+// front end's raw output); --init and --solver do not apply (its solves are
+// outlier_rejection.h's). --picture FILE.png draws the solution, kept loops
+// green and rejected ones red.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,6 +39,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <system_error>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
@@ -162,51 +171,86 @@ void PrintErrors(const TrajectoryErrors& before, const TrajectoryErrors& after) 
       before.aligned_rmse_m);
 }
 
-// The robust solution as a map picture: odometry, kept loops as accepted
-// closures, rejected ones as rejected closures.
-absl::Status RenderRobust(const Se2GraphFile& graph, const OutlierRejectionResult& r,
-                          const std::string& title, const std::string& png) {
+// A solution as a map picture: odometry, loops the solve kept (kept[k]) as
+// accepted closures, the others as rejected closures.
+absl::Status RenderSolution(const Se2GraphFile& graph, const std::vector<Pose2>& poses,
+                            const std::vector<bool>& kept, const std::string& title,
+                            const std::string& png) {
   FullGraph picture;
-  for (size_t k = 0; k < r.poses.size(); ++k) {
+  for (size_t k = 0; k < poses.size(); ++k) {
     v1::GraphNode& node = picture.nodes.emplace_back();
     node.set_id(static_cast<int64_t>(k));
-    node.mutable_pose()->set_x(r.poses[k].x);
-    node.mutable_pose()->set_y(r.poses[k].y);
-    node.mutable_pose()->set_theta(r.poses[k].theta);
+    node.mutable_pose()->set_x(poses[k].x);
+    node.mutable_pose()->set_y(poses[k].y);
+    node.mutable_pose()->set_theta(poses[k].theta);
   }
   std::vector<v1::Closure> loops;
   for (size_t k = 0; k < graph.problem.edges.size(); ++k) {
     const Se2Edge& edge = graph.problem.edges[k];
-    if (!IsOdometryEdge(edge)) continue;
-    v1::GraphEdge& drawn = picture.edges.emplace_back();
-    drawn.set_from(edge.from.value());
-    drawn.set_to(edge.to.value());
-    drawn.set_kind(v1::EDGE_KIND_ODOMETRY);
-  }
-  for (const LoopVerdict& v : r.verdicts) {
-    const Se2Edge& edge = graph.problem.edges[static_cast<size_t>(v.edge)];
+    if (IsOdometryEdge(edge)) {
+      v1::GraphEdge& drawn = picture.edges.emplace_back();
+      drawn.set_from(edge.from.value());
+      drawn.set_to(edge.to.value());
+      drawn.set_kind(v1::EDGE_KIND_ODOMETRY);
+      continue;
+    }
     v1::Closure& loop = loops.emplace_back();
     loop.set_query_node(std::max(edge.from.value(), edge.to.value()));
     loop.set_matched_node(std::min(edge.from.value(), edge.to.value()));
-    loop.set_state(v.kept ? v1::CLOSURE_STATE_ACCEPTED : v1::CLOSURE_STATE_REJECTED);
+    loop.set_state(kept[k] ? v1::CLOSURE_STATE_ACCEPTED : v1::CLOSURE_STATE_REJECTED);
   }
   MapRenderOptions options;
   options.title = title;
   return RenderMapPng(picture, loops, options, png);
 }
 
+// -o: the file's graph with only the kept edges, at `poses`.
+absl::Status WriteSolution(const Se2GraphFile& graph, const std::vector<Pose2>& poses,
+                           const std::vector<bool>& kept, const std::string& path) {
+  Se2GraphFile solution;
+  solution.file_ids = graph.file_ids;
+  solution.has_vertices = true;
+  solution.problem.fixed = graph.problem.fixed;
+  solution.problem.poses = poses;
+  for (size_t k = 0; k < graph.problem.edges.size(); ++k) {
+    if (kept[k]) solution.problem.edges.push_back(graph.problem.edges[k]);
+  }
+  return WriteSe2GraphFile(path, solution, poses, Se2FileFormat::kG2o);
+}
+
+// Where the results go besides stdout; empty: nowhere.
+struct OutputFiles {
+  std::string solution;  // -o FILE.g2o
+  std::string picture;   // --picture FILE.png
+};
+
+absl::Status WriteOutputs(const std::string& path, const Se2GraphFile& graph,
+                          const std::vector<Pose2>& poses, const std::vector<bool>& kept,
+                          const std::string& title, const OutputFiles& out) {
+  if (!out.solution.empty()) LM_RETURN_IF_ERROR(WriteSolution(graph, poses, kept, out.solution));
+  if (!out.picture.empty()) {
+    LM_RETURN_IF_ERROR(RenderSolution(
+        graph, poses, kept,
+        absl::StrFormat("%s: %s", std::filesystem::path(path).filename().string(), title),
+        out.picture));
+  }
+  return absl::OkStatus();
+}
+
 // --robust: the loops decided, then the solution over the kept ones. The
 // initial guess the errors compare against is chained odometry.
 absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
-                       const std::optional<TruthById>& truth, bool json,
-                       const std::optional<std::string>& png) {
+                       const std::optional<TruthById>& truth, bool json, const OutputFiles& out) {
   const auto start = std::chrono::steady_clock::now();
   LM_ASSIGN_OR_RETURN(OutlierRejectionResult r, RejectOutlierLoops(graph.problem));
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   std::vector<const LoopVerdict*> rejected;
+  std::vector<bool> kept(graph.problem.edges.size(), true);
   for (const LoopVerdict& v : r.verdicts) {
-    if (!v.kept) rejected.push_back(&v);
+    if (v.kept) continue;
+    rejected.push_back(&v);
+    kept[static_cast<size_t>(v.edge)] = false;
   }
   std::optional<TrajectoryErrors> before, after;
   if (truth) {
@@ -214,13 +258,9 @@ absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
                      *truth);
     after = Compare(r.poses, graph.file_ids, *truth);
   }
-  if (png) {
-    LM_RETURN_IF_ERROR(RenderRobust(
-        graph, r,
-        absl::StrFormat("%s: %d loops kept, %zu rejected",
-                        std::filesystem::path(path).filename().string(), r.kept, rejected.size()),
-        *png));
-  }
+  LM_RETURN_IF_ERROR(
+      WriteOutputs(path, graph, r.poses, kept,
+                   absl::StrFormat("%d loops kept, %zu rejected", r.kept, rejected.size()), out));
   auto file_id = [&](NodeId node) { return graph.file_ids[static_cast<size_t>(node.value())]; };
   if (json) {
     nlohmann::json list = nlohmann::json::array();
@@ -264,38 +304,53 @@ absl::Status RunRobust(const std::string& path, const Se2GraphFile& graph,
     std::printf("  ... and %zu more (--json lists them all)\n", rejected.size() - kListed);
   }
   if (after) PrintErrors(*before, *after);
+  if (!out.solution.empty()) std::printf("solution written to %s\n", out.solution.c_str());
   return absl::OkStatus();
 }
 
 struct OptimizeFlags {
   std::string path;
-  std::string gt;   // Empty: no ground truth.
-  std::string out;  // --robust: PNG of the decided graph; empty: none.
+  std::string gt;  // Empty: no ground truth.
+  OutputFiles out;
   bool json = false;
   bool robust = false;
   Se2Initialization init = Se2Initialization::kSpanningTree;
   bool init_given = false;
+  Se2OptimizerOptions::Backend solver = Se2OptimizerOptions::Backend::kGaussNewton;
+  bool solver_given = false;
 };
+
+std::string_view BackendName(Se2OptimizerOptions::Backend backend) {
+  return backend == Se2OptimizerOptions::Backend::kCeres ? "ceres" : "gauss-newton";
+}
 
 absl::Status RunOptimize(const OptimizeFlags& flags) {
   const std::string& path = flags.path;
-  LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
-  if (!flags.out.empty() && !flags.robust) {
-    return absl::InvalidArgumentError("optimize: --out needs --robust");
+  std::error_code ec_out, ec_in;
+  if (!flags.out.solution.empty() &&
+      std::filesystem::weakly_canonical(flags.out.solution, ec_out) ==
+          std::filesystem::weakly_canonical(path, ec_in) &&
+      !ec_out && !ec_in) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "optimize: -o %s is the input file; write the solution elsewhere", flags.out.solution));
   }
+  LM_ASSIGN_OR_RETURN(Se2GraphFile graph, ReadSe2GraphFile(path));
   if (flags.robust) {
     if (flags.init_given) {
       return absl::InvalidArgumentError("optimize: --init does not apply with --robust");
+    }
+    if (flags.solver_given) {
+      return absl::InvalidArgumentError("optimize: --solver does not apply with --robust");
     }
     std::optional<TruthById> truth;
     if (!flags.gt.empty()) {
       LM_ASSIGN_OR_RETURN(truth, ReadTruth(flags.gt));
     }
-    return RunRobust(path, graph, truth, flags.json,
-                     flags.out.empty() ? std::nullopt : std::optional<std::string>(flags.out));
+    return RunRobust(path, graph, truth, flags.json, flags.out);
   }
   Se2OptimizerOptions options;
   options.initialization = flags.init;
+  options.backend = flags.solver;
   const std::vector<Pose2> initial = InitialSe2Poses(graph.problem, options.initialization);
   LM_ASSIGN_OR_RETURN(Se2OptimizerResult result, OptimizeSe2(graph.problem, options));
   const Se2OptimizerSummary& s = result.summary;
@@ -310,11 +365,15 @@ absl::Status RunOptimize(const OptimizeFlags& flags) {
           absl::StrFormat("%s shares no vertex id with %s", flags.gt, path));
     }
   }
+  LM_RETURN_IF_ERROR(WriteOutputs(path, graph, result.poses,
+                                  std::vector<bool>(graph.problem.edges.size(), true),
+                                  absl::StrFormat("chi2 %.6f", s.final_chi2), flags.out));
   if (flags.json) {
     nlohmann::json j = {{"file", path},
                         {"nodes", graph.problem.num_nodes()},
                         {"edges", graph.problem.edges.size()},
                         {"init", std::string(Se2InitializationName(options.initialization))},
+                        {"solver", std::string(BackendName(options.backend))},
                         {"initial_chi2", s.initial_chi2},
                         {"final_chi2", s.final_chi2},
                         {"iterations", s.iterations},
@@ -324,12 +383,15 @@ absl::Status RunOptimize(const OptimizeFlags& flags) {
     std::cout << j.dump(2) << "\n";
     return absl::OkStatus();
   }
-  std::printf("%s: %d nodes, %zu edges, init %s\n", path.c_str(), graph.problem.num_nodes(),
-              graph.problem.edges.size(),
-              std::string(Se2InitializationName(options.initialization)).c_str());
+  std::printf("%s: %d nodes, %zu edges, init %s, solver %s\n", path.c_str(),
+              graph.problem.num_nodes(), graph.problem.edges.size(),
+              std::string(Se2InitializationName(options.initialization)).c_str(),
+              std::string(BackendName(options.backend)).c_str());
   std::printf("chi2 %.6f -> %.6f in %d iterations, %.1f ms (%s)\n", s.initial_chi2, s.final_chi2,
               s.iterations, s.solve_seconds * 1e3, s.termination.c_str());
   if (after) PrintErrors(*before, *after);
+  if (!flags.out.solution.empty())
+    std::printf("solution written to %s\n", flags.out.solution.c_str());
   return absl::OkStatus();
 }
 
@@ -348,11 +410,19 @@ void AddOptimizeCommand(CLI::App& parent, ChosenCommand& chosen) {
                                  {"file", Se2Initialization::kFromProblem},
                                  {"odometry", Se2Initialization::kOdometry}},
                                 "initial guess (not with --robust)");
+  CLI::Option* solver = AddChoice(*command, "--solver", flags->solver,
+                                  {{"gauss-newton", Se2OptimizerOptions::Backend::kGaussNewton},
+                                   {"ceres", Se2OptimizerOptions::Backend::kCeres}},
+                                  "backend of the solve (default gauss-newton; not with --robust)");
   command->add_flag("--robust", flags->robust,
                     "decide every loop edge first (outlier rejection), then solve");
-  command->add_option("--out", flags->out, "--robust: PNG of the graph, rejected loops in red");
-  command->callback([&chosen, flags, init] {
+  command->add_option("-o,--output", flags->out.solution,
+                      "write the solution as g2o: optimised vertices, kept edges");
+  command->add_option("--picture", flags->out.picture,
+                      "PNG of the solution, kept loops green, rejected red");
+  command->callback([&chosen, flags, init, solver] {
     flags->init_given = init->count() > 0;
+    flags->solver_given = solver->count() > 0;
     chosen.offline = [flags] { return RunOptimize(*flags); };
   });
 }

@@ -73,7 +73,7 @@ absl::Status EngineOptions::Validate() const {
   if (absl::Status status = incremental.Validate(); !status.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("engine.incremental.", status.message()));
   }
-  if (backend != GraphBackend::kRelaxation && backend != GraphBackend::kCeres &&
+  if (backend != GraphBackend::kRelaxation && backend != GraphBackend::kBatch &&
       backend != GraphBackend::kIncremental) {
     return absl::InvalidArgumentError("engine.backend is not a known backend");
   }

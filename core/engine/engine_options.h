@@ -29,9 +29,10 @@ namespace loopmap {
 enum class GraphBackend {
   // Duckett, Marsland & Shapiro's relaxation, the paper's choice (§5.1).
   kRelaxation = 1,
-  // Least squares on Ceres in g2o's EDGE_SE2 convention, warm-started from
-  // the current estimate.
-  kCeres = 2,
+  // Least squares over the whole graph in g2o's EDGE_SE2 convention,
+  // warm-started from the current estimate (OptimizeSe2 with `optimizer`: on
+  // Se2GaussNewton by default, Ceres with optimizer.backend kCeres).
+  kBatch = 2,
   // iSAM2-style incremental smoothing (core/engine/incremental_backend.h):
   // only the part of the graph a closure touches is re-eliminated.
   kIncremental = 3,
@@ -166,14 +167,14 @@ struct EngineOptions {
   ValidationOptions validation;        // Which closures are pending, and what judges them.
   QuarantineOptions quarantine;        // New loop's residual chi2 <= 16.27 after the solve.
   VarianceModelOptions variance;       // +6 % of distance travelled.
-  // Default: kCeres, which converges where 20 relaxation sweeps leave most
+  // Default: kBatch, which converges where 20 relaxation sweeps leave most
   // of a long loop's error in place (`loopmap sim --world loop` against a
   // loopmapd --backend relaxation).
   // kIncremental is much faster per closure on large maps
   // (server_backend_bench) but revokes more true closures in closed loop
   // (make eval: build/sim_eval_aliased_near_incremental.md against
   // sim_eval_aliased_near.md).
-  GraphBackend backend = GraphBackend::kCeres;
+  GraphBackend backend = GraphBackend::kBatch;
   RelaxationOptions relaxation;  // 20 Duckett iterations after a closure.
   Se2OptimizerOptions optimizer = WarmStartOptimizerOptions();
   IncrementalBackendOptions incremental;  // kIncremental: ServerSmootherOptions().

@@ -59,7 +59,7 @@ absl::StatusOr<GraphCorrection> CorrectGraph(const MapState& state, const Keyfra
     correction.backend = absl::StrFormat(
         "incremental%s, %d variables re-eliminated, %d relinearized",
         solve->rebuilt ? " (rebuilt)" : "", solve->update.top_variables, solve->relinearized);
-  } else if (options.backend == GraphBackend::kCeres) {
+  } else if (options.backend == GraphBackend::kBatch) {
     Se2Problem problem = Se2ProblemFromPoseGraph(graph);
     problem.fixed = Anchors(graph);
     absl::StatusOr<Se2OptimizerResult> result = OptimizeSe2(problem, options.optimizer);
@@ -70,8 +70,11 @@ absl::StatusOr<GraphCorrection> CorrectGraph(const MapState& state, const Keyfra
     absl::Status applied = ApplyPosesToPoseGraph(result->poses, graph);
     if (!applied.ok()) return applied;
     correction.iterations = result->summary.iterations;
-    correction.backend = absl::StrFormat("ceres, chi2 %.3g -> %.3g", result->summary.initial_chi2,
-                                         result->summary.final_chi2);
+    correction.backend = absl::StrFormat(
+        "batch (%s), chi2 %.3g -> %.3g",
+        options.optimizer.backend == Se2OptimizerOptions::Backend::kCeres ? "ceres"
+                                                                          : "gauss-newton",
+        result->summary.initial_chi2, result->summary.final_chi2);
   } else {
     const RelaxationSummary summary = Relax(graph, options.relaxation);
     correction.iterations = summary.iterations;

@@ -6,10 +6,16 @@
 #include "absl/strings/str_format.h"
 #include "ceres/ceres.h"
 #include "core/graph/optimizer/se2_edge_cost.h"
+#include "core/graph/optimizer/se2_gauss_newton.h"
 
 namespace loopmap {
 
 absl::Status Se2OptimizerOptions::Validate() const {
+  if (backend != Backend::kGaussNewton && backend != Backend::kCeres) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("Se2OptimizerOptions.backend must be kGaussNewton or kCeres, got %d",
+                        static_cast<int>(backend)));
+  }
   if (method != Method::kLevenbergMarquardt && method != Method::kDogleg) {
     return absl::InvalidArgumentError("Se2OptimizerOptions.method is not a known method");
   }
@@ -143,13 +149,60 @@ std::vector<Pose2> Se2Optimizer::poses() const {
 
 double Se2Optimizer::Chi2() const { return Se2Chi2(problem_, poses()); }
 
+namespace {
+
+// The Levenberg-Marquardt solve on Se2GaussNewton: every edge active, the
+// gauge (problem.fixed, else node 0) held.
+absl::StatusOr<Se2OptimizerResult> OptimizeOnGaussNewton(const Se2Problem& problem,
+                                                         const Se2OptimizerOptions& options) {
+  Se2OptimizerResult result;
+  result.poses = InitialSe2Poses(problem, options.initialization);
+  const int n = problem.num_nodes();
+  std::vector<bool> held(static_cast<size_t>(n), false);
+  if (problem.fixed.empty()) {
+    if (n > 0) held[0] = true;
+  } else {
+    for (NodeId id : problem.fixed) held[static_cast<size_t>(id.value())] = true;
+  }
+  std::vector<int> active(problem.edges.size());
+  for (size_t k = 0; k < active.size(); ++k) active[k] = static_cast<int>(k);
+  Se2GaussNewton solver;
+  const auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<Se2GaussNewtonSummary> solved = solver.Solve(
+      problem.edges, active, held, Se2GaussNewtonOptions::From(options), &result.poses);
+  if (!solved.ok()) return solved.status();
+  Se2OptimizerSummary& summary = result.summary;
+  summary.solve_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // Se2GaussNewton wraps only the variables' headings; a held node or one no
+  // edge touches keeps its pose, wrapped here as Se2Optimizer::poses() does.
+  for (Pose2& pose : result.poses) pose.theta = WrapAngle(pose.theta);
+  summary.initial_chi2 = solved->initial_chi2;
+  summary.final_chi2 = solved->final_chi2;
+  summary.iterations = solved->iterations;
+  summary.converged = solved->converged;
+  summary.termination = solved->converged ? "CONVERGENCE" : "NO_CONVERGENCE";
+  summary.message = "Se2GaussNewton";
+  return result;
+}
+
+}  // namespace
+
 absl::StatusOr<Se2OptimizerResult> OptimizeSe2(const Se2Problem& problem,
                                                const Se2OptimizerOptions& options) {
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  if (options.backend == Se2OptimizerOptions::Backend::kGaussNewton &&
+      options.method == Se2OptimizerOptions::Method::kLevenbergMarquardt &&
+      options.analytic_jacobian) {
+    if (absl::Status s = problem.Validate(); !s.ok()) return s;
+    return OptimizeOnGaussNewton(problem, options);
+  }
   absl::StatusOr<std::unique_ptr<Se2Optimizer>> optimizer = Se2Optimizer::Create(problem, options);
   if (!optimizer.ok()) return optimizer.status();
   Se2OptimizerResult result;
   result.summary = (*optimizer)->Solve();
   result.poses = (*optimizer)->poses();
+  result.summary.message = "Ceres: " + result.summary.message;
   return result;
 }
 

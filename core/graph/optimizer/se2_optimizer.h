@@ -20,6 +20,13 @@
 // input. poses() headings are wrapped to (-pi, pi]; fixed nodes keep their
 // poses bit for bit.
 //
+// OptimizeSe2, the one-shot entry point the CLI and the server's batch solve
+// use, runs the same Levenberg-Marquardt iteration on Se2GaussNewton
+// (se2_gauss_newton.h) by default: it takes Ceres' iterates step for step
+// without Ceres' problem and program set-up, so it stops at the same optimum
+// in about half the time (bench/pose_graph_bench: optimize_default against
+// optimize_ceres). Se2OptimizerOptions::backend kCeres keeps Ceres.
+//
 // Thread-safety: a Se2Optimizer is not thread-safe (Solve mutates its state);
 // use one per thread or guard it. Distinct instances are independent.
 #ifndef LOOPMAP_CORE_GRAPH_OPTIMIZER_SE2_OPTIMIZER_H_
@@ -49,6 +56,21 @@ struct Se2OptimizerOptions {
     kDogleg = 2,
   };
   enum class SparseLibrary { kSuiteSparse = 1, kEigenSparse = 2 };
+  // Which implementation OptimizeSe2 runs. Se2Optimizer itself is always
+  // Ceres.
+  enum class Backend {
+    // Se2GaussNewton: Ceres' Levenberg-Marquardt iterates, the normal
+    // equations built in place, Eigen's simplicial LDL^T. Exact for
+    // kLevenbergMarquardt with the analytic Jacobian; method kDogleg or
+    // analytic_jacobian false solve on Ceres, and sparse_library and
+    // num_threads do not apply.
+    kGaussNewton = 1,
+    // Ceres, as Se2Optimizer.
+    kCeres = 2,
+  };
+
+  // Default kGaussNewton (see the header comment).
+  Backend backend = Backend::kGaussNewton;
 
   // Default kLevenbergMarquardt (see the header comment).
   Method method = Method::kLevenbergMarquardt;
@@ -128,7 +150,10 @@ class Se2Optimizer {
   std::unique_ptr<ceres::Problem> ceres_problem_;
 };
 
-// One-shot convenience: Create + Solve. Returns the optimised poses.
+// One-shot solve from options.initialization: on Se2GaussNewton unless
+// options.backend, method or analytic_jacobian ask for Ceres (Create + Solve).
+// summary.solve_seconds covers the iterations and, on Se2GaussNewton, its
+// symbolic analysis; summary.message names the backend that ran.
 struct Se2OptimizerResult {
   std::vector<Pose2> poses;
   Se2OptimizerSummary summary;
