@@ -39,6 +39,14 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/robust_bench.cc)
                         nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 endif()
 
+# The robust back end on every 2-D dev pose graph, as given and with injected
+# false loops, against the clean solve of each, in one run.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/robust_graphs_bench.cc)
+  add_executable(robust_graphs_bench robust_graphs_bench.cc)
+  target_link_libraries(robust_graphs_bench PRIVATE loopmap::graph_io loopmap::optimizer
+                        nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
+endif()
+
 # Restoration (rollback + replay of 10 inputs) at 1k/10k/100k nodes through a
 # real session on SQLite, beside reloading the map and re-optimising it.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rollback_bench.cc)

@@ -76,6 +76,7 @@ add_dependencies(flags_test loopmapd faulty_loopmapd loopmap loopmap_laser_eval
 if(LOOPMAP_BUILD_BENCH)
   target_compile_definitions(flags_test PRIVATE LOOPMAP_FLAGS_TEST_BENCHES)
   add_dependencies(flags_test haar_query_bench bow_bench camera_detection_bench robust_bench
+                   robust_graphs_bench
                    pose_graph_bench panorama_registration_bench server_backend_bench
                    incremental_update_bench ingest_bench laser_keyframe_bench
                    sqlite_insert_bench rollback_bench)
