@@ -131,6 +131,7 @@ const char* ClosureStateName(ClosureState state) {
 std::vector<const GraphEdge*> EdgesOf(const KeyframeEdit& edit) {
   std::vector<const GraphEdge*> edges;
   if (edit.odometry_edge) edges.push_back(&*edit.odometry_edge);
+  for (const GraphEdge& edge : edit.validation_edges) edges.push_back(&edge);
   if (edit.loop_edge) edges.push_back(&*edit.loop_edge);
   for (const AdditionalLoop& loop : edit.additional_loops) edges.push_back(&loop.edge);
   return edges;

@@ -228,10 +228,16 @@ struct KeyframeEdit {
   std::vector<PoseUpdate> pose_updates;  // From relaxation; includes the new node if corrected.
   // State changes of earlier closures this input caused (validation).
   std::vector<ClosureStateChange> closure_changes;
+  // Loop edges between earlier nodes that this input added: the metric pose
+  // of a position-only closure it validated, registered again
+  // (core/engine/closure_reregistration.h). The closure's record keeps the
+  // pose it was detected with; the graph holds both edges.
+  std::vector<GraphEdge> validation_edges;
 };
 
 // The edit's graph edges in the order they are stored and applied: odometry,
-// loop, additional loops.
+// validation edges, loop, additional loops (the new closures' edges last, as
+// the correction's residuals read them).
 std::vector<const GraphEdge*> EdgesOf(const KeyframeEdit& edit);
 // Its new closure records: `closure`, then the additional loops'.
 std::vector<const ClosureRecord*> ClosuresOf(const KeyframeEdit& edit);

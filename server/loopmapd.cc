@@ -55,6 +55,10 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
                  "a validating match must not favour the closure's absence by more than this; "
                  "negative = off")
       ->capture_default_str();
+  AddChoice(app, "--reregister-validated", engine.validation.reregister_validated,
+            {{"on", true}, {"off", false}},
+            "a validated position-only closure gets its metric pose as a second loop edge "
+            "(off: aliased places that pass validation would join with centimetre sigmas)");
   AddChoice(app, "--closure-pose", engine.detection.metric_from_depth,
             {{"metric", true}, {"position", false}},
             "panorama closures with depth: registered relative pose, or position only");

@@ -61,6 +61,10 @@ TEST(LoopmapdFlagsTest, BatchBackendSolvesOnGaussNewtonUnlessCeresIsAsked) {
   config = Parse({"--db", "x.db", "--backend", "ceres"}, &error);
   ASSERT_EQ(error, "");
   EXPECT_EQ(config.session.engine.backend, GraphBackend::kBatch);
+  EXPECT_FALSE(config.session.engine.validation.reregister_validated);
+  config = Parse({"--db", "x.db", "--reregister-validated", "on"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_TRUE(config.session.engine.validation.reregister_validated);
   Parse({"--db", "x.db", "--batch-solver", "dogleg"}, &error);
   EXPECT_NE(error.find("--batch-solver"), std::string::npos) << error;
 }

@@ -26,6 +26,14 @@ loopmap_test(sim_test
   LABELS integration)
 add_dependencies(sim_test loopmapd loopmap)
 
+# make demo's run (simulate + replay into the real server): validated closures
+# re-registered, the map's accuracy.
+loopmap_test(demo_run_test
+  SOURCES integration/demo_run_test.cc
+  LIBS loopmap::integration_testing nlohmann_json::nlohmann_json absl::strings
+  LABELS integration)
+add_dependencies(demo_run_test loopmapd loopmap)
+
 # `loopmap import` of g2o files into the real server.
 loopmap_test(import_test
   SOURCES integration/import_test.cc

@@ -63,6 +63,7 @@ std::vector<BinaryCase> Cases() {
       {"--uncertain-below-inliers", kAnyDefault},
       {"--validating-min-inliers", kAnyDefault},
       {"--absence-margin-m", kAnyDefault},
+      {"--reregister-validated", "off"},
       {"--closure-pose", kAnyDefault},
       {"--scan-odometry", kAnyDefault},
       {"--laser-doubtful-correction-m", kAnyDefault},

@@ -2,6 +2,7 @@
 add_library(loopmap_engine
   active_validation.cc
   canonical_panorama.cc
+  closure_reregistration.cc
   engine_options.cc
   graph_correction.cc
   incremental_backend.cc

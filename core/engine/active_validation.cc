@@ -4,6 +4,8 @@
 #include <utility>
 
 #include "absl/strings/str_format.h"
+#include "core/engine/closure_reregistration.h"
+#include "core/engine/graph_correction.h"
 
 namespace loopmap::engine_internal {
 namespace {
@@ -124,18 +126,43 @@ absl::Status ValidateStep(const MapState& state, const PreparedKeyframe& keyfram
                           favours_absence ? ": the match favours the closure's absence" : "")};
       return absl::OkStatus();
     }
-    const std::string reason =
+    std::string reason =
         absl::StrFormat("validated at attempt %d: node %d matched node %d (%d inliers), %s",
                         attempt, edit.node.id.value(), match.value(), best->inliers, distances);
+    // Validated, a position-only closure gets its metric pose as a new loop
+    // edge (closure_reregistration.h).
+    if (const ClosureRecord* record = state.closure(pending.closure); record != nullptr) {
+      std::string why_not;
+      if (std::optional<Reregistration> metric =
+              ReregisterValidatedClosure(state, *record, options, why_not)) {
+        edit.validation_edges.push_back(metric->edge);
+        reason += "; " + metric->detail;
+      } else if (!why_not.empty()) {
+        reason += "; stays position-only: " + why_not;
+      }
+    }
     edit.closure_changes.push_back({pending.closure, ClosureState::kAccepted, "validator", reason});
     edit.version.cause += absl::StrFormat(": closure %d %s", pending.closure.value(), reason);
     computed.validation.reset();
     if (*choice && (*choice)->accepted.matched == match) {
-      // The validating match validates itself too (paper §5.2).
+      // The validating match validates itself too (paper §5.2); its solve
+      // takes the validation edge along.
       (*choice)->reason = absl::StrFormat("validates closure %d; needs no validation of its own",
                                           pending.closure.value());
-      return CommitClosure(state, **choice, ClosureState::kAccepted, options, edit);
+      if (absl::Status s = CommitClosure(state, **choice, ClosureState::kAccepted, options, edit);
+          !s.ok()) {
+        return s;
+      }
+      if (edit.loop_edge || edit.validation_edges.empty()) return absl::OkStatus();
+      // Its own closure was quarantined: the validation edge is solved alone.
     }
+    if (edit.validation_edges.empty()) return absl::OkStatus();
+    absl::StatusOr<GraphCorrection> correction = CorrectGraph(state, edit, options);
+    if (!correction.ok()) return correction.status();
+    edit.pose_updates = std::move(correction->updates);
+    edit.version.cause +=
+        absl::StrFormat(", corrected by %s in %d iterations, max correction %.2f m",
+                        correction->backend, correction->iterations, correction->max_correction_m);
     return absl::OkStatus();
   }
   if (attempt >= options.validation.max_attempts) {

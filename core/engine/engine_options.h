@@ -117,6 +117,16 @@ struct ValidationOptions {
   // disables. The margin sits between what true closures' matches show on
   // aliased-near and what the false closure the paper's rule left showed.
   double absence_margin_m = 0.3;
+  // Default false. True: a position-only panorama closure that validation
+  // accepts gets its metric pose as a second loop edge
+  // (closure_reregistration.h). It fixes what position-only poses cost where
+  // validation is right (make demo's run: map RMSE 0.710 -> 0.441 m), but a
+  // look-alike that validation lets through registers as its twin place and
+  // joins the map with a centimetre sigma: on aliased-near (20 seeds, make
+  // eval) 2 false closures were left in one run (0 without), and 45 true
+  // closures were revoked instead of 6 (tests/integration/demo_run_test.cc;
+  // the eval's table with loopmapd --reregister-validated on).
+  bool reregister_validated = false;
   int ValidatingMinInliers() const {
     return validating_min_inliers.value_or(uncertain_below_inliers);
   }

@@ -37,12 +37,13 @@ absl::StatusOr<GraphCorrection> CorrectGraph(const MapState& state, const Keyfra
                                              const EngineOptions& options) {
   PoseGraph graph = state.graph();
   graph.nodes.push_back({edit.node.id, edit.node.T_world_node, edit.node.variance});
+  // In EdgesOf's order, so the incremental smoother mirrors the graph the
+  // edit leaves behind.
   std::vector<GraphEdge> new_edges;
-  if (edit.odometry_edge) new_edges.push_back(*edit.odometry_edge);
-  if (edit.loop_edge) new_edges.push_back(*edit.loop_edge);
-  for (const AdditionalLoop& loop : edit.additional_loops) new_edges.push_back(loop.edge);
+  for (const GraphEdge* edge : EdgesOf(edit)) new_edges.push_back(*edge);
   graph.edges.insert(graph.edges.end(), new_edges.begin(), new_edges.end());
-  const size_t loops = new_edges.size() - (edit.odometry_edge ? 1 : 0);
+  // The new closures' edges come last; their residuals are loop_chi2.
+  const size_t loops = (edit.loop_edge ? 1 : 0) + edit.additional_loops.size();
   GraphCorrection correction;
   if (options.backend == GraphBackend::kIncremental) {
     absl::StatusOr<IncrementalSolve> solve =

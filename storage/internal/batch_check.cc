@@ -50,6 +50,11 @@ std::string FirstNaN(const JournaledEdit& item) {
       return absl::StrCat("additional_loops[", k, "].edge", *where);
     }
   }
+  for (size_t k = 0; k < edit.validation_edges.size(); ++k) {
+    if (std::optional<std::string> where = NaNIn(edit.validation_edges[k])) {
+      return absl::StrCat("validation_edges[", k, "]", *where);
+    }
+  }
   for (const PoseUpdate& update : edit.pose_updates) {
     if (HasNaN(update.T_world_node) || std::isnan(update.variance)) {
       return absl::StrCat("pose update of node ", update.node.value());
