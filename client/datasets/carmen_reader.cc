@@ -136,16 +136,22 @@ absl::StatusOr<CarmenLog> ParseCarmenLog(const std::string& text, const std::str
   log.odom_messages = static_cast<int64_t>(odom.size());
   // Two scans with one stamp: the stamps are too coarse to order messages by.
   absl::flat_hash_map<double, int64_t> first_line_of_stamp;
+  const CarmenScan* repeated = nullptr;  // The first scan whose stamp an earlier one has.
+  int64_t repeated_first_line = 0;
   for (const CarmenScan& s : log.scans) {
     auto [it, inserted] = first_line_of_stamp.try_emplace(s.stamp, s.line);
-    if (inserted) continue;
+    if (inserted || repeated != nullptr) continue;
+    repeated = &s;
+    repeated_first_line = it->second;
+  }
+  if (repeated != nullptr) {
     log.pairing = CarmenOdometryPairing::kLastBeforeInFile;
     log.warning = absl::StrFormat(
         "%s: the scans at lines %d and %d share the stamp %.6f (%d distinct stamps for %d "
         "scans): the stamps are too coarse to interpolate odometry by, so each scan takes the "
         "last ODOM message before it in the file",
-        name, it->second, s.line, s.stamp, first_line_of_stamp.size(), log.scans.size());
-    break;
+        name, repeated_first_line, repeated->line, repeated->stamp, first_line_of_stamp.size(),
+        log.scans.size());
   }
   if (log.pairing == CarmenOdometryPairing::kLastBeforeInFile) {
     for (size_t i = 0; i < log.scans.size(); ++i) {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -163,8 +164,15 @@ TEST(CarmenReaderTest, RealDataLogsWithMinuteStampsKeepTheirKeyframes) {
     absl::StatusOr<CarmenLog> rounded = ParseCarmenLog(coarse, "rounded.log");
     ASSERT_TRUE(rounded.ok()) << rounded.status();
     EXPECT_EQ(rounded->pairing, CarmenOdometryPairing::kLastBeforeInFile);
-    EXPECT_NE(rounded->warning, "");
     ASSERT_EQ(rounded->scans.size(), original->scans.size());
+    // The warning counts the distinct stamps of the whole log (one a minute).
+    std::set<double> distinct;
+    for (const CarmenScan& scan : rounded->scans) distinct.insert(scan.stamp);
+    EXPECT_GT(distinct.size(), 10u);
+    EXPECT_NE(rounded->warning.find(absl::StrFormat("(%d distinct stamps for %d scans)",
+                                                    distinct.size(), rounded->scans.size())),
+              std::string::npos)
+        << rounded->warning;
 
     auto keyframes = [](const CarmenLog& log) {
       std::vector<Pose2> odometry;
