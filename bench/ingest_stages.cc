@@ -94,14 +94,16 @@ absl::StatusOr<StageCosts> MeasureStages(const Workload& workload, int keyframes
     if (!computed.ok()) return computed.status();
     state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
     KeyframeOutcome outcome;
-    const GraphNode& node = state.graph().nodes[static_cast<size_t>(computed->edit.node.id.value())];
+    const GraphNode& node =
+        state.graph().nodes[static_cast<size_t>(computed->edit.node.id.value())];
     outcome.T_world_node = node.T_world_node;
     outcome.variance = node.variance;
     outcome.edit = std::move(computed->edit);
     const v1::KeyframeResult result = ToProto(outcome);
     JournaledEdit journaled;
-    journaled.journal = {prepared->input.robot_id, seq, prepared->input.stamp,
-                         std::move(input_bytes), result.SerializeAsString()};
+    journaled.journal = {prepared->input.robot_id,   seq,
+                         prepared->input.stamp,      std::move(input_bytes),
+                         result.SerializeAsString(), std::nullopt};
     journaled.edit = std::move(outcome.edit);
     pending.push_back(std::move(journaled));
     engine.End();

@@ -95,7 +95,7 @@ JournaledEdit Keyframe(int64_t n, const std::string& descriptor) {
   JournaledEdit item;
   item.journal = {"r1", n, 0.1 * n, std::string(64, 'i'), std::string(32, 'a'), std::nullopt};
   KeyframeEdit& edit = item.edit;
-  edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n};
+  edit.version = {VersionId(n), n > 0 ? VersionId(n - 1) : VersionId(), "keyframe", n, false, ""};
   edit.node.id = NodeId(n);
   edit.node.robot_id = "r1";
   edit.node.seq = n;

@@ -88,7 +88,7 @@ void MapSession::Submit(PreparedKeyframe keyframe, std::string input_bytes, Done
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (!closing_) {
-      queue_.push_back({std::move(keyframe), std::move(input_bytes), std::move(done)});
+      queue_.push_back({std::move(keyframe), std::move(input_bytes), std::move(done), {}});
       cv_.notify_one();
       return;
     }

@@ -46,7 +46,7 @@ struct BinaryCase {
   // must name.
   std::vector<std::string> malformed;
   std::string malformed_flag;
-  std::string help_mentions;  // Text --help must also show, if any.
+  std::string help_mentions = "";  // Text --help must also show, if any.
 };
 
 // Where a server command would go if it ran: a port nobody listens on.

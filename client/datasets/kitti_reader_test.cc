@@ -285,7 +285,9 @@ TEST(KittiRealDataTest, AllSscPairListsFollowTheRevisitRule) {
           list.c_str(), seq.c_str(), positives, max_positive, static_cast<long long>(min_gap),
           covered, negatives, min_negative);
       // neg_10/00 lists 6852 positives (measured), not the README's 7555.
-      if (list == "neg_1") EXPECT_EQ(positives, expected_positives) << seq;
+      if (list == "neg_1") {
+        EXPECT_EQ(positives, expected_positives) << seq;
+      }
       EXPECT_LT(max_positive, 3.0 + 1e-3) << list << "/" << seq;
       EXPECT_GT(min_gap, 50) << list << "/" << seq;
       EXPECT_EQ(covered, positives) << list << "/" << seq;

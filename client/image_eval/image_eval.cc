@@ -217,14 +217,21 @@ absl::StatusOr<ImageEvalReport> RunImageEval(const ImageEvalOptions& options) {
   for (const auto& [q, m] : gt) {
     if (id_set.contains(q) && id_set.contains(m)) ++report.ground_truth_pairs;
   }
-  MethodRun haar_retrieval{.name = "haar_retrieval"}, bow_retrieval{.name = "bow_retrieval"};
-  MethodRun haar_pipeline{.name = "haar_pipeline", .pipeline = true};
-  MethodRun bow_pipeline{.name = "bow_pipeline", .pipeline = true};
-  MethodRun haar_gated{.name = "haar_gated", .pipeline = true};
-  MethodRun bow_gated{.name = "bow_gated", .pipeline = true};
-  MethodRun bow_fused{.name = "bow_fused"};
-  MethodRun bow_bayes{.name = "bow_bayes"};
-  MethodRun bow_bayes_gated{.name = "bow_bayes_gated", .pipeline = true};
+  auto method = [](std::string name, bool pipeline) {
+    MethodRun run;
+    run.name = std::move(name);
+    run.pipeline = pipeline;
+    return run;
+  };
+  MethodRun haar_retrieval = method("haar_retrieval", false);
+  MethodRun bow_retrieval = method("bow_retrieval", false);
+  MethodRun haar_pipeline = method("haar_pipeline", true);
+  MethodRun bow_pipeline = method("bow_pipeline", true);
+  MethodRun haar_gated = method("haar_gated", true);
+  MethodRun bow_gated = method("bow_gated", true);
+  MethodRun bow_fused = method("bow_fused", false);
+  MethodRun bow_bayes = method("bow_bayes", false);
+  MethodRun bow_bayes_gated = method("bow_bayes_gated", true);
   BayesLoopFilter bayes(options.bayes);
 
   HaarIndex haar_index;

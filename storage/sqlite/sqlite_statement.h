@@ -39,8 +39,14 @@ class Statement {
   // Parameters are 1-based, as in SQL. A failed bind is reported by Step().
   void BindInt64(int index, int64_t value);
   void BindDouble(int index, double value);
+  // Text and blobs are bound without a copy (SQLITE_STATIC): the bytes must
+  // outlive the statement's next Step(). A temporary string would not, so
+  // binding one does not compile.
   void BindText(int index, absl::string_view value);
   void BindBlob(int index, absl::string_view value);
+  void BindText(int index, const char* value) { BindText(index, absl::string_view(value)); }
+  void BindText(int index, std::string&& value) = delete;
+  void BindBlob(int index, std::string&& value) = delete;
   void BindNull(int index);
   void BindOptionalInt64(int index, std::optional<int64_t> value);
 
