@@ -123,9 +123,11 @@ int Run(const std::vector<std::string>& graphs, const std::vector<int>& counts,
         InjectedProblem injected{problem, {}};
         if (count > 0) {
           FalseLoopOptions inject;
-          inject.mode = mode == "random"  ? FalseLoopOptions::Mode::kRandom
-                        : mode == "local" ? FalseLoopOptions::Mode::kLocal
-                                          : FalseLoopOptions::Mode::kGrouped;
+          // --modes is checked against these names (FalseLoopModeName's).
+          for (auto m : {FalseLoopOptions::Mode::kRandom, FalseLoopOptions::Mode::kLocal,
+                         FalseLoopOptions::Mode::kGrouped}) {
+            if (FalseLoopModeName(m) == mode) inject.mode = m;
+          }
           inject.count = count;
           absl::StatusOr<InjectedProblem> made = InjectFalseLoops(problem, inject);
           if (!made.ok()) {

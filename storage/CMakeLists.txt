@@ -46,6 +46,10 @@ loopmap_test(sqlite_map_store_test
   SOURCES sqlite/sqlite_map_store_test.cc
   LIBS loopmap::storage SQLite::SQLite3 absl::strings
   LABELS unit)
+loopmap_test(sqlite_statement_test
+  SOURCES sqlite/sqlite_statement_test.cc
+  LIBS loopmap::storage SQLite::SQLite3
+  LABELS unit)
 loopmap_test(memory_map_store_test
   SOURCES memory/memory_map_store_test.cc
   LIBS loopmap::storage

@@ -7,7 +7,6 @@
 
 #include <filesystem>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -22,19 +21,6 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::SizeIs;
-
-// Statement binds text without copying it (SQLITE_STATIC), so a temporary
-// string must not bind: it would be gone before Step() reads it.
-template <typename T>
-concept BindsText = requires(sqlite_internal::Statement& s, T&& value) {
-  s.BindText(1, std::forward<T>(value));
-};
-static_assert(!BindsText<std::string>, "a temporary string must not bind");
-static_assert(!BindsText<std::string&&>, "a temporary string must not bind");
-static_assert(BindsText<const std::string&>);
-static_assert(BindsText<std::string&>);
-static_assert(BindsText<const char*>);
-static_assert(BindsText<absl::string_view>);
 
 // A raw SQLite connection to poke at the file behind the store's back.
 class RawDb {
