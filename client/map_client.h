@@ -1,5 +1,8 @@
-// MapClient: the C++ client of loopmapd's MapService, for robots and tools.
+// MapClient: the C++ client of loopmapd (MapService and TokenService), for
+// robots, tools and operators.
 //
+// Every call carries `authorization: Bearer TOKEN` when the client was given a
+// token (ClientOptions); over TLS when it was given a CA.
 // Unary calls return StatusOr; StreamKeyframes() pipelines keyframes (the
 // server acks in order) and reports every ack to a callback, so a caller can
 // show progress and knows the last acked sequence number even when the
@@ -32,11 +35,17 @@ struct FullGraph {
   std::vector<v1::GraphEdge> edges;
 };
 
+struct ClientOptions {
+  std::string token;   // Empty: no authorization metadata (a --no-auth server).
+  std::string tls_ca;  // PEM of the CA to trust; empty: plaintext.
+};
+
 class MapClient {
  public:
-  explicit MapClient(std::shared_ptr<grpc::Channel> channel);
-  // Connects to "host:port" without TLS.
-  static std::unique_ptr<MapClient> Connect(const std::string& address);
+  explicit MapClient(std::shared_ptr<grpc::Channel> channel, std::string token = "");
+  // Connects to "host:port".
+  static std::unique_ptr<MapClient> Connect(const std::string& address,
+                                            const ClientOptions& options = {});
 
   absl::StatusOr<v1::MapInfo> CreateMap(const std::string& name,
                                         const v1::MapOptions& options = {});
@@ -58,12 +67,22 @@ class MapClient {
   // thousands of queued keyframes: the cap bounds ack latency under load at
   // no cost in throughput (bench/ingest_bench's run at client window 512
   // reports ack_latency_ms beside keyframes/s).
+  // Token management (an unscoped admin token).
+  absl::StatusOr<v1::CreateTokenResponse> CreateToken(const v1::CreateTokenRequest& request);
+  absl::StatusOr<std::vector<v1::TokenInfo>> ListTokens();
+  absl::StatusOr<v1::TokenInfo> RevokeToken(const std::string& name);
+
   StreamSummary StreamKeyframes(const std::function<bool(v1::Keyframe*)>& next,
                                 const std::function<void(const v1::KeyframeResult&)>& on_ack,
                                 int max_in_flight = 512);
 
  private:
+  // A context carrying the token, if any.
+  std::unique_ptr<grpc::ClientContext> NewContext() const;
+
   std::unique_ptr<v1::MapService::Stub> stub_;
+  std::unique_ptr<v1::TokenService::Stub> tokens_;
+  std::string authorization_;  // "Bearer TOKEN", or empty.
 };
 
 absl::Status FromGrpc(const grpc::Status& status);

@@ -10,6 +10,7 @@ packages=(
   libeigen3-dev libopencv-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev zlib1g-dev libcli11-dev
+  libssl-dev openssl  # token hashes, TLS; tests make certificates with openssl
   clang libclang-rt-14-dev  # make fuzz, make clang
 )
 

@@ -21,7 +21,8 @@ for _ in $(seq 1 100); do
 done
 addr=$(sed -n 's/^loopmapd listening on \([^ ]*\) .*/\1/p' "$out/loopmapd.log")
 [ -n "$addr" ] || { echo "loopmapd did not start:"; cat "$out/loopmapd.log"; exit 1; }
-lm() { "$bin/loopmap" --server "$addr" "$@"; }
+# Auth is on: the first start wrote the admin token beside the database.
+lm() { "$bin/loopmap" --server "$addr" --token-file "$out/map.db.admin-token" "$@"; }
 
 echo "== streaming keyframes to $addr"
 lm map create demo

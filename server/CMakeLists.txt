@@ -1,5 +1,11 @@
 # The gRPC adapter, per-map sessions (single writer) and loopmapd.
+find_package(OpenSSL REQUIRED)
+
 add_library(loopmap_server
+  auth/access_policy.cc
+  auth/call_authorizer.cc
+  auth/first_admin_token.cc
+  auth/token_secret.cc
   map_options.cc
   map_registry.cc
   map_service.cc
@@ -7,15 +13,22 @@ add_library(loopmap_server
   ordered_acks.cc
   proto_convert.cc
   store_history.cc
+  token_service.cc
   loopmapd.cc)
 add_library(loopmap::server ALIAS loopmap_server)
 target_link_libraries(loopmap_server
   PUBLIC loopmap::engine loopmap::storage loopmap::proto loopmap::base Threads::Threads
-  PRIVATE CLI11::CLI11)
+  PRIVATE CLI11::CLI11 OpenSSL::Crypto)
 
 add_executable(loopmapd loopmapd_main.cc)
 target_link_libraries(loopmapd PRIVATE loopmap::server CLI11::CLI11)
 
+foreach(test access_policy token_secret first_admin_token)
+  loopmap_test(${test}_test
+    SOURCES auth/${test}_test.cc
+    LIBS loopmap::server
+    LABELS unit)
+endforeach()
 loopmap_test(map_session_test
   SOURCES map_session_test.cc
   LIBS loopmap::server

@@ -4,18 +4,27 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <thread>
 
 #include "CLI/CLI.hpp"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
 #include "base/cli_choice.h"
 #include "base/clock.h"
+#include "base/status_macros.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "server/auth/call_authorizer.h"
+#include "server/auth/first_admin_token.h"
 #include "server/map_registry.h"
 #include "server/map_service.h"
+#include "server/token_service.h"
+#include "storage/sqlite/sqlite_token_store.h"
 
 namespace loopmap {
 void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
@@ -24,6 +33,16 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
       ->required();
   app.add_option("--listen", config.listen, "HOST:PORT to serve on (port 0: any free port)")
       ->capture_default_str();
+  app.add_flag("--no-auth{false}", config.auth,
+               "serve every call without a token (development, loopback addresses only)")
+      ->default_str("auth on")
+      ->disable_flag_override();
+  app.add_flag("--insecure", config.insecure,
+               "allow a non-loopback --listen without TLS, or with --no-auth");
+  app.add_option("--tls-cert", config.tls_cert, "PEM certificate chain: serve TLS (with --tls-key)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-key", config.tls_key, "PEM private key of --tls-cert")
+      ->check(CLI::ExistingFile);
   app.add_option("--max-batch", config.session.max_batch,
                  "most keyframes persisted per transaction (group commit)")
       ->check(CLI::PositiveNumber)
@@ -75,6 +94,57 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
       ->capture_default_str();
 }
 
+bool IsLoopbackAddress(const std::string& address) {
+  if (absl::StartsWith(address, "unix:")) return true;
+  const size_t colon = address.rfind(':');
+  const std::string host = colon == std::string::npos ? address : address.substr(0, colon);
+  return absl::StartsWith(host, "127.") || host == "localhost" || host == "[::1]";
+}
+
+absl::Status CheckListenPolicy(const LoopmapdConfig& config) {
+  if (config.tls_cert.empty() != config.tls_key.empty()) {
+    return absl::InvalidArgumentError(config.tls_cert.empty() ? "--tls-key needs --tls-cert"
+                                                              : "--tls-cert needs --tls-key");
+  }
+  if (IsLoopbackAddress(config.listen) || config.insecure) return absl::OkStatus();
+  if (!config.auth) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--no-auth on --listen ", config.listen,
+        ", which is not a loopback address: anyone on the network could roll back closures "
+        "(pass --insecure if that is really meant)"));
+  }
+  if (config.tls_cert.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--listen ", config.listen,
+                     " is not a loopback address: serve TLS (--tls-cert, --tls-key) so tokens "
+                     "do not cross the network in the clear, or pass --insecure"));
+  }
+  return absl::OkStatus();
+}
+
+namespace {
+
+absl::StatusOr<std::string> ReadWholeFile(const std::string& path, const std::string& flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read ", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(
+    const LoopmapdConfig& config) {
+  if (config.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions options;
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  LM_ASSIGN_OR_RETURN(pair.cert_chain, ReadWholeFile(config.tls_cert, "--tls-cert"));
+  LM_ASSIGN_OR_RETURN(pair.private_key, ReadWholeFile(config.tls_key, "--tls-key"));
+  options.pem_key_cert_pairs.push_back(std::move(pair));
+  return grpc::SslServerCredentials(options);
+}
+
+}  // namespace
+
 int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
   // Block the stop signals in every thread gRPC will start; one thread waits
   // for them synchronously, so shutdown runs in ordinary code, not a handler.
@@ -83,6 +153,17 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
   sigaddset(&stop_signals, SIGTERM);
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  if (absl::Status policy = CheckListenPolicy(config); !policy.ok()) {
+    std::fprintf(stderr, "loopmapd: %s\n", std::string(policy.message()).c_str());
+    return 1;
+  }
+  // After the mask: making credentials starts gRPC's threads.
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = ServerCredentials(config);
+  if (!credentials.ok()) {
+    std::fprintf(stderr, "loopmapd: %s\n", std::string(credentials.status().message()).c_str());
+    return 1;
+  }
 
   SystemClock clock;
   SqliteOptions store_options;
@@ -97,16 +178,39 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
     return 1;
   }
 
+  absl::StatusOr<std::unique_ptr<SqliteTokenStore>> tokens = SqliteTokenStore::Open(config.db);
+  if (!tokens.ok()) {
+    std::fprintf(stderr, "loopmapd: cannot open the tokens of %s: %s\n", config.db.c_str(),
+                 tokens.status().ToString().c_str());
+    return 1;
+  }
+  if (config.auth) {
+    const std::string admin_path = AdminTokenPath(config.db);
+    absl::StatusOr<bool> minted = EnsureFirstAdminToken(**tokens, clock, admin_path);
+    if (!minted.ok()) {
+      std::fprintf(stderr, "loopmapd: cannot make the first admin token: %s\n",
+                   minted.status().ToString().c_str());
+      return 1;
+    }
+    if (*minted) {
+      std::fprintf(stderr, "loopmapd: first admin token written to %s (mode 0600)\n",
+                   admin_path.c_str());
+    }
+  }
+  const CallAuthorizer auth(config.auth ? tokens->get() : nullptr, &clock);
+
   MapSessionOptions session_options = config.session;
   session_options.faults = faults;
   auto registry = std::make_unique<MapRegistry>(store->get(), session_options, &clock);
-  MapServiceImpl service(registry.get(), {});
+  MapServiceImpl service(registry.get(), {}, &auth);
+  TokenServiceImpl token_service(tokens->get(), &auth, &clock);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(config.listen, *credentials, &port);
   builder.RegisterService(&service);
+  builder.RegisterService(&token_service);
   builder.SetMaxReceiveMessageSize(64 << 20);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
@@ -114,7 +218,9 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
     return 1;
   }
   const std::string host = config.listen.substr(0, config.listen.rfind(':'));
-  std::printf("loopmapd listening on %s:%d db=%s\n", host.c_str(), port, config.db.c_str());
+  std::printf("loopmapd listening on %s:%d db=%s auth=%s tls=%s\n", host.c_str(), port,
+              config.db.c_str(), config.auth ? "on" : "off",
+              config.tls_cert.empty() ? "off" : "on");
   std::fflush(stdout);
 
   std::thread stopper([&] {
@@ -129,6 +235,7 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
   stopper.join();
   registry->CloseAll();  // Every queued keyframe is committed or refused.
   registry.reset();
+  tokens->reset();
   store->reset();  // Closes the database.
   std::fprintf(stderr, "loopmapd: stopped cleanly\n");
   return 0;

@@ -69,5 +69,43 @@ TEST(LoopmapdFlagsTest, BatchBackendSolvesOnGaussNewtonUnlessCeresIsAsked) {
   EXPECT_NE(error.find("--batch-solver"), std::string::npos) << error;
 }
 
+TEST(LoopmapdFlagsTest, AuthIsOnUnlessNoAuthAndANetworkAddressNeedsTlsOrInsecure) {
+  std::string error;
+  LoopmapdConfig config = Parse({"--db", "x.db"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_TRUE(config.auth);
+  EXPECT_FALSE(config.insecure);
+  EXPECT_TRUE(CheckListenPolicy(config).ok());
+  config = Parse({"--db", "x.db", "--no-auth"}, &error);
+  ASSERT_EQ(error, "");
+  EXPECT_FALSE(config.auth);
+  EXPECT_TRUE(CheckListenPolicy(config).ok());  // Loopback.
+
+  for (const char* address :
+       {"127.0.0.1:1", "127.1.2.3:0", "localhost:5", "[::1]:7", "unix:/tmp/loopmapd.sock"}) {
+    EXPECT_TRUE(IsLoopbackAddress(address)) << address;
+  }
+  for (const char* address : {"0.0.0.0:50051", "[::]:1", "10.0.0.2:1", "robots.lan:1", ":1"}) {
+    EXPECT_FALSE(IsLoopbackAddress(address)) << address;
+  }
+  config.listen = "0.0.0.0:50051";
+  absl::Status status = CheckListenPolicy(config);
+  EXPECT_TRUE(absl::IsInvalidArgument(status));
+  EXPECT_NE(status.message().find("--no-auth"), absl::string_view::npos) << status;
+  config.auth = true;
+  status = CheckListenPolicy(config);
+  EXPECT_NE(status.message().find("--tls-cert"), absl::string_view::npos) << status;
+  config.tls_cert = "c.pem";
+  status = CheckListenPolicy(config);
+  EXPECT_NE(status.message().find("--tls-cert needs --tls-key"), absl::string_view::npos) << status;
+  config.tls_key = "k.pem";
+  EXPECT_TRUE(CheckListenPolicy(config).ok());
+  config = LoopmapdConfig{};
+  config.listen = "0.0.0.0:1";
+  config.auth = false;
+  config.insecure = true;
+  EXPECT_TRUE(CheckListenPolicy(config).ok());
+}
+
 }  // namespace
 }  // namespace loopmap

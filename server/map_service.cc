@@ -35,8 +35,18 @@ v1::MapInfo MakeMapInfo(const MapRecord& map, const MapSummary& summary) {
 
 }  // namespace
 
-grpc::Status MapServiceImpl::CreateMap(grpc::ServerContext*, const v1::CreateMapRequest* request,
+const CallAuthorizer* MapServiceImpl::NoAuth() {
+  static const CallAuthorizer* const off = new CallAuthorizer(nullptr, nullptr);
+  return off;
+}
+
+grpc::Status MapServiceImpl::CreateMap(grpc::ServerContext* context,
+                                       const v1::CreateMapRequest* request,
                                        v1::CreateMapResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kCreateMap, request->name());
+      !denied.ok()) {
+    return denied;
+  }
   if (request->name().empty()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name is empty");
   }
@@ -48,11 +58,14 @@ grpc::Status MapServiceImpl::CreateMap(grpc::ServerContext*, const v1::CreateMap
   return grpc::Status::OK;
 }
 
-grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext*, const v1::ListMapsRequest*,
+grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext* context, const v1::ListMapsRequest*,
                                       v1::ListMapsResponse* response) {
+  absl::StatusOr<Principal> caller = auth_->Authorize(*context, Action::kRead, "");
+  if (!caller.ok()) return ToGrpc(caller.status());
   absl::StatusOr<std::vector<MapRecord>> maps = registry_->store()->ListMaps();
   if (!maps.ok()) return ToGrpc(maps.status());
   for (const MapRecord& map : *maps) {
+    if (!InScope(*caller, map.name)) continue;
     absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(map.name);
     if (!session.ok()) return ToGrpc(session.status());
     *response->add_maps() = MakeMapInfo(map, (*session)->summary());
@@ -63,6 +76,10 @@ grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext*, const v1::ListMapsRe
 grpc::Status MapServiceImpl::StreamKeyframes(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::KeyframeResult, v1::Keyframe>* stream) {
+  // Authenticated once per stream: a token revoked mid-stream stops working
+  // at the robot's next connection.
+  absl::StatusOr<Principal> caller = auth_->Authenticate(*context);
+  if (!caller.ok()) return ToGrpc(caller.status());
   OrderedAcks acks(options_.max_in_flight_per_stream);
   grpc::Status final_status = grpc::Status::OK;
   // Acks are written by their own thread so the reader keeps the writer's
@@ -84,6 +101,13 @@ grpc::Status MapServiceImpl::StreamKeyframes(
     std::shared_ptr<OrderedAcks::Slot> slot = acks.Reserve();
     if (slot == nullptr) break;
     if (session == nullptr || session->map().name != keyframe.map()) {
+      if (absl::Status allowed = Authorize(*caller, Action::kStream, keyframe.map());
+          !allowed.ok()) {
+        acks.Fill(slot,
+                  absl::Status(allowed.code(), absl::StrFormat("keyframe %d: %s", keyframe.seq(),
+                                                               allowed.message())));
+        break;
+      }
       absl::StatusOr<std::shared_ptr<MapSession>> found = registry_->Get(keyframe.map());
       if (!found.ok()) {
         acks.Fill(slot, absl::Status(found.status().code(),
@@ -112,8 +136,12 @@ grpc::Status MapServiceImpl::StreamKeyframes(
   return final_status;
 }
 
-grpc::Status MapServiceImpl::GetGraph(grpc::ServerContext*, const v1::GetGraphRequest* request,
+grpc::Status MapServiceImpl::GetGraph(grpc::ServerContext* context,
+                                      const v1::GetGraphRequest* request,
                                       grpc::ServerWriter<v1::GraphChunk>* writer) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kRead, request->map()); !denied.ok()) {
+    return denied;
+  }
   if (request->version() < 0) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "version is negative");
   }
@@ -145,9 +173,12 @@ grpc::Status MapServiceImpl::GetGraph(grpc::ServerContext*, const v1::GetGraphRe
   }
 }
 
-grpc::Status MapServiceImpl::ListVersions(grpc::ServerContext*,
+grpc::Status MapServiceImpl::ListVersions(grpc::ServerContext* context,
                                           const v1::ListVersionsRequest* request,
                                           v1::ListVersionsResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kRead, request->map()); !denied.ok()) {
+    return denied;
+  }
   absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
   if (!map.ok()) return ToGrpc(map.status());
   absl::StatusOr<std::vector<VersionRecord>> versions = registry_->store()->ListVersions(map->id);
@@ -156,9 +187,12 @@ grpc::Status MapServiceImpl::ListVersions(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status MapServiceImpl::ListClosures(grpc::ServerContext*,
+grpc::Status MapServiceImpl::ListClosures(grpc::ServerContext* context,
                                           const v1::ListClosuresRequest* request,
                                           v1::ListClosuresResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kRead, request->map()); !denied.ok()) {
+    return denied;
+  }
   absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
   if (!map.ok()) return ToGrpc(map.status());
   absl::StatusOr<std::vector<ClosureRecord>> closures = registry_->store()->ListClosures(map->id);
@@ -167,8 +201,12 @@ grpc::Status MapServiceImpl::ListClosures(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext*, const v1::GetClosureRequest* request,
+grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext* context,
+                                        const v1::GetClosureRequest* request,
                                         v1::GetClosureResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kRead, request->map()); !denied.ok()) {
+    return denied;
+  }
   absl::StatusOr<MapRecord> map = registry_->store()->GetMap(request->map());
   if (!map.ok()) return ToGrpc(map.status());
   absl::StatusOr<ClosureDetail> detail =
@@ -179,9 +217,12 @@ grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext*, const v1::GetClosu
   return grpc::Status::OK;
 }
 
-grpc::Status MapServiceImpl::GetNavigationTarget(grpc::ServerContext*,
+grpc::Status MapServiceImpl::GetNavigationTarget(grpc::ServerContext* context,
                                                  const v1::GetNavigationTargetRequest* request,
                                                  v1::GetNavigationTargetResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kRead, request->map()); !denied.ok()) {
+    return denied;
+  }
   if (request->robot_id().empty()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "robot_id is empty");
   }
@@ -193,16 +234,29 @@ grpc::Status MapServiceImpl::GetNavigationTarget(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status MapServiceImpl::Rollback(grpc::ServerContext*, const v1::RollbackRequest* request,
+grpc::Status MapServiceImpl::Rollback(grpc::ServerContext* context,
+                                      const v1::RollbackRequest* request,
                                       v1::RollbackResponse* response) {
+  absl::StatusOr<Principal> caller = auth_->Authorize(*context, Action::kDecide, request->map());
+  if (!caller.ok()) return ToGrpc(caller.status());
+  // With auth on the actor is the token's name: nobody decides in another's.
+  std::string actor = request->operator_id();
+  if (auth_->enabled()) {
+    if (!actor.empty() && actor != caller->name) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          absl::StrFormat("operator_id \"%s\" is not the token's name \"%s\": "
+                                          "with auth on the token names the operator",
+                                          actor, caller->name));
+    }
+    actor = caller->name;
+  }
   if (request->closure_id() <= 0) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "closure_id must be > 0");
   }
   absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(request->map());
   if (!session.ok()) return ToGrpc(session.status());
-  absl::StatusOr<RollbackReport> report =
-      (*session)->Rollback(ClosureId(request->closure_id()), request->dry_run(),
-                           request->operator_id(), request->reason());
+  absl::StatusOr<RollbackReport> report = (*session)->Rollback(
+      ClosureId(request->closure_id()), request->dry_run(), actor, request->reason());
   if (!report.ok()) return ToGrpc(report.status());
   response->set_dry_run(report->dry_run);
   for (const ClosureStateChange& change : report->restoration.revocations) {
@@ -235,9 +289,12 @@ absl::StatusOr<std::vector<GraphNode>> NodesAt(MapStore& store, MapId map, Versi
 
 }  // namespace
 
-grpc::Status MapServiceImpl::DiffVersions(grpc::ServerContext*,
+grpc::Status MapServiceImpl::DiffVersions(grpc::ServerContext* context,
                                           const v1::DiffVersionsRequest* request,
                                           v1::DiffVersionsResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kRead, request->map()); !denied.ok()) {
+    return denied;
+  }
   if (request->from_version() <= 0) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "from_version must be > 0");
   }

@@ -1,6 +1,8 @@
 // MapServiceImpl: the gRPC face of loopmapd. It only translates messages and
 // statuses; ordering, persistence and the engine live in MapSession.
 //
+// Every method first asks the CallAuthorizer whether the caller may (see
+// server/auth/access_policy.h for the roles).
 // Thread-safety: gRPC calls every method from its own threads; all state is in
 // the (thread-safe) registry.
 #ifndef LOOPMAP_SERVER_MAP_SERVICE_H_
@@ -8,6 +10,7 @@
 
 #include "core/graph/node_diff.h"
 #include "loopmap/v1/map_service.grpc.pb.h"
+#include "server/auth/call_authorizer.h"
 #include "server/map_registry.h"
 
 namespace loopmap {
@@ -28,8 +31,13 @@ struct MapServiceOptions {
 
 class MapServiceImpl final : public v1::MapService::Service {
  public:
-  MapServiceImpl(MapRegistry* registry, MapServiceOptions options)
-      : registry_(registry), options_(options) {}
+  // `auth` must outlive the service; by default auth is off.
+  MapServiceImpl(MapRegistry* registry, MapServiceOptions options,
+                 const CallAuthorizer* auth = NoAuth())
+      : registry_(registry), options_(options), auth_(auth) {}
+
+  // A CallAuthorizer that lets every call through.
+  static const CallAuthorizer* NoAuth();
 
   grpc::Status CreateMap(grpc::ServerContext*, const v1::CreateMapRequest*,
                          v1::CreateMapResponse*) override;
@@ -56,6 +64,7 @@ class MapServiceImpl final : public v1::MapService::Service {
  private:
   MapRegistry* const registry_;
   const MapServiceOptions options_;
+  const CallAuthorizer* const auth_;
 };
 
 // absl::Status -> grpc::Status with the same code and message.

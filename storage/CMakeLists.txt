@@ -26,6 +26,7 @@ add_library(loopmap_storage
   sqlite/sqlite_map_reader.cc
   sqlite/sqlite_map_store.cc
   sqlite/sqlite_statement.cc
+  sqlite/sqlite_token_store.cc
   whole_graph_read.cc
   ${LOOPMAP_EMBEDDED_MIGRATIONS})
 add_library(loopmap::storage ALIAS loopmap_storage)
@@ -49,6 +50,10 @@ loopmap_test(sqlite_map_store_test
 loopmap_test(sqlite_statement_test
   SOURCES sqlite/sqlite_statement_test.cc
   LIBS loopmap::storage SQLite::SQLite3
+  LABELS unit)
+loopmap_test(sqlite_token_store_test
+  SOURCES sqlite/sqlite_token_store_test.cc
+  LIBS loopmap::storage SQLite::SQLite3 absl::strings
   LABELS unit)
 loopmap_test(memory_map_store_test
   SOURCES memory/memory_map_store_test.cc

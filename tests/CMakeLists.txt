@@ -34,6 +34,13 @@ loopmap_test(demo_run_test
   LABELS integration)
 add_dependencies(demo_run_test loopmapd loopmap)
 
+# Tokens, roles, scopes and TLS through the real binaries.
+loopmap_test(auth_test
+  SOURCES integration/auth_test.cc
+  LIBS loopmap::integration_testing loopmap::client nlohmann_json::nlohmann_json absl::strings
+  LABELS integration)
+add_dependencies(auth_test loopmapd loopmap)
+
 # `loopmap import` of g2o files into the real server.
 loopmap_test(import_test
   SOURCES integration/import_test.cc

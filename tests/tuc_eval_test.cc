@@ -41,7 +41,9 @@ TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
   ASSERT_TRUE(input.ok()) << input.status();
   const std::filesystem::path dir = input->parent_path();
   TempDir temp("loopmap-tuc");
-  auto server = LoopmapdProcess::Start({.db = temp / "map.db"});
+  LoopmapdOptions options;
+  options.db = temp / "map.db";
+  auto server = LoopmapdProcess::Start(options);
   ASSERT_TRUE(server.ok()) << server.status();
   for (const std::string score : {"0", "0.5", "0.8"}) {
     const std::string map = "tuc" + score;
@@ -64,7 +66,9 @@ TEST(TucEvalTest, CorridorRunThroughTheServerCorrectsOdometry) {
     EXPECT_LT(numbers.map_rmse, 0.1 * numbers.odometry_rmse);
     // Every candidate goes through the chi-square gate; at the 0.8 score the
     // dataset's own candidates are 13 of 139 false, and none may get through.
-    if (score == "0.8") EXPECT_EQ(numbers.false_closures, 0);
+    if (score == "0.8") {
+      EXPECT_EQ(numbers.false_closures, 0);
+    }
   }
 }
 

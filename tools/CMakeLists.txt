@@ -15,6 +15,7 @@ add_library(loopmap_tools
   replay_command.cc
   sim_command.cc
   sim_report.cc
+  token_commands.cc
   trajectory_error.cc
   write_commands.cc)
 add_library(loopmap::tools ALIAS loopmap_tools)

@@ -73,6 +73,8 @@ void AddDiffCommand(CLI::App& parent, ChosenCommand& chosen);
 void AddSimCommand(CLI::App& parent, ChosenCommand& chosen);
 // A simulated keyframe log written to a directory. Needs no server.
 void AddSimulateCommand(CLI::App& parent, ChosenCommand& chosen);
+// Subcommands of `token` (declared by loopmap_main.cc; tools/token_commands.cc).
+void AddTokenCommands(CLI::App& token, ChosenCommand& chosen);
 // Offline: optimise a g2o/TORO pose-graph file. Needs no server.
 void AddOptimizeCommand(CLI::App& parent, ChosenCommand& chosen);
 

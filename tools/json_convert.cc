@@ -31,10 +31,22 @@ nlohmann::json ToJson(const v1::MapInfo& map) {
           {"closure_count", map.closure_count()}};
 }
 
+nlohmann::json ToJson(const v1::TokenInfo& token) {
+  return {{"name", token.name()},
+          {"role", token.role()},
+          {"map", token.map()},
+          {"created_micros", token.created_micros()},
+          {"expires_micros", token.expires_micros()},
+          {"revoked_micros", token.revoked_micros()}};
+}
+
 nlohmann::json ToJson(const v1::GraphNode& node) {
-  return {{"id", node.id()},         {"robot_id", node.robot_id()},
-          {"seq", node.seq()},       {"stamp", node.stamp()},
-          {"pose", ToJson(node.pose())}, {"variance", node.variance()},
+  return {{"id", node.id()},
+          {"robot_id", node.robot_id()},
+          {"seq", node.seq()},
+          {"stamp", node.stamp()},
+          {"pose", ToJson(node.pose())},
+          {"variance", node.variance()},
           {"created_version", node.created_version()}};
 }
 
@@ -52,47 +64,39 @@ nlohmann::json ToJson(const v1::GraphEdge& edge) {
 }
 
 nlohmann::json ToJson(const v1::Closure& closure) {
-  return {{"id", closure.id()},
-          {"query_node", closure.query_node()},
-          {"matched_node", closure.matched_node()},
-          {"state", StateName(closure.state())},
-          {"scores",
-           {{"appearance", closure.appearance_score()},
-            {"distance_m", closure.distance_m()},
-            {"matches", closure.matches()},
-            {"inliers", closure.inliers()}}},
-          {"relative_pose", ToJson(closure.relative_pose())},
-          {"covariance", std::vector<double>(closure.covariance().begin(),
-                                             closure.covariance().end())},
-          {"method", closure.method()},
-          {"detector", closure.detector()},
-          {"reason", closure.reason()},
-          {"created_version", closure.created_version()}};
+  return {
+      {"id", closure.id()},
+      {"query_node", closure.query_node()},
+      {"matched_node", closure.matched_node()},
+      {"state", StateName(closure.state())},
+      {"scores",
+       {{"appearance", closure.appearance_score()},
+        {"distance_m", closure.distance_m()},
+        {"matches", closure.matches()},
+        {"inliers", closure.inliers()}}},
+      {"relative_pose", ToJson(closure.relative_pose())},
+      {"covariance", std::vector<double>(closure.covariance().begin(), closure.covariance().end())},
+      {"method", closure.method()},
+      {"detector", closure.detector()},
+      {"reason", closure.reason()},
+      {"created_version", closure.created_version()}};
 }
 
 nlohmann::json ToJson(const v1::CandidateAuditRecord& audit) {
   nlohmann::json thresholds = nlohmann::json::parse(audit.thresholds(), nullptr, false);
   if (thresholds.is_discarded()) thresholds = audit.thresholds();
-  return {{"query_node", audit.query_node()},
-          {"candidate_node", audit.candidate_node()},
-          {"stage", audit.stage()},
-          {"outcome", audit.outcome()},
-          {"reason", audit.reason()},
-          {"appearance_score", audit.appearance_score()},
-          {"distance_m", audit.distance_m()},
-          {"variance_m", audit.variance_m()},
-          {"matches", audit.matches()},
-          {"inliers", audit.inliers()},
+  return {{"query_node", audit.query_node()}, {"candidate_node", audit.candidate_node()},
+          {"stage", audit.stage()},           {"outcome", audit.outcome()},
+          {"reason", audit.reason()},         {"appearance_score", audit.appearance_score()},
+          {"distance_m", audit.distance_m()}, {"variance_m", audit.variance_m()},
+          {"matches", audit.matches()},       {"inliers", audit.inliers()},
           {"thresholds", thresholds}};
 }
 
 nlohmann::json ToJson(const v1::VersionInfo& version) {
-  return {{"version", version.version()},
-          {"parent", version.parent()},
-          {"cause", version.cause()},
-          {"created_micros", version.created_micros()},
-          {"state", version.state()},
-          {"abandoned_reason", version.abandoned_reason()}};
+  return {{"version", version.version()}, {"parent", version.parent()},
+          {"cause", version.cause()},     {"created_micros", version.created_micros()},
+          {"state", version.state()},     {"abandoned_reason", version.abandoned_reason()}};
 }
 
 }  // namespace loopmap

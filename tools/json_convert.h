@@ -15,6 +15,7 @@ nlohmann::json ToJson(const v1::GraphEdge& edge);
 nlohmann::json ToJson(const v1::Closure& closure);
 nlohmann::json ToJson(const v1::CandidateAuditRecord& audit);
 nlohmann::json ToJson(const v1::VersionInfo& version);
+nlohmann::json ToJson(const v1::TokenInfo& token);
 const char* StateName(v1::ClosureState state);
 
 }  // namespace loopmap

@@ -22,6 +22,11 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::SizeIs;
 
+// What Open() migrates every database to: the newest embedded migration.
+std::string LatestSchemaVersion() {
+  return std::to_string(sqlite_internal::EmbeddedMigrations().back().version);
+}
+
 // A raw SQLite connection to poke at the file behind the store's back.
 class RawDb {
  public:
@@ -487,7 +492,7 @@ TEST_F(SqliteMapStoreTest, VersionTwoEdgesKeepTheirSigmasAfterTheMigration) {
       "INSERT INTO edges VALUES (1, 0, 0, 1, 'odometry', 1, 0, 0, 0.1, 0.02, 1);"));
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
-  EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), "4");
+  EXPECT_EQ(RawDb(path_).Text("PRAGMA user_version"), LatestSchemaVersion());
   auto loaded = store->LoadMap(MapId(1));
   ASSERT_TRUE(loaded.ok()) << loaded.status();
   ASSERT_THAT(loaded->edges, SizeIs(1));
@@ -514,7 +519,7 @@ TEST_F(SqliteMapStoreTest, VersionOneDatabaseMigratesInPlace) {
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
   RawDb raw(path_);
-  EXPECT_EQ(raw.Text("PRAGMA user_version"), "4");
+  EXPECT_EQ(raw.Text("PRAGMA user_version"), LatestSchemaVersion());
   EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM sqlite_schema WHERE name = 'restorations'"), "1");
   EXPECT_EQ(raw.Text("SELECT IFNULL(restoration_id, 'NULL') FROM closure_transitions"), "NULL");
 

@@ -2,6 +2,8 @@
 
 #include <signal.h>
 
+#include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "absl/strings/numbers.h"
@@ -84,6 +86,7 @@ absl::Status LoopmapdProcess::Launch() {
   ++runs_;
   std::vector<std::string> argv = {options_.binary.string(), "--db", options_.db.string(),
                                    "--listen", "127.0.0.1:0"};
+  if (!options_.auth) argv.push_back("--no-auth");
   argv.insert(argv.end(), options_.extra_flags.begin(), options_.extra_flags.end());
   // Named after the database so servers sharing a log directory never share
   // (and misread) each other's files.
@@ -118,7 +121,22 @@ std::shared_ptr<grpc::Channel> LoopmapdProcess::NewChannel() const {
   args.SetMaxSendMessageSize(64 << 20);
   // A fresh channel per caller: no subchannel sharing with a dead run.
   args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-  return grpc::CreateCustomChannel(address_, grpc::InsecureChannelCredentials(), args);
+  if (options_.tls_ca.empty()) {
+    return grpc::CreateCustomChannel(address_, grpc::InsecureChannelCredentials(), args);
+  }
+  std::ifstream ca(options_.tls_ca);
+  std::ostringstream pem;
+  pem << ca.rdbuf();
+  grpc::SslCredentialsOptions tls;
+  tls.pem_root_certs = pem.str();
+  return grpc::CreateCustomChannel(address_, grpc::SslCredentials(tls), args);
+}
+
+std::string LoopmapdProcess::AdminToken() const {
+  std::ifstream in(options_.db.string() + ".admin-token");
+  std::string secret;
+  std::getline(in, secret);
+  return secret;
 }
 
 absl::Status LoopmapdProcess::Kill() { return child_->Kill(); }

@@ -2,7 +2,7 @@
 // on a free loopback port, for integration tests that kill, stop and restart
 // the server.
 //
-// Start() runs `loopmapd --db DB --listen 127.0.0.1:0`, reads the port from
+// Start() runs `loopmapd --db DB --listen 127.0.0.1:0 [--no-auth]`, reads the port from
 // its "loopmapd listening on HOST:PORT db=PATH" line and returns only once the
 // standard gRPC health service answers SERVING. Restart() starts a new process
 // on the same database (on a new port). Each run's stdout/stderr go to
@@ -30,6 +30,11 @@ struct LoopmapdOptions {
   std::filesystem::path db;       // Required.
   std::filesystem::path log_dir;  // Default: the database's directory.
   std::vector<std::string> extra_flags;
+  // Off (--no-auth) unless a test is about access control: the other tests
+  // exercise other features on loopback, where --no-auth is allowed.
+  bool auth = false;
+  // With --tls-cert/--tls-key among extra_flags: the CA every channel trusts.
+  std::filesystem::path tls_ca;
   // Generous: a loaded 2-core machine may take seconds to start a process.
   std::chrono::milliseconds startup_timeout{60'000};
 };
@@ -57,6 +62,10 @@ class LoopmapdProcess {
   // Starts a fresh process on the same database; the previous one must have
   // ended (Kill/Terminate) first.
   absl::Status Restart();
+
+  // The first admin token's secret (DB.admin-token, written on the first
+  // start with auth on); empty when there is none.
+  std::string AdminToken() const;
 
   std::string ReadStdout() const { return child_->ReadStdout(); }
   std::string ReadStderr() const { return child_->ReadStderr(); }
