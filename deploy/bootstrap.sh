@@ -12,6 +12,7 @@ packages=(
   nlohmann-json3-dev zlib1g-dev libcli11-dev
   libssl-dev openssl  # token hashes, TLS; tests make certificates with openssl
   python3 python3-grpcio python3-protobuf python3-pytest  # the Python client and its tests
+  libcpp-httplib-dev  # loopmapd --http
   clang libclang-rt-14-dev  # make fuzz, make clang
 )
 

@@ -1,24 +1,33 @@
 # The gRPC adapter, per-map sessions (single writer) and loopmapd.
 find_package(OpenSSL REQUIRED)
+find_package(PkgConfig REQUIRED)
+# Debian's cpp-httplib (a shared library, built with OpenSSL): a small C++
+# HTTP(S) server with its own thread pool, no framework to adopt, and the
+# same OpenSSL as the tokens and gRPC's TLS. (civetweb is C, with a C++
+# wrapper that would be ours to maintain.)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+find_package(nlohmann_json 3 REQUIRED)
 
 add_library(loopmap_server
   auth/access_policy.cc
   auth/call_authorizer.cc
   auth/first_admin_token.cc
   auth/token_secret.cc
+  http_api.cc
   map_options.cc
   map_registry.cc
   map_service.cc
   map_session.cc
   ordered_acks.cc
   proto_convert.cc
+  server_metrics.cc
   store_history.cc
   token_service.cc
   loopmapd.cc)
 add_library(loopmap::server ALIAS loopmap_server)
 target_link_libraries(loopmap_server
   PUBLIC loopmap::engine loopmap::storage loopmap::proto loopmap::base Threads::Threads
-  PRIVATE CLI11::CLI11 OpenSSL::Crypto)
+  PRIVATE CLI11::CLI11 OpenSSL::Crypto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
 add_executable(loopmapd loopmapd_main.cc)
 target_link_libraries(loopmapd PRIVATE loopmap::server CLI11::CLI11)

@@ -13,16 +13,20 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "base/cli_choice.h"
 #include "base/clock.h"
 #include "base/status_macros.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "httplib.h"
 #include "server/auth/call_authorizer.h"
 #include "server/auth/first_admin_token.h"
+#include "server/http_api.h"
 #include "server/map_registry.h"
 #include "server/map_service.h"
+#include "server/server_metrics.h"
 #include "server/token_service.h"
 #include "storage/sqlite/sqlite_token_store.h"
 
@@ -43,6 +47,9 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
       ->check(CLI::ExistingFile);
   app.add_option("--tls-key", config.tls_key, "PEM private key of --tls-cert")
       ->check(CLI::ExistingFile);
+  app.add_option("--http", config.http,
+                 "HOST:PORT of the HTTP surface: JSON API, /metrics, /healthz (port 0: any free "
+                 "port; HTTPS with --tls-cert); unset: none");
   app.add_option("--max-batch", config.session.max_batch,
                  "most keyframes persisted per transaction (group commit)")
       ->check(CLI::PositiveNumber)
@@ -101,23 +108,37 @@ bool IsLoopbackAddress(const std::string& address) {
   return absl::StartsWith(host, "127.") || host == "localhost" || host == "[::1]";
 }
 
-absl::Status CheckListenPolicy(const LoopmapdConfig& config) {
-  if (config.tls_cert.empty() != config.tls_key.empty()) {
-    return absl::InvalidArgumentError(config.tls_cert.empty() ? "--tls-key needs --tls-cert"
-                                                              : "--tls-cert needs --tls-key");
-  }
-  if (IsLoopbackAddress(config.listen) || config.insecure) return absl::OkStatus();
+namespace {
+
+// Why `address` (given by `flag`), not loopback, may not be served.
+absl::Status CheckNetworkAddress(const LoopmapdConfig& config, const char* flag,
+                                 const std::string& address) {
   if (!config.auth) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "--no-auth on --listen ", config.listen,
+        "--no-auth on ", flag, " ", address,
         ", which is not a loopback address: anyone on the network could roll back closures "
         "(pass --insecure if that is really meant)"));
   }
   if (config.tls_cert.empty()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("--listen ", config.listen,
+        absl::StrCat(flag, " ", address,
                      " is not a loopback address: serve TLS (--tls-cert, --tls-key) so tokens "
                      "do not cross the network in the clear, or pass --insecure"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status CheckListenPolicy(const LoopmapdConfig& config) {
+  if (config.tls_cert.empty() != config.tls_key.empty()) {
+    return absl::InvalidArgumentError(config.tls_cert.empty() ? "--tls-key needs --tls-cert"
+                                                              : "--tls-cert needs --tls-key");
+  }
+  for (const auto& [flag, address] :
+       {std::pair<const char*, std::string>{"--listen", config.listen}, {"--http", config.http}}) {
+    if (address.empty() || IsLoopbackAddress(address) || config.insecure) continue;
+    LM_RETURN_IF_ERROR(CheckNetworkAddress(config, flag, address));
   }
   return absl::OkStatus();
 }
@@ -202,7 +223,9 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
   MapSessionOptions session_options = config.session;
   session_options.faults = faults;
   auto registry = std::make_unique<MapRegistry>(store->get(), session_options, &clock);
-  MapServiceImpl service(registry.get(), {}, &auth);
+  ServerMetrics metrics;
+  MapServiceImpl service(registry.get(), {}, &auth, &metrics);
+  HttpApi http_api(registry.get(), &auth, &metrics, config.db);
   TokenServiceImpl token_service(tokens->get(), &auth, &clock);
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -223,6 +246,47 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
               config.tls_cert.empty() ? "off" : "on");
   std::fflush(stdout);
 
+  // The HTTP surface, on its own threads (cpp-httplib's pool).
+  std::unique_ptr<httplib::Server> http;
+  std::thread http_thread;
+  if (!config.http.empty()) {
+    http = config.tls_cert.empty() ? std::make_unique<httplib::Server>()
+                                   : std::make_unique<httplib::SSLServer>(config.tls_cert.c_str(),
+                                                                          config.tls_key.c_str());
+    if (!http->is_valid()) {
+      std::fprintf(stderr, "loopmapd: --http: cannot use --tls-cert/--tls-key\n");
+      server->Shutdown();
+      return 1;
+    }
+    http_api.Register(*http);
+    const size_t colon = config.http.rfind(':');
+    int http_port = 0;
+    if (colon == std::string::npos ||
+        !absl::SimpleAtoi(config.http.substr(colon + 1), &http_port)) {
+      std::fprintf(stderr, "loopmapd: --http %s is not HOST:PORT\n", config.http.c_str());
+      server->Shutdown();
+      return 1;
+    }
+    std::string http_host = config.http.substr(0, colon);
+    if (http_host.size() > 2 && http_host.front() == '[') {
+      http_host = http_host.substr(1, http_host.size() - 2);
+    }
+    if (http_port == 0) {
+      http_port = http->bind_to_any_port(http_host);
+    } else if (!http->bind_to_port(http_host, http_port)) {
+      http_port = -1;
+    }
+    if (http_port <= 0) {
+      std::fprintf(stderr, "loopmapd: cannot listen on --http %s\n", config.http.c_str());
+      server->Shutdown();
+      return 1;
+    }
+    std::printf("loopmapd http on %s:%d tls=%s\n", config.http.substr(0, colon).c_str(), http_port,
+                config.tls_cert.empty() ? "off" : "on");
+    std::fflush(stdout);
+    http_thread = std::thread([&] { http->listen_after_bind(); });
+  }
+
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&stop_signals, &signal);
@@ -233,6 +297,10 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
   });
   server->Wait();
   stopper.join();
+  if (http != nullptr) {
+    http->stop();
+    http_thread.join();
+  }
   registry->CloseAll();  // Every queued keyframe is committed or refused.
   registry.reset();
   tokens->reset();

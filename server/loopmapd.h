@@ -32,6 +32,7 @@ struct LoopmapdConfig {
   bool insecure = false;  // Allows a non-loopback address without TLS or auth.
   std::string tls_cert;   // PEM files; both or neither.
   std::string tls_key;
+  std::string http;  // HOST:PORT of the HTTP surface (http_api.h); empty: none.
 };
 
 // Where loopmapd may listen: a non-loopback address needs TLS and auth, or

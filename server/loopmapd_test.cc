@@ -100,6 +100,14 @@ TEST(LoopmapdFlagsTest, AuthIsOnUnlessNoAuthAndANetworkAddressNeedsTlsOrInsecure
   EXPECT_NE(status.message().find("--tls-cert needs --tls-key"), absl::string_view::npos) << status;
   config.tls_key = "k.pem";
   EXPECT_TRUE(CheckListenPolicy(config).ok());
+  // The HTTP surface obeys the same rule, named by its own flag.
+  config = LoopmapdConfig{};
+  config.http = "0.0.0.0:8080";
+  status = CheckListenPolicy(config);
+  EXPECT_TRUE(absl::IsInvalidArgument(status));
+  EXPECT_NE(status.message().find("--http 0.0.0.0:8080"), absl::string_view::npos) << status;
+  config.http = "127.0.0.1:8080";
+  EXPECT_TRUE(CheckListenPolicy(config).ok());
   config = LoopmapdConfig{};
   config.listen = "0.0.0.0:1";
   config.auth = false;

@@ -1,6 +1,7 @@
 #include "server/map_service.h"
 
 #include <algorithm>
+#include <chrono>
 #include <thread>
 
 #include "absl/strings/str_format.h"
@@ -124,9 +125,20 @@ grpc::Status MapServiceImpl::StreamKeyframes(
       acks.Fill(slot, prepared.status());
       break;
     }
+    const auto received = std::chrono::steady_clock::now();
     session->Submit(
         *std::move(prepared), std::move(input_bytes),
-        [&acks, slot](OrderedAcks::Result result) { acks.Fill(slot, std::move(result)); });
+        [&acks, slot, received, metrics = metrics_,
+         map = session->map().name](OrderedAcks::Result result) {
+          if (metrics != nullptr && result.ok()) {
+            metrics->ObserveAck(
+                map,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - received).count());
+          } else if (metrics != nullptr) {
+            metrics->ObserveRefusedKeyframe(map);
+          }
+          acks.Fill(slot, std::move(result));
+        });
   }
   acks.Finish();
   writer.join();

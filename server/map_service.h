@@ -12,6 +12,7 @@
 #include "loopmap/v1/map_service.grpc.pb.h"
 #include "server/auth/call_authorizer.h"
 #include "server/map_registry.h"
+#include "server/server_metrics.h"
 
 namespace loopmap {
 
@@ -32,9 +33,10 @@ struct MapServiceOptions {
 class MapServiceImpl final : public v1::MapService::Service {
  public:
   // `auth` must outlive the service; by default auth is off.
+  // `metrics` (may be null) counts acks; it must outlive the service too.
   MapServiceImpl(MapRegistry* registry, MapServiceOptions options,
-                 const CallAuthorizer* auth = NoAuth())
-      : registry_(registry), options_(options), auth_(auth) {}
+                 const CallAuthorizer* auth = NoAuth(), ServerMetrics* metrics = nullptr)
+      : registry_(registry), options_(options), auth_(auth), metrics_(metrics) {}
 
   // A CallAuthorizer that lets every call through.
   static const CallAuthorizer* NoAuth();
@@ -65,6 +67,7 @@ class MapServiceImpl final : public v1::MapService::Service {
   MapRegistry* const registry_;
   const MapServiceOptions options_;
   const CallAuthorizer* const auth_;
+  ServerMetrics* const metrics_;
 };
 
 // absl::Status -> grpc::Status with the same code and message.

@@ -11,6 +11,21 @@
 
 namespace loopmap {
 
+namespace {
+
+MapSummary Summarize(const MapState& state) {
+  MapSummary summary;
+  summary.node_count = static_cast<int64_t>(state.node_count());
+  summary.head_version = state.head().valid() ? state.head().value() : 0;
+  summary.closure_count = static_cast<int64_t>(state.closures().size());
+  for (const ClosureRecord& closure : state.closures()) {
+    ++summary.closures_by_state[static_cast<int>(closure.state)];
+  }
+  return summary;
+}
+
+}  // namespace
+
 absl::Status MapSessionOptions::Validate() const {
   LM_RETURN_IF_ERROR(engine.Validate());
   if (max_batch < 1) return absl::InvalidArgumentError("session.max_batch must be >= 1");
@@ -67,9 +82,7 @@ MapSession::MapSession(MapStore* store, MapRecord map, MapSessionOptions options
       clock_(clock),
       engine_(std::move(engine)) {
   const MapState& state = engine_->state();
-  summary_.node_count = static_cast<int64_t>(state.node_count());
-  summary_.head_version = state.head().valid() ? state.head().value() : 0;
-  summary_.closure_count = static_cast<int64_t>(state.closures().size());
+  summary_ = Summarize(state);
   writer_ = std::thread([this] { Run(); });
 }
 
@@ -98,7 +111,9 @@ void MapSession::Submit(PreparedKeyframe keyframe, std::string input_bytes, Done
 
 MapSummary MapSession::summary() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return summary_;
+  MapSummary summary = summary_;
+  summary.commits = commits_.load();
+  return summary;
 }
 
 void MapSession::Run() {
@@ -171,6 +186,7 @@ void MapSession::CommitBatch(std::vector<JournaledEdit>& batch,
                              std::vector<size_t>& depends_on_commit) {
   if (!batch.empty() && latched_.ok()) {
     const absl::Status status = store_->Commit(map_.id, batch);
+    if (status.ok()) ++commits_;
     if (!status.ok()) {
       latched_ = absl::UnavailableError(absl::StrFormat(
           "map \"%s\" is read-only after a failed commit (%s); restart loopmapd to reopen it",
@@ -189,9 +205,7 @@ void MapSession::PublishSummary() {
   if (latched_.ok()) {
     for (auto& [robot_id, navigation] : pending_navigation_) navigation_[robot_id] = navigation;
     const MapState& state = engine_->state();
-    summary_.node_count = static_cast<int64_t>(state.node_count());
-    summary_.head_version = state.head().valid() ? state.head().value() : 0;
-    summary_.closure_count = static_cast<int64_t>(state.closures().size());
+    summary_ = Summarize(state);
   } else {
     summary_.latched = true;
   }
@@ -226,6 +240,7 @@ absl::StatusOr<std::optional<v1::KeyframeResult>> MapSession::CommitRestoration(
   }
   absl::Status status = InjectFault(options_.faults, FaultPoint::kRestorationComputed);
   if (status.ok()) status = store_->Commit(map_.id, batch);
+  if (status.ok()) ++commits_;
   // Memory is rewound and replayed but the disk is not: refuse writes.
   if (!status.ok()) return LatchFailedRestoration(status);
   for (const v1::KeyframeResult& ack : acks) {

@@ -13,6 +13,8 @@
 #ifndef LOOPMAP_SERVER_MAP_SESSION_H_
 #define LOOPMAP_SERVER_MAP_SESSION_H_
 
+#include <array>
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -60,6 +62,9 @@ struct MapSummary {
   int64_t node_count = 0;
   int64_t head_version = 0;
   int64_t closure_count = 0;
+  // Closures by ClosureState (index: its value; 0 unused).
+  std::array<int64_t, 6> closures_by_state{};
+  int64_t commits = 0;  // Store transactions since the session opened.
   bool latched = false;
 };
 
@@ -128,8 +133,8 @@ class MapSession {
   // replayed step; the trigger's, if any, is last) as one transaction, or
   // latches the session. Returns the trigger's ack.
   absl::StatusOr<std::optional<v1::KeyframeResult>> CommitRestoration(
-      const RestorationRecord& record, std::vector<ReplayedStep>& steps,
-      std::string trigger_bytes, StoreHistory& history);
+      const RestorationRecord& record, std::vector<ReplayedStep>& steps, std::string trigger_bytes,
+      StoreHistory& history);
   // Latches the session after a restoration that failed half-way or could
   // not be committed; returns the latch.
   absl::Status LatchFailedRestoration(const absl::Status& status);
@@ -158,6 +163,7 @@ class MapSession {
   std::deque<Item> queue_ ABSL_GUARDED_BY(mu_);
   bool closing_ ABSL_GUARDED_BY(mu_) = false;
   MapSummary summary_ ABSL_GUARDED_BY(mu_);
+  std::atomic<int64_t> commits_{0};
   absl::flat_hash_map<std::string, v1::NavigationTarget> navigation_ ABSL_GUARDED_BY(mu_);
   std::thread writer_;
 };

@@ -41,6 +41,14 @@ loopmap_test(auth_test
   LABELS integration)
 add_dependencies(auth_test loopmapd loopmap)
 
+# loopmapd --http: JSON API, rollback, bad input, /metrics, with a real HTTP client.
+loopmap_test(http_test
+  SOURCES integration/http_test.cc
+  LIBS loopmap::integration_testing loopmap::client nlohmann_json::nlohmann_json absl::strings
+       PkgConfig::HTTPLIB
+  LABELS integration)
+add_dependencies(http_test loopmapd loopmap)
+
 # `loopmap import` of g2o files into the real server.
 loopmap_test(import_test
   SOURCES integration/import_test.cc

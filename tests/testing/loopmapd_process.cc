@@ -2,6 +2,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -15,18 +16,18 @@ namespace loopmap::testing {
 namespace {
 
 constexpr char kListeningPrefix[] = "loopmapd listening on ";
+constexpr char kHttpPrefix[] = "loopmapd http on ";
 
-// The port from "loopmapd listening on HOST:PORT db=PATH\n", or 0 while the
-// line is incomplete.
-int ParsePort(const std::string& out) {
-  const size_t start = out.find(kListeningPrefix);
+// The port from the line "PREFIX HOST:PORT ...\n" (by default the gRPC one,
+// "loopmapd listening on HOST:PORT db=PATH ..."), or 0 while the line is
+// incomplete.
+int ParsePort(const std::string& out, const std::string& prefix = kListeningPrefix) {
+  const size_t start = out.find(prefix);
   if (start == std::string::npos) return 0;
   const size_t end_of_line = out.find('\n', start);
   if (end_of_line == std::string::npos) return 0;
-  const std::string line = out.substr(start, end_of_line - start);
-  const size_t space = line.find(' ', sizeof(kListeningPrefix) - 1);
-  const std::string host_port =
-      line.substr(sizeof(kListeningPrefix) - 1, space - (sizeof(kListeningPrefix) - 1));
+  const std::string line = out.substr(start + prefix.size(), end_of_line - start - prefix.size());
+  const std::string host_port = line.substr(0, line.find(' '));
   const size_t colon = host_port.rfind(':');
   int port = 0;
   if (colon == std::string::npos || !absl::SimpleAtoi(host_port.substr(colon + 1), &port)) {
@@ -96,7 +97,10 @@ absl::Status LoopmapdProcess::Launch() {
   if (!child.ok()) return child.status();
   child_ = *std::move(child);
   absl::StatusOr<std::string> out = child_->WaitForOutput(
-      ChildProcess::Stream::kStdout, [](const std::string& text) { return ParsePort(text) != 0; },
+      ChildProcess::Stream::kStdout,
+      [http = HasHttp()](const std::string& text) {
+        return ParsePort(text) != 0 && (!http || ParsePort(text, kHttpPrefix) != 0);
+      },
       options_.startup_timeout);
   if (!out.ok()) {
     (void)child_->Kill();
@@ -104,6 +108,7 @@ absl::Status LoopmapdProcess::Launch() {
                                                           out.status().message()));
   }
   port_ = ParsePort(*out);
+  http_port_ = HasHttp() ? ParsePort(*out, kHttpPrefix) : 0;
   address_ = absl::StrCat("127.0.0.1:", port_);
   if (absl::Status serving = WaitUntilServing(NewChannel(), options_.startup_timeout);
       !serving.ok()) {
@@ -130,6 +135,11 @@ std::shared_ptr<grpc::Channel> LoopmapdProcess::NewChannel() const {
   grpc::SslCredentialsOptions tls;
   tls.pem_root_certs = pem.str();
   return grpc::CreateCustomChannel(address_, grpc::SslCredentials(tls), args);
+}
+
+bool LoopmapdProcess::HasHttp() const {
+  return std::find(options_.extra_flags.begin(), options_.extra_flags.end(), "--http") !=
+         options_.extra_flags.end();
 }
 
 std::string LoopmapdProcess::AdminToken() const {

@@ -47,6 +47,9 @@ class LoopmapdProcess {
   // "127.0.0.1:PORT" of the current run.
   const std::string& address() const { return address_; }
   int port() const { return port_; }
+  // The --http port of the current run ("--http", "127.0.0.1:0" among
+  // extra_flags); 0 without --http.
+  int http_port() const { return http_port_; }
   pid_t pid() const { return child_->pid(); }
   bool running() { return child_->running(); }
   // A new channel to the current run, with loopmap's message size limits.
@@ -78,7 +81,10 @@ class LoopmapdProcess {
   LoopmapdOptions options_;
   std::unique_ptr<ChildProcess> child_;
   std::string address_;
+  bool HasHttp() const;
+
   int port_ = 0;
+  int http_port_ = 0;
   int runs_ = 0;
 };
 

@@ -1,0 +1,351 @@
+#include "server/http_api.h"
+
+#include <sys/stat.h>
+
+#include <optional>
+#include <utility>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "google/protobuf/util/json_util.h"
+#include "httplib.h"
+#include "nlohmann/json.hpp"
+#include "server/proto_convert.h"
+#include "storage/whole_graph_read.h"
+
+namespace loopmap {
+
+namespace {
+
+constexpr size_t kMaxBody = 64 << 10;
+
+int HttpStatus(absl::StatusCode code) {
+  switch (code) {
+    case absl::StatusCode::kOk:
+      return 200;
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kOutOfRange:
+      return 400;
+    case absl::StatusCode::kUnauthenticated:
+      return 401;
+    case absl::StatusCode::kPermissionDenied:
+      return 403;
+    case absl::StatusCode::kNotFound:
+      return 404;
+    case absl::StatusCode::kAlreadyExists:
+    case absl::StatusCode::kFailedPrecondition:
+    case absl::StatusCode::kAborted:
+      return 409;
+    case absl::StatusCode::kUnavailable:
+      return 503;
+    default:
+      return 500;
+  }
+}
+
+absl::Status FromGrpcStatus(const grpc::Status& status) {
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+void ReplyError(httplib::Response& res, const absl::Status& status) {
+  res.status = HttpStatus(status.code());
+  const nlohmann::json body = {{"code", absl::StatusCodeToString(status.code())},
+                               {"error", std::string(status.message())}};
+  res.set_content(body.dump(), "application/json");
+  if (status.code() == absl::StatusCode::kUnauthenticated) {
+    res.set_header("WWW-Authenticate", "Bearer");
+  }
+}
+
+void ReplyMessage(httplib::Response& res, const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;
+  std::string json;
+  if (!google::protobuf::util::MessageToJsonString(message, &json, options).ok()) {
+    ReplyError(res, absl::InternalError("could not print the answer as JSON"));
+    return;
+  }
+  res.status = 200;
+  res.set_content(json, "application/json");
+}
+
+// The answer of a gRPC handler: its message, or its status as an error.
+void Reply(httplib::Response& res, const grpc::Status& status,
+           const google::protobuf::Message& message) {
+  if (!status.ok()) {
+    ReplyError(res, FromGrpcStatus(status));
+  } else {
+    ReplyMessage(res, message);
+  }
+}
+
+// Query parameter `name` as an integer >= `min`; `fallback` when absent.
+absl::StatusOr<int64_t> IntParam(const httplib::Request& req, const char* name, int64_t fallback,
+                                 int64_t min) {
+  if (!req.has_param(name)) return fallback;
+  int64_t value = 0;
+  const std::string text = req.get_param_value(name);
+  if (!absl::SimpleAtoi(text, &value) || value < min) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, " must be an integer >= ", min, ", got \"", text, "\""));
+  }
+  return value;
+}
+
+absl::StatusOr<double> DoubleParam(const httplib::Request& req, const char* name, double fallback) {
+  if (!req.has_param(name)) return fallback;
+  double value = 0;
+  const std::string text = req.get_param_value(name);
+  if (!absl::SimpleAtod(text, &value) || !std::isfinite(value)) {
+    return absl::InvalidArgumentError(absl::StrCat(name, " must be a number, got \"", text, "\""));
+  }
+  return value;
+}
+
+std::optional<v1::ClosureState> ParseState(const std::string& name) {
+  for (v1::ClosureState state :
+       {v1::CLOSURE_STATE_CANDIDATE, v1::CLOSURE_STATE_REJECTED, v1::CLOSURE_STATE_PENDING,
+        v1::CLOSURE_STATE_ACCEPTED, v1::CLOSURE_STATE_REVOKED}) {
+    if (name == ClosureStateName(static_cast<ClosureState>(state))) return state;
+  }
+  return std::nullopt;
+}
+
+int64_t DatabaseBytes(const std::string& path) {
+  int64_t total = 0;
+  for (const std::string& file : {path, path + "-wal"}) {
+    struct stat info;
+    if (::stat(file.c_str(), &info) == 0) total += info.st_size;
+  }
+  return total;
+}
+
+}  // namespace
+
+HttpApi::HttpApi(MapRegistry* registry, const CallAuthorizer* auth, ServerMetrics* metrics,
+                 std::string db_path)
+    : registry_(registry),
+      auth_(auth),
+      metrics_(metrics),
+      db_path_(std::move(db_path)),
+      service_(registry, {}, MapServiceImpl::NoAuth(), metrics) {}
+
+void HttpApi::Register(httplib::Server& server) {
+  // Who is calling, and may they `action` on `map`? (The header's value, as
+  // gRPC's authorization metadata.)
+  auto caller = [this](const httplib::Request& req, Action action,
+                       const std::string& map) -> absl::StatusOr<Principal> {
+    // get_header_value returns a copy: keep it alive while it is looked at.
+    const std::string value = req.get_header_value("Authorization");
+    absl::StatusOr<Principal> principal = auth_->Authenticate(
+        req.has_header("Authorization") ? std::optional<absl::string_view>(value) : std::nullopt);
+    if (!principal.ok()) return principal.status();
+    if (absl::Status allowed = Authorize(*principal, action, map); !allowed.ok()) return allowed;
+    return principal;
+  };
+
+  server.set_payload_max_length(kMaxBody);
+  server.set_logger([this](const httplib::Request&, const httplib::Response& res) {
+    metrics_->ObserveHttpRequest(res.status);
+  });
+  server.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;  // A handler answered already.
+    const absl::Status status =
+        res.status == 413
+            ? absl::InvalidArgumentError(absl::StrCat("body over ", kMaxBody, " bytes"))
+            : absl::NotFoundError(absl::StrCat("no such resource: ", req.method, " ", req.path));
+    const int code = res.status == 413 ? 413 : 404;
+    ReplyError(res, status);
+    res.status = code;
+  });
+
+  server.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content("ok\n", "text/plain");
+  });
+
+  server.Get("/metrics", [this, caller](const httplib::Request& req, httplib::Response& res) {
+    absl::StatusOr<Principal> who = caller(req, Action::kRead, "");
+    if (!who.ok()) return ReplyError(res, who.status());
+    absl::StatusOr<std::vector<MapRecord>> maps = registry_->store()->ListMaps();
+    if (!maps.ok()) return ReplyError(res, maps.status());
+    std::vector<ServerMetrics::MapGauges> gauges;
+    for (const MapRecord& map : *maps) {
+      if (!InScope(*who, map.name)) continue;
+      absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(map.name);
+      if (!session.ok()) return ReplyError(res, session.status());
+      absl::StatusOr<std::vector<RestorationRecord>> restorations =
+          registry_->store()->ListRestorations(map.id);
+      if (!restorations.ok()) return ReplyError(res, restorations.status());
+      gauges.push_back(
+          {map.name, (*session)->summary(), static_cast<int64_t>(restorations->size())});
+    }
+    res.set_content(metrics_->Render(gauges, DatabaseBytes(db_path_), who->map),
+                    "text/plain; version=0.0.4");
+  });
+
+  server.Get("/api/v1/maps", [this, caller](const httplib::Request& req, httplib::Response& res) {
+    absl::StatusOr<Principal> who = caller(req, Action::kRead, "");
+    if (!who.ok()) return ReplyError(res, who.status());
+    grpc::ServerContext context;
+    v1::ListMapsResponse all;
+    const grpc::Status status = service_.ListMaps(&context, nullptr, &all);
+    v1::ListMapsResponse visible;
+    for (const v1::MapInfo& map : all.maps()) {
+      if (InScope(*who, map.name())) *visible.add_maps() = map;
+    }
+    Reply(res, status, visible);
+  });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/graph)", [this, caller](const httplib::Request& req,
+                                                             httplib::Response& res) {
+    const std::string map = req.matches[1];
+    absl::StatusOr<Principal> who = caller(req, Action::kRead, map);
+    if (!who.ok()) return ReplyError(res, who.status());
+    absl::StatusOr<int64_t> version = IntParam(req, "version", 0, 0);
+    if (!version.ok()) return ReplyError(res, version.status());
+    absl::StatusOr<MapRecord> record = registry_->store()->GetMap(map);
+    if (!record.ok()) return ReplyError(res, record.status());
+    absl::StatusOr<GraphPage> graph = ReadWholeGraph(
+        *registry_->store(), record->id, *version == 0 ? VersionId() : VersionId(*version),
+        {.page_size = 10000, .with_edges = true});
+    if (!graph.ok()) return ReplyError(res, graph.status());
+    v1::GraphChunk chunk;
+    chunk.set_version(graph->version.valid() ? graph->version.value() : 0);
+    for (const NodeRecord& node : graph->nodes) *chunk.add_nodes() = ToProto(node);
+    for (const StoredEdge& edge : graph->edges) *chunk.add_edges() = ToProto(edge.edge);
+    ReplyMessage(res, chunk);
+  });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/versions)",
+             [this, caller](const httplib::Request& req, httplib::Response& res) {
+               v1::ListVersionsRequest request;
+               request.set_map(req.matches[1]);
+               absl::StatusOr<Principal> who = caller(req, Action::kRead, request.map());
+               if (!who.ok()) return ReplyError(res, who.status());
+               grpc::ServerContext context;
+               v1::ListVersionsResponse response;
+               Reply(res, service_.ListVersions(&context, &request, &response), response);
+             });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/diff)",
+             [this, caller](const httplib::Request& req, httplib::Response& res) {
+               v1::DiffVersionsRequest request;
+               request.set_map(req.matches[1]);
+               absl::StatusOr<Principal> who = caller(req, Action::kRead, request.map());
+               if (!who.ok()) return ReplyError(res, who.status());
+               if (!req.has_param("from")) {
+                 return ReplyError(res, absl::InvalidArgumentError("from is required"));
+               }
+               absl::StatusOr<int64_t> from = IntParam(req, "from", 0, 1);
+               absl::StatusOr<int64_t> to = IntParam(req, "to", 0, 0);
+               absl::StatusOr<double> min_move = DoubleParam(req, "min_move_m", 0);
+               for (const absl::Status& status : {from.status(), to.status(), min_move.status()}) {
+                 if (!status.ok()) return ReplyError(res, status);
+               }
+               request.set_from_version(*from);
+               request.set_to_version(*to);
+               request.set_min_move_m(*min_move);
+               grpc::ServerContext context;
+               v1::DiffVersionsResponse response;
+               Reply(res, service_.DiffVersions(&context, &request, &response), response);
+             });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/closures)", [this, caller](const httplib::Request& req,
+                                                                httplib::Response& res) {
+    v1::ListClosuresRequest request;
+    request.set_map(req.matches[1]);
+    absl::StatusOr<Principal> who = caller(req, Action::kRead, request.map());
+    if (!who.ok()) return ReplyError(res, who.status());
+    std::optional<v1::ClosureState> state;
+    if (req.has_param("state")) {
+      state = ParseState(req.get_param_value("state"));
+      if (!state) {
+        return ReplyError(res, absl::InvalidArgumentError(absl::StrCat(
+                                   "state must be candidate, rejected, pending, accepted or "
+                                   "revoked, got \"",
+                                   req.get_param_value("state"), "\"")));
+      }
+    }
+    absl::StatusOr<double> min_score = DoubleParam(req, "min_score", -1e300);
+    if (!min_score.ok()) return ReplyError(res, min_score.status());
+    grpc::ServerContext context;
+    v1::ListClosuresResponse all;
+    const grpc::Status status = service_.ListClosures(&context, &request, &all);
+    v1::ListClosuresResponse kept;
+    for (const v1::Closure& closure : all.closures()) {
+      if (state && closure.state() != *state) continue;
+      if (req.has_param("method") && closure.method() != req.get_param_value("method")) continue;
+      if (req.has_param("detector") && closure.detector() != req.get_param_value("detector")) {
+        continue;
+      }
+      if (closure.appearance_score() < *min_score) continue;
+      *kept.add_closures() = closure;
+    }
+    Reply(res, status, kept);
+  });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/closures/(\d+))",
+             [this, caller](const httplib::Request& req, httplib::Response& res) {
+               v1::GetClosureRequest request;
+               request.set_map(req.matches[1]);
+               absl::StatusOr<Principal> who = caller(req, Action::kRead, request.map());
+               if (!who.ok()) return ReplyError(res, who.status());
+               int64_t id = 0;
+               if (!absl::SimpleAtoi(std::string(req.matches[2]), &id)) {
+                 return ReplyError(res, absl::InvalidArgumentError("closure id is not an integer"));
+               }
+               request.set_closure_id(id);
+               grpc::ServerContext context;
+               v1::GetClosureResponse response;
+               Reply(res, service_.GetClosure(&context, &request, &response), response);
+             });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/navigation)",
+             [this, caller](const httplib::Request& req, httplib::Response& res) {
+               v1::GetNavigationTargetRequest request;
+               request.set_map(req.matches[1]);
+               absl::StatusOr<Principal> who = caller(req, Action::kRead, request.map());
+               if (!who.ok()) return ReplyError(res, who.status());
+               request.set_robot_id(req.get_param_value("robot"));
+               grpc::ServerContext context;
+               v1::GetNavigationTargetResponse response;
+               Reply(res, service_.GetNavigationTarget(&context, &request, &response), response);
+             });
+
+  server.Post(R"(/api/v1/maps/([^/]+)/closures/(\d+)/rollback)", [this, caller](
+                                                                     const httplib::Request& req,
+                                                                     httplib::Response& res) {
+    v1::RollbackRequest request;
+    request.set_map(req.matches[1]);
+    absl::StatusOr<Principal> who = caller(req, Action::kDecide, request.map());
+    if (!who.ok()) return ReplyError(res, who.status());
+    int64_t id = 0;
+    if (!absl::SimpleAtoi(std::string(req.matches[2]), &id)) {
+      return ReplyError(res, absl::InvalidArgumentError("closure id is not an integer"));
+    }
+    request.set_closure_id(id);
+    const nlohmann::json body = req.body.empty() ? nlohmann::json::object()
+                                                 : nlohmann::json::parse(req.body, nullptr, false);
+    if (body.is_discarded() || !body.is_object()) {
+      return ReplyError(res, absl::InvalidArgumentError("body is not a JSON object"));
+    }
+    for (const auto& [key, value] : body.items()) {
+      if (key == "dry_run" && value.is_boolean()) {
+        request.set_dry_run(value.get<bool>());
+      } else if (key == "reason" && value.is_string()) {
+        request.set_reason(value.get<std::string>());
+      } else {
+        return ReplyError(res, absl::InvalidArgumentError(absl::StrCat(
+                                   "body.", key, ": expected dry_run (bool) or reason (string)")));
+      }
+    }
+    // With auth on the token names the operator, as over gRPC.
+    request.set_operator_id(who->name);
+    grpc::ServerContext context;
+    v1::RollbackResponse response;
+    Reply(res, service_.Rollback(&context, &request, &response), response);
+  });
+}
+
+}  // namespace loopmap
