@@ -13,6 +13,7 @@ packages=(
   libssl-dev openssl  # token hashes, TLS; tests make certificates with openssl
   python3 python3-grpcio python3-protobuf python3-pytest  # the Python client and its tests
   libcpp-httplib-dev  # loopmapd --http
+  chromium python3-websocket  # the audit page tested in a real headless browser over DevTools
   clang libclang-rt-14-dev  # make fuzz, make clang
 )
 

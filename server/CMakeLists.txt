@@ -8,12 +8,26 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 find_package(nlohmann_json 3 REQUIRED)
 
+# The audit page, embedded so loopmapd needs no files beside it.
+set(LOOPMAP_EMBEDDED_PAGE ${CMAKE_CURRENT_BINARY_DIR}/embedded_audit_page.cc)
+add_custom_command(
+  OUTPUT ${LOOPMAP_EMBEDDED_PAGE}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_CURRENT_SOURCE_DIR}/web/audit_page.html
+          -DOUTPUT=${LOOPMAP_EMBEDDED_PAGE} -DNAME=kAuditPage
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/web/embed_page.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/audit_page.html
+          ${CMAKE_CURRENT_SOURCE_DIR}/web/embed_page.cmake
+  COMMENT "Embedding the audit page"
+  VERBATIM)
+
 add_library(loopmap_server
   auth/access_policy.cc
   auth/call_authorizer.cc
   auth/first_admin_token.cc
   auth/token_secret.cc
+  closure_matches.cc
   http_api.cc
+  ${LOOPMAP_EMBEDDED_PAGE}
   map_options.cc
   map_registry.cc
   map_service.cc

@@ -5,12 +5,17 @@
 #include <optional>
 #include <utility>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
 #include "google/protobuf/util/json_util.h"
 #include "httplib.h"
 #include "nlohmann/json.hpp"
+#include "server/closure_matches.h"
 #include "server/proto_convert.h"
+#include "server/web/embedded_page.h"
 #include "storage/whole_graph_read.h"
 
 namespace loopmap {
@@ -112,6 +117,43 @@ std::optional<v1::ClosureState> ParseState(const std::string& name) {
   return std::nullopt;
 }
 
+constexpr char kCookie[] = "loopmap_token";
+
+// The token the login form stored in the cookie, if any.
+std::optional<std::string> CookieToken(const httplib::Request& req) {
+  if (!req.has_header("Cookie")) return std::nullopt;
+  for (absl::string_view part : absl::StrSplit(req.get_header_value("Cookie"), ';')) {
+    part = absl::StripAsciiWhitespace(part);
+    if (absl::ConsumePrefix(&part, absl::StrCat(kCookie, "="))) return std::string(part);
+  }
+  return std::nullopt;
+}
+
+// The stored keyframe of `node`: its journal row's input, as received.
+absl::StatusOr<v1::Keyframe> NodeKeyframe(MapStore& store, const std::string& map_name,
+                                          int64_t node) {
+  absl::StatusOr<MapRecord> map = store.GetMap(map_name);
+  if (!map.ok()) return map.status();
+  GraphPageRequest request;
+  if (node > 0) request.after_node = NodeId(node - 1);
+  request.with_edges = false;
+  request.limit = 1;
+  absl::StatusOr<GraphPage> page = store.ReadGraph(map->id, request);
+  if (!page.ok()) return page.status();
+  if (page->nodes.empty() || page->nodes[0].id.value() != node) {
+    return absl::NotFoundError(absl::StrCat("map \"", map_name, "\" has no node ", node));
+  }
+  const NodeRecord& record = page->nodes[0];
+  absl::StatusOr<std::optional<JournalEntry>> entry =
+      store.FindJournal(map->id, record.robot_id, record.seq);
+  if (!entry.ok()) return entry.status();
+  v1::Keyframe keyframe;
+  if (!entry->has_value() || !keyframe.ParseFromString((*entry)->input)) {
+    return absl::NotFoundError(absl::StrCat("node ", node, " has no stored keyframe"));
+  }
+  return keyframe;
+}
+
 int64_t DatabaseBytes(const std::string& path) {
   int64_t total = 0;
   for (const std::string& file : {path, path + "-wal"}) {
@@ -136,10 +178,20 @@ void HttpApi::Register(httplib::Server& server) {
   // gRPC's authorization metadata.)
   auto caller = [this](const httplib::Request& req, Action action,
                        const std::string& map) -> absl::StatusOr<Principal> {
-    // get_header_value returns a copy: keep it alive while it is looked at.
-    const std::string value = req.get_header_value("Authorization");
-    absl::StatusOr<Principal> principal = auth_->Authenticate(
-        req.has_header("Authorization") ? std::optional<absl::string_view>(value) : std::nullopt);
+    // The header, else the page's cookie (then a write must carry the page's
+    // own header: another site's form cannot set it, so it cannot forge one).
+    std::optional<std::string> value;
+    if (req.has_header("Authorization")) {
+      value = req.get_header_value("Authorization");
+    } else if (std::optional<std::string> cookie = CookieToken(req)) {
+      if (req.method == "POST" && !req.has_header("X-Loopmap-Request")) {
+        return absl::PermissionDeniedError(
+            "a write authenticated by the page's cookie must send X-Loopmap-Request");
+      }
+      value = "Bearer " + *cookie;
+    }
+    absl::StatusOr<Principal> principal =
+        auth_->Authenticate(value ? std::optional<absl::string_view>(*value) : std::nullopt);
     if (!principal.ok()) return principal.status();
     if (absl::Status allowed = Authorize(*principal, action, map); !allowed.ok()) return allowed;
     return principal;
@@ -163,6 +215,61 @@ void HttpApi::Register(httplib::Server& server) {
   server.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
     res.set_content("ok\n", "text/plain");
   });
+
+  // The page holds no data (it reads /api/v1 as the logged-in token).
+  server.Get("/", [](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Content-Security-Policy",
+                   "default-src 'self'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
+                   "img-src 'self'");
+    res.set_header("X-Frame-Options", "DENY");
+    res.set_content(std::string(kAuditPage), "text/html; charset=utf-8");
+  });
+
+  // The login form: a valid token becomes an HttpOnly cookie for the page.
+  server.Post("/login", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string token = req.get_param_value("token");
+    absl::StatusOr<Principal> who = auth_->Authenticate("Bearer " + token);
+    if (token.empty() || !who.ok()) {
+      return ReplyError(res,
+                        who.ok() ? absl::UnauthenticatedError("token is empty") : who.status());
+    }
+    res.set_header("Set-Cookie",
+                   absl::StrCat(kCookie, "=", token, "; Path=/; HttpOnly; SameSite=Strict"));
+    res.set_redirect("/", 303);
+  });
+  server.Post("/logout", [](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Set-Cookie",
+                   absl::StrCat(kCookie, "=; Path=/; HttpOnly; SameSite=Strict; Max-Age=0"));
+    res.set_redirect("/", 303);
+  });
+
+  // What the page draws of a node: the image or the scan its keyframe carried.
+  server.Get(R"(/api/v1/maps/([^/]+)/nodes/(\d+)/(image|scan))",
+             [this, caller](const httplib::Request& req, httplib::Response& res) {
+               const std::string map = req.matches[1];
+               absl::StatusOr<Principal> who = caller(req, Action::kRead, map);
+               if (!who.ok()) return ReplyError(res, who.status());
+               int64_t node = 0;
+               if (!absl::SimpleAtoi(std::string(req.matches[2]), &node)) {
+                 return ReplyError(res, absl::InvalidArgumentError("node id is not an integer"));
+               }
+               absl::StatusOr<v1::Keyframe> keyframe = NodeKeyframe(*registry_->store(), map, node);
+               if (!keyframe.ok()) return ReplyError(res, keyframe.status());
+               if (req.matches[3] == "image") {
+                 if (keyframe->image().empty()) {
+                   return ReplyError(res, absl::NotFoundError(absl::StrCat(
+                                              "node ", node, "'s keyframe carried no image")));
+                 }
+                 const bool png = keyframe->image().rfind("\x89PNG", 0) == 0;
+                 res.set_content(keyframe->image(), png ? "image/png" : "image/jpeg");
+                 return;
+               }
+               if (keyframe->scan().ranges().empty()) {
+                 return ReplyError(res, absl::NotFoundError(absl::StrCat(
+                                            "node ", node, "'s keyframe carried no scan")));
+               }
+               ReplyMessage(res, keyframe->scan());
+             });
 
   server.Get("/metrics", [this, caller](const httplib::Request& req, httplib::Response& res) {
     absl::StatusOr<Principal> who = caller(req, Action::kRead, "");
@@ -299,6 +406,39 @@ void HttpApi::Register(httplib::Server& server) {
                grpc::ServerContext context;
                v1::GetClosureResponse response;
                Reply(res, service_.GetClosure(&context, &request, &response), response);
+             });
+
+  server.Get(R"(/api/v1/maps/([^/]+)/closures/(\d+)/matches)",
+             [this, caller](const httplib::Request& req, httplib::Response& res) {
+               const std::string map = req.matches[1];
+               absl::StatusOr<Principal> who = caller(req, Action::kRead, map);
+               if (!who.ok()) return ReplyError(res, who.status());
+               int64_t id = 0;
+               if (!absl::SimpleAtoi(std::string(req.matches[2]), &id)) {
+                 return ReplyError(res, absl::InvalidArgumentError("closure id is not an integer"));
+               }
+               absl::StatusOr<MapRecord> record = registry_->store()->GetMap(map);
+               if (!record.ok()) return ReplyError(res, record.status());
+               absl::StatusOr<ClosureDetail> detail =
+                   registry_->store()->GetClosure(record->id, ClosureId(id));
+               if (!detail.ok()) return ReplyError(res, detail.status());
+               absl::StatusOr<v1::Keyframe> query =
+                   NodeKeyframe(*registry_->store(), map, detail->closure.query.value());
+               if (!query.ok()) return ReplyError(res, query.status());
+               absl::StatusOr<v1::Keyframe> matched =
+                   NodeKeyframe(*registry_->store(), map, detail->closure.matched.value());
+               if (!matched.ok()) return ReplyError(res, matched.status());
+               absl::StatusOr<ClosureMatches> matches =
+                   RecomputeClosureMatches(*query, *matched, registry_->options().engine);
+               if (!matches.ok()) return ReplyError(res, matches.status());
+               nlohmann::json body = {
+                   {"query_size", {matches->query_width, matches->query_height}},
+                   {"matched_size", {matches->matched_width, matches->matched_height}},
+                   {"matches", matches->matches},
+                   {"inliers", matches->inliers},
+                   {"reason", matches->reason},
+                   {"inlier_pixels", matches->inlier_pixels}};
+               res.set_content(body.dump(), "application/json");
              });
 
   server.Get(R"(/api/v1/maps/([^/]+)/navigation)",

@@ -2,6 +2,8 @@
 // cpp-httplib: JSON reads of what the CLI's --json gives, the rollback action
 // with its dry run, /healthz and /metrics (Prometheus text).
 //
+//   GET  /                                         the audit page (web/audit_page.html)
+//   POST /login, /logout                           the page's token as an HttpOnly cookie
 //   GET  /healthz                                  "ok" (no token)
 //   GET  /metrics                                  Prometheus text (any token;
 //                                                  a scoped one sees its map)
@@ -11,12 +13,16 @@
 //   GET  /api/v1/maps/M/diff?from=V1[&to=V2][&min_move_m=X]
 //   GET  /api/v1/maps/M/closures[?state=S][&method=X][&detector=D][&min_score=F]
 //   GET  /api/v1/maps/M/closures/ID                 the closure and its audit
+//   GET  /api/v1/maps/M/closures/ID/matches         its verified matches (closure_matches.h)
+//   GET  /api/v1/maps/M/nodes/N/image|scan          what the node's keyframe carried
 //   GET  /api/v1/maps/M/navigation?robot=R
 //   POST /api/v1/maps/M/closures/ID/rollback       body {"dry_run": bool, "reason": "..."}
 //
 // Bodies are the wire API's messages as protobuf's JSON mapping with the
 // proto field names (`GET .../closures` is ListClosuresResponse). Access is the
-// gRPC services': `Authorization: Bearer TOKEN`, the same roles and scopes
+// gRPC services': `Authorization: Bearer TOKEN` (or the login cookie, with
+// which a POST must also carry X-Loopmap-Request, which another site's form
+// cannot send), the same roles and scopes
 // (401 for no or a bad token, 403 for a role or scope that does not allow).
 // Errors are {"code": "NOT_FOUND", "error": "..."} with the matching HTTP
 // status (400 names the bad parameter), and change nothing. Request bodies

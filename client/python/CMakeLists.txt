@@ -38,8 +38,15 @@ endforeach()
 add_custom_target(loopmap_python ALL DEPENDS ${LOOPMAP_PYTHON_STUBS} ${LOOPMAP_PYTHON_COPIES})
 
 add_test(NAME python_client_test
-  COMMAND ${LOOPMAP_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-set_tests_properties(python_client_test PROPERTIES
+  COMMAND ${LOOPMAP_PYTHON3} -m pytest -q -p no:cacheprovider
+          --ignore=${CMAKE_CURRENT_SOURCE_DIR}/tests/test_audit_page.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+# The audit page in Debian's headless chromium, driven over DevTools
+# (tests/devtools.py); screenshots in <build>/screenshots.
+add_test(NAME audit_page_browser_test
+  COMMAND ${LOOPMAP_PYTHON3} -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_audit_page.py)
+set_tests_properties(python_client_test audit_page_browser_test PROPERTIES
   LABELS integration
   TIMEOUT 300
-  ENVIRONMENT "PYTHONPATH=${LOOPMAP_PYTHON_DIR};LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  ENVIRONMENT "PYTHONPATH=${LOOPMAP_PYTHON_DIR}:${CMAKE_CURRENT_SOURCE_DIR}/tests;LOOPMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;LOOPMAP_SOURCE_DIR=${PROJECT_SOURCE_DIR};LOOPMAP_SCREENSHOT_DIR=${CMAKE_BINARY_DIR}/screenshots")

@@ -265,6 +265,41 @@ TEST_F(HttpTest, RollbackObeysTheRolesAndTheDryRunChangesNothing) {
   EXPECT_EQ(Fingerprint(), after);
 }
 
+TEST_F(HttpTest, TheLoginFormSetsACookieAndACookieWriteNeedsThePagesHeader) {
+  httplib::Client client("127.0.0.1", server_->http_port());
+  httplib::Result page = client.Get("/");
+  ASSERT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("loopmap audit"), std::string::npos);
+  EXPECT_EQ(page->get_header_value("X-Frame-Options"), "DENY");
+  httplib::Result bad =
+      client.Post("/login", "token=lm_forged", "application/x-www-form-urlencoded");
+  EXPECT_EQ(bad->status, 401);
+  EXPECT_FALSE(bad->has_header("Set-Cookie"));
+  httplib::Result good =
+      client.Post("/login", "token=" + *operator_, "application/x-www-form-urlencoded");
+  ASSERT_EQ(good->status, 303) << good->body;
+  const std::string cookie = good->get_header_value("Set-Cookie");
+  EXPECT_NE(cookie.find("HttpOnly"), std::string::npos) << cookie;
+  EXPECT_NE(cookie.find("SameSite=Strict"), std::string::npos) << cookie;
+  const std::string pair = cookie.substr(0, cookie.find(';'));
+  httplib::Result read = client.Get("/api/v1/maps", {{"Cookie", pair}});
+  EXPECT_EQ(read->status, 200) << read->body;
+  // A write by cookie alone (what another site's form could send) is refused.
+  absl::StatusOr<std::vector<v1::Closure>> closures = Grpc(*admin_)->ListClosures("lab");
+  ASSERT_TRUE(closures.ok() && !closures->empty());
+  const std::string path =
+      absl::StrCat("/api/v1/maps/lab/closures/", closures->back().id(), "/rollback");
+  const std::string before = Fingerprint();
+  httplib::Result forged = client.Post(path, {{"Cookie", pair}}, "{}", "application/json");
+  EXPECT_EQ(forged->status, 403) << forged->body;
+  EXPECT_NE(forged->body.find("X-Loopmap-Request"), std::string::npos);
+  EXPECT_EQ(Fingerprint(), before);
+  httplib::Result dry = client.Post(path, {{"Cookie", pair}, {"X-Loopmap-Request", "1"}},
+                                    R"({"dry_run":true})", "application/json");
+  EXPECT_NE(dry->status, 403) << dry->body;
+  EXPECT_EQ(Fingerprint(), before);
+}
+
 TEST_F(HttpTest, MetricsParseAsPrometheusTextAndCountWhatTheyClaim) {
   // One answered request before the scrape (a request is counted once answered).
   ASSERT_EQ(Get("/healthz", "")->status, 200);

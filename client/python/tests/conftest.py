@@ -21,21 +21,23 @@ def binary(name):
 
 
 class Server:
-    def __init__(self, directory):
+    def __init__(self, directory, http=False):
         self.db = os.path.join(directory, "map.db")
         self.admin_token_file = self.db + ".admin-token"
         self._out = open(os.path.join(directory, "loopmapd.out"), "w+", encoding="utf-8")
         self._process = subprocess.Popen(
-            [binary("loopmapd"), "--db", self.db, "--listen", "127.0.0.1:0"],
+            [binary("loopmapd"), "--db", self.db, "--listen", "127.0.0.1:0"] +
+            (["--http", "127.0.0.1:0"] if http else []),
             stdout=self._out, stderr=subprocess.STDOUT)
-        self.address = self._wait_for_port()
+        self.address = self._wait_for_port(r"loopmapd listening on (\S+:\d+) ")
+        self.http = self._wait_for_port(r"loopmapd http on (\S+:\d+) ") if http else None
         self._wait_until_answering()
 
-    def _wait_for_port(self):
+    def _wait_for_port(self, pattern):
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             self._out.seek(0)
-            found = re.search(r"loopmapd listening on (\S+:\d+) ", self._out.read())
+            found = re.search(pattern, self._out.read())
             if found:
                 return found.group(1)
             if self._process.poll() is not None:
@@ -65,6 +67,13 @@ class Server:
 @pytest.fixture
 def server(tmp_path):
     running = Server(str(tmp_path))
+    yield running
+    running.stop()
+
+
+@pytest.fixture
+def http_server(tmp_path):
+    running = Server(str(tmp_path), http=True)
     yield running
     running.stop()
 
