@@ -226,6 +226,15 @@ grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext* context,
   if (!detail.ok()) return ToGrpc(detail.status());
   *response->mutable_closure() = ToProto(detail->closure);
   for (const CandidateAudit& audit : detail->audit) *response->add_audit() = ToProto(audit);
+  for (const ClosureTransition& transition : detail->transitions) {
+    v1::ClosureTransition* out = response->add_transitions();
+    if (transition.from) out->set_from(static_cast<v1::ClosureState>(*transition.from));
+    out->set_to(static_cast<v1::ClosureState>(transition.to));
+    out->set_version(transition.version.valid() ? transition.version.value() : 0);
+    out->set_actor(transition.actor);
+    out->set_reason(transition.reason);
+    out->set_at_micros(transition.at_micros);
+  }
   return grpc::Status::OK;
 }
 

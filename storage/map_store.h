@@ -110,9 +110,20 @@ struct GraphPage {
   bool more_edges = false;
 };
 
+// One change of a closure's state, as recorded (who, when, why).
+struct ClosureTransition {
+  std::optional<ClosureState> from;  // Absent when the closure was created.
+  ClosureState to = ClosureState::kAccepted;
+  VersionId version;  // Of the edit that made the change.
+  std::string actor;  // The detector, "validator", "restoration" or "operator:NAME".
+  std::string reason;
+  int64_t at_micros = 0;
+};
+
 struct ClosureDetail {
   ClosureRecord closure;
-  std::vector<CandidateAudit> audit;  // Every candidate considered for its query node.
+  std::vector<CandidateAudit> audit;           // Every candidate considered for its query node.
+  std::vector<ClosureTransition> transitions;  // Oldest first.
 };
 
 class MapStore {

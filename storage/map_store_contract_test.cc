@@ -1146,6 +1146,15 @@ TYPED_TEST(MapStoreContractTest, ClosureChangesOfAnEditSetStateAndReason) {
   EXPECT_EQ(detail->closure.state, ClosureState::kAccepted);
   EXPECT_EQ(detail->closure.reason, "revisit agrees");
   EXPECT_EQ(detail->closure.created_version, VersionId(5));  // Untouched.
+  // Its history: created first, the validator's change last, with who and why.
+  ASSERT_GE(detail->transitions.size(), 2u);
+  EXPECT_EQ(detail->transitions.front().from, std::nullopt);
+  const ClosureTransition& last = detail->transitions.back();
+  EXPECT_EQ(last.to, ClosureState::kAccepted);
+  EXPECT_EQ(last.actor, "validator");
+  EXPECT_EQ(last.reason, "revisit agrees");
+  EXPECT_TRUE(last.version.valid());
+  EXPECT_GT(last.at_micros, 0);
   auto other = this->store_->GetClosure(this->map_, ClosureId(0));
   ASSERT_TRUE(other.ok());
   EXPECT_EQ(other->closure.state, ClosureState::kAccepted);

@@ -38,6 +38,7 @@ add_dependencies(demo_run_test loopmapd loopmap)
 loopmap_test(auth_test
   SOURCES integration/auth_test.cc
   LIBS loopmap::integration_testing loopmap::client nlohmann_json::nlohmann_json absl::strings
+       PkgConfig::HTTPLIB
   LABELS integration)
 add_dependencies(auth_test loopmapd loopmap)
 

@@ -285,8 +285,15 @@ TEST_F(CliTest, ClosureShowJsonHasTheClosureAndItsAudit) {
     mentions_matched |= record["candidate_node"] == closures[0]["matched_node"];
   }
   EXPECT_TRUE(mentions_matched) << "the audit does not show the accepted candidate";
-  EXPECT_NE(CliOk({"closure", "show", "--map", kMap, std::to_string(id)}).find("closure"),
-            std::string::npos);
+  // Its history starts with its creation, by the detector that made it, and
+  // ends in its state.
+  ASSERT_FALSE(shown["transitions"].empty());
+  EXPECT_TRUE(shown["transitions"][0]["from"].is_null());
+  EXPECT_EQ(shown["transitions"].back()["to"], closures[0]["state"]);
+  EXPECT_FALSE(shown["transitions"][0]["actor"].get<std::string>().empty());
+  const std::string text = CliOk({"closure", "show", "--map", kMap, std::to_string(id)});
+  EXPECT_NE(text.find("closure"), std::string::npos);
+  EXPECT_NE(text.find("(created)"), std::string::npos) << text;
 }
 
 TEST_F(CliTest, MapRenderWritesADecodablePngWithGroundTruth) {

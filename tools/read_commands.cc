@@ -159,7 +159,19 @@ absl::Status RunClosureShow(MapClient& client, const ClosureShowFlags& flags) {
   if (flags.json) {
     nlohmann::json audit = nlohmann::json::array();
     for (const auto& record : detail.audit()) audit.push_back(ToJson(record));
-    PrintJson({{"closure", ToJson(detail.closure())}, {"audit", audit}});
+    nlohmann::json transitions = nlohmann::json::array();
+    for (const auto& t : detail.transitions()) {
+      transitions.push_back({{"from", t.from() == v1::CLOSURE_STATE_UNSPECIFIED
+                                          ? nullptr
+                                          : nlohmann::json(StateName(t.from()))},
+                             {"to", StateName(t.to())},
+                             {"version", t.version()},
+                             {"actor", t.actor()},
+                             {"reason", t.reason()},
+                             {"at_micros", t.at_micros()}});
+    }
+    PrintJson(
+        {{"closure", ToJson(detail.closure())}, {"audit", audit}, {"transitions", transitions}});
     return absl::OkStatus();
   }
   const v1::Closure& c = detail.closure();
@@ -176,6 +188,12 @@ absl::Status RunClosureShow(MapClient& client, const ClosureShowFlags& flags) {
     std::printf("    node %-6lld %-12s %-12s score %8.2f  %s\n",
                 static_cast<long long>(a.candidate_node()), a.stage().c_str(), a.outcome().c_str(),
                 a.appearance_score(), a.reason().c_str());
+  }
+  std::printf("  transitions:\n");
+  for (const auto& t : detail.transitions()) {
+    std::printf("    version %-6lld %-9s -> %-9s by %s: %s\n", static_cast<long long>(t.version()),
+                t.from() == v1::CLOSURE_STATE_UNSPECIFIED ? "(created)" : StateName(t.from()),
+                StateName(t.to()), t.actor().c_str(), t.reason().c_str());
   }
   return absl::OkStatus();
 }

@@ -467,6 +467,11 @@ absl::StatusOr<ClosureDetail> MemoryMapStore::GetClosure(MapId map, ClosureId id
   for (const CandidateAudit& audit : data->audit) {
     if (audit.query == detail.closure.query) detail.audit.push_back(audit);
   }
+  for (const Transition& t : data->transitions) {
+    if (t.closure == id) {
+      detail.transitions.push_back({t.from, t.to, t.version, t.actor, t.reason, t.at_micros});
+    }
+  }
   return detail;
 }
 

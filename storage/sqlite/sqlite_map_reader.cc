@@ -324,6 +324,42 @@ absl::StatusOr<std::vector<ClosureRecord>> ReadClosures(Connection& db, MapId ma
   return closures;
 }
 
+absl::StatusOr<std::vector<ClosureTransition>> ReadTransitions(Connection& db, MapId map,
+                                                               ClosureId closure) {
+  LM_ASSIGN_OR_RETURN(StatementHandle s,
+                      db.Prepare("SELECT from_state, to_state, version, actor, reason, at_micros "
+                                 "FROM closure_transitions WHERE map_id = ?1 AND closure_id = ?2 "
+                                 "ORDER BY transition_id"));
+  s->BindInt64(1, map.value());
+  s->BindInt64(2, closure.value());
+  std::vector<ClosureTransition> transitions;
+  while (true) {
+    LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+    if (!row) break;
+    ClosureTransition t;
+    const bool created = s->IsNull(0);
+    const std::string from = created ? "" : s->Text(0);
+    const std::string to = s->Text(1);
+    if (std::optional<int64_t> version = s->OptionalInt64(2)) t.version = VersionId(*version);
+    t.actor = s->Text(3);
+    t.reason = s->Text(4);
+    t.at_micros = s->Int64(5);
+    const std::string row_name = absl::StrCat("transition of closure ", closure.value());
+    if (!s->column_status().ok()) return RowError(s->column_status(), map, row_name);
+    std::optional<ClosureState> parsed_to = ParseClosureState(to);
+    std::optional<ClosureState> parsed_from = created ? std::nullopt : ParseClosureState(from);
+    if (!parsed_to || (!created && !parsed_from)) {
+      return RowError(
+          absl::DataLossError(absl::StrCat("unknown state \"", from, "\" or \"", to, "\"")), map,
+          row_name);
+    }
+    t.from = parsed_from;
+    t.to = *parsed_to;
+    transitions.push_back(std::move(t));
+  }
+  return transitions;
+}
+
 absl::StatusOr<std::vector<CandidateAudit>> ReadAudit(Connection& db, MapId map, NodeId query) {
   LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectAudit));
   s->BindInt64(1, map.value());

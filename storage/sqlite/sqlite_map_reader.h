@@ -47,6 +47,9 @@ absl::StatusOr<std::vector<ClosureRecord>> ReadClosures(Connection& db, MapId ma
                                                         std::optional<ClosureId> only);
 // Every audit row for `query`, in the order recorded.
 absl::StatusOr<std::vector<CandidateAudit>> ReadAudit(Connection& db, MapId map, NodeId query);
+// The closure's rows of closure_transitions, oldest first.
+absl::StatusOr<std::vector<ClosureTransition>> ReadTransitions(Connection& db, MapId map,
+                                                               ClosureId closure);
 // By version, abandoned ones included (with their state and reason).
 absl::StatusOr<std::vector<VersionRecord>> ReadVersions(Connection& db, MapId map);
 // The highest version of the map, abandoned or not; invalid when none.

@@ -253,6 +253,7 @@ absl::StatusOr<ClosureDetail> SqliteMapStore::GetClosure(MapId map, ClosureId id
     }
     detail.closure = std::move(closures.front());
     LM_ASSIGN_OR_RETURN(detail.audit, sqlite_internal::ReadAudit(db, map, detail.closure.query));
+    LM_ASSIGN_OR_RETURN(detail.transitions, sqlite_internal::ReadTransitions(db, map, id));
     return absl::OkStatus();
   }));
   return detail;

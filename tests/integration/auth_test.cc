@@ -19,6 +19,7 @@
 #include "grpcpp/generic/generic_stub.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
+#include "httplib.h"
 #include "nlohmann/json.hpp"
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/loopmapd_process.h"
@@ -392,7 +393,7 @@ TEST_F(TlsTest, TheCliTalksToATlsServerWithTheCaAndPlaintextFailsCleanly) {
   LoopmapdOptions options;
   options.db = dir_ / "loopmap.db";
   options.auth = true;
-  options.extra_flags = {"--tls-cert", cert, "--tls-key", key};
+  options.extra_flags = {"--tls-cert", cert, "--tls-key", key, "--http", "127.0.0.1:0"};
   options.tls_ca = cert;
   absl::StatusOr<std::unique_ptr<LoopmapdProcess>> server = LoopmapdProcess::Start(options);
   ASSERT_TRUE(server.ok()) << server.status();
@@ -415,6 +416,19 @@ TEST_F(TlsTest, TheCliTalksToATlsServerWithTheCaAndPlaintextFailsCleanly) {
   EXPECT_EQ(plain->status.code, 1) << Describe(*plain);
   EXPECT_NE(plain->err.find("loopmap: server"), std::string::npos) << plain->err;
   EXPECT_EQ(plain->out, "");
+
+  // The HTTP surface is HTTPS with the same certificate; plain HTTP gets nothing.
+  httplib::SSLClient https("127.0.0.1", (*server)->http_port());
+  https.set_ca_cert_path(cert.c_str());
+  https.enable_server_certificate_verification(true);
+  httplib::Result maps =
+      https.Get("/api/v1/maps", {{"Authorization", "Bearer " + (*server)->AdminToken()}});
+  ASSERT_TRUE(maps) << httplib::to_string(maps.error());
+  EXPECT_EQ(maps->status, 200);
+  EXPECT_NE(maps->body.find("secure"), std::string::npos);
+  httplib::Client http("127.0.0.1", (*server)->http_port());
+  httplib::Result cleartext = http.Get("/healthz");
+  EXPECT_FALSE(cleartext && cleartext->status == 200);
 }
 
 TEST(ListenPolicyTest, LoopmapdRefusesANetworkAddressWithoutTlsOrWithoutAuth) {

@@ -107,6 +107,14 @@ def test_an_operator_audits_and_rolls_back_a_closure_in_the_page(http_server, si
     browser.wait_for("document.getElementById('rollback-report') !== null")
     state = {c.id: c.state for c in admin.closures("lab")}
     assert state[target] == pb.CLOSURE_STATE_REVOKED
+    # Reopened, its page lists the transition with the operator as actor.
+    browser.evaluate(f"location.hash = '#/map/lab'; true")
+    browser.wait_for("document.getElementById('graph') !== null")
+    browser.evaluate(f"location.hash = '#/map/lab/closure/{target}'; true")
+    browser.wait_for("document.getElementById('transitions') !== null")
+    actors = browser.evaluate(
+        "[...document.querySelectorAll('#transitions td.actor')].map(td => td.textContent)")
+    assert actors[-1] == "operator:ana", actors
     with sqlite3.connect(f"file:{http_server.db}?mode=ro", uri=True) as db:
         actors = db.execute("SELECT actor, reason FROM closure_transitions WHERE closure_id = ? "
                             "AND to_state = 'revoked'", (target,)).fetchall()
