@@ -27,6 +27,7 @@ add_library(loopmap_server
   auth/token_secret.cc
   closure_matches.cc
   http_api.cc
+  http_reply.cc
   ${LOOPMAP_EMBEDDED_PAGE}
   map_options.cc
   map_registry.cc
@@ -36,6 +37,7 @@ add_library(loopmap_server
   proto_convert.cc
   server_metrics.cc
   store_history.cc
+  stored_keyframe.cc
   token_service.cc
   loopmapd.cc)
 add_library(loopmap::server ALIAS loopmap_server)

@@ -14,7 +14,9 @@
 #include "httplib.h"
 #include "nlohmann/json.hpp"
 #include "server/closure_matches.h"
+#include "server/http_reply.h"
 #include "server/proto_convert.h"
+#include "server/stored_keyframe.h"
 #include "server/web/embedded_page.h"
 #include "storage/whole_graph_read.h"
 
@@ -23,90 +25,6 @@ namespace loopmap {
 namespace {
 
 constexpr size_t kMaxBody = 64 << 10;
-
-int HttpStatus(absl::StatusCode code) {
-  switch (code) {
-    case absl::StatusCode::kOk:
-      return 200;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kOutOfRange:
-      return 400;
-    case absl::StatusCode::kUnauthenticated:
-      return 401;
-    case absl::StatusCode::kPermissionDenied:
-      return 403;
-    case absl::StatusCode::kNotFound:
-      return 404;
-    case absl::StatusCode::kAlreadyExists:
-    case absl::StatusCode::kFailedPrecondition:
-    case absl::StatusCode::kAborted:
-      return 409;
-    case absl::StatusCode::kUnavailable:
-      return 503;
-    default:
-      return 500;
-  }
-}
-
-absl::Status FromGrpcStatus(const grpc::Status& status) {
-  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
-}
-
-void ReplyError(httplib::Response& res, const absl::Status& status) {
-  res.status = HttpStatus(status.code());
-  const nlohmann::json body = {{"code", absl::StatusCodeToString(status.code())},
-                               {"error", std::string(status.message())}};
-  res.set_content(body.dump(), "application/json");
-  if (status.code() == absl::StatusCode::kUnauthenticated) {
-    res.set_header("WWW-Authenticate", "Bearer");
-  }
-}
-
-void ReplyMessage(httplib::Response& res, const google::protobuf::Message& message) {
-  google::protobuf::util::JsonPrintOptions options;
-  options.always_print_primitive_fields = true;
-  options.preserve_proto_field_names = true;
-  std::string json;
-  if (!google::protobuf::util::MessageToJsonString(message, &json, options).ok()) {
-    ReplyError(res, absl::InternalError("could not print the answer as JSON"));
-    return;
-  }
-  res.status = 200;
-  res.set_content(json, "application/json");
-}
-
-// The answer of a gRPC handler: its message, or its status as an error.
-void Reply(httplib::Response& res, const grpc::Status& status,
-           const google::protobuf::Message& message) {
-  if (!status.ok()) {
-    ReplyError(res, FromGrpcStatus(status));
-  } else {
-    ReplyMessage(res, message);
-  }
-}
-
-// Query parameter `name` as an integer >= `min`; `fallback` when absent.
-absl::StatusOr<int64_t> IntParam(const httplib::Request& req, const char* name, int64_t fallback,
-                                 int64_t min) {
-  if (!req.has_param(name)) return fallback;
-  int64_t value = 0;
-  const std::string text = req.get_param_value(name);
-  if (!absl::SimpleAtoi(text, &value) || value < min) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(name, " must be an integer >= ", min, ", got \"", text, "\""));
-  }
-  return value;
-}
-
-absl::StatusOr<double> DoubleParam(const httplib::Request& req, const char* name, double fallback) {
-  if (!req.has_param(name)) return fallback;
-  double value = 0;
-  const std::string text = req.get_param_value(name);
-  if (!absl::SimpleAtod(text, &value) || !std::isfinite(value)) {
-    return absl::InvalidArgumentError(absl::StrCat(name, " must be a number, got \"", text, "\""));
-  }
-  return value;
-}
 
 std::optional<v1::ClosureState> ParseState(const std::string& name) {
   for (v1::ClosureState state :
@@ -127,31 +45,6 @@ std::optional<std::string> CookieToken(const httplib::Request& req) {
     if (absl::ConsumePrefix(&part, absl::StrCat(kCookie, "="))) return std::string(part);
   }
   return std::nullopt;
-}
-
-// The stored keyframe of `node`: its journal row's input, as received.
-absl::StatusOr<v1::Keyframe> NodeKeyframe(MapStore& store, const std::string& map_name,
-                                          int64_t node) {
-  absl::StatusOr<MapRecord> map = store.GetMap(map_name);
-  if (!map.ok()) return map.status();
-  GraphPageRequest request;
-  if (node > 0) request.after_node = NodeId(node - 1);
-  request.with_edges = false;
-  request.limit = 1;
-  absl::StatusOr<GraphPage> page = store.ReadGraph(map->id, request);
-  if (!page.ok()) return page.status();
-  if (page->nodes.empty() || page->nodes[0].id.value() != node) {
-    return absl::NotFoundError(absl::StrCat("map \"", map_name, "\" has no node ", node));
-  }
-  const NodeRecord& record = page->nodes[0];
-  absl::StatusOr<std::optional<JournalEntry>> entry =
-      store.FindJournal(map->id, record.robot_id, record.seq);
-  if (!entry.ok()) return entry.status();
-  v1::Keyframe keyframe;
-  if (!entry->has_value() || !keyframe.ParseFromString((*entry)->input)) {
-    return absl::NotFoundError(absl::StrCat("node ", node, " has no stored keyframe"));
-  }
-  return keyframe;
 }
 
 int64_t DatabaseBytes(const std::string& path) {
@@ -244,32 +137,31 @@ void HttpApi::Register(httplib::Server& server) {
   });
 
   // What the page draws of a node: the image or the scan its keyframe carried.
-  server.Get(R"(/api/v1/maps/([^/]+)/nodes/(\d+)/(image|scan))",
-             [this, caller](const httplib::Request& req, httplib::Response& res) {
-               const std::string map = req.matches[1];
-               absl::StatusOr<Principal> who = caller(req, Action::kRead, map);
-               if (!who.ok()) return ReplyError(res, who.status());
-               int64_t node = 0;
-               if (!absl::SimpleAtoi(std::string(req.matches[2]), &node)) {
-                 return ReplyError(res, absl::InvalidArgumentError("node id is not an integer"));
-               }
-               absl::StatusOr<v1::Keyframe> keyframe = NodeKeyframe(*registry_->store(), map, node);
-               if (!keyframe.ok()) return ReplyError(res, keyframe.status());
-               if (req.matches[3] == "image") {
-                 if (keyframe->image().empty()) {
-                   return ReplyError(res, absl::NotFoundError(absl::StrCat(
-                                              "node ", node, "'s keyframe carried no image")));
-                 }
-                 const bool png = keyframe->image().rfind("\x89PNG", 0) == 0;
-                 res.set_content(keyframe->image(), png ? "image/png" : "image/jpeg");
-                 return;
-               }
-               if (keyframe->scan().ranges().empty()) {
-                 return ReplyError(res, absl::NotFoundError(absl::StrCat(
-                                            "node ", node, "'s keyframe carried no scan")));
-               }
-               ReplyMessage(res, keyframe->scan());
-             });
+  server.Get(R"(/api/v1/maps/([^/]+)/nodes/(\d+)/(image|scan))", [this, caller](
+                                                                     const httplib::Request& req,
+                                                                     httplib::Response& res) {
+    const std::string map = req.matches[1];
+    absl::StatusOr<Principal> who = caller(req, Action::kRead, map);
+    if (!who.ok()) return ReplyError(res, who.status());
+    absl::StatusOr<int64_t> node = PathInt(req, 2, "node id");
+    if (!node.ok()) return ReplyError(res, node.status());
+    absl::StatusOr<v1::Keyframe> keyframe = StoredKeyframe(*registry_->store(), map, *node);
+    if (!keyframe.ok()) return ReplyError(res, keyframe.status());
+    if (req.matches[3] == "image") {
+      if (keyframe->image().empty()) {
+        return ReplyError(
+            res, absl::NotFoundError(absl::StrCat("node ", *node, "'s keyframe carried no image")));
+      }
+      const bool png = keyframe->image().rfind("\x89PNG", 0) == 0;
+      res.set_content(keyframe->image(), png ? "image/png" : "image/jpeg");
+      return;
+    }
+    if (keyframe->scan().ranges().empty()) {
+      return ReplyError(
+          res, absl::NotFoundError(absl::StrCat("node ", *node, "'s keyframe carried no scan")));
+    }
+    ReplyMessage(res, keyframe->scan());
+  });
 
   server.Get("/metrics", [this, caller](const httplib::Request& req, httplib::Response& res) {
     absl::StatusOr<Principal> who = caller(req, Action::kRead, "");
@@ -398,11 +290,9 @@ void HttpApi::Register(httplib::Server& server) {
                request.set_map(req.matches[1]);
                absl::StatusOr<Principal> who = caller(req, Action::kRead, request.map());
                if (!who.ok()) return ReplyError(res, who.status());
-               int64_t id = 0;
-               if (!absl::SimpleAtoi(std::string(req.matches[2]), &id)) {
-                 return ReplyError(res, absl::InvalidArgumentError("closure id is not an integer"));
-               }
-               request.set_closure_id(id);
+               absl::StatusOr<int64_t> id = PathInt(req, 2, "closure id");
+               if (!id.ok()) return ReplyError(res, id.status());
+               request.set_closure_id(*id);
                grpc::ServerContext context;
                v1::GetClosureResponse response;
                Reply(res, service_.GetClosure(&context, &request, &response), response);
@@ -413,20 +303,18 @@ void HttpApi::Register(httplib::Server& server) {
                const std::string map = req.matches[1];
                absl::StatusOr<Principal> who = caller(req, Action::kRead, map);
                if (!who.ok()) return ReplyError(res, who.status());
-               int64_t id = 0;
-               if (!absl::SimpleAtoi(std::string(req.matches[2]), &id)) {
-                 return ReplyError(res, absl::InvalidArgumentError("closure id is not an integer"));
-               }
+               absl::StatusOr<int64_t> id = PathInt(req, 2, "closure id");
+               if (!id.ok()) return ReplyError(res, id.status());
                absl::StatusOr<MapRecord> record = registry_->store()->GetMap(map);
                if (!record.ok()) return ReplyError(res, record.status());
                absl::StatusOr<ClosureDetail> detail =
-                   registry_->store()->GetClosure(record->id, ClosureId(id));
+                   registry_->store()->GetClosure(record->id, ClosureId(*id));
                if (!detail.ok()) return ReplyError(res, detail.status());
                absl::StatusOr<v1::Keyframe> query =
-                   NodeKeyframe(*registry_->store(), map, detail->closure.query.value());
+                   StoredKeyframe(*registry_->store(), map, detail->closure.query.value());
                if (!query.ok()) return ReplyError(res, query.status());
                absl::StatusOr<v1::Keyframe> matched =
-                   NodeKeyframe(*registry_->store(), map, detail->closure.matched.value());
+                   StoredKeyframe(*registry_->store(), map, detail->closure.matched.value());
                if (!matched.ok()) return ReplyError(res, matched.status());
                absl::StatusOr<ClosureMatches> matches =
                    RecomputeClosureMatches(*query, *matched, registry_->options().engine);
@@ -453,39 +341,38 @@ void HttpApi::Register(httplib::Server& server) {
                Reply(res, service_.GetNavigationTarget(&context, &request, &response), response);
              });
 
-  server.Post(R"(/api/v1/maps/([^/]+)/closures/(\d+)/rollback)", [this, caller](
-                                                                     const httplib::Request& req,
-                                                                     httplib::Response& res) {
-    v1::RollbackRequest request;
-    request.set_map(req.matches[1]);
-    absl::StatusOr<Principal> who = caller(req, Action::kDecide, request.map());
-    if (!who.ok()) return ReplyError(res, who.status());
-    int64_t id = 0;
-    if (!absl::SimpleAtoi(std::string(req.matches[2]), &id)) {
-      return ReplyError(res, absl::InvalidArgumentError("closure id is not an integer"));
-    }
-    request.set_closure_id(id);
-    const nlohmann::json body = req.body.empty() ? nlohmann::json::object()
-                                                 : nlohmann::json::parse(req.body, nullptr, false);
-    if (body.is_discarded() || !body.is_object()) {
-      return ReplyError(res, absl::InvalidArgumentError("body is not a JSON object"));
-    }
-    for (const auto& [key, value] : body.items()) {
-      if (key == "dry_run" && value.is_boolean()) {
-        request.set_dry_run(value.get<bool>());
-      } else if (key == "reason" && value.is_string()) {
-        request.set_reason(value.get<std::string>());
-      } else {
-        return ReplyError(res, absl::InvalidArgumentError(absl::StrCat(
-                                   "body.", key, ": expected dry_run (bool) or reason (string)")));
-      }
-    }
-    // With auth on the token names the operator, as over gRPC.
-    request.set_operator_id(who->name);
-    grpc::ServerContext context;
-    v1::RollbackResponse response;
-    Reply(res, service_.Rollback(&context, &request, &response), response);
-  });
+  server.Post(R"(/api/v1/maps/([^/]+)/closures/(\d+)/rollback)",
+              [this, caller](const httplib::Request& req, httplib::Response& res) {
+                v1::RollbackRequest request;
+                request.set_map(req.matches[1]);
+                absl::StatusOr<Principal> who = caller(req, Action::kDecide, request.map());
+                if (!who.ok()) return ReplyError(res, who.status());
+                absl::StatusOr<int64_t> id = PathInt(req, 2, "closure id");
+                if (!id.ok()) return ReplyError(res, id.status());
+                request.set_closure_id(*id);
+                const nlohmann::json body = req.body.empty()
+                                                ? nlohmann::json::object()
+                                                : nlohmann::json::parse(req.body, nullptr, false);
+                if (body.is_discarded() || !body.is_object()) {
+                  return ReplyError(res, absl::InvalidArgumentError("body is not a JSON object"));
+                }
+                for (const auto& [key, value] : body.items()) {
+                  if (key == "dry_run" && value.is_boolean()) {
+                    request.set_dry_run(value.get<bool>());
+                  } else if (key == "reason" && value.is_string()) {
+                    request.set_reason(value.get<std::string>());
+                  } else {
+                    return ReplyError(
+                        res, absl::InvalidArgumentError(absl::StrCat(
+                                 "body.", key, ": expected dry_run (bool) or reason (string)")));
+                  }
+                }
+                // With auth on the token names the operator, as over gRPC.
+                request.set_operator_id(who->name);
+                grpc::ServerContext context;
+                v1::RollbackResponse response;
+                Reply(res, service_.Rollback(&context, &request, &response), response);
+              });
 }
 
 }  // namespace loopmap
