@@ -23,6 +23,13 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ingest_bench.cc)
                         nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 endif()
 
+# What a token check costs, alone and in a gRPC call, against auth off.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/auth_bench.cc)
+  add_executable(auth_bench auth_bench.cc ingest_server.cc)
+  target_link_libraries(auth_bench PRIVATE loopmap::server loopmap::client absl::strings
+                        nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
+endif()
+
 # SE(2) pose-graph optimisation on the standard graphs (LOOPMAP_DATA), loopmap's
 # optimiser beside a plain Ceres solve of the same problem.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pose_graph_bench.cc)

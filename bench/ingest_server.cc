@@ -1,9 +1,11 @@
 #include "bench/ingest_server.h"
 
 #include <chrono>
+#include <fstream>
 
 #include "absl/strings/str_format.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "server/auth/first_admin_token.h"
 
 namespace loopmap::bench {
 
@@ -22,7 +24,20 @@ absl::StatusOr<std::unique_ptr<InProcessServer>> InProcessServer::Start(
   session_options.max_batch = config.max_batch;
   server->registry_ =
       std::make_unique<MapRegistry>(server->store_.get(), session_options, &server->clock_);
-  server->service_ = std::make_unique<MapServiceImpl>(server->registry_.get(), MapServiceOptions{});
+  if (config.auth) {
+    absl::StatusOr<std::unique_ptr<SqliteTokenStore>> tokens =
+        SqliteTokenStore::Open(config.db_path);
+    if (!tokens.ok()) return tokens.status();
+    server->tokens_ = *std::move(tokens);
+    const std::string path = AdminTokenPath(config.db_path);
+    absl::StatusOr<bool> minted = EnsureFirstAdminToken(*server->tokens_, server->clock_, path);
+    if (!minted.ok()) return minted.status();
+    std::ifstream in(path);
+    std::getline(in, server->token_);
+  }
+  server->auth_ = std::make_unique<CallAuthorizer>(server->tokens_.get(), &server->clock_);
+  server->service_ = std::make_unique<MapServiceImpl>(server->registry_.get(), MapServiceOptions{},
+                                                      server->auth_.get());
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
@@ -45,6 +60,8 @@ void InProcessServer::Stop() {
   registry_->CloseAll();
   registry_.reset();
   service_.reset();
+  auth_.reset();
+  tokens_.reset();
   store_.reset();
 }
 

@@ -14,9 +14,11 @@
 #include "absl/status/statusor.h"
 #include "base/clock.h"
 #include "grpcpp/grpcpp.h"
+#include "server/auth/call_authorizer.h"
 #include "server/map_registry.h"
 #include "server/map_service.h"
 #include "storage/sqlite/sqlite_map_store.h"
+#include "storage/sqlite/sqlite_token_store.h"
 
 namespace loopmap::bench {
 
@@ -24,6 +26,9 @@ struct ServerConfig {
   std::string db_path;
   int max_batch = 256;  // MapSessionOptions::max_batch, loopmapd's --max-batch.
   SqliteOptions::Synchronous synchronous = SqliteOptions::Synchronous::kFull;
+  // As loopmapd without --no-auth: every call checked against the tokens of
+  // the database (its first admin token is token()).
+  bool auth = false;
 };
 
 class InProcessServer {
@@ -32,6 +37,8 @@ class InProcessServer {
   ~InProcessServer() { Stop(); }
 
   int port() const { return port_; }
+  // The admin token's secret with auth on; empty otherwise.
+  const std::string& token() const { return token_; }
   // As loopmapd on SIGTERM: stop calls, drain the sessions, close the database.
   void Stop();
 
@@ -41,9 +48,12 @@ class InProcessServer {
   SystemClock clock_;
   std::unique_ptr<SqliteMapStore> store_;
   std::unique_ptr<MapRegistry> registry_;
+  std::unique_ptr<SqliteTokenStore> tokens_;
+  std::unique_ptr<CallAuthorizer> auth_;
   std::unique_ptr<MapServiceImpl> service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
+  std::string token_;
 };
 
 }  // namespace loopmap::bench

@@ -59,11 +59,12 @@ int64_t DatabaseBytes(const std::string& path) {
 }  // namespace
 
 HttpApi::HttpApi(MapRegistry* registry, const CallAuthorizer* auth, ServerMetrics* metrics,
-                 std::string db_path)
+                 std::string db_path, bool https)
     : registry_(registry),
       auth_(auth),
       metrics_(metrics),
       db_path_(std::move(db_path)),
+      https_(https),
       service_(registry, {}, MapServiceImpl::NoAuth(), metrics) {}
 
 void HttpApi::Register(httplib::Server& server) {
@@ -127,7 +128,8 @@ void HttpApi::Register(httplib::Server& server) {
                         who.ok() ? absl::UnauthenticatedError("token is empty") : who.status());
     }
     res.set_header("Set-Cookie",
-                   absl::StrCat(kCookie, "=", token, "; Path=/; HttpOnly; SameSite=Strict"));
+                   absl::StrCat(kCookie, "=", token, "; Path=/; HttpOnly; SameSite=Strict",
+                                https_ ? "; Secure" : ""));
     res.set_redirect("/", 303);
   });
   server.Post("/logout", [](const httplib::Request&, httplib::Response& res) {

@@ -50,9 +50,10 @@ namespace loopmap {
 
 class HttpApi {
  public:
-  // Every pointer must outlive the api; `db_path` is measured for /metrics.
+  // Every pointer must outlive the api; `db_path` is measured for /metrics;
+  // `https`: the login cookie is marked Secure.
   HttpApi(MapRegistry* registry, const CallAuthorizer* auth, ServerMetrics* metrics,
-          std::string db_path);
+          std::string db_path, bool https = false);
 
   // Adds every route above (and the 404 for the rest) to `server`.
   void Register(httplib::Server& server);
@@ -62,6 +63,7 @@ class HttpApi {
   const CallAuthorizer* const auth_;
   ServerMetrics* const metrics_;
   const std::string db_path_;
+  const bool https_;
   // The gRPC handlers with auth off: HttpApi has already decided.
   MapServiceImpl service_;
 };

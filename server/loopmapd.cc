@@ -37,10 +37,10 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
       ->required();
   app.add_option("--listen", config.listen, "HOST:PORT to serve on (port 0: any free port)")
       ->capture_default_str();
-  app.add_flag("--no-auth{false}", config.auth,
-               "serve every call without a token (development, loopback addresses only)")
-      ->default_str("auth on")
-      ->disable_flag_override();
+  app.add_flag_callback(
+      "--no-auth", [&config] { config.auth = false; },
+      "serve every call without a token (development, loopback addresses only; default: "
+      "every call needs a bearer token)");
   app.add_flag("--insecure", config.insecure,
                "allow a non-loopback --listen without TLS, or with --no-auth");
   app.add_option("--tls-cert", config.tls_cert, "PEM certificate chain: serve TLS (with --tls-key)")
@@ -225,7 +225,7 @@ int RunLoopmapd(const LoopmapdConfig& config, FaultInjector* faults) {
   auto registry = std::make_unique<MapRegistry>(store->get(), session_options, &clock);
   ServerMetrics metrics;
   MapServiceImpl service(registry.get(), {}, &auth, &metrics);
-  HttpApi http_api(registry.get(), &auth, &metrics, config.db);
+  HttpApi http_api(registry.get(), &auth, &metrics, config.db, !config.tls_cert.empty());
   TokenServiceImpl token_service(tokens->get(), &auth, &clock);
 
   grpc::EnableDefaultHealthCheckService(true);

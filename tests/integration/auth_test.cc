@@ -426,6 +426,11 @@ TEST_F(TlsTest, TheCliTalksToATlsServerWithTheCaAndPlaintextFailsCleanly) {
   ASSERT_TRUE(maps) << httplib::to_string(maps.error());
   EXPECT_EQ(maps->status, 200);
   EXPECT_NE(maps->body.find("secure"), std::string::npos);
+  // The page's login cookie is Secure over HTTPS.
+  httplib::Result login =
+      https.Post("/login", "token=" + (*server)->AdminToken(), "application/x-www-form-urlencoded");
+  ASSERT_TRUE(login);
+  EXPECT_NE(login->get_header_value("Set-Cookie").find("; Secure"), std::string::npos);
   httplib::Client http("127.0.0.1", (*server)->http_port());
   httplib::Result cleartext = http.Get("/healthz");
   EXPECT_FALSE(cleartext && cleartext->status == 200);
