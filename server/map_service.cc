@@ -99,6 +99,7 @@ grpc::Status MapServiceImpl::StreamKeyframes(
   v1::Keyframe keyframe;
   std::shared_ptr<MapSession> session;
   while (!acks.failed() && stream->Read(&keyframe)) {
+    const auto received = std::chrono::steady_clock::now();  // The ack latency's start.
     std::shared_ptr<OrderedAcks::Slot> slot = acks.Reserve();
     if (slot == nullptr) break;
     if (session == nullptr || session->map().name != keyframe.map()) {
@@ -122,10 +123,10 @@ grpc::Status MapServiceImpl::StreamKeyframes(
     absl::StatusOr<PreparedKeyframe> prepared =
         PrepareKeyframe(FromProto(keyframe), engine_options);
     if (!prepared.ok()) {
+      if (metrics_ != nullptr) metrics_->ObserveRefusedKeyframe(session->map().name);
       acks.Fill(slot, prepared.status());
       break;
     }
-    const auto received = std::chrono::steady_clock::now();
     session->Submit(
         *std::move(prepared), std::move(input_bytes),
         [&acks, slot, received, metrics = metrics_,

@@ -1,12 +1,14 @@
 // ServerMetrics: what loopmapd counts while it runs, and its Prometheus text
 // exposition (https://prometheus.io/docs/instrumenting/exposition_formats/).
 //
-// Counted as they happen: acks and their latency (keyframe received -> its
-// durable ack ready) per map, keyframes refused per map, HTTP requests by
-// status code. Read at scrape time from the sessions: nodes, head version,
-// closures by state, commits and restorations per map; from the file system: the
-// database's size (main file + WAL).
-// Thread-safety: Observe* and Render are safe from any thread.
+// Counted as they happen: acks and their latency (keyframe read from the
+// stream -> its durable ack ready, decoding and feature extraction included)
+// per map, keyframes refused per map (bad input, a failed commit; not those
+// naming a map the caller may not use or that does not exist, so a client
+// cannot grow the series), HTTP requests by status code. Read at scrape time from the sessions:
+// nodes, head version, closures by state, commits and restorations per map; from the file system:
+// the database's size (main file + WAL). Thread-safety: Observe* and Render are safe from any
+// thread.
 #ifndef LOOPMAP_SERVER_SERVER_METRICS_H_
 #define LOOPMAP_SERVER_SERVER_METRICS_H_
 

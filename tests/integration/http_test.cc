@@ -303,6 +303,20 @@ TEST_F(HttpTest, TheLoginFormSetsACookieAndACookieWriteNeedsThePagesHeader) {
 TEST_F(HttpTest, MetricsParseAsPrometheusTextAndCountWhatTheyClaim) {
   // One answered request before the scrape (a request is counted once answered).
   ASSERT_EQ(Get("/healthz", "")->status, 200);
+  // One keyframe refused by map "other" (a negative seq).
+  bool sent = false;
+  StreamSummary refused = Grpc(*admin_)->StreamKeyframes(
+      [&](v1::Keyframe* keyframe) {
+        if (sent) return false;
+        keyframe->Clear();
+        keyframe->set_map("other");
+        keyframe->set_robot_id("r");
+        keyframe->set_seq(-1);
+        sent = true;
+        return true;
+      },
+      [](const v1::KeyframeResult&) {});
+  ASSERT_EQ(refused.status.code(), absl::StatusCode::kInvalidArgument) << refused.status;
   httplib::Result r = Get("/metrics", *admin_);
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_NE(r->get_header_value("Content-Type").find("text/plain"), std::string::npos);
@@ -342,6 +356,9 @@ TEST_F(HttpTest, MetricsParseAsPrometheusTextAndCountWhatTheyClaim) {
   EXPECT_EQ(values["loopmap_ack_latency_seconds_bucket{map=\"lab\",le=\"+Inf\"}"],
             graph->nodes.size());
   EXPECT_GT(values["loopmap_ack_latency_seconds_sum{map=\"lab\"}"], 0);
+  EXPECT_EQ(values["loopmap_keyframes_refused_total{map=\"lab\"}"], 0);
+  EXPECT_EQ(values["loopmap_keyframes_refused_total{map=\"other\"}"], 1);
+  EXPECT_EQ(values["loopmap_acks_total{map=\"other\"}"], 0);
   double previous = 0;
   for (const char* le : {"0.001", "0.01", "0.1", "1", "10"}) {
     const double bucket =
