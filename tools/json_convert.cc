@@ -1,5 +1,7 @@
 #include "tools/json_convert.h"
 
+#include <iostream>
+
 namespace loopmap {
 
 const char* StateName(v1::ClosureState state) {
@@ -18,6 +20,8 @@ const char* StateName(v1::ClosureState state) {
       return "unspecified";
   }
 }
+
+void PrintJson(const nlohmann::json& json) { std::cout << json.dump(2) << "\n"; }
 
 nlohmann::json ToJson(const v1::Pose2D& pose) {
   return {{"x", pose.x()}, {"y", pose.y()}, {"theta", pose.theta()}};

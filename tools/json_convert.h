@@ -17,6 +17,8 @@ nlohmann::json ToJson(const v1::CandidateAuditRecord& audit);
 nlohmann::json ToJson(const v1::VersionInfo& version);
 nlohmann::json ToJson(const v1::TokenInfo& token);
 const char* StateName(v1::ClosureState state);
+// `json` indented by 2 on stdout, with a newline: every command's --json.
+void PrintJson(const nlohmann::json& json);
 
 }  // namespace loopmap
 

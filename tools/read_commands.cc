@@ -14,8 +14,6 @@
 namespace loopmap {
 namespace {
 
-void PrintJson(const nlohmann::json& json) { std::cout << json.dump(2) << "\n"; }
-
 // g2o's EDGE_SE2 information: the edge's stated one, else from loopmap's
 // translation variance (metres) and heading sigma, isotropic in x, y.
 void PrintG2o(const FullGraph& graph) {

@@ -36,7 +36,7 @@ absl::Status RunCreate(MapClient& client, const CreateFlags& flags) {
   if (flags.json) {
     nlohmann::json out = ToJson(response.token());
     out["secret"] = response.secret();
-    std::printf("%s\n", out.dump(2).c_str());
+    PrintJson(out);
     return absl::OkStatus();
   }
   std::printf("%s\n", response.secret().c_str());
@@ -56,7 +56,7 @@ absl::Status RunList(MapClient& client, const ListFlags& flags) {
   if (flags.json) {
     nlohmann::json out = nlohmann::json::array();
     for (const v1::TokenInfo& token : tokens) out.push_back(ToJson(token));
-    std::printf("%s\n", out.dump(2).c_str());
+    PrintJson(out);
     return absl::OkStatus();
   }
   std::printf("%-24s %-9s %-16s %s\n", "name", "role", "map", "state");
