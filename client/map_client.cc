@@ -124,6 +124,12 @@ absl::StatusOr<v1::RollbackResponse> MapClient::Rollback(const v1::RollbackReque
                                                          request, NewContext());
 }
 
+absl::StatusOr<v1::ApproveClosureResponse> MapClient::ApproveClosure(
+    const v1::ApproveClosureRequest& request) {
+  return Call<v1::ApproveClosureRequest, v1::ApproveClosureResponse>(
+      *stub_, &v1::MapService::Stub::ApproveClosure, request, NewContext());
+}
+
 absl::StatusOr<v1::DiffVersionsResponse> MapClient::DiffVersions(
     const v1::DiffVersionsRequest& request) {
   return Call<v1::DiffVersionsRequest, v1::DiffVersionsResponse>(

@@ -56,6 +56,8 @@ class MapClient {
   absl::StatusOr<std::vector<v1::Closure>> ListClosures(const std::string& map);
   absl::StatusOr<v1::GetClosureResponse> GetClosure(const std::string& map, int64_t id);
   absl::StatusOr<v1::RollbackResponse> Rollback(const v1::RollbackRequest& request);
+  absl::StatusOr<v1::ApproveClosureResponse> ApproveClosure(
+      const v1::ApproveClosureRequest& request);
   absl::StatusOr<v1::DiffVersionsResponse> DiffVersions(const v1::DiffVersionsRequest& request);
   absl::StatusOr<v1::NavigationTarget> GetNavigationTarget(const std::string& map,
                                                            const std::string& robot_id);
@@ -67,14 +69,14 @@ class MapClient {
   // thousands of queued keyframes: the cap bounds ack latency under load at
   // no cost in throughput (bench/ingest_bench's run at client window 512
   // reports ack_latency_ms beside keyframes/s).
+  StreamSummary StreamKeyframes(const std::function<bool(v1::Keyframe*)>& next,
+                                const std::function<void(const v1::KeyframeResult&)>& on_ack,
+                                int max_in_flight = 512);
+
   // Token management (an unscoped admin token).
   absl::StatusOr<v1::CreateTokenResponse> CreateToken(const v1::CreateTokenRequest& request);
   absl::StatusOr<std::vector<v1::TokenInfo>> ListTokens();
   absl::StatusOr<v1::TokenInfo> RevokeToken(const std::string& name);
-
-  StreamSummary StreamKeyframes(const std::function<bool(v1::Keyframe*)>& next,
-                                const std::function<void(const v1::KeyframeResult&)>& on_ack,
-                                int max_in_flight = 512);
 
  private:
   // A context carrying the token, if any.

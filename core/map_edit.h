@@ -205,6 +205,23 @@ struct RestorationRecord {
   int64_t at_micros = 0;
 };
 
+// An operator's approval of a pending closure: the closure is accepted
+// without waiting for the robot to validate it. Stored in the approvals
+// table, which is also how a replay knows the decision again: the input that
+// made the closure (robot, seq) is accepted at once whenever a replay closes
+// it with the same matched node (a replay that closes it elsewhere, or not
+// at all, has nothing to approve and the approval lapses).
+struct ApprovalRecord {
+  ClosureId closure;
+  std::string robot_id;  // The input that made the closure.
+  int64_t seq = 0;
+  NodeId matched;
+  std::string actor;  // "operator:<name>".
+  std::string reason;
+  VersionId version;  // The version the approval made.
+  int64_t at_micros = 0;
+};
+
 // A loop closed by a keyframe besides its main closure: the closure record
 // and its loop edge (matched -> query).
 struct AdditionalLoop {

@@ -62,6 +62,10 @@ loopmap_test(map_service_test
   SOURCES map_service_test.cc
   LIBS loopmap::server loopmap::client
   LABELS unit)
+loopmap_test(approval_test
+  SOURCES approval_test.cc
+  LIBS loopmap::server
+  LABELS unit)
 loopmap_test(restoration_test
   SOURCES restoration_test.cc
   LIBS loopmap::server

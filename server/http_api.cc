@@ -343,38 +343,45 @@ void HttpApi::Register(httplib::Server& server) {
                Reply(res, service_.GetNavigationTarget(&context, &request, &response), response);
              });
 
-  server.Post(R"(/api/v1/maps/([^/]+)/closures/(\d+)/rollback)",
-              [this, caller](const httplib::Request& req, httplib::Response& res) {
-                v1::RollbackRequest request;
-                request.set_map(req.matches[1]);
-                absl::StatusOr<Principal> who = caller(req, Action::kDecide, request.map());
-                if (!who.ok()) return ReplyError(res, who.status());
-                absl::StatusOr<int64_t> id = PathInt(req, 2, "closure id");
-                if (!id.ok()) return ReplyError(res, id.status());
-                request.set_closure_id(*id);
-                const nlohmann::json body = req.body.empty()
-                                                ? nlohmann::json::object()
-                                                : nlohmann::json::parse(req.body, nullptr, false);
-                if (body.is_discarded() || !body.is_object()) {
-                  return ReplyError(res, absl::InvalidArgumentError("body is not a JSON object"));
-                }
-                for (const auto& [key, value] : body.items()) {
-                  if (key == "dry_run" && value.is_boolean()) {
-                    request.set_dry_run(value.get<bool>());
-                  } else if (key == "reason" && value.is_string()) {
-                    request.set_reason(value.get<std::string>());
-                  } else {
-                    return ReplyError(
-                        res, absl::InvalidArgumentError(absl::StrCat(
-                                 "body.", key, ": expected dry_run (bool) or reason (string)")));
-                  }
-                }
-                // With auth on the token names the operator, as over gRPC.
-                request.set_operator_id(who->name);
-                grpc::ServerContext context;
-                v1::RollbackResponse response;
-                Reply(res, service_.Rollback(&context, &request, &response), response);
-              });
+  // A decision on one closure (rollback, approval): the body is optional,
+  // {"dry_run": bool, "reason": string}; the token names the operator, as
+  // over gRPC.
+  auto decide = [this, caller]<typename Request, typename Response>(grpc::Status (
+                    MapServiceImpl::*method)(grpc::ServerContext*, const Request*, Response*)) {
+    return [this, caller, method](const httplib::Request& req, httplib::Response& res) {
+      Request request;
+      request.set_map(req.matches[1]);
+      absl::StatusOr<Principal> who = caller(req, Action::kDecide, request.map());
+      if (!who.ok()) return ReplyError(res, who.status());
+      absl::StatusOr<int64_t> id = PathInt(req, 2, "closure id");
+      if (!id.ok()) return ReplyError(res, id.status());
+      request.set_closure_id(*id);
+      const nlohmann::json body = req.body.empty()
+                                      ? nlohmann::json::object()
+                                      : nlohmann::json::parse(req.body, nullptr, false);
+      if (body.is_discarded() || !body.is_object()) {
+        return ReplyError(res, absl::InvalidArgumentError("body is not a JSON object"));
+      }
+      for (const auto& [key, value] : body.items()) {
+        if (key == "dry_run" && value.is_boolean()) {
+          request.set_dry_run(value.template get<bool>());
+        } else if (key == "reason" && value.is_string()) {
+          request.set_reason(value.template get<std::string>());
+        } else {
+          return ReplyError(
+              res, absl::InvalidArgumentError(
+                       absl::StrCat("body.", key, ": expected dry_run (bool) or reason (string)")));
+        }
+      }
+      request.set_operator_id(who->name);
+      grpc::ServerContext context;
+      Response response;
+      Reply(res, (service_.*method)(&context, &request, &response), response);
+    };
+  };
+  server.Post(R"(/api/v1/maps/([^/]+)/closures/(\d+)/rollback)", decide(&MapServiceImpl::Rollback));
+  server.Post(R"(/api/v1/maps/([^/]+)/closures/(\d+)/approve)",
+              decide(&MapServiceImpl::ApproveClosure));
 }
 
 }  // namespace loopmap

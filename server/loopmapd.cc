@@ -95,6 +95,12 @@ void AddLoopmapdFlags(CLI::App& app, LoopmapdConfig& config) {
                  "scans agree; 0 = never")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--proposed-uncertain-below-score",
+                 engine.validation.proposed_uncertain_below_score,
+                 "a robot's proposed loop scored below this is pending until validated or "
+                 "approved; 0 = never (for robots that do not follow navigation)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--max-loop-chi2", engine.quarantine.max_loop_chi2,
                  "quarantine a closure whose residual chi2 after the solve exceeds this; 0 = never")
       ->check(CLI::NonNegativeNumber)

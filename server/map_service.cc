@@ -256,29 +256,36 @@ grpc::Status MapServiceImpl::GetNavigationTarget(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+absl::StatusOr<std::string> MapServiceImpl::DecidingOperator(grpc::ServerContext& context,
+                                                             const std::string& map,
+                                                             const std::string& operator_id,
+                                                             int64_t closure_id) {
+  LM_ASSIGN_OR_RETURN(Principal caller, auth_->Authorize(context, Action::kDecide, map));
+  // With auth on the actor is the token's name: nobody decides in another's.
+  std::string actor = operator_id;
+  if (auth_->enabled()) {
+    if (!actor.empty() && actor != caller.name) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "operator_id \"%s\" is not the token's name \"%s\": with auth on the token names "
+          "the operator",
+          actor, caller.name));
+    }
+    actor = caller.name;
+  }
+  if (closure_id <= 0) return absl::InvalidArgumentError("closure_id must be > 0");
+  return actor;
+}
+
 grpc::Status MapServiceImpl::Rollback(grpc::ServerContext* context,
                                       const v1::RollbackRequest* request,
                                       v1::RollbackResponse* response) {
-  absl::StatusOr<Principal> caller = auth_->Authorize(*context, Action::kDecide, request->map());
-  if (!caller.ok()) return ToGrpc(caller.status());
-  // With auth on the actor is the token's name: nobody decides in another's.
-  std::string actor = request->operator_id();
-  if (auth_->enabled()) {
-    if (!actor.empty() && actor != caller->name) {
-      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                          absl::StrFormat("operator_id \"%s\" is not the token's name \"%s\": "
-                                          "with auth on the token names the operator",
-                                          actor, caller->name));
-    }
-    actor = caller->name;
-  }
-  if (request->closure_id() <= 0) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "closure_id must be > 0");
-  }
+  absl::StatusOr<std::string> actor =
+      DecidingOperator(*context, request->map(), request->operator_id(), request->closure_id());
+  if (!actor.ok()) return ToGrpc(actor.status());
   absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(request->map());
   if (!session.ok()) return ToGrpc(session.status());
   absl::StatusOr<RollbackReport> report = (*session)->Rollback(
-      ClosureId(request->closure_id()), request->dry_run(), actor, request->reason());
+      ClosureId(request->closure_id()), request->dry_run(), *actor, request->reason());
   if (!report.ok()) return ToGrpc(report.status());
   response->set_dry_run(report->dry_run);
   for (const ClosureStateChange& change : report->restoration.revocations) {
@@ -291,6 +298,25 @@ grpc::Status MapServiceImpl::Rollback(grpc::ServerContext* context,
   response->set_max_correction_m(report->moved.max_moved_m);
   response->set_mean_correction_m(report->moved.mean_moved_m);
   for (const NodeMove& move : report->moved.moves) *response->add_moves() = ToProto(move);
+  return grpc::Status::OK;
+}
+
+grpc::Status MapServiceImpl::ApproveClosure(grpc::ServerContext* context,
+                                            const v1::ApproveClosureRequest* request,
+                                            v1::ApproveClosureResponse* response) {
+  absl::StatusOr<std::string> actor =
+      DecidingOperator(*context, request->map(), request->operator_id(), request->closure_id());
+  if (!actor.ok()) return ToGrpc(actor.status());
+  absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(request->map());
+  if (!session.ok()) return ToGrpc(session.status());
+  absl::StatusOr<ApprovalReport> report = (*session)->Approve(
+      ClosureId(request->closure_id()), request->dry_run(), *actor, request->reason());
+  if (!report.ok()) return ToGrpc(report.status());
+  response->set_dry_run(report->dry_run);
+  response->set_closure_id(report->approval.closure.value());
+  response->set_version(report->approval.version.value());
+  response->set_released_robot(report->released_robot);
+  response->set_actor(report->approval.actor);
   return grpc::Status::OK;
 }
 

@@ -60,10 +60,18 @@ class MapServiceImpl final : public v1::MapService::Service {
                                    v1::GetNavigationTargetResponse*) override;
   grpc::Status Rollback(grpc::ServerContext*, const v1::RollbackRequest*,
                         v1::RollbackResponse*) override;
+  grpc::Status ApproveClosure(grpc::ServerContext*, const v1::ApproveClosureRequest*,
+                              v1::ApproveClosureResponse*) override;
   grpc::Status DiffVersions(grpc::ServerContext*, const v1::DiffVersionsRequest*,
                             v1::DiffVersionsResponse*) override;
 
  private:
+  // The actor of a decision on a closure (rollback, approval): the caller
+  // must be allowed to decide on `map`; with auth on it is the token's name
+  // (an operator_id naming someone else is INVALID_ARGUMENT).
+  absl::StatusOr<std::string> DecidingOperator(grpc::ServerContext& context, const std::string& map,
+                                               const std::string& operator_id, int64_t closure_id);
+
   MapRegistry* const registry_;
   const MapServiceOptions options_;
   const CallAuthorizer* const auth_;

@@ -49,6 +49,7 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store, co
   stored.edges.reserve(loaded.edges.size());
   for (const StoredEdge& edge : loaded.edges) stored.edges.push_back(edge.edge);
   LM_ASSIGN_OR_RETURN(stored.restorations, store->ListRestorations(map.id));
+  LM_ASSIGN_OR_RETURN(stored.approvals, store->ListApprovals(map.id));
   StoreHistory history(*store, map, options.engine);
   LM_ASSIGN_OR_RETURN(std::unique_ptr<MapEngine> engine,
                       RebuildMapEngine(std::move(stored), options.engine, history));
@@ -328,15 +329,12 @@ void MapSession::ProcessBatch(std::vector<Item>& items) {
   for (size_t i = 0; i < items.size(); ++i) items[i].done(std::move(results[i]));
 }
 
-absl::StatusOr<RollbackReport> MapSession::Rollback(ClosureId closure, bool dry_run,
-                                                    const std::string& operator_id,
-                                                    const std::string& reason) {
-  auto promise = std::make_shared<std::promise<absl::StatusOr<RollbackReport>>>();
-  std::future<absl::StatusOr<RollbackReport>> future = promise->get_future();
+template <typename T>
+absl::StatusOr<T> MapSession::RunOnWriter(std::function<absl::StatusOr<T>()> action) {
+  auto promise = std::make_shared<std::promise<absl::StatusOr<T>>>();
+  std::future<absl::StatusOr<T>> future = promise->get_future();
   Item item;
-  item.action = [this, promise, closure, dry_run, operator_id, reason] {
-    promise->set_value(RollbackOnWriter(closure, dry_run, operator_id, reason));
-  };
+  item.action = [promise, action = std::move(action)] { promise->set_value(action()); };
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (closing_)
@@ -345,6 +343,20 @@ absl::StatusOr<RollbackReport> MapSession::Rollback(ClosureId closure, bool dry_
   }
   cv_.notify_one();
   return future.get();
+}
+
+absl::StatusOr<RollbackReport> MapSession::Rollback(ClosureId closure, bool dry_run,
+                                                    const std::string& operator_id,
+                                                    const std::string& reason) {
+  return RunOnWriter<RollbackReport>(
+      [&] { return RollbackOnWriter(closure, dry_run, operator_id, reason); });
+}
+
+absl::StatusOr<ApprovalReport> MapSession::Approve(ClosureId closure, bool dry_run,
+                                                   const std::string& operator_id,
+                                                   const std::string& reason) {
+  return RunOnWriter<ApprovalReport>(
+      [&] { return ApproveOnWriter(closure, dry_run, operator_id, reason); });
 }
 
 absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, bool dry_run,
@@ -378,6 +390,33 @@ absl::StatusOr<RollbackReport> MapSession::RollbackOnWriter(ClosureId closure, b
   for (const std::string& robot_id : engine_->state().robot_ids()) {
     pending_revocations_[robot_id] = revocation;
   }
+  PublishSummary();
+  return report;
+}
+
+absl::StatusOr<ApprovalReport> MapSession::ApproveOnWriter(ClosureId closure, bool dry_run,
+                                                           const std::string& operator_id,
+                                                           const std::string& reason) {
+  if (!latched_.ok()) return latched_;
+  const std::string actor = "operator:" + (operator_id.empty() ? "unknown" : operator_id);
+  const std::string why = reason.empty() ? "operator approval" : reason;
+  LM_ASSIGN_OR_RETURN(ApprovalOutcome outcome,
+                      engine_->Approve(closure, actor, why, dry_run, clock_->NowMicros()));
+  ApprovalReport report{dry_run, outcome.record, outcome.released_robot};
+  if (dry_run) return report;
+  std::vector<JournaledEdit> batch(1);
+  batch[0].edit = std::move(outcome.edit);
+  batch[0].approval = outcome.record;
+  absl::Status status = store_->Commit(map_.id, batch);
+  if (!status.ok()) {
+    // Memory already holds the approval and the disk does not.
+    latched_ = absl::UnavailableError(absl::StrFormat(
+        "map \"%s\" is read-only after a failed approval commit (%s); restart loopmapd to "
+        "reopen it",
+        map_.name, status.ToString()));
+    return latched_;
+  }
+  ++commits_;
   PublishSummary();
   return report;
 }

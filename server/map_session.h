@@ -75,6 +75,13 @@ struct RollbackReport {
   NodeDiff moved;                 // Head before vs head after.
 };
 
+// What an operator approval did, or would do (dry run).
+struct ApprovalReport {
+  bool dry_run = false;
+  ApprovalRecord approval;
+  std::string released_robot;  // The robot that was validating the closure, if any.
+};
+
 class MapSession {
  public:
   using Done = std::function<void(absl::StatusOr<v1::KeyframeResult>)>;
@@ -106,6 +113,12 @@ class MapSession {
   absl::StatusOr<RollbackReport> Rollback(ClosureId closure, bool dry_run,
                                           const std::string& operator_id,
                                           const std::string& reason);
+
+  // Accepts the pending `closure` (MapEngine::Approve) and commits the
+  // approval; runs on the writer like Rollback. NOT_FOUND for an unknown
+  // closure; FAILED_PRECONDITION for one that is not pending.
+  absl::StatusOr<ApprovalReport> Approve(ClosureId closure, bool dry_run,
+                                         const std::string& operator_id, const std::string& reason);
 
   // Finishes every queued keyframe (commits included), then stops the writer.
   // Later Submit()s are refused with UNAVAILABLE.
@@ -141,6 +154,13 @@ class MapSession {
   absl::StatusOr<RollbackReport> RollbackOnWriter(ClosureId closure, bool dry_run,
                                                   const std::string& operator_id,
                                                   const std::string& reason);
+  absl::StatusOr<ApprovalReport> ApproveOnWriter(ClosureId closure, bool dry_run,
+                                                 const std::string& operator_id,
+                                                 const std::string& reason);
+  // Runs `action` on the writer, after the keyframes queued before it, and
+  // waits for its answer.
+  template <typename T>
+  absl::StatusOr<T> RunOnWriter(std::function<absl::StatusOr<T>()> action);
   void PublishSummary();
   // The stored ack for a repeated (robot, seq), or the out-of-order error.
   absl::StatusOr<v1::KeyframeResult> AnswerRepeat(const KeyframeInput& input,

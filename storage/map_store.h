@@ -66,6 +66,11 @@ struct JournaledEdit {
   // journal row keeps its input and gets this response; nothing is inserted.
   // NOT_FOUND (and nothing of the batch stored) when there is no such row.
   bool replay = false;
+  // An operator's approval (no input behind it): the item writes no journal
+  // row; its edit holds the approval's version and closure change only, and
+  // the approvals row is written after them. Exclusive with `restoration`
+  // and `replay` (INVALID_ARGUMENT).
+  std::optional<ApprovalRecord> approval;
 };
 
 // A node as read back at some version.
@@ -157,6 +162,8 @@ class MapStore {
   // in the order committed, with closure, to, actor and reason as given.
   // KeyframeEdit::closure_changes are not restorations and are not listed.
   virtual absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) = 0;
+  // Every approval of the map, oldest first, as committed.
+  virtual absl::StatusOr<std::vector<ApprovalRecord>> ListApprovals(MapId map) = 0;
 };
 
 }  // namespace loopmap

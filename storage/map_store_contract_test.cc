@@ -1165,5 +1165,64 @@ TYPED_TEST(MapStoreContractTest, ClosureChangesOfAnEditSetStateAndReason) {
   EXPECT_TRUE(restorations->empty());
 }
 
+// An operator's approval of closure 1 (pending, made by r1's input 5): a
+// version with no node, the closure's state change and the approvals row.
+JournaledEdit Approval() {
+  JournaledEdit item;
+  item.edit.version = {VersionId(6), VersionId(5), "closure 1 approved", 6000, false, ""};
+  item.edit.closure_changes = {
+      {ClosureId(1), ClosureState::kAccepted, "operator:ana", "approved: seen on camera"}};
+  item.approval = ApprovalRecord{ClosureId(1),     "r1",         5,   NodeId(1), "operator:ana",
+                                 "seen on camera", VersionId(6), 6000};
+  return item;
+}
+
+TYPED_TEST(MapStoreContractTest, ApprovalIsStoredWithItsVersionAndNoJournalRow) {
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk({Approval()});
+  auto approvals = this->store_->ListApprovals(this->map_);
+  ASSERT_TRUE(approvals.ok()) << approvals.status();
+  ASSERT_EQ(approvals->size(), 1u);
+  const ApprovalRecord& approval = (*approvals)[0];
+  EXPECT_EQ(approval.closure, ClosureId(1));
+  EXPECT_EQ(approval.robot_id, "r1");
+  EXPECT_EQ(approval.seq, 5);
+  EXPECT_EQ(approval.matched, NodeId(1));
+  EXPECT_EQ(approval.actor, "operator:ana");
+  EXPECT_EQ(approval.reason, "seen on camera");
+  EXPECT_EQ(approval.version, VersionId(6));
+  EXPECT_EQ(approval.at_micros, 6000);
+  auto detail = this->store_->GetClosure(this->map_, ClosureId(1));
+  ASSERT_TRUE(detail.ok()) << detail.status();
+  EXPECT_EQ(detail->closure.state, ClosureState::kAccepted);
+  EXPECT_EQ(detail->transitions.back().actor, "operator:ana");
+  EXPECT_EQ(detail->transitions.back().version, VersionId(6));
+  auto loaded = this->store_->LoadMap(this->map_);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->head, VersionId(6));
+  EXPECT_EQ(loaded->nodes.size(), 6u);
+  // No journal row: r1's last input is still 5.
+  ASSERT_EQ(loaded->last_seq.size(), 1u);
+  EXPECT_EQ(loaded->last_seq[0].second, 5);
+  EXPECT_FALSE(this->store_->FindJournal(this->map_, "", 0)->has_value());
+}
+
+TYPED_TEST(MapStoreContractTest, MisshapenApprovalIsInvalidArgumentAndChangesNothing) {
+  CommitRestorationBase(*this->store_, this->map_);
+  JournaledEdit with_replay = Approval();
+  with_replay.replay = true;
+  JournaledEdit other_version = Approval();
+  other_version.approval->version = VersionId(7);
+  JournaledEdit no_closure = Approval();
+  no_closure.approval->closure = ClosureId();
+  for (const JournaledEdit& item : {with_replay, other_version, no_closure}) {
+    absl::Status status = this->store_->Commit(this->map_, std::span(&item, 1));
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+    EXPECT_THAT(status.message(), HasSubstr("approval"));
+  }
+  EXPECT_TRUE(this->store_->ListApprovals(this->map_)->empty());
+  EXPECT_EQ(this->store_->LoadMap(this->map_)->head, VersionId(5));
+}
+
 }  // namespace
 }  // namespace loopmap

@@ -68,6 +68,7 @@ void AddClosureShowCommand(CLI::App& closure, ChosenCommand& chosen);
 void AddNavigationCommand(CLI::App& parent, ChosenCommand& chosen);
 // Operator rollback and version diffs (tools/rollback_commands.cc).
 void AddRollbackCommand(CLI::App& parent, ChosenCommand& chosen);
+void AddApproveCommand(CLI::App& parent, ChosenCommand& chosen);
 void AddDiffCommand(CLI::App& parent, ChosenCommand& chosen);
 // The closed-loop simulated robot against the server (tools/sim_command.cc).
 void AddSimCommand(CLI::App& parent, ChosenCommand& chosen);

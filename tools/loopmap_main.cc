@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
   loopmap::AddVersionsCommand(app, chosen);
   loopmap::AddDiffCommand(app, chosen);
   loopmap::AddRollbackCommand(app, chosen);
+  loopmap::AddApproveCommand(app, chosen);
   loopmap::AddClosuresCommand(app, chosen);
   CLI::App* closure = app.add_subcommand("closure", "one closure");
   closure->require_subcommand(0, 1);

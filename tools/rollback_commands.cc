@@ -1,11 +1,13 @@
-// loopmap rollback / diff: an operator's view of restorations.
+// loopmap rollback / approve / diff: an operator's decisions on closures.
 //
 //   loopmap rollback --map M --closure ID [--dry-run] [--operator WHO] [--reason TEXT] [--json]
+//   loopmap approve --map M --closure ID [--dry-run] [--operator WHO] [--reason TEXT] [--json]
 //   loopmap diff --map M V1 [V2] [--json]
 //
-// Both print what changed (closures revoked, nodes moved, max and mean
-// correction); a dry run prints exactly what the rollback would do and
-// changes nothing.
+// Rollback and diff print what changed (closures revoked, nodes moved, max
+// and mean correction); approve, which moves nothing, names the version it
+// makes and the robot it releases from validating. A dry run prints exactly
+// what the decision would do and changes nothing.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -41,7 +43,8 @@ void PrintMoves(const Moves& moves, int limit) {
   }
 }
 
-struct RollbackFlags {
+// Rollback and approval take the same flags.
+struct DecisionFlags {
   std::string map;
   int64_t closure = 0;
   bool dry_run = false;
@@ -50,7 +53,7 @@ struct RollbackFlags {
   bool json = false;
 };
 
-absl::Status RunRollback(MapClient& client, const RollbackFlags& flags) {
+absl::Status RunRollback(MapClient& client, const DecisionFlags& flags) {
   const std::string& map = flags.map;
   const int64_t closure_id = flags.closure;
   v1::RollbackRequest request;
@@ -73,6 +76,42 @@ absl::Status RunRollback(MapClient& client, const RollbackFlags& flags) {
               response.mean_correction_m());
   PrintMoves(response.moves(), 10);
   return absl::OkStatus();
+}
+
+absl::Status RunApprove(MapClient& client, const DecisionFlags& flags) {
+  v1::ApproveClosureRequest request;
+  request.set_map(flags.map);
+  request.set_closure_id(flags.closure);
+  request.set_dry_run(flags.dry_run);
+  request.set_operator_id(flags.operator_id);
+  request.set_reason(flags.reason);
+  LM_ASSIGN_OR_RETURN(v1::ApproveClosureResponse response, client.ApproveClosure(request));
+  if (flags.json) return PrintAsJson(response);
+  std::printf("%s closure %lld of map \"%s\" as %s: version %lld, ",
+              response.dry_run() ? "would approve" : "approved",
+              static_cast<long long>(response.closure_id()), flags.map.c_str(),
+              response.actor().c_str(), static_cast<long long>(response.version()));
+  if (response.released_robot().empty()) {
+    std::printf("no robot was validating it\n");
+  } else {
+    std::printf("robot \"%s\" stops validating it\n", response.released_robot().c_str());
+  }
+  return absl::OkStatus();
+}
+
+// The flags of a decision on one closure; `verb` names it in the help.
+std::shared_ptr<DecisionFlags> AddDecisionFlags(CLI::App& command, const std::string& verb) {
+  auto flags = std::make_shared<DecisionFlags>();
+  AddMapFlag(command, flags->map);
+  command.add_option("--closure", flags->closure, "id of the closure to " + verb)
+      ->required()
+      ->check(AtLeast(1));
+  command.add_flag("--dry-run", flags->dry_run, "print what would change, change nothing");
+  command.add_option("--operator", flags->operator_id,
+                     "who decides, for the audit (with auth on: the token's name)");
+  command.add_option("--reason", flags->reason, "why, for the audit");
+  AddJsonFlag(command, flags->json);
+  return flags;
 }
 
 struct DiffFlags {
@@ -106,21 +145,19 @@ absl::Status RunDiff(MapClient& client, const DiffFlags& flags) {
 }  // namespace
 
 void AddRollbackCommand(CLI::App& parent, ChosenCommand& chosen) {
-  auto flags = std::make_shared<RollbackFlags>();
   CLI::App* command = parent.add_subcommand(
       "rollback",
       "revoke a closure: restore the version before it and replay later inputs; --dry-run "
       "changes nothing");
-  AddMapFlag(*command, flags->map);
-  command->add_option("--closure", flags->closure, "id of the closure to revoke")
-      ->required()
-      ->check(AtLeast(1));
-  command->add_flag("--dry-run", flags->dry_run,
-                    "print what the rollback would do, change nothing");
-  command->add_option("--operator", flags->operator_id, "who rolls back, for the audit");
-  command->add_option("--reason", flags->reason, "why, for the audit");
-  AddJsonFlag(*command, flags->json);
-  RunsOnline(*command, chosen, flags, &RunRollback);
+  RunsOnline(*command, chosen, AddDecisionFlags(*command, "revoke"), &RunRollback);
+}
+
+void AddApproveCommand(CLI::App& parent, ChosenCommand& chosen) {
+  CLI::App* command = parent.add_subcommand(
+      "approve",
+      "accept a pending closure without waiting for its robot to validate it; later replays "
+      "keep it");
+  RunsOnline(*command, chosen, AddDecisionFlags(*command, "approve"), &RunApprove);
 }
 
 void AddDiffCommand(CLI::App& parent, ChosenCommand& chosen) {

@@ -7,6 +7,7 @@ add_library(loopmap_engine
   graph_correction.cc
   incremental_backend.cc
   keyframe_processor.cc
+  input_directives.cc
   keyframe_step.cc
   map_engine.cc
   map_rebuild.cc

@@ -525,7 +525,8 @@ absl::Status ResumeCorrection(const MapState& state, const EngineOptions& option
 
 absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const PreparedKeyframe& keyframe,
                                             const EngineOptions& options, int64_t now_micros,
-                                            const std::optional<std::string>& force_no_closure) {
+                                            const InputDirective& directive) {
+  const std::optional<std::string>& force_no_closure = directive.no_closure;
   const KeyframeInput& input = keyframe.input;
   const NodeId id = state.next_node_id();
   absl::StatusOr<NodePlacement> placement = PlaceNode(state, keyframe, id, options);
@@ -567,7 +568,16 @@ absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const Prepare
       !status.ok()) {
     return status;
   }
-  if (uncertain && computed.edit.closure->state == ClosureState::kPending) {
+  const bool pending = uncertain && computed.edit.closure->state == ClosureState::kPending;
+  if (pending && directive.approved && directive.approved->matched == (*choice)->accepted.matched) {
+    // Approved by an operator before this replay: pending, then accepted in
+    // the same edit, so the closure's transitions still name the approver.
+    computed.edit.closure_changes.push_back(
+        {computed.edit.closure->id, ClosureState::kAccepted, directive.approved->actor,
+         "approved: " + directive.approved->reason + " (the approval holds in this replay)"});
+    return computed;
+  }
+  if (pending) {
     // The restoration point is the state before this edit (paper §5.3).
     PendingValidation validation;
     validation.closure = computed.edit.closure->id;
@@ -583,11 +593,12 @@ absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const Prepare
 
 }  // namespace
 
-absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
-    const MapState& state, const PreparedKeyframe& keyframe, const EngineOptions& options,
-    int64_t now_micros, const std::optional<std::string>& force_no_closure) {
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
+                                                 const PreparedKeyframe& keyframe,
+                                                 const EngineOptions& options, int64_t now_micros,
+                                                 const InputDirective& directive) {
   absl::StatusOr<ComputedEdit> computed =
-      DecideKeyframe(state, keyframe, options, now_micros, force_no_closure);
+      DecideKeyframe(state, keyframe, options, now_micros, directive);
   if (!computed.ok()) return computed;
   if (absl::Status status = ResumeCorrection(state, options, *computed); !status.ok()) {
     return status;

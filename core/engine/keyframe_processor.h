@@ -22,6 +22,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/engine/engine_options.h"
+#include "core/engine/input_directives.h"
 #include "core/engine/keyframe_input.h"
 #include "core/engine/map_state.h"
 #include "core/map_edit.h"
@@ -55,12 +56,15 @@ NodeDescriptors TakeDescriptors(ComputedEdit& computed, PreparedKeyframe& keyfra
 
 // INVALID_ARGUMENT for a sequence number at or below the robot's last one
 // (the caller answers duplicates before calling) or an impossible jump.
-// With `force_no_closure` (a replay of the input whose closure was
-// invalidated), detection runs for the audit but closes nothing; the reason
-// is recorded.
-absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(
-    const MapState& state, const PreparedKeyframe& keyframe, const EngineOptions& options,
-    int64_t now_micros, const std::optional<std::string>& force_no_closure = std::nullopt);
+// `directive` is what was decided about this input before (a replay):
+// with no_closure (its closure was invalidated) detection runs for the audit
+// but closes nothing, the reason recorded; with an approval, a closure to the
+// approved matched node that would be held pending is accepted at once, the
+// approval recorded as its transition.
+absl::StatusOr<ComputedEdit> ComputeKeyframeEdit(const MapState& state,
+                                                 const PreparedKeyframe& keyframe,
+                                                 const EngineOptions& options, int64_t now_micros,
+                                                 const InputDirective& directive = {});
 
 }  // namespace loopmap
 

@@ -5,16 +5,6 @@
 
 namespace loopmap {
 
-void ForcedInputs::Insert(const std::string& robot_id, int64_t seq, std::string reason) {
-  reasons_[{robot_id, seq}] = std::move(reason);
-}
-
-std::optional<std::string> ForcedInputs::Find(const std::string& robot_id, int64_t seq) const {
-  auto it = reasons_.find(std::make_pair(robot_id, seq));
-  if (it == reasons_.end()) return std::nullopt;
-  return it->second;
-}
-
 KeyframeOutcome ApplyComputedKeyframe(MapState& state, ComputedEdit& computed,
                                       PreparedKeyframe& keyframe, const EngineOptions& options,
                                       RestorationPoints& points, bool decide_navigation) {

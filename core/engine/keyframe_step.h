@@ -26,16 +26,6 @@ namespace loopmap {
 // The restoration points of the map's pending closures.
 using RestorationPoints = absl::flat_hash_map<ClosureId, RestorationPoint>;
 
-// Inputs forced to "no loop closure" by restorations, with the reason.
-class ForcedInputs {
- public:
-  void Insert(const std::string& robot_id, int64_t seq, std::string reason);
-  std::optional<std::string> Find(const std::string& robot_id, int64_t seq) const;
-
- private:
-  absl::flat_hash_map<std::pair<std::string, int64_t>, std::string> reasons_;
-};
-
 // What one applied input did: its edit (node, edges, closure, closure
 // changes, pose updates, audit, version), the pose and variance its node has
 // after the step's correction, and the planner's next step for its robot.

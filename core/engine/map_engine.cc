@@ -8,11 +8,11 @@
 namespace loopmap {
 
 MapEngine::MapEngine(std::unique_ptr<MapState> state, const EngineOptions& options,
-                     RestorationPoints points, ForcedInputs forced)
+                     RestorationPoints points, InputDirectives directives)
     : state_(std::move(state)),
       options_(options),
       points_(std::move(points)),
-      forced_(std::move(forced)) {}
+      directives_(std::move(directives)) {}
 
 absl::StatusOr<InputOutcome> MapEngine::Process(PreparedKeyframe& keyframe, int64_t now_micros,
                                                 MapHistory& history) {
@@ -23,7 +23,7 @@ absl::StatusOr<InputOutcome> MapEngine::Process(PreparedKeyframe& keyframe, int6
   const KeyframeInput& input = keyframe.input;
   LM_ASSIGN_OR_RETURN(ComputedEdit computed,
                       ComputeKeyframeEdit(*state_, keyframe, options_, now_micros,
-                                          forced_.Find(input.robot_id, input.seq)));
+                                          directives_.Find(input.robot_id, input.seq)));
   InputOutcome out;
   if (computed.invalidation) {
     // The edit is not applied: the closure's restoration replays the later
@@ -82,7 +82,7 @@ absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std
   RollbackOutcome out;
   if (dry_run) {
     // The same work on copies: exactly what would change, and nothing does.
-    MapEngine copy(std::make_unique<MapState>(*state_), options_, std::move(points), forced_);
+    MapEngine copy(std::make_unique<MapState>(*state_), options_, std::move(points), directives_);
     LM_ASSIGN_OR_RETURN(out.restoration,
                         copy.Restore(closure, actor, reason, nullptr, now_micros, history));
     out.moved = DiffNodePoses(before, copy.state_->graph().nodes, options_.rollback_moves);
@@ -100,12 +100,60 @@ absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std
   return out;
 }
 
+absl::StatusOr<ApprovalOutcome> MapEngine::Approve(ClosureId closure, const std::string& actor,
+                                                   const std::string& reason, bool dry_run,
+                                                   int64_t now_micros) {
+  if (!usable_) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "map \"%s\": a restoration failed half-way; the map must be rebuilt", state_->name()));
+  }
+  const ClosureRecord* record = state_->closure(closure);
+  if (record == nullptr) {
+    return absl::NotFoundError(
+        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), state_->name()));
+  }
+  if (record->state != ClosureState::kPending) {
+    return absl::FailedPreconditionError(
+        absl::StrFormat("closure %d of map \"%s\" is %s: only a pending closure can be approved",
+                        closure.value(), state_->name(), ClosureStateName(record->state)));
+  }
+  const NodeRecord& query = state_->node(record->query);
+  ApprovalOutcome out;
+  out.record = {closure, query.robot_id,         query.seq, record->matched, actor,
+                reason,  state_->next_version(), now_micros};
+  KeyframeEdit& edit = out.edit;
+  edit.version.id = out.record.version;
+  edit.version.parent = state_->head();
+  edit.version.created_micros = now_micros;
+  edit.version.cause =
+      absl::StrFormat("closure %d approved by %s: %s", closure.value(), actor, reason);
+  edit.closure_changes.push_back({closure, ClosureState::kAccepted, actor, "approved: " + reason});
+
+  for (const std::string& robot_id : state_->robot_ids()) {
+    const PlannerState& planner = state_->robot(robot_id)->planner;
+    if (planner.validation && planner.validation->closure == closure) out.released_robot = robot_id;
+  }
+  if (dry_run) return out;
+
+  directives_.Approve(query.robot_id, query.seq, {record->matched, actor, reason});
+  state_->ApplyClosureDecision(edit.version, edit.closure_changes.front());
+  points_.erase(closure);
+  // The robot validating it is free: its next keyframe plans as after a
+  // validation (the planner leaves active validation when nothing is pending).
+  if (!out.released_robot.empty()) {
+    PlannerState planner = state_->robot(out.released_robot)->planner;
+    planner.validation.reset();
+    state_->SetPlannerState(out.released_robot, planner);
+  }
+  return out;
+}
+
 absl::StatusOr<RestorationOutcome> MapEngine::Restore(ClosureId closure, const std::string& actor,
                                                       const std::string& reason,
                                                       const PreparedKeyframe* trigger,
                                                       int64_t now_micros, MapHistory& history) {
   const RestorationRequest request{closure, actor, reason, trigger};
-  return RestoreAndReplay(*state_, points_, forced_, history, options_, now_micros, request);
+  return RestoreAndReplay(*state_, points_, directives_, history, options_, now_micros, request);
 }
 
 }  // namespace loopmap

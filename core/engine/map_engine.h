@@ -9,7 +9,9 @@
 //             robot's next step, or, when it invalidates a pending closure,
 //             restore that closure (rewind + replay, the keyframe last);
 //   Rollback  an operator's revocation of a pending or accepted closure, or
-//             its dry run on a copy of the map.
+//             its dry run on a copy of the map;
+//   Approve   an operator's acceptance of a pending closure: the robot stops
+//             validating it, and every later replay keeps it.
 //
 // Each returns what changed, for the caller to persist in ONE transaction and
 // convert for the wire; nothing here touches a store or a message. The past
@@ -57,10 +59,18 @@ struct RollbackOutcome {
   NodeDiff moved;  // Head before vs head after.
 };
 
+// What an operator approval did: one version (no node, no pose moves) that
+// accepts the closure, to persist with the approval record.
+struct ApprovalOutcome {
+  ApprovalRecord record;
+  KeyframeEdit edit;           // version and closure_changes only.
+  std::string released_robot;  // The robot that was validating it ("" if none).
+};
+
 class MapEngine {
  public:
   MapEngine(std::unique_ptr<MapState> state, const EngineOptions& options,
-            RestorationPoints points = {}, ForcedInputs forced = {});
+            RestorationPoints points = {}, InputDirectives directives = {});
 
   const MapState& state() const { return *state_; }
   const EngineOptions& options() const { return options_; }
@@ -84,6 +94,15 @@ class MapEngine {
                                            const std::string& reason, bool dry_run,
                                            int64_t now_micros, MapHistory& history);
 
+  // Accepts the pending `closure` for `actor` ("operator:<id>"), with
+  // `reason`. NOT_FOUND for an unknown closure; FAILED_PRECONDITION for one
+  // that is not pending (an accepted one needs nothing; a revoked one is
+  // gone: its input would have to be replayed). With `dry_run` nothing
+  // changes.
+  absl::StatusOr<ApprovalOutcome> Approve(ClosureId closure, const std::string& actor,
+                                          const std::string& reason, bool dry_run,
+                                          int64_t now_micros);
+
  private:
   absl::StatusOr<RestorationOutcome> Restore(ClosureId closure, const std::string& actor,
                                              const std::string& reason,
@@ -93,7 +112,7 @@ class MapEngine {
   std::unique_ptr<MapState> state_;
   EngineOptions options_;
   RestorationPoints points_;
-  ForcedInputs forced_;
+  InputDirectives directives_;
   bool usable_ = true;
 };
 

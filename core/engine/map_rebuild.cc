@@ -79,17 +79,30 @@ absl::StatusOr<std::unique_ptr<MapEngine>> RebuildMapEngine(StoredMap map,
   }
   // Inputs that restorations forced to "no loop closure" stay forced in
   // every later replay.
-  ForcedInputs forced;
+  InputDirectives directives;
   for (const RestorationRecord& restoration : map.restorations) {
-    forced.Insert(restoration.forced_robot_id, restoration.forced_seq,
-                  absl::StrFormat("closure %d was invalidated (%s)", restoration.closure.value(),
-                                  restoration.reason));
+    directives.ForceNoClosure(restoration.forced_robot_id, restoration.forced_seq,
+                              absl::StrFormat("closure %d was invalidated (%s)",
+                                              restoration.closure.value(), restoration.reason));
+  }
+  // Approved closures stay approved in every later replay.
+  for (const ApprovalRecord& approval : map.approvals) {
+    directives.Approve(approval.robot_id, approval.seq,
+                       {approval.matched, approval.actor, approval.reason});
   }
   // A closure pending at the last stop gets its restoration point back.
   RestorationPoints points;
   for (const std::string& robot_id : state->robot_ids()) {
     PlannerState planner = state->robot(robot_id)->planner;
     if (!planner.validation) continue;
+    // The robot's last ack predates an approval (which writes no ack): the
+    // closure it was validating is no longer pending.
+    if (const ClosureRecord* closure = state->closure(planner.validation->closure);
+        closure == nullptr || closure->state != ClosureState::kPending) {
+      planner.validation.reset();
+      state->SetPlannerState(robot_id, planner);
+      continue;
+    }
     LM_ASSIGN_OR_RETURN(RestorationPoint point,
                         LoadRestorationPoint(history, *state, planner.validation->restore_to));
     planner.validation->pre_commit_edges = point.edge_count;
@@ -97,7 +110,7 @@ absl::StatusOr<std::unique_ptr<MapEngine>> RebuildMapEngine(StoredMap map,
     points[planner.validation->closure] = std::move(point);
   }
   return std::make_unique<MapEngine>(std::move(state), options, std::move(points),
-                                     std::move(forced));
+                                     std::move(directives));
 }
 
 }  // namespace loopmap

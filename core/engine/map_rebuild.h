@@ -26,13 +26,14 @@ namespace loopmap {
 struct StoredMap {
   MapId id;
   std::string name;
-  VersionId head;          // Invalid when the map has no versions yet.
-  VersionId last_version;  // Highest ever written, abandoned ones included.
+  VersionId head;                 // Invalid when the map has no versions yet.
+  VersionId last_version;         // Highest ever written, abandoned ones included.
   std::vector<NodeRecord> nodes;  // By id; poses and variances at head.
   std::vector<GraphEdge> edges;
   std::vector<DescriptorRecord> descriptors;
   std::vector<ClosureRecord> closures;
   std::vector<RestorationRecord> restorations;  // Oldest first.
+  std::vector<ApprovalRecord> approvals;        // Oldest first.
 };
 
 absl::StatusOr<std::unique_ptr<MapEngine>> RebuildMapEngine(StoredMap map,

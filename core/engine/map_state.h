@@ -115,6 +115,13 @@ class MapState {
   // The point is consumed: its poses are moved in, not copied.
   void Rewind(RestorationPoint&& point, bool drop_later_closures);
   void ApplyClosureChange(const ClosureStateChange& change);
+  // An edit without a node (an operator's approval): `version` becomes the
+  // head, the graph is unchanged.
+  void ApplyClosureDecision(const VersionRecord& version, const ClosureStateChange& change) {
+    ApplyClosureChange(change);
+    head_ = version.id;
+    last_version_ = version.id;
+  }
   // Panorama signatures held by the first `node_count` nodes (their slots in
   // the Haar index), for a restoration point built from storage.
   size_t haar_count_at(size_t node_count) const {

@@ -20,11 +20,9 @@ struct ReplayInput {
 
 }  // namespace
 
-absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, RestorationPoints& points,
-                                                    ForcedInputs& forced, MapHistory& history,
-                                                    const EngineOptions& options,
-                                                    int64_t now_micros,
-                                                    const RestorationRequest& request) {
+absl::StatusOr<RestorationOutcome> RestoreAndReplay(
+    MapState& state, RestorationPoints& points, InputDirectives& directives, MapHistory& history,
+    const EngineOptions& options, int64_t now_micros, const RestorationRequest& request) {
   const ClosureRecord* closure = state.closure(request.closure);
   auto point_it = points.find(request.closure);
   if (closure == nullptr || point_it == points.end()) {
@@ -71,7 +69,7 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
                          point.version.value(), request.closure.value())});
     points.erase(later.id);
   }
-  forced.Insert(
+  directives.ForceNoClosure(
       record.forced_robot_id, record.forced_seq,
       absl::StrFormat("closure %d was invalidated (%s)", request.closure.value(), request.reason));
 
@@ -83,9 +81,8 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
   while (j < inputs.size()) {
     ReplayInput& input = inputs[j];
     PreparedKeyframe keyframe = input.prepared;  // Applying consumes its descriptors.
-    absl::StatusOr<ComputedEdit> computed =
-        ComputeKeyframeEdit(state, keyframe, options, now_micros,
-                            forced.Find(input.robot_id, input.seq));
+    absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(
+        state, keyframe, options, now_micros, directives.Find(input.robot_id, input.seq));
     if (!computed.ok()) return computed.status();
     if (computed->invalidation) {
       const ClosureId nested = computed->invalidation->closure;
@@ -97,10 +94,11 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
         // later replayed input: restore it too. It was never persisted, so
         // it simply never happened; its input is forced like the first.
         const size_t p = static_cast<size_t>(nested_closure->query.value()) - point_nodes;
-        forced.Insert(inputs[p].robot_id, inputs[p].seq,
-                      absl::StrFormat("a closure it made during the replay of closure %d's "
-                                      "restoration was invalidated (%s)",
-                                      request.closure.value(), computed->invalidation->reason));
+        directives.ForceNoClosure(
+            inputs[p].robot_id, inputs[p].seq,
+            absl::StrFormat("a closure it made during the replay of closure %d's "
+                            "restoration was invalidated (%s)",
+                            request.closure.value(), computed->invalidation->reason));
         const size_t closures_kept = nested_point->second.closure_count;
         state.Rewind(std::move(nested_point->second), /*drop_later_closures=*/true);
         points.erase(nested_point);
@@ -117,8 +115,9 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
       keyframe = input.prepared;
       computed = ComputeKeyframeEdit(
           state, keyframe, options, now_micros,
-          absl::StrFormat("the validation of closure %d is not decided during a replay",
-                          nested.value()));
+          InputDirective{
+              .no_closure = absl::StrFormat(
+                  "the validation of closure %d is not decided during a replay", nested.value())});
       if (!computed.ok()) return computed.status();
     }
     if (!input.trigger) {
@@ -132,9 +131,9 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, Restoration
     for (size_t later = j + 1; later < inputs.size() && latest; ++later) {
       latest = inputs[later].robot_id != input.robot_id;
     }
-    out.steps.push_back({input.robot_id, input.seq, input.prepared.input.stamp, input.trigger,
-                         ApplyComputedKeyframe(state, *computed, keyframe, options, points,
-                                               latest)});
+    out.steps.push_back(
+        {input.robot_id, input.seq, input.prepared.input.stamp, input.trigger,
+         ApplyComputedKeyframe(state, *computed, keyframe, options, points, latest)});
     ++j;
   }
 

@@ -43,8 +43,7 @@ class MapHistory {
   virtual absl::StatusOr<std::vector<NodeRecord>> NodesAt(VersionId version,
                                                           size_t* edge_count) = 0;
   // The planner state robot `robot_id` carried after its keyframe `seq`.
-  virtual absl::StatusOr<PlannerState> PlannerAfter(const std::string& robot_id,
-                                                    int64_t seq) = 0;
+  virtual absl::StatusOr<PlannerState> PlannerAfter(const std::string& robot_id, int64_t seq) = 0;
   // The version `version` was made on. NOT_FOUND for an unknown version; an
   // invalid id for the map's first.
   virtual absl::StatusOr<VersionId> ParentOf(VersionId version) = 0;
@@ -77,13 +76,11 @@ struct RestorationOutcome {
 
 // `points` must hold the closure's restoration point (see
 // LoadRestorationPoint for a closure that is not pending). Rewinds and
-// replays into `state`, `points` and `forced`; on error they are unusable
+// replays into `state`, `points` and `directives`; on error they are unusable
 // (the caller latches the map).
-absl::StatusOr<RestorationOutcome> RestoreAndReplay(MapState& state, RestorationPoints& points,
-                                                    ForcedInputs& forced, MapHistory& history,
-                                                    const EngineOptions& options,
-                                                    int64_t now_micros,
-                                                    const RestorationRequest& request);
+absl::StatusOr<RestorationOutcome> RestoreAndReplay(
+    MapState& state, RestorationPoints& points, InputDirectives& directives, MapHistory& history,
+    const EngineOptions& options, int64_t now_micros, const RestorationRequest& request);
 
 // The restoration point at `version` read back from the history (O(nodes)):
 // for a closure accepted long ago, or a pending one after a restart.

@@ -123,6 +123,14 @@ std::string FirstMisshapen(const JournaledEdit& item) {
       if (!change.closure.valid()) return "a restoration revoking an invalid closure";
     }
   }
+  if (item.approval) {
+    const ApprovalRecord& approval = *item.approval;
+    if (item.restoration || item.replay) return "an approval with a restoration or a replay";
+    if (!approval.closure.valid()) return "an approval without a closure";
+    if (approval.version != item.edit.version.id || !approval.version.valid()) {
+      return "an approval whose version is not its edit's";
+    }
+  }
   return FirstMisshapen(item.edit);
 }
 

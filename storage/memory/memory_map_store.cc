@@ -41,6 +41,7 @@ struct MemoryMapStore::MapData {
   std::vector<CandidateAudit> audit;  // In commit order.
   std::map<std::pair<std::string, int64_t>, JournalEntry> journal;
   std::vector<RestorationRecord> restorations;  // Oldest first.
+  std::vector<ApprovalRecord> approvals;        // Oldest first.
 
   bool Visible(int64_t version, const View& view) const {
     if (!view.version.valid() || version > view.version.value()) return false;
@@ -206,7 +207,7 @@ absl::Status MemoryMapStore::ConflictsLocked(const MapData& data,
         }
       }
     }
-    if (!item.restoration || !item.journal.robot_id.empty()) {
+    if ((!item.restoration && !item.approval) || !item.journal.robot_id.empty()) {
       const std::pair<std::string, int64_t> key(item.journal.robot_id, item.journal.seq);
       if (item.replay) {
         if (!data.journal.contains(key) && !journal.contains(key)) {
@@ -289,7 +290,7 @@ void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> b
         change_closure(change, at, restoration.at_micros);
       }
     }
-    if (!item.restoration || !item.journal.robot_id.empty()) {
+    if ((!item.restoration && !item.approval) || !item.journal.robot_id.empty()) {
       if (item.replay) {
         JournalEntry& entry = data.journal.at({item.journal.robot_id, item.journal.seq});
         entry.response = item.journal.response;
@@ -337,6 +338,7 @@ void MemoryMapStore::ApplyLocked(MapData& data, std::span<const JournaledEdit> b
     for (const PoseUpdate& update : edit.pose_updates) {
       data.poses[{update.node.value(), version}] = {update.T_world_node, update.variance};
     }
+    if (item.approval) data.approvals.push_back(*item.approval);
   }
 }
 
@@ -510,6 +512,13 @@ absl::StatusOr<std::vector<RestorationRecord>> MemoryMapStore::ListRestorations(
   const MapData* data = FindLocked(map);
   if (data == nullptr) return absl::NotFoundError(absl::StrCat("map ", map.value(), " not found"));
   return data->restorations;
+}
+
+absl::StatusOr<std::vector<ApprovalRecord>> MemoryMapStore::ListApprovals(MapId map) {
+  absl::MutexLock lock(&mu_);
+  const MapData* data = FindLocked(map);
+  if (data == nullptr) return absl::NotFoundError(absl::StrCat("map ", map.value(), " not found"));
+  return data->approvals;
 }
 
 absl::StatusOr<std::vector<MemoryMapStore::Transition>> MemoryMapStore::ClosureTransitions(

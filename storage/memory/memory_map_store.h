@@ -49,6 +49,7 @@ class MemoryMapStore final : public MapStore {
   absl::StatusOr<std::vector<ClosureRecord>> ListClosures(MapId map) override;
   absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) override;
   absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) override;
+  absl::StatusOr<std::vector<ApprovalRecord>> ListApprovals(MapId map) override;
 
   // Fault injection: the next `n` Commit() calls that would succeed do; the one
   // after fails with `status` and stores nothing. With `sticky`, every later

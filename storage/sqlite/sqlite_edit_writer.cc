@@ -70,6 +70,9 @@ constexpr char kInsertRestoration[] =
     "INSERT INTO restorations (map_id, closure_id, restored_version, forced_robot_id, forced_seq, "
     "actor, reason, replayed_inputs, new_head, at_micros) "
     "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)";
+constexpr char kInsertApproval[] =
+    "INSERT INTO approvals (map_id, closure_id, robot_id, seq, matched_node, actor, reason, "
+    "version, at_micros) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)";
 constexpr char kChangeClosureState[] =
     "UPDATE closures SET state = ?3, reason = ?4 WHERE map_id = ?1 AND closure_id = ?2";
 
@@ -105,7 +108,7 @@ class BatchWriter {
           absl::StrCat("restoration to version ", item.restoration->restored_version.value())));
     }
     // A pure restoration (no input behind it) has no journal row.
-    if (!item.restoration || !item.journal.robot_id.empty()) {
+    if ((!item.restoration && !item.approval) || !item.journal.robot_id.empty()) {
       if (item.replay) {
         LM_RETURN_IF_ERROR(Annotate(ReplayJournal(item.journal), "journal replay"));
       } else {
@@ -148,6 +151,11 @@ class BatchWriter {
       LM_RETURN_IF_ERROR(
           Annotate(WritePose(update.node, version, update.T_world_node, update.variance),
                    absl::StrCat("pose update of node ", update.node.value())));
+    }
+    if (item.approval) {
+      LM_RETURN_IF_ERROR(
+          Annotate(WriteApproval(*item.approval),
+                   absl::StrCat("approval of closure ", item.approval->closure.value())));
     }
     return absl::OkStatus();
   }
@@ -235,6 +243,20 @@ class BatchWriter {
     s->BindText(7, change.reason);
     s->BindInt64(8, at_micros);
     s->BindOptionalInt64(9, restoration_id);
+    return s->Run();
+  }
+
+  absl::Status WriteApproval(const ApprovalRecord& approval) {
+    LM_ASSIGN_OR_RETURN(StatementHandle s, db_.Prepare(kInsertApproval));
+    s->BindInt64(1, map_);
+    s->BindInt64(2, approval.closure.value());
+    s->BindText(3, approval.robot_id);
+    s->BindInt64(4, approval.seq);
+    s->BindInt64(5, approval.matched.value());
+    s->BindText(6, approval.actor);
+    s->BindText(7, approval.reason);
+    s->BindInt64(8, approval.version.value());
+    s->BindInt64(9, approval.at_micros);
     return s->Run();
   }
 

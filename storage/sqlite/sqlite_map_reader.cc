@@ -74,6 +74,9 @@ constexpr char kSelectRestorations[] =
     "SELECT restoration_id, closure_id, restored_version, forced_robot_id, forced_seq, actor, "
     "reason, replayed_inputs, new_head, at_micros FROM restorations WHERE map_id = ?1 "
     "ORDER BY restoration_id";
+constexpr char kSelectApprovals[] =
+    "SELECT approval_id, closure_id, robot_id, seq, matched_node, actor, reason, version, "
+    "at_micros FROM approvals WHERE map_id = ?1 ORDER BY approval_id";
 constexpr char kSelectRevocations[] =
     "SELECT closure_id, to_state, actor, reason FROM closure_transitions "
     "WHERE map_id = ?1 AND restoration_id = ?2 ORDER BY transition_id";
@@ -436,6 +439,29 @@ absl::StatusOr<VersionId> ReadLastVersion(Connection& db, MapId map) {
   const VersionId last = OptionalVersion(*s, 0);
   if (!s->column_status().ok()) return RowError(s->column_status(), map, "last version");
   return last;
+}
+
+absl::StatusOr<std::vector<ApprovalRecord>> ReadApprovals(Connection& db, MapId map) {
+  std::vector<ApprovalRecord> approvals;
+  LM_ASSIGN_OR_RETURN(StatementHandle s, db.Prepare(kSelectApprovals));
+  s->BindInt64(1, map.value());
+  while (true) {
+    LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+    if (!row) break;
+    ApprovalRecord& approval = approvals.emplace_back();
+    approval.closure = ClosureId(s->Int64(1));
+    approval.robot_id = s->Text(2);
+    approval.seq = s->Int64(3);
+    approval.matched = NodeId(s->Int64(4));
+    approval.actor = s->Text(5);
+    approval.reason = s->Text(6);
+    approval.version = VersionId(s->Int64(7));
+    approval.at_micros = s->Int64(8);
+    if (!s->column_status().ok()) {
+      return RowError(s->column_status(), map, absl::StrCat("approval ", s->Int64(0)));
+    }
+  }
+  return approvals;
 }
 
 absl::StatusOr<std::vector<RestorationRecord>> ReadRestorations(Connection& db, MapId map) {

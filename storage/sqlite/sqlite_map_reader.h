@@ -56,6 +56,7 @@ absl::StatusOr<std::vector<VersionRecord>> ReadVersions(Connection& db, MapId ma
 absl::StatusOr<VersionId> ReadLastVersion(Connection& db, MapId map);
 // Oldest first; revocations from the closure_transitions rows linked to each.
 absl::StatusOr<std::vector<RestorationRecord>> ReadRestorations(Connection& db, MapId map);
+absl::StatusOr<std::vector<ApprovalRecord>> ReadApprovals(Connection& db, MapId map);
 absl::StatusOr<std::optional<JournalEntry>> ReadJournal(Connection& db, MapId map,
                                                         const std::string& robot_id, int64_t seq);
 absl::StatusOr<std::vector<std::pair<std::string, int64_t>>> ReadLastSeq(Connection& db, MapId map);

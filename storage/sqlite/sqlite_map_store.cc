@@ -272,6 +272,19 @@ absl::StatusOr<std::vector<RestorationRecord>> SqliteMapStore::ListRestorations(
   return restorations;
 }
 
+absl::StatusOr<std::vector<ApprovalRecord>> SqliteMapStore::ListApprovals(MapId map) {
+  Guarded& g = reads();
+  absl::MutexLock lock(&g.mu);
+  Connection& db = *g.db;
+  std::vector<ApprovalRecord> approvals;
+  LM_RETURN_IF_ERROR(db.Transaction(TransactionMode::kDeferred, [&]() -> absl::Status {
+    LM_RETURN_IF_ERROR(sqlite_internal::ReadMap(db, map).status());
+    LM_ASSIGN_OR_RETURN(approvals, sqlite_internal::ReadApprovals(db, map));
+    return absl::OkStatus();
+  }));
+  return approvals;
+}
+
 absl::Status SqliteMapStore::CheckIntegrity() {
   absl::MutexLock lock(&writer_.mu);
   Connection& db = *writer_.db;

@@ -102,6 +102,7 @@ class SqliteMapStore final : public MapStore {
   absl::StatusOr<std::vector<ClosureRecord>> ListClosures(MapId map) override;
   absl::StatusOr<ClosureDetail> GetClosure(MapId map, ClosureId id) override;
   absl::StatusOr<std::vector<RestorationRecord>> ListRestorations(MapId map) override;
+  absl::StatusOr<std::vector<ApprovalRecord>> ListApprovals(MapId map) override;
 
   // PRAGMA integrity_check and foreign_key_check; DATA_LOSS listing the
   // problems found. For operators ("is this file sound?") and tests.

@@ -157,7 +157,7 @@ class AuthTest : public ::testing::Test {
 
 TEST_F(AuthTest, EveryMethodRefusesACallWithoutAValidToken) {
   const std::vector<std::string> methods = EveryMethod();
-  ASSERT_EQ(methods.size(), 13u) << "a method was added: it must be here and checked";
+  ASSERT_EQ(methods.size(), 14u) << "a method was added: it must be here and checked";
   std::shared_ptr<grpc::Channel> channel = server_->NewChannel();
   for (const std::string& method : methods) {
     for (const std::string& authorization :
@@ -298,6 +298,12 @@ TEST_F(AuthTest, OnlyAnOperatorRollsBackAndTheAuditNamesItsToken) {
     EXPECT_NE(denied.status().message().find("needs role operator"), std::string::npos)
         << denied.status();
   }
+  // Nor approve one (the check comes before the closure's state is read).
+  v1::ApproveClosureRequest approve;
+  approve.set_map("lab");
+  approve.set_closure_id(accepted);
+  EXPECT_EQ(Client(robot)->ApproveClosure(approve).status().code(),
+            absl::StatusCode::kPermissionDenied);
   const CommandResult cli_denied = Cli(robot, {"rollback", "--map", "lab", "--closure", id});
   EXPECT_EQ(cli_denied.status.code, 1) << Describe(cli_denied);
   // An operator may not sign as someone else.

@@ -40,7 +40,8 @@ class HttpTest : public ::testing::Test {
     LoopmapdOptions options;
     options.db = db();
     options.auth = true;
-    options.extra_flags = {"--http", "127.0.0.1:0"};
+    // Robot proposals scored below 0.5 are pending (the approval test's).
+    options.extra_flags = {"--http", "127.0.0.1:0", "--proposed-uncertain-below-score", "0.5"};
     absl::StatusOr<std::unique_ptr<LoopmapdProcess>> server = LoopmapdProcess::Start(options);
     ASSERT_TRUE(server.ok()) << server.status();
     server_ = server->release();
@@ -105,7 +106,8 @@ class HttpTest : public ::testing::Test {
     return absl::StrCat(Count("SELECT COUNT(*) FROM closure_transitions"), "/",
                         Count("SELECT COUNT(*) FROM map_versions"), "/",
                         Count("SELECT COUNT(*) FROM restorations"), "/",
-                        Count("SELECT COUNT(*) FROM closures WHERE state = 'revoked'"));
+                        Count("SELECT COUNT(*) FROM closures WHERE state = 'revoked'"), "/",
+                        Count("SELECT COUNT(*) FROM approvals"));
   }
 
   static TempDir* dir_;
@@ -204,6 +206,10 @@ TEST_F(HttpTest, BadInputOnEveryEndpointIsA4xxWithAMessageAndChangesNothing) {
       {"POST", "/api/v1/maps/nope/closures/1/rollback", "{}", 404, "nope"},
       {"POST", "/api/v1/maps/lab/closures/1/rollback", std::string(100 << 10, ' '), 413,
        "body over"},
+      {"POST", "/api/v1/maps/lab/closures/1/approve", "{not json", 400, "JSON"},
+      {"POST", "/api/v1/maps/lab/closures/1/approve", R"({"force":true})", 400, "body.force"},
+      {"POST", "/api/v1/maps/lab/closures/999999/approve", "{}", 404, "999999"},
+      {"POST", "/api/v1/maps/lab/closures/0/approve", "{}", 400, "closure_id"},
   };
   for (const Case& c : cases) {
     // The operator (unscoped) for POST, the robot (scoped to lab) for GET.
@@ -262,6 +268,74 @@ TEST_F(HttpTest, RollbackObeysTheRolesAndTheDryRunChangesNothing) {
   // Revoked once: a second rollback is refused and changes nothing more.
   const std::string after = Fingerprint();
   EXPECT_EQ(Post(path, *operator_, "{}")->status / 100, 4);
+  EXPECT_EQ(Fingerprint(), after);
+}
+
+TEST_F(HttpTest, ApprovalObeysTheRolesAndIsSignedByTheOperator) {
+  // A robot whose last keyframe proposes a loop it is unsure of (score 0.1):
+  // the closure is pending.
+  ASSERT_TRUE(Grpc(*admin_)->CreateMap("approvals").ok());
+  int k = 0;
+  StreamSummary streamed = Grpc(*admin_)->StreamKeyframes(
+      [&](v1::Keyframe* keyframe) {
+        if (k == 6) return false;
+        keyframe->set_map("approvals");
+        keyframe->set_robot_id("r1");
+        keyframe->set_seq(k + 1);
+        keyframe->set_stamp(k);
+        // Out along x and back: keyframe 5 stands where keyframe 1 stood.
+        keyframe->mutable_odometry()->set_x(k <= 3 ? k : 6 - k);
+        keyframe->mutable_odometry()->set_theta(k <= 3 ? 0.0 : M_PI);
+        if (k == 5) {
+          v1::ProposedLoop* loop = keyframe->add_proposed_loops();
+          loop->set_matched_node(1);
+          loop->mutable_relative_pose()->set_theta(M_PI);
+          for (double c : {0.01, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.001})
+            loop->add_covariance(c);
+          loop->set_score(0.1);
+        }
+        ++k;
+        return true;
+      },
+      [](const v1::KeyframeResult&) {});
+  ASSERT_TRUE(streamed.status.ok()) << streamed.status;
+  ASSERT_EQ(streamed.acked, 6);
+  absl::StatusOr<std::vector<v1::Closure>> closures = Grpc(*admin_)->ListClosures("approvals");
+  ASSERT_TRUE(closures.ok());
+  ASSERT_EQ(closures->size(), 1u);
+  ASSERT_EQ((*closures)[0].state(), v1::CLOSURE_STATE_PENDING);
+  const std::string path =
+      absl::StrCat("/api/v1/maps/approvals/closures/", (*closures)[0].id(), "/approve");
+  const std::string before = Fingerprint();
+  EXPECT_EQ(Post(path, "", "{}")->status, 401);
+  const std::string lab_robot = Mint("robot-approvals", "robot", "approvals");
+  httplib::Result robot = Post(path, lab_robot, "{}");
+  EXPECT_EQ(robot->status, 403) << robot->body;
+  EXPECT_NE(robot->body.find("needs role operator"), std::string::npos) << robot->body;
+  EXPECT_EQ(Fingerprint(), before);
+
+  httplib::Result dry = Post(path, *operator_, R"({"dry_run":true})");
+  ASSERT_EQ(dry->status, 200) << dry->body;
+  const json report = json::parse(dry->body);
+  EXPECT_EQ(report["dry_run"], true);
+  EXPECT_EQ(report["released_robot"], "r1");
+  EXPECT_EQ(report["actor"], "operator:ana");
+  EXPECT_EQ(Fingerprint(), before);
+
+  httplib::Result done = Post(path, *operator_, R"({"reason":"checked on camera"})");
+  ASSERT_EQ(done->status, 200) << done->body;
+  EXPECT_EQ(json::parse(done->body)["version"], report["version"]);
+  EXPECT_EQ(Count(absl::StrCat(
+                "SELECT COUNT(*) FROM closure_transitions WHERE closure_id = ", (*closures)[0].id(),
+                " AND to_state = 'accepted' AND actor = 'operator:ana' AND reason "
+                "LIKE '%checked on camera%'")),
+            1);
+  EXPECT_EQ(Count("SELECT COUNT(*) FROM approvals WHERE actor = 'operator:ana'"), 1);
+  // Accepted now: a second approval is refused and changes nothing.
+  const std::string after = Fingerprint();
+  httplib::Result again = Post(path, *operator_, "{}");
+  EXPECT_EQ(again->status / 100, 4) << again->body;
+  EXPECT_NE(again->body.find("only a pending closure"), std::string::npos) << again->body;
   EXPECT_EQ(Fingerprint(), after);
 }
 

@@ -132,6 +132,13 @@ class MapClient:
                                                       dry_run=dry_run, reason=reason),
                                    metadata=self._metadata)
 
+    def approve(self, map_name, closure_id, dry_run=False, reason=""):
+        """Accepts a pending closure; later replays keep it."""
+        return self._maps.ApproveClosure(
+            pb.ApproveClosureRequest(map=map_name, closure_id=closure_id, dry_run=dry_run,
+                                     reason=reason),
+            metadata=self._metadata)
+
     # Streaming.
     def stream(self, keyframes, max_in_flight=256):
         """Streams `keyframes` (an iterable of pb.Keyframe); yields each ack in order.

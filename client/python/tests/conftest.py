@@ -21,13 +21,13 @@ def binary(name):
 
 
 class Server:
-    def __init__(self, directory, http=False):
+    def __init__(self, directory, http=False, flags=()):
         self.db = os.path.join(directory, "map.db")
         self.admin_token_file = self.db + ".admin-token"
         self._out = open(os.path.join(directory, "loopmapd.out"), "w+", encoding="utf-8")
         self._process = subprocess.Popen(
             [binary("loopmapd"), "--db", self.db, "--listen", "127.0.0.1:0"] +
-            (["--http", "127.0.0.1:0"] if http else []),
+            (["--http", "127.0.0.1:0"] if http else []) + list(flags),
             stdout=self._out, stderr=subprocess.STDOUT)
         self.address = self._wait_for_port(r"loopmapd listening on (\S+:\d+) ")
         self.http = self._wait_for_port(r"loopmapd http on (\S+:\d+) ") if http else None
@@ -73,7 +73,8 @@ def server(tmp_path):
 
 @pytest.fixture
 def http_server(tmp_path):
-    running = Server(str(tmp_path), http=True)
+    # Robot proposals scored below 0.5 are pending (the approval's test).
+    running = Server(str(tmp_path), http=True, flags=["--proposed-uncertain-below-score", "0.5"])
     yield running
     running.stop()
 

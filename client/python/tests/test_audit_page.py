@@ -2,7 +2,9 @@
 simulated map: log in, see every closure drawn, slide over versions, open a
 revoked closure and see its image pair, run a dry run and read its numbers,
 roll back as operator and check through gRPC and SQLite that it is revoked in
-the operator's name. Screenshots go to $LOOPMAP_SCREENSHOT_DIR."""
+the operator's name; approve a pending closure after its dry run. Screenshots
+go to $LOOPMAP_SCREENSHOT_DIR."""
+import math
 import os
 import sqlite3
 
@@ -120,3 +122,52 @@ def test_an_operator_audits_and_rolls_back_a_closure_in_the_page(http_server, si
                             "AND to_state = 'revoked'", (target,)).fetchall()
     assert ("operator:ana", "wrong corridor") in [(a, r) for a, r in actors] or \
         any(a == "operator:ana" and "wrong corridor" in r for a, r in actors), actors
+
+
+def proposal_drive():
+    """Out along x and back; keyframe 5 stands where keyframe 1 stood and
+    proposes that loop with a low score (0.1): the closure is pending."""
+    for k in range(6):
+        keyframe = pb.Keyframe(map="field", robot_id="r1", seq=k + 1, stamp=k)
+        keyframe.odometry.x = k if k <= 3 else 6 - k
+        keyframe.odometry.theta = 0.0 if k <= 3 else math.pi
+        if k == 5:
+            loop = keyframe.proposed_loops.add(matched_node=1, score=0.1, source="test")
+            loop.relative_pose.theta = math.pi
+            loop.covariance.extend([0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.001])
+        yield keyframe
+
+
+def test_an_operator_approves_a_pending_closure_after_its_dry_run(http_server, browser):
+    admin = MapClient(http_server.address, token_file=http_server.admin_token_file)
+    admin.create_map("field")
+    _, ana = admin.create_token("ana", "operator")
+    acks = list(admin.stream(proposal_drive()))
+    assert acks[-1].loop_outcome == pb.LOOP_OUTCOME_CLOSURE_PENDING
+    pending = acks[-1].closure.closure_id
+    expected = admin.approve("field", pending, dry_run=True)
+    assert expected.released_robot == "r1"
+
+    browser.navigate(f"http://{http_server.http}/")
+    browser.wait_for("document.getElementById('token') !== null")
+    browser.evaluate(f"document.getElementById('token').value = {ana!r};"
+                     "document.getElementById('login').submit(); true")
+    browser.wait_for("document.querySelector('#maps tr.row[data-map=\"field\"]') !== null")
+    browser.evaluate(f"location.hash = '#/map/field/closure/{pending}'; true")
+    browser.wait_for("document.getElementById('dry-run-approve') !== null")
+    assert browser.evaluate("document.getElementById('approve').disabled") is True
+    browser.evaluate("document.getElementById('dry-run-approve').click(); true")
+    browser.wait_for("document.getElementById('approve-dry-run-report') !== null")
+    report = browser.evaluate("document.getElementById('approve-dry-run-report').textContent")
+    assert f"version {expected.version}" in report and "robot r1 stops validating" in report, report
+    assert {c.id: c.state for c in admin.closures("field")}[pending] == pb.CLOSURE_STATE_PENDING
+
+    browser.evaluate("document.getElementById('reason').value = 'seen on camera';"
+                     "document.getElementById('approve').click(); true")
+    browser.wait_for("document.getElementById('approve-report') !== null")
+    assert browser.evaluate("document.getElementById('closure-state').textContent") == "accepted"
+    assert {c.id: c.state for c in admin.closures("field")}[pending] == pb.CLOSURE_STATE_ACCEPTED
+    with sqlite3.connect(f"file:{http_server.db}?mode=ro", uri=True) as db:
+        rows = db.execute("SELECT actor, reason FROM approvals WHERE closure_id = ?",
+                          (pending,)).fetchall()
+    assert rows == [("operator:ana", "seen on camera")], rows
