@@ -51,6 +51,13 @@ absl::StatusOr<Response> Call(Stub& stub, Method method, const Request& request,
 
 }  // namespace
 
+absl::StatusOr<v1::DeleteMapResponse> MapClient::DeleteMap(const std::string& name) {
+  v1::DeleteMapRequest request;
+  request.set_name(name);
+  return Call<v1::DeleteMapRequest, v1::DeleteMapResponse>(*stub_, &v1::MapService::Stub::DeleteMap,
+                                                           request, NewContext());
+}
+
 absl::StatusOr<v1::MapInfo> MapClient::CreateMap(const std::string& name,
                                                  const v1::MapOptions& options) {
   v1::CreateMapRequest request;

@@ -47,6 +47,7 @@ class MapClient {
   static std::unique_ptr<MapClient> Connect(const std::string& address,
                                             const ClientOptions& options = {});
 
+  absl::StatusOr<v1::DeleteMapResponse> DeleteMap(const std::string& name);
   absl::StatusOr<v1::MapInfo> CreateMap(const std::string& name,
                                         const v1::MapOptions& options = {});
   absl::StatusOr<std::vector<v1::MapInfo>> ListMaps();

@@ -78,7 +78,7 @@ void HttpApi::Register(httplib::Server& server) {
     if (req.has_header("Authorization")) {
       value = req.get_header_value("Authorization");
     } else if (std::optional<std::string> cookie = CookieToken(req)) {
-      if (req.method == "POST" && !req.has_header("X-Loopmap-Request")) {
+      if (req.method != "GET" && !req.has_header("X-Loopmap-Request")) {
         return absl::PermissionDeniedError(
             "a write authenticated by the page's cookie must send X-Loopmap-Request");
       }
@@ -184,6 +184,23 @@ void HttpApi::Register(httplib::Server& server) {
     res.set_content(metrics_->Render(gauges, DatabaseBytes(db_path_), who->map),
                     "text/plain; version=0.0.4");
   });
+
+  server.Delete(R"(/api/v1/maps/([^/]+))",
+                [this, caller](const httplib::Request& req, httplib::Response& res) {
+                  v1::DeleteMapRequest request;
+                  request.set_name(req.matches[1]);
+                  absl::StatusOr<Principal> who = caller(req, Action::kDeleteMap, request.name());
+                  if (!who.ok()) return ReplyError(res, who.status());
+                  // The page's service has auth off: its tokens are revoked here.
+                  absl::StatusOr<std::vector<std::string>> revoked =
+                      RevokeTokensOfMap(*registry_->store(), *auth_, request.name());
+                  if (!revoked.ok()) return ReplyError(res, revoked.status());
+                  grpc::ServerContext context;
+                  v1::DeleteMapResponse response;
+                  const grpc::Status status = service_.DeleteMap(&context, &request, &response);
+                  for (const std::string& name : *revoked) response.add_revoked_tokens(name);
+                  Reply(res, status, response);
+                });
 
   server.Get("/api/v1/maps", [this, caller](const httplib::Request& req, httplib::Response& res) {
     absl::StatusOr<Principal> who = caller(req, Action::kRead, "");

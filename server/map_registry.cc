@@ -10,6 +10,10 @@ namespace loopmap {
 
 absl::StatusOr<std::shared_ptr<MapSession>> MapRegistry::Get(const std::string& name) {
   std::lock_guard<std::mutex> lock(mu_);
+  return GetLocked(name);
+}
+
+absl::StatusOr<std::shared_ptr<MapSession>> MapRegistry::GetLocked(const std::string& name) {
   if (closed_) return absl::UnavailableError("loopmapd is shutting down");
   auto it = sessions_.find(name);
   if (it != sessions_.end()) return it->second;
@@ -23,6 +27,18 @@ absl::StatusOr<std::shared_ptr<MapSession>> MapRegistry::Get(const std::string& 
   std::shared_ptr<MapSession> shared = std::move(session);
   sessions_.emplace(name, shared);
   return shared;
+}
+
+absl::StatusOr<std::pair<MapRecord, MapSummary>> MapRegistry::Delete(const std::string& name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  // Opened if it was not, for what it held; streams holding the session are
+  // refused from its Close() on (UNAVAILABLE).
+  LM_ASSIGN_OR_RETURN(std::shared_ptr<MapSession> session, GetLocked(name));
+  session->Close();
+  sessions_.erase(name);
+  const MapSummary summary = session->summary();
+  LM_RETURN_IF_ERROR(store_->DeleteMap(session->map().id));
+  return std::make_pair(session->map(), summary);
 }
 
 void MapRegistry::CloseAll() {

@@ -29,10 +29,18 @@ class MapRegistry {
   MapStore* store() const { return store_; }
   const MapSessionOptions& options() const { return options_; }
 
+  // Stops the map's session (after what was queued) and deletes the map from
+  // the store; no Get() can reopen it meanwhile. Returns the map as it was.
+  // NOT_FOUND for an unknown map.
+  absl::StatusOr<std::pair<MapRecord, MapSummary>> Delete(const std::string& name);
+
   // Drains and stops every session; later Get()s fail UNAVAILABLE.
   void CloseAll();
 
  private:
+  absl::StatusOr<std::shared_ptr<MapSession>> GetLocked(const std::string& name)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
   MapStore* const store_;
   const MapSessionOptions options_;
   const Clock* const clock_;

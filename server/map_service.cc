@@ -59,6 +59,42 @@ grpc::Status MapServiceImpl::CreateMap(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+absl::StatusOr<std::vector<std::string>> RevokeTokensOfMap(MapStore& store,
+                                                           const CallAuthorizer& auth,
+                                                           const std::string& map) {
+  LM_RETURN_IF_ERROR(store.GetMap(map).status());
+  std::vector<std::string> revoked;
+  TokenStore* tokens = auth.tokens();
+  if (tokens == nullptr) return revoked;
+  LM_ASSIGN_OR_RETURN(std::vector<TokenRecord> all, tokens->ListTokens());
+  for (const TokenRecord& token : all) {
+    if (token.map_name != map || token.revoked_micros) continue;
+    LM_RETURN_IF_ERROR(tokens->RevokeToken(token.name, auth.clock()->NowMicros()));
+    revoked.push_back(token.name);
+  }
+  return revoked;
+}
+
+grpc::Status MapServiceImpl::DeleteMap(grpc::ServerContext* context,
+                                       const v1::DeleteMapRequest* request,
+                                       v1::DeleteMapResponse* response) {
+  if (grpc::Status denied = auth_->Check(*context, Action::kDeleteMap, request->name());
+      !denied.ok()) {
+    return denied;
+  }
+  if (request->name().empty()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "name is empty");
+  }
+  absl::StatusOr<std::vector<std::string>> revoked =
+      RevokeTokensOfMap(*registry_->store(), *auth_, request->name());
+  if (!revoked.ok()) return ToGrpc(revoked.status());
+  for (const std::string& name : *revoked) response->add_revoked_tokens(name);
+  absl::StatusOr<std::pair<MapRecord, MapSummary>> deleted = registry_->Delete(request->name());
+  if (!deleted.ok()) return ToGrpc(deleted.status());
+  *response->mutable_map() = MakeMapInfo(deleted->first, deleted->second);
+  return grpc::Status::OK;
+}
+
 grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext* context, const v1::ListMapsRequest*,
                                       v1::ListMapsResponse* response) {
   absl::StatusOr<Principal> caller = auth_->Authorize(*context, Action::kRead, "");
@@ -68,6 +104,7 @@ grpc::Status MapServiceImpl::ListMaps(grpc::ServerContext* context, const v1::Li
   for (const MapRecord& map : *maps) {
     if (!InScope(*caller, map.name)) continue;
     absl::StatusOr<std::shared_ptr<MapSession>> session = registry_->Get(map.name);
+    if (absl::IsNotFound(session.status())) continue;  // Deleted meanwhile.
     if (!session.ok()) return ToGrpc(session.status());
     *response->add_maps() = MakeMapInfo(map, (*session)->summary());
   }

@@ -58,6 +58,8 @@ class MapServiceImpl final : public v1::MapService::Service {
                           v1::GetClosureResponse*) override;
   grpc::Status GetNavigationTarget(grpc::ServerContext*, const v1::GetNavigationTargetRequest*,
                                    v1::GetNavigationTargetResponse*) override;
+  grpc::Status DeleteMap(grpc::ServerContext*, const v1::DeleteMapRequest*,
+                         v1::DeleteMapResponse*) override;
   grpc::Status Rollback(grpc::ServerContext*, const v1::RollbackRequest*,
                         v1::RollbackResponse*) override;
   grpc::Status ApproveClosure(grpc::ServerContext*, const v1::ApproveClosureRequest*,
@@ -77,6 +79,14 @@ class MapServiceImpl final : public v1::MapService::Service {
   const CallAuthorizer* const auth_;
   ServerMetrics* const metrics_;
 };
+
+// Before a map is deleted: revokes every token scoped to it (none when auth
+// is off), so that a map made later under the same name does not honour
+// them, even if the deletion then fails. Their names; NOT_FOUND for an
+// unknown map (nothing revoked).
+absl::StatusOr<std::vector<std::string>> RevokeTokensOfMap(MapStore& store,
+                                                           const CallAuthorizer& auth,
+                                                           const std::string& map);
 
 // absl::Status -> grpc::Status with the same code and message.
 grpc::Status ToGrpc(const absl::Status& status);

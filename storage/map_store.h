@@ -139,6 +139,12 @@ class MapStore {
   virtual absl::StatusOr<MapRecord> CreateMap(const std::string& name,
                                               const std::string& options) = 0;
   virtual absl::StatusOr<std::vector<MapRecord>> ListMaps() = 0;
+  // Removes the map and everything of it (nodes, edges, descriptors,
+  // closures with their transitions and audit, versions, journal,
+  // restorations, approvals, planner states) in ONE transaction: afterwards
+  // its name is free and nothing of it is readable. NOT_FOUND for an unknown
+  // map. The caller must have stopped the map's writer.
+  virtual absl::Status DeleteMap(MapId map) = 0;
   // NOT_FOUND names the map.
   virtual absl::StatusOr<MapRecord> GetMap(const std::string& name) = 0;
 

@@ -1224,5 +1224,39 @@ TYPED_TEST(MapStoreContractTest, MisshapenApprovalIsInvalidArgumentAndChangesNot
   EXPECT_EQ(this->store_->LoadMap(this->map_)->head, VersionId(5));
 }
 
+TYPED_TEST(MapStoreContractTest, DeleteMapRemovesEverythingOfItAndNothingElse) {
+  CommitRestorationBase(*this->store_, this->map_);
+  this->CommitOk({Approval()});
+  auto other = this->store_->CreateMap("other", "");
+  ASSERT_TRUE(other.ok()) << other.status();
+  ASSERT_TRUE(
+      this->store_->Commit(other->id, std::vector<JournaledEdit>{Keyframe(0), Keyframe(1)}).ok());
+  ASSERT_TRUE(this->store_->DeleteMap(this->map_).ok());
+  EXPECT_EQ(this->store_->LoadMap(this->map_).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(this->store_->ListClosures(this->map_).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(this->store_->ListApprovals(this->map_).status().code(), absl::StatusCode::kNotFound);
+  auto maps = this->store_->ListMaps();
+  ASSERT_TRUE(maps.ok());
+  ASSERT_EQ(maps->size(), 1u);
+  EXPECT_EQ((*maps)[0].name, "other");
+  // The other map is whole.
+  auto loaded = this->store_->LoadMap(other->id);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->nodes.size(), 2u);
+  EXPECT_EQ(loaded->edges.size(), 1u);
+  // The name is free again, and the new map starts empty.
+  auto again = this->store_->CreateMap("lab", "");
+  ASSERT_TRUE(again.ok()) << again.status();
+  auto fresh = this->store_->LoadMap(again->id);
+  ASSERT_TRUE(fresh.ok()) << fresh.status();
+  EXPECT_TRUE(fresh->nodes.empty());
+  EXPECT_TRUE(fresh->closures.empty());
+  EXPECT_TRUE(this->store_->ListRestorations(again->id)->empty());
+  EXPECT_TRUE(this->store_->ListVersions(again->id)->empty());
+  // Deleting it twice, or a map that never was, is NOT_FOUND.
+  EXPECT_EQ(this->store_->DeleteMap(this->map_).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(this->store_->DeleteMap(MapId(999)).code(), absl::StatusCode::kNotFound);
+}
+
 }  // namespace
 }  // namespace loopmap

@@ -54,6 +54,7 @@ inline CLI::Option* AddJsonFlag(CLI::App& command, bool& json) {
 // Subcommands of `map` (the word "map" is declared by loopmap_main.cc).
 void AddMapCreateCommand(CLI::App& map, ChosenCommand& chosen);
 void AddMapListCommand(CLI::App& map, ChosenCommand& chosen);
+void AddMapDeleteCommand(CLI::App& map, ChosenCommand& chosen);
 void AddMapRenderCommand(CLI::App& map, ChosenCommand& chosen);
 // A keyframe log, TUC, CARMEN or KITTI run streamed into a map
 // (tools/replay_command.cc).

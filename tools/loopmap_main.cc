@@ -98,6 +98,7 @@ int main(int argc, char** argv) {
   map->require_subcommand(0, 1);
   loopmap::AddMapCreateCommand(*map, chosen);
   loopmap::AddMapListCommand(*map, chosen);
+  loopmap::AddMapDeleteCommand(*map, chosen);
   loopmap::AddMapRenderCommand(*map, chosen);
   loopmap::AddReplayCommand(app, chosen);
   loopmap::AddImportCommand(app, chosen);

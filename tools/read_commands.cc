@@ -53,6 +53,36 @@ absl::Status RunMapCreate(MapClient& client, const MapCreateFlags& flags) {
   return absl::OkStatus();
 }
 
+struct MapDeleteFlags {
+  std::string name;
+  bool yes = false;
+  bool json = false;
+};
+
+absl::Status RunMapDelete(MapClient& client, const MapDeleteFlags& flags) {
+  if (!flags.yes) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "deleting map \"%s\" removes everything in it and cannot be undone: pass --yes",
+        flags.name));
+  }
+  LM_ASSIGN_OR_RETURN(v1::DeleteMapResponse deleted, client.DeleteMap(flags.name));
+  if (flags.json) {
+    nlohmann::json out = ToJson(deleted.map());
+    out["revoked_tokens"] =
+        std::vector<std::string>(deleted.revoked_tokens().begin(), deleted.revoked_tokens().end());
+    PrintJson(out);
+    return absl::OkStatus();
+  }
+  std::printf("deleted map \"%s\": %lld nodes, %lld closures, head version %lld\n",
+              deleted.map().name().c_str(), static_cast<long long>(deleted.map().node_count()),
+              static_cast<long long>(deleted.map().closure_count()),
+              static_cast<long long>(deleted.map().head_version()));
+  for (const std::string& token : deleted.revoked_tokens()) {
+    std::printf("revoked token \"%s\" (scoped to it)\n", token.c_str());
+  }
+  return absl::OkStatus();
+}
+
 struct MapListFlags {
   bool json = false;
 };
@@ -242,6 +272,16 @@ void AddMapCreateCommand(CLI::App& map, ChosenCommand& chosen) {
             "loop-closure framework; when not given, the server's default");
   AddJsonFlag(*command, flags->json);
   RunsOnline(*command, chosen, flags, &RunMapCreate);
+}
+
+void AddMapDeleteCommand(CLI::App& map, ChosenCommand& chosen) {
+  auto flags = std::make_shared<MapDeleteFlags>();
+  CLI::App* command = map.add_subcommand(
+      "delete", "delete a map and everything in it, and revoke the tokens scoped to it (admin)");
+  command->add_option("NAME", flags->name, "the map to delete")->required();
+  command->add_flag("--yes", flags->yes, "yes, delete it: this cannot be undone");
+  AddJsonFlag(*command, flags->json);
+  RunsOnline(*command, chosen, flags, &RunMapDelete);
 }
 
 void AddMapListCommand(CLI::App& map, ChosenCommand& chosen) {

@@ -34,6 +34,8 @@ absl::string_view ActionName(Action action) {
       return "decide on closures of";
     case Action::kCreateMap:
       return "create";
+    case Action::kDeleteMap:
+      return "delete";
     case Action::kManageTokens:
       return "manage tokens";
   }
@@ -48,6 +50,7 @@ Role MinimumRole(Action action) {
     case Action::kDecide:
       return Role::kOperator;
     case Action::kCreateMap:
+    case Action::kDeleteMap:
     case Action::kManageTokens:
       return Role::kAdmin;
   }

@@ -33,6 +33,7 @@ enum class Action {
   kStream,  // Keyframes.
   kDecide,  // Roll back (and its dry run) a closure.
   kCreateMap,
+  kDeleteMap,     // With everything in it; its scoped tokens are revoked.
   kManageTokens,  // Create, list and revoke tokens.
 };
 

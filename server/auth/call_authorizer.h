@@ -33,6 +33,10 @@ class CallAuthorizer {
   CallAuthorizer(TokenStore* tokens, const Clock* clock) : tokens_(tokens), clock_(clock) {}
 
   bool enabled() const { return tokens_ != nullptr; }
+  // The tokens it checks against (null when auth is off), for the handlers
+  // that change them (deleting a map revokes the tokens scoped to it).
+  TokenStore* tokens() const { return tokens_; }
+  const Clock* clock() const { return clock_; }
 
   // The principal the `authorization` metadata value names (absent when the
   // call carried none). UNAUTHENTICATED for no metadata, anything but

@@ -126,7 +126,17 @@ MemoryMapStore::~MemoryMapStore() = default;
 
 MemoryMapStore::MapData* MemoryMapStore::FindLocked(MapId map) {
   if (map.value() < 1 || map.value() > static_cast<int64_t>(maps_.size())) return nullptr;
-  return maps_[map.value() - 1].get();
+  return maps_[map.value() - 1].get();  // Null once deleted.
+}
+
+absl::Status MemoryMapStore::DeleteMap(MapId map) {
+  absl::MutexLock lock(&mu_);
+  if (FindLocked(map) == nullptr) {
+    return absl::NotFoundError(
+        absl::StrCat("delete map ", map.value(), ": map ", map.value(), " not found"));
+  }
+  maps_[map.value() - 1].reset();  // The slot stays: ids index maps_.
+  return absl::OkStatus();
 }
 
 absl::StatusOr<MapRecord> MemoryMapStore::CreateMap(const std::string& name,
@@ -134,7 +144,7 @@ absl::StatusOr<MapRecord> MemoryMapStore::CreateMap(const std::string& name,
   if (name.empty()) return absl::InvalidArgumentError("map name must not be empty");
   absl::MutexLock lock(&mu_);
   for (const auto& data : maps_) {
-    if (data->record.name == name) {
+    if (data != nullptr && data->record.name == name) {
       return absl::AlreadyExistsError(
           absl::StrCat("create map \"", name, "\": map \"", name, "\" already exists"));
     }
@@ -151,14 +161,16 @@ absl::StatusOr<MapRecord> MemoryMapStore::CreateMap(const std::string& name,
 absl::StatusOr<std::vector<MapRecord>> MemoryMapStore::ListMaps() {
   absl::MutexLock lock(&mu_);
   std::vector<MapRecord> maps;
-  for (const auto& data : maps_) maps.push_back(data->record);
+  for (const auto& data : maps_) {
+    if (data != nullptr) maps.push_back(data->record);
+  }
   return maps;
 }
 
 absl::StatusOr<MapRecord> MemoryMapStore::GetMap(const std::string& name) {
   absl::MutexLock lock(&mu_);
   for (const auto& data : maps_) {
-    if (data->record.name == name) return data->record;
+    if (data != nullptr && data->record.name == name) return data->record;
   }
   return absl::NotFoundError(absl::StrCat("map \"", name, "\" not found"));
 }

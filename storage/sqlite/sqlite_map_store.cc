@@ -114,6 +114,42 @@ absl::StatusOr<MapRecord> SqliteMapStore::CreateMap(const std::string& name,
   return map;
 }
 
+absl::Status SqliteMapStore::DeleteMap(MapId map) {
+  absl::MutexLock lock(&writer_.mu);
+  Connection& db = *writer_.db;
+  absl::Status status = db.Transaction(TransactionMode::kImmediate, [&]() -> absl::Status {
+    LM_RETURN_IF_ERROR(sqlite_internal::ReadMap(db, map).status());
+    // Every table with a map_id column, so a later migration's table cannot
+    // be forgotten; the foreign keys are checked at the commit, when the
+    // rows that name each other are all gone (the order does not matter).
+    LM_RETURN_IF_ERROR(db.Exec("PRAGMA defer_foreign_keys = ON"));
+    std::vector<std::string> tables;
+    {
+      LM_ASSIGN_OR_RETURN(
+          StatementHandle s,
+          db.Prepare("SELECT m.name FROM sqlite_schema AS m WHERE m.type = 'table' AND "
+                     "m.name != 'maps' AND EXISTS (SELECT 1 FROM pragma_table_info(m.name) "
+                     "WHERE name = 'map_id') ORDER BY m.name"));
+      while (true) {
+        LM_ASSIGN_OR_RETURN(const bool row, s->Step());
+        if (!row) break;
+        tables.push_back(s->Text(0));
+      }
+      LM_RETURN_IF_ERROR(s->column_status());
+    }
+    tables.push_back("maps");
+    for (const std::string& table : tables) {
+      LM_ASSIGN_OR_RETURN(StatementHandle s,
+                          db.Prepare(absl::StrCat("DELETE FROM ", table, " WHERE map_id = ?1")));
+      s->BindInt64(1, map.value());
+      LM_RETURN_IF_ERROR(Annotate(s->Run(), table));
+    }
+    return absl::OkStatus();
+  });
+  if (!status.ok()) return Annotate(status, absl::StrCat("delete map ", map.value()));
+  return absl::OkStatus();
+}
+
 absl::StatusOr<std::vector<MapRecord>> SqliteMapStore::ListMaps() {
   Guarded& g = reads();
   absl::MutexLock lock(&g.mu);

@@ -92,6 +92,7 @@ class SqliteMapStore final : public MapStore {
 
   absl::StatusOr<MapRecord> CreateMap(const std::string& name, const std::string& options) override;
   absl::StatusOr<std::vector<MapRecord>> ListMaps() override;
+  absl::Status DeleteMap(MapId map) override;
   absl::StatusOr<MapRecord> GetMap(const std::string& name) override;
   absl::Status Commit(MapId map, std::span<const JournaledEdit> batch) override;
   absl::StatusOr<LoadedMap> LoadMap(MapId map) override;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "storage/sqlite/embedded_migrations.h"
@@ -634,6 +635,59 @@ TEST_F(SqliteMapStoreTest, RestorationRowsAndTransitionsAreLinked) {
   EXPECT_EQ(raw.Text("SELECT IFNULL(new_head, 'NULL') FROM restorations WHERE restoration_id = 2"),
             "NULL");
   EXPECT_EQ(raw.Text("SELECT COUNT(*) FROM journal"), "5");  // No journal row for it.
+}
+
+TEST_F(SqliteMapStoreTest, DeleteMapLeavesNoRowOfItInAnyTable) {
+  auto store = OpenOrDie();
+  ASSERT_NE(store, nullptr);
+  auto doomed = store->CreateMap("doomed", "");
+  auto kept = store->CreateMap("kept", "");
+  ASSERT_TRUE(doomed.ok() && kept.ok());
+  for (MapId map : {doomed->id, kept->id}) {
+    std::vector<JournaledEdit> batch(2);
+    for (int n = 0; n < 2; ++n) {
+      JournaledEdit& item = batch[n];
+      item.journal = {"r1", n, 0.5 * n, "input", "ack", std::nullopt};
+      item.edit.version = {
+          VersionId(n + 1), n > 0 ? VersionId(n) : VersionId(), "kf", 1, false, ""};
+      item.edit.node.id = NodeId(n);
+      item.edit.node.robot_id = "r1";
+      item.edit.node.seq = n;
+      item.edit.node.created_version = VersionId(n + 1);
+      item.edit.descriptors.push_back({NodeId(n), DescriptorRecordKind::kRaw, "d"});
+      if (n == 1) {
+        item.edit.odometry_edge = OdometryEdge(0, 1);
+        ClosureRecord closure;
+        closure.id = ClosureId(1);
+        closure.query = NodeId(1);
+        closure.matched = NodeId(0);
+        closure.state = ClosureState::kPending;
+        closure.created_version = VersionId(2);
+        item.edit.closure = closure;
+        item.edit.audit.push_back({NodeId(1), NodeId(0)});
+      }
+    }
+    ASSERT_TRUE(store->Commit(map, batch).ok());
+  }
+  ASSERT_TRUE(store->DeleteMap(doomed->id).ok());
+  RawDb raw(path_);
+  const std::string tables_with_map_id =
+      "SELECT m.name FROM sqlite_schema AS m WHERE m.type = 'table' AND EXISTS (SELECT 1 FROM "
+      "pragma_table_info(m.name) WHERE name = 'map_id')";
+  // Every table that names maps (whichever migration added it): no row of
+  // the deleted map, and the kept map's nodes all there.
+  const std::vector<std::string> tables =
+      absl::StrSplit(raw.Text("SELECT group_concat(name) FROM (" + tables_with_map_id + ")"), ',');
+  EXPECT_GE(tables.size(), 13u);
+  for (const std::string& table : tables) {
+    EXPECT_EQ(raw.Text(absl::StrCat("SELECT COUNT(*) FROM ", table,
+                                    " WHERE map_id = ", doomed->id.value())),
+              "0")
+        << table;
+  }
+  EXPECT_EQ(raw.Text(absl::StrCat("SELECT COUNT(*) FROM nodes WHERE map_id = ", kept->id.value())),
+            "2");
+  EXPECT_TRUE(store->CheckIntegrity().ok()) << store->CheckIntegrity();
 }
 
 }  // namespace

@@ -157,7 +157,7 @@ class AuthTest : public ::testing::Test {
 
 TEST_F(AuthTest, EveryMethodRefusesACallWithoutAValidToken) {
   const std::vector<std::string> methods = EveryMethod();
-  ASSERT_EQ(methods.size(), 14u) << "a method was added: it must be here and checked";
+  ASSERT_EQ(methods.size(), 15u) << "a method was added: it must be here and checked";
   std::shared_ptr<grpc::Channel> channel = server_->NewChannel();
   for (const std::string& method : methods) {
     for (const std::string& authorization :
@@ -326,6 +326,67 @@ TEST_F(AuthTest, OnlyAnOperatorRollsBackAndTheAuditNamesItsToken) {
                                " AND to_state = 'revoked' AND actor = 'operator:ana'")),
             1);
   EXPECT_EQ(Count("SELECT COUNT(*) FROM restorations WHERE actor = 'operator:ana'"), 1);
+}
+
+TEST_F(AuthTest, OnlyAnAdminDeletesAMapAndItsScopedTokensGoWithIt) {
+  std::unique_ptr<MapClient> admin = Client(admin_);
+  ASSERT_TRUE(admin->CreateMap("old").ok());
+  ASSERT_TRUE(admin->CreateMap("kept").ok());
+  const std::string robot = Mint("robot-old", "robot", "old");
+  const std::string ana = Mint("ana", "operator");
+  const std::string kept_robot = Mint("robot-kept", "robot", "kept");
+  for (const std::string& map : {std::string("old"), std::string("kept")}) {
+    int sent = 0;
+    StreamSummary streamed = Client(map == "old" ? robot : kept_robot)
+                                 ->StreamKeyframes(
+                                     [&](v1::Keyframe* keyframe) {
+                                       if (sent == 3) return false;
+                                       keyframe->Clear();
+                                       keyframe->set_map(map);
+                                       keyframe->set_robot_id("r1");
+                                       keyframe->set_seq(sent);
+                                       keyframe->set_stamp(sent);
+                                       keyframe->mutable_odometry()->set_x(0.5 * sent);
+                                       ++sent;
+                                       return true;
+                                     },
+                                     [](const v1::KeyframeResult&) {});
+    ASSERT_EQ(streamed.acked, 3) << streamed.status;
+  }
+  const std::string old_nodes =
+      "SELECT COUNT(*) FROM nodes JOIN maps USING (map_id) WHERE name = 'old'";
+  // Neither its robot nor an operator may delete it; the CLI asks for --yes.
+  EXPECT_EQ(Client(robot)->DeleteMap("old").status().code(), absl::StatusCode::kPermissionDenied);
+  absl::StatusOr<v1::DeleteMapResponse> by_operator = Client(ana)->DeleteMap("old");
+  EXPECT_EQ(by_operator.status().code(), absl::StatusCode::kPermissionDenied);
+  EXPECT_NE(by_operator.status().message().find("needs role admin"), std::string::npos)
+      << by_operator.status();
+  const CommandResult unconfirmed = Cli(admin_, {"map", "delete", "old"});
+  EXPECT_FALSE(unconfirmed.status.success());
+  EXPECT_NE(unconfirmed.err.find("--yes"), std::string::npos) << unconfirmed.err;
+  EXPECT_EQ(Count(old_nodes), 3);
+  EXPECT_EQ(Count("SELECT COUNT(*) FROM tokens WHERE revoked_micros IS NOT NULL"), 0);
+
+  const CommandResult deleted = Cli(admin_, {"map", "delete", "old", "--yes", "--json"});
+  ASSERT_TRUE(deleted.status.success()) << Describe(deleted);
+  const nlohmann::json report = nlohmann::json::parse(deleted.out);
+  EXPECT_EQ(report["name"], "old");
+  EXPECT_EQ(report["node_count"], 3);
+  EXPECT_EQ(report["revoked_tokens"], nlohmann::json::array({"robot-old"}));
+  EXPECT_EQ(Count("SELECT COUNT(*) FROM maps WHERE name = 'old'"), 0);
+  EXPECT_EQ(Count("SELECT COUNT(*) FROM nodes WHERE map_id NOT IN (SELECT map_id FROM maps)"), 0);
+  EXPECT_EQ(Count("SELECT COUNT(*) FROM nodes JOIN maps USING (map_id) WHERE name = 'kept'"), 3);
+  // Its robot's token is gone with it; the other map's still works.
+  EXPECT_EQ(Client(robot)->ListMaps().status().code(), absl::StatusCode::kUnauthenticated);
+  EXPECT_TRUE(Client(kept_robot)->ListClosures("kept").ok());
+  EXPECT_EQ(admin->DeleteMap("old").status().code(), absl::StatusCode::kNotFound);
+  // A map made again under the name starts empty.
+  ASSERT_TRUE(admin->CreateMap("old").ok());
+  absl::StatusOr<std::vector<v1::MapInfo>> maps = admin->ListMaps();
+  ASSERT_TRUE(maps.ok());
+  for (const v1::MapInfo& map : *maps) {
+    if (map.name() == "old") EXPECT_EQ(map.node_count(), 0);
+  }
 }
 
 TEST_F(AuthTest, RevokedAndExpiredTokensAreRefusedAndTheCliManagesTokens) {

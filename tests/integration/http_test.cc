@@ -339,6 +339,30 @@ TEST_F(HttpTest, ApprovalObeysTheRolesAndIsSignedByTheOperator) {
   EXPECT_EQ(Fingerprint(), after);
 }
 
+TEST_F(HttpTest, OnlyAnAdminDeletesAMap) {
+  ASSERT_TRUE(Grpc(*admin_)->CreateMap("scratch").ok());
+  auto remove = [](const std::string& token) {
+    httplib::Client client("127.0.0.1", server_->http_port());
+    return client.Delete("/api/v1/maps/scratch", {{"Authorization", "Bearer " + token}});
+  };
+  const std::string maps = "SELECT COUNT(*) FROM maps WHERE name = 'scratch'";
+  httplib::Result by_operator = remove(*operator_);
+  EXPECT_EQ(by_operator->status, 403) << by_operator->body;
+  EXPECT_NE(by_operator->body.find("needs role admin"), std::string::npos) << by_operator->body;
+  EXPECT_EQ(remove(*robot_)->status, 403);
+  // The page's cookie alone cannot delete (another site's request could carry it).
+  httplib::Client cookie_client("127.0.0.1", server_->http_port());
+  httplib::Result by_cookie =
+      cookie_client.Delete("/api/v1/maps/scratch", {{"Cookie", "loopmap_token=" + *admin_}});
+  EXPECT_EQ(by_cookie->status, 403) << by_cookie->body;
+  EXPECT_EQ(Count(maps), 1);
+  httplib::Result done = remove(*admin_);
+  ASSERT_EQ(done->status, 200) << done->body;
+  EXPECT_EQ(json::parse(done->body)["map"]["name"], "scratch");
+  EXPECT_EQ(Count(maps), 0);
+  EXPECT_EQ(remove(*admin_)->status, 404);
+}
+
 TEST_F(HttpTest, TheLoginFormSetsACookieAndACookieWriteNeedsThePagesHeader) {
   httplib::Client client("127.0.0.1", server_->http_port());
   httplib::Result page = client.Get("/");
