@@ -294,6 +294,10 @@ void HttpApi::Register(httplib::Server& server) {
     for (const v1::Closure& closure : all.closures()) {
       if (state && closure.state() != *state) continue;
       if (req.has_param("method") && closure.method() != req.get_param_value("method")) continue;
+      if (req.has_param("robot") && closure.query_robot() != req.get_param_value("robot") &&
+          closure.matched_robot() != req.get_param_value("robot")) {
+        continue;
+      }
       if (req.has_param("detector") && closure.detector() != req.get_param_value("detector")) {
         continue;
       }

@@ -237,6 +237,35 @@ grpc::Status MapServiceImpl::ListVersions(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+namespace {
+
+// Each node's robot (by node id), to name the robots of closures.
+absl::StatusOr<std::vector<std::string>> RobotsOfNodes(MapStore& store, MapId map) {
+  LM_ASSIGN_OR_RETURN(GraphPage graph,
+                      ReadWholeGraph(store, map, VersionId(), {.with_edges = false}));
+  std::vector<std::string> robots;
+  for (const NodeRecord& node : graph.nodes) {
+    const size_t id = static_cast<size_t>(node.id.value());
+    if (robots.size() <= id) robots.resize(id + 1);
+    robots[id] = node.robot_id;
+  }
+  return robots;
+}
+
+v1::Closure ToProtoWithRobots(const ClosureRecord& closure,
+                              const std::vector<std::string>& robots) {
+  v1::Closure out = ToProto(closure);
+  auto robot = [&](NodeId node) {
+    const size_t id = static_cast<size_t>(node.value());
+    return node.valid() && id < robots.size() ? robots[id] : std::string();
+  };
+  out.set_query_robot(robot(closure.query));
+  out.set_matched_robot(robot(closure.matched));
+  return out;
+}
+
+}  // namespace
+
 grpc::Status MapServiceImpl::ListClosures(grpc::ServerContext* context,
                                           const v1::ListClosuresRequest* request,
                                           v1::ListClosuresResponse* response) {
@@ -247,7 +276,11 @@ grpc::Status MapServiceImpl::ListClosures(grpc::ServerContext* context,
   if (!map.ok()) return ToGrpc(map.status());
   absl::StatusOr<std::vector<ClosureRecord>> closures = registry_->store()->ListClosures(map->id);
   if (!closures.ok()) return ToGrpc(closures.status());
-  for (const ClosureRecord& closure : *closures) *response->add_closures() = ToProto(closure);
+  absl::StatusOr<std::vector<std::string>> robots = RobotsOfNodes(*registry_->store(), map->id);
+  if (!robots.ok()) return ToGrpc(robots.status());
+  for (const ClosureRecord& closure : *closures) {
+    *response->add_closures() = ToProtoWithRobots(closure, *robots);
+  }
   return grpc::Status::OK;
 }
 
@@ -262,7 +295,9 @@ grpc::Status MapServiceImpl::GetClosure(grpc::ServerContext* context,
   absl::StatusOr<ClosureDetail> detail =
       registry_->store()->GetClosure(map->id, ClosureId(request->closure_id()));
   if (!detail.ok()) return ToGrpc(detail.status());
-  *response->mutable_closure() = ToProto(detail->closure);
+  absl::StatusOr<std::vector<std::string>> robots = RobotsOfNodes(*registry_->store(), map->id);
+  if (!robots.ok()) return ToGrpc(robots.status());
+  *response->mutable_closure() = ToProtoWithRobots(detail->closure, *robots);
   for (const CandidateAudit& audit : detail->audit) *response->add_audit() = ToProto(audit);
   for (const ClosureTransition& transition : detail->transitions) {
     v1::ClosureTransition* out = response->add_transitions();

@@ -150,6 +150,19 @@ TEST_F(HttpTest, TheJsonReadsAgreeWithGrpc) {
   for (const json& closure : only) EXPECT_EQ(closure["state"], "CLOSURE_STATE_ACCEPTED");
   httplib::Result high = Get("/api/v1/maps/lab/closures?min_score=1e9", *robot_);
   EXPECT_EQ(json::parse(high->body)["closures"].size(), 0u);
+  // Each closure names its robots (the simulated robot's, on both ends); the
+  // robot filter keeps that robot's closures and no other's.
+  ASSERT_FALSE(closures->empty());
+  const std::string robot = (*closures)[0].query_robot();
+  EXPECT_FALSE(robot.empty());
+  for (const v1::Closure& closure : *closures) {
+    EXPECT_EQ(closure.query_robot(), robot);
+    EXPECT_EQ(closure.matched_robot(), robot);
+  }
+  httplib::Result by_robot = Get("/api/v1/maps/lab/closures?robot=" + robot, *robot_);
+  EXPECT_EQ(json::parse(by_robot->body)["closures"].size(), closures->size());
+  httplib::Result nobody = Get("/api/v1/maps/lab/closures?robot=nobody", *robot_);
+  EXPECT_EQ(json::parse(nobody->body)["closures"].size(), 0u);
 
   const std::string id = std::to_string((*closures)[0].id());
   httplib::Result one = Get("/api/v1/maps/lab/closures/" + id, *robot_);

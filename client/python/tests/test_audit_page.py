@@ -59,6 +59,15 @@ def test_an_operator_audits_and_rolls_back_a_closure_in_the_page(http_server, si
     assert drawn_revoked == sum(c.state == pb.CLOSURE_STATE_REVOKED for c in closures)
     assert browser.evaluate("document.querySelectorAll('#graph line.odometry').length") > 10
     assert browser.evaluate("document.querySelectorAll('#closures tr.row').length") == len(closures)
+    # The robot filter: the simulated robot's closures are all of them.
+    robots = browser.evaluate(
+        "[...document.querySelectorAll('#filter-robot option')].map(o => o.value)")
+    assert robots == ["", "robot"], robots
+    browser.evaluate("{ const r = document.getElementById('filter-robot'); r.value = 'robot';"
+                     "r.dispatchEvent(new Event('input')); } true")
+    assert browser.evaluate("document.querySelectorAll('#closures tr.row').length") == len(closures)
+    browser.evaluate("{ const r = document.getElementById('filter-robot'); r.value = '';"
+                     "r.dispatchEvent(new Event('input')); } true")
     browser.screenshot(os.path.join(SHOTS, "audit_map.png"))
     # The slider: at version 1 no closure exists yet.
     browser.evaluate("const s = document.getElementById('version'); s.value = 1;"
