@@ -212,7 +212,8 @@ v1::KeyframeResult ToProto(const KeyframeOutcome& outcome) {
   result.set_map_version(edit.version.id.value());
   *result.mutable_pose() = ToProto(outcome.T_world_node);
   result.set_variance(outcome.variance);
-  if (edit.closure && edit.closure->state == ClosureState::kRejected) {
+  if (edit.closure && (edit.closure->state == ClosureState::kRejected ||
+                       edit.closure->state == ClosureState::kCandidate)) {
     result.set_loop_outcome(v1::LOOP_OUTCOME_CANDIDATES_REJECTED);
   } else if (edit.closure) {
     result.set_loop_outcome(edit.closure->state == ClosureState::kPending

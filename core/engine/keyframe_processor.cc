@@ -409,6 +409,36 @@ AdditionalLoop RecordClosure(const ClosureChoice& choice, ClosureId id, ClosureS
   return loop;
 }
 
+// Robots' frames are not merged on closures yet (issue 13): each robot's
+// first node is its own origin, so a gate that compared positions across two
+// robots compared numbers that nothing relates. A closure into another
+// robot's node is therefore kept as a candidate with the reason (for the
+// audit, and for the merge that will weigh such closures), and the graph
+// does not take it.
+std::string InterFrameReason(const MapState& state, NodeId matched, const std::string& robot) {
+  const std::string& other = state.node(matched).robot_id;
+  if (other == robot) return "";
+  return absl::StrFormat(
+      "held as a candidate: node %d is in robot \"%s\"'s frame, not robot \"%s\"'s, and "
+      "frames are not merged on closures (no gate can compare positions across them)",
+      matched.value(), other, robot);
+}
+
+void HoldInterFrameClosure(const MapState& state, const ClosureChoice& choice,
+                           const std::string& why, KeyframeEdit& edit) {
+  AdditionalLoop held =
+      RecordClosure(choice, state.next_closure_id(), ClosureState::kCandidate, edit);
+  held.closure.reason = choice.reason + "; " + why;
+  edit.closure = std::move(held.closure);
+  for (CandidateAudit& audit : edit.audit) {
+    if (audit.outcome != AuditOutcome::kAccepted) continue;
+    audit.outcome =
+        audit.closure == edit.closure->id ? AuditOutcome::kRejected : AuditOutcome::kNotSelected;
+    audit.reason += "; " + why;
+  }
+  edit.version.cause += ": " + why;
+}
+
 }  // namespace
 
 absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
@@ -419,6 +449,16 @@ absl::Status CommitClosure(const MapState& state, const ClosureChoice& choice,
   const ClosureRecord& closure = edit.closure.emplace(std::move(main.closure));
   const GraphEdge& loop = edit.loop_edge.emplace(main.edge);
   for (const ClosureChoice& more : choice.additional) {
+    if (const std::string why = InterFrameReason(state, more.accepted.matched, edit.node.robot_id);
+        !why.empty()) {
+      for (CandidateAudit& audit : edit.audit) {
+        if (audit.candidate != more.accepted.matched || audit.outcome != AuditOutcome::kAccepted)
+          continue;
+        audit.outcome = AuditOutcome::kNotSelected;
+        audit.reason += "; " + why;
+      }
+      continue;
+    }
     if (closure_state != ClosureState::kAccepted) {
       // Restoring a pending closure replays its keyframe with no closure at
       // all, so only an accepted closure brings others along.
@@ -555,6 +595,12 @@ absl::StatusOr<ComputedEdit> DecideKeyframe(const MapState& state, const Prepare
       audit.reason = *force_no_closure;
     }
     computed.edit.version.cause += ": forced to no loop closure (" + *force_no_closure + ")";
+    return computed;
+  }
+  if (const std::string why =
+          engine_internal::InterFrameReason(state, (*choice)->accepted.matched, input.robot_id);
+      !why.empty()) {
+    engine_internal::HoldInterFrameClosure(state, **choice, why, computed.edit);
     return computed;
   }
   const std::optional<std::string> doubt = Doubt(

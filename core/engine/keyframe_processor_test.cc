@@ -143,6 +143,61 @@ TEST(KeyframeProcessorTest, LaserKeyframesFuseTheirScanRegistrationIntoTheOdomet
   EXPECT_NEAR(error(*stated), odometry_error, 0.01);
 }
 
+// Robots' frames are not merged on closures: each robot's first node is its
+// own origin, so a closure into another robot's node (here an exact proposal
+// the gate would pass, since both frames start at the same origin) is kept
+// as a candidate with the reason and the graph does not take it.
+TEST(KeyframeProcessorTest, AClosureIntoAnotherRobotsFrameIsHeldAsACandidate) {
+  EngineOptions options;
+  MapState state(MapId(1), "m");
+  auto step = [&](const std::string& robot, int64_t seq, Pose2 odom,
+                  std::optional<int64_t> loop_to) -> absl::StatusOr<KeyframeEdit> {
+    KeyframeInput input;
+    input.map = "m";
+    input.robot_id = robot;
+    input.seq = seq;
+    input.stamp = static_cast<double>(seq);
+    input.T_odom_robot = odom;
+    if (loop_to) {
+      input.proposed_loops.push_back(
+          Proposal(*loop_to, {odom.x - 1.0, 0, 0}, {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.001}));
+    }
+    absl::StatusOr<PreparedKeyframe> prepared = PrepareKeyframe(input, options);
+    if (!prepared.ok()) return prepared.status();
+    absl::StatusOr<ComputedEdit> computed = ComputeKeyframeEdit(state, *prepared, options, 0);
+    if (!computed.ok()) return computed.status();
+    state.Apply(computed->edit, TakeDescriptors(*computed, *prepared));
+    return computed->edit;
+  };
+  // Robot a out to x = 3 and back to x = 1, where it closes with its own
+  // node 1 (the control: the same proposal within one frame is accepted).
+  for (int k = 0; k < 4; ++k) ASSERT_TRUE(step("a", k, {double(k), 0, 0}, std::nullopt).ok());
+  absl::StatusOr<KeyframeEdit> own = step("a", 4, {1, 0, 0}, 1);
+  ASSERT_TRUE(own.ok()) << own.status();
+  ASSERT_TRUE(own->closure.has_value());
+  EXPECT_EQ(own->closure->state, ClosureState::kAccepted);
+  // Robot b, from its own origin, proposes the same loop into robot a's node.
+  ASSERT_TRUE(step("b", 0, {0, 0, 0}, std::nullopt).ok());
+  absl::StatusOr<KeyframeEdit> across = step("b", 1, {1, 0, 0}, 1);
+  ASSERT_TRUE(across.ok()) << across.status();
+  ASSERT_TRUE(across->closure.has_value());
+  EXPECT_EQ(across->closure->state, ClosureState::kCandidate);
+  EXPECT_EQ(across->closure->matched, NodeId(1));
+  EXPECT_NE(across->closure->reason.find("robot \"a\"'s frame"), std::string::npos)
+      << across->closure->reason;
+  EXPECT_FALSE(across->loop_edge.has_value());
+  EXPECT_TRUE(across->pose_updates.empty());
+  bool audited = false;
+  for (const CandidateAudit& audit : across->audit) {
+    if (audit.closure != across->closure->id) continue;
+    audited = true;
+    EXPECT_EQ(audit.outcome, AuditOutcome::kRejected);
+    EXPECT_NE(audit.reason.find("held as a candidate"), std::string::npos) << audit.reason;
+  }
+  EXPECT_TRUE(audited);
+  EXPECT_EQ(state.closure(across->closure->id)->state, ClosureState::kCandidate);
+}
+
 // A keyframe whose robot proposes loops to several nodes closes all that pass
 // the gate when the map allows it, each with its own closure and loop edge;
 // while its closure is pending, only that one.
