@@ -80,7 +80,7 @@ loopmap_test(sim_eval_test
 add_dependencies(sim_eval_test loopmapd loopmap)
 
 # Real-data evaluations through the real server: `make eval`.
-foreach(test tuc_eval_test carmen_eval_test)
+foreach(test tuc_eval_test carmen_eval_test fleet_eval_test)
   loopmap_test(${test}
     SOURCES ${test}.cc
     LIBS loopmap::integration_testing

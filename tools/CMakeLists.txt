@@ -7,6 +7,7 @@ target_include_directories(loopmap_flags INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(loopmap_flags INTERFACE CLI11::CLI11)
 
 add_library(loopmap_tools
+  fleet_stream.cc
   json_convert.cc
   map_render.cc
   optimize_command.cc
@@ -30,3 +31,4 @@ add_executable(loopmap loopmap_main.cc)
 target_link_libraries(loopmap PRIVATE loopmap::tools CLI11::CLI11)
 
 loopmap_test(sim_report_test SOURCES sim_report_test.cc LIBS loopmap::tools LABELS unit)
+loopmap_test(fleet_stream_test SOURCES fleet_stream_test.cc LIBS loopmap::tools LABELS unit)

@@ -13,6 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "base/status_macros.h"
 #include "client/datasets/carmen_reader.h"
+#include "client/datasets/fleet_split.h"
 #include "client/datasets/keyframe_selector.h"
 #include "client/datasets/kitti_reader.h"
 #include "client/datasets/odometry_drift.h"
@@ -21,8 +22,10 @@
 #include "client/keyframe_log_source.h"
 #include "client/tuc/tuc_run.h"
 #include "tools/commands.h"
+#include "tools/fleet_stream.h"
 #include "tools/json_convert.h"
 #include "tools/map_render.h"
+#include "tools/replay_input.h"
 #include "tools/trajectory_error.h"
 
 namespace loopmap {
@@ -41,6 +44,7 @@ struct ReplayFlags {
   std::string gt;              // tuc.
   TucOptions tuc;              // tuc: min_score.
   OdometryDriftOptions drift;  // carmen: level, seed.
+  int fleet_sessions = 0;      // carmen: cut into this many concurrent robots; 0: one.
 };
 
 struct ImportFlags {
@@ -49,16 +53,6 @@ struct ImportFlags {
   std::string robot = "robot-1";
   bool quiet = false;
   std::string out;
-};
-
-// What a replay streams: keyframes by index, and the rows (odometry, ground
-// truth) the summary measures against.
-struct ReplayInput {
-  size_t size = 0;
-  std::function<absl::Status(size_t, v1::Keyframe*)> fill;
-  std::vector<KeyframeLogRow> rows;
-  std::string description;
-  size_t most_proposed_loops = 0;  // On one keyframe.
 };
 
 absl::StatusOr<ReplayInput> OpenKeyframeLog(const ReplayFlags& flags) {
@@ -138,16 +132,34 @@ absl::StatusOr<ReplayInput> OpenCarmen(const ReplayFlags& flags) {
   LM_ASSIGN_OR_RETURN(keyframe_odometry, DriftOdometry(keyframe_odometry, drift));
   for (size_t k = 0; k < shared->size(); ++k) (*shared)[k].T_odom_robot = keyframe_odometry[k];
   ReplayInput input;
+  // A fleet: each session a robot of its own whose odometry starts at zero
+  // (fleet_split.h); seq stays the keyframe's index in the whole log.
+  auto robot_of = std::make_shared<std::vector<std::string>>(shared->size(), robot);
+  if (flags.fleet_sessions > 0) {
+    FleetSplitOptions split;
+    split.sessions = flags.fleet_sessions;
+    split.seed = drift.seed;
+    LM_ASSIGN_OR_RETURN(input.sessions, SplitIntoSessions(shared->size(), split));
+    for (size_t s = 0; s < input.sessions.size(); ++s) {
+      const SessionRange range = input.sessions[s];
+      input.robots.push_back(absl::StrFormat("%s-s%d", robot, s + 1));
+      const std::vector<Pose2> zeroed = ReZeroedOdometry(keyframe_odometry, range);
+      for (size_t k = range.begin; k < range.end; ++k) {
+        (*shared)[k].T_odom_robot = zeroed[k - range.begin];
+        (*robot_of)[k] = input.robots.back();
+      }
+    }
+  }
   input.size = shared->size();
   for (size_t k = 0; k < shared->size(); ++k) {
     const CarmenScan& scan = (*shared)[k];
     input.rows.push_back(
         {static_cast<int64_t>(k), scan.stamp, scan.T_odom_robot, "", "", "", scan.T_world_robot});
   }
-  input.fill = [shared, map, robot](size_t k, v1::Keyframe* out) {
+  input.fill = [shared, map, robot_of](size_t k, v1::Keyframe* out) {
     const CarmenScan& scan = (*shared)[k];
     out->set_map(map);
-    out->set_robot_id(robot);
+    out->set_robot_id((*robot_of)[k]);
     out->set_seq(static_cast<int64_t>(k));
     out->set_stamp(scan.stamp);
     out->mutable_odometry()->set_x(scan.T_odom_robot.x);
@@ -160,8 +172,9 @@ absl::StatusOr<ReplayInput> OpenCarmen(const ReplayFlags& flags) {
   };
   input.description = absl::StrFormat(
       "%s (%d of %d scans as keyframes%s)", flags.path, shared->size(), odometry.size(),
-      drift.level > 0 ? absl::StrFormat(", odometry drift %g, seed %d", drift.level, drift.seed)
-                      : "");
+      drift.level > 0 || flags.fleet_sessions > 0
+          ? absl::StrFormat(", odometry drift %g, seed %d", drift.level, drift.seed)
+          : "");
   return input;
 }
 
@@ -344,11 +357,9 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
   }
 }
 
-// Streams `source` into `map` with progress (each closure too unless
-// `quiet`), then measures the result; draws the final map into `out` unless
-// it is empty.
-absl::Status Stream(MapClient& client, const std::string& map, ReplayInput& source, bool quiet,
-                    const std::string& out) {
+// One robot's stream of every keyframe, in order.
+absl::Status StreamInOrder(MapClient& client, const std::string& map, ReplayInput& source,
+                           bool quiet) {
   const size_t total = source.size;
   std::fprintf(stderr, "replaying %zu keyframes from %s into map \"%s\"\n", total,
                source.description.c_str(), map.c_str());
@@ -392,6 +403,13 @@ absl::Status Stream(MapClient& client, const std::string& map, ReplayInput& sour
     return absl::DataLossError(
         absl::StrFormat("only %d of %d keyframes were acked", summary.acked, total));
   }
+  return absl::OkStatus();
+}
+
+// What the map ended as: trajectory error against the rows' truth, closures
+// judged by it, a fleet's frames, and the picture.
+absl::Status Measure(MapClient& client, const std::string& map, const ReplayInput& source,
+                     const std::string& out) {
   absl::StatusOr<FullGraph> graph = client.GetGraph(map);
   if (graph.ok()) {
     const TrajectoryError error = ComputeTrajectoryError(source.rows, *graph);
@@ -405,6 +423,7 @@ absl::Status Stream(MapClient& client, const std::string& map, ReplayInput& sour
                   error.odometry_aligned_rmse_m, error.map_aligned_rmse_m);
     }
     PrintClosureTruth(client, map, source.rows, *graph);
+    if (!source.sessions.empty()) PrintFleetSummary(client, map, source.rows, *graph);
     if (!out.empty()) {
       // The final map over its ground truth, closures coloured by state.
       LM_ASSIGN_OR_RETURN(std::vector<v1::Closure> closures, client.ListClosures(map));
@@ -419,6 +438,19 @@ absl::Status Stream(MapClient& client, const std::string& map, ReplayInput& sour
     }
   }
   return absl::OkStatus();
+}
+
+// Streams `source` into `map` with progress (each closure too unless
+// `quiet`), then measures the result; draws the final map into `out` unless
+// it is empty.
+absl::Status Stream(MapClient& client, const std::string& map, ReplayInput& source, bool quiet,
+                    const std::string& out) {
+  if (!source.sessions.empty()) {
+    LM_RETURN_IF_ERROR(StreamSessions(client, source, quiet));
+  } else {
+    LM_RETURN_IF_ERROR(StreamInOrder(client, map, source, quiet));
+  }
+  return Measure(client, map, source, out);
 }
 
 absl::Status RunReplay(MapClient& client, const ReplayFlags& flags) {
@@ -489,8 +521,17 @@ void AddReplayCommand(CLI::App& parent, ChosenCommand& chosen) {
                    "carmen: drift the odometry like wheel odometry at this level (0 to 0.5; "
                    "0 = as logged)")
       ->capture_default_str();
-  command->add_option("--seed", flags->drift.seed, "carmen: seed of the odometry drift")
+  command
+      ->add_option("--seed", flags->drift.seed,
+                   "carmen: seed of the odometry drift and of the session cuts")
       ->check(AtLeast(0))
+      ->capture_default_str();
+  command
+      ->add_option("--fleet-sessions", flags->fleet_sessions,
+                   "carmen: cut the log into this many sessions at seeded keyframes, each "
+                   "streamed at once as its own robot (ROBOT-s1, ...) with its odometry from "
+                   "zero; the summary adds the frames and the inter-robot closures")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   RunsOnline(*command, chosen, flags, &RunReplay);
 }

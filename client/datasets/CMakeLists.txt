@@ -8,6 +8,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(loopmap_datasets
   carmen_reader.cc
   carmen_keyframe_log.cc
+  fleet_split.cc
   keyframe_selector.cc
   odometry_drift.cc
   kitti_reader.cc
@@ -23,6 +24,8 @@ loopmap_test(carmen_reader_test SOURCES carmen_reader_test.cc
 loopmap_test(keyframe_selector_test SOURCES keyframe_selector_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(odometry_drift_test SOURCES odometry_drift_test.cc
+  LIBS loopmap::datasets LABELS unit)
+loopmap_test(fleet_split_test SOURCES fleet_split_test.cc
   LIBS loopmap::datasets LABELS unit)
 loopmap_test(carmen_keyframe_log_test SOURCES carmen_keyframe_log_test.cc
   LIBS loopmap::datasets LABELS unit)
