@@ -15,10 +15,22 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ingest_bench.cc)
     ingest_bench.cc
     ingest_baseline.cc
     ingest_client.cc
+    ingest_run.cc
     ingest_server.cc
     ingest_stages.cc
     ingest_workload.cc)
   target_link_libraries(ingest_bench PRIVATE loopmap::server loopmap::client SQLite::SQLite3
+                        opencv_imgcodecs opencv_imgproc absl::strings absl::str_format
+                        nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
+  # A fleet at once: 1-16 robots into one map and into a map each, against
+  # one robot and against the same robots one after another.
+  add_executable(fleet_ingest_bench
+    fleet_ingest_bench.cc
+    ingest_client.cc
+    ingest_run.cc
+    ingest_server.cc
+    ingest_workload.cc)
+  target_link_libraries(fleet_ingest_bench PRIVATE loopmap::server loopmap::client
                         opencv_imgcodecs opencv_imgproc absl::strings absl::str_format
                         nlohmann_json::nlohmann_json loopmap::flags CLI11::CLI11)
 endif()

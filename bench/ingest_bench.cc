@@ -42,6 +42,7 @@
 #include "base/json_number.h"
 #include "bench/ingest_baseline.h"
 #include "bench/ingest_client.h"
+#include "bench/ingest_run.h"
 #include "bench/ingest_server.h"
 #include "bench/ingest_stages.h"
 #include "tools/flags.h"
@@ -56,133 +57,6 @@ struct Flags {
   int png_n = 500;
   bool full_sync = true;
 };
-
-struct Usage {
-  double user_s = 0.0;
-  double system_s = 0.0;
-  int64_t context_switches = 0;
-};
-
-Usage ProcessUsage() {
-  rusage r{};
-  getrusage(RUSAGE_SELF, &r);
-  auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
-  return {seconds(r.ru_utime), seconds(r.ru_stime), r.ru_nvcsw + r.ru_nivcsw};
-}
-
-struct IngestRun {
-  KeyframeKind kind = KeyframeKind::kDescriptor;
-  int max_batch = 256;
-  int streams = 1;
-  int window = 0;
-  int keyframes = 0;
-};
-
-struct IngestResult {
-  IngestRun run;
-  ClientReport client;
-  Usage server;  // Over the timed span.
-  int64_t db_bytes = 0;
-  double keyframes_per_s() const { return client.acked / client.wall_s; }
-  double server_cpu_s() const { return server.user_s + server.system_s; }
-  double keyframes_per_core_s() const { return client.acked / server_cpu_s(); }
-};
-
-[[noreturn]] void Die(const std::string& what) {
-  std::fprintf(stderr, "ingest_bench: %s\n", what.c_str());
-  std::exit(1);
-}
-
-std::string FirstLine(const std::string& path, const std::string& prefix = "") {
-  std::ifstream file(path);
-  std::string line;
-  while (std::getline(file, line)) {
-    absl::string_view rest = line;
-    if (absl::ConsumePrefix(&rest, prefix)) return std::string(absl::StripAsciiWhitespace(rest));
-  }
-  return "";
-}
-
-IngestResult RunIngest(IngestClient& client, const IngestRun& run, const std::string& db_path,
-                       bool full_sync) {
-  ServerConfig config;
-  config.db_path = db_path;
-  config.max_batch = run.max_batch;
-  config.synchronous =
-      full_sync ? SqliteOptions::Synchronous::kFull : SqliteOptions::Synchronous::kNormal;
-  absl::StatusOr<std::unique_ptr<InProcessServer>> server = InProcessServer::Start(config);
-  if (!server.ok()) Die(server.status().ToString());
-
-  StreamPlan plan;
-  plan.port = (*server)->port();
-  plan.kind = run.kind;
-  plan.keyframes = run.keyframes;
-  plan.streams = run.streams;
-  plan.window = run.window;
-  plan.map_prefix = absl::StrFormat("b%d-s%d-w%d", run.max_batch, run.streams, run.window);
-  if (absl::Status status = client.Prepare(plan); !status.ok()) Die(status.ToString());
-
-  IngestResult result;
-  result.run = run;
-  const Usage before = ProcessUsage();
-  absl::StatusOr<ClientReport> report = client.Go();
-  const Usage after = ProcessUsage();
-  if (!report.ok()) Die(report.status().ToString());
-  result.client = *report;
-  result.server = {after.user_s - before.user_s, after.system_s - before.system_s,
-                   after.context_switches - before.context_switches};
-  (*server)->Stop();
-  std::error_code error;
-  result.db_bytes = static_cast<int64_t>(std::filesystem::file_size(db_path, error));
-  std::filesystem::remove(db_path, error);
-  std::fprintf(stderr,
-               "  %s max_batch=%d streams=%d window=%d: %lld/%d acked, %.0f keyframes/s, "
-               "p50 %.2f ms, p99 %.2f ms, %.1f us server CPU/keyframe%s\n",
-               KindName(run.kind), run.max_batch, run.streams, run.window,
-               static_cast<long long>(result.client.acked), run.keyframes, result.keyframes_per_s(),
-               result.client.latency_p50_ms, result.client.latency_p99_ms,
-               1e6 * result.server_cpu_s() / result.client.acked,
-               result.client.ok ? "" : (" ERROR " + result.client.error).c_str());
-  return result;
-}
-
-// Rates over a zero time (a run that acked nothing, a clock too coarse) are
-// null (JsonNumber).
-nlohmann::ordered_json ToJson(const IngestResult& r) {
-  const ClientReport& c = r.client;
-  const double acked = static_cast<double>(std::max<int64_t>(1, c.acked));
-  return {{"kind", KindName(r.run.kind)},
-          {"max_batch", r.run.max_batch},
-          {"streams", r.run.streams},
-          {"client_window", r.run.window},
-          {"keyframes", r.run.keyframes},
-          {"ok", c.ok},
-          {"error", c.error},
-          {"sent", c.sent},
-          {"acked", c.acked},
-          {"wall_s", JsonNumber(c.wall_s)},
-          {"keyframes_per_s", JsonNumber(r.keyframes_per_s())},
-          {"ack_latency_ms",
-           {{"mean", JsonNumber(c.latency_mean_ms)},
-            {"p50", JsonNumber(c.latency_p50_ms)},
-            {"p99", JsonNumber(c.latency_p99_ms)},
-            {"max", JsonNumber(c.latency_max_ms)}}},
-          {"server_cpu_s",
-           {{"user", JsonNumber(r.server.user_s)},
-            {"system", JsonNumber(r.server.system_s)},
-            {"total", JsonNumber(r.server_cpu_s())}}},
-          {"server_cpu_us_per_keyframe", JsonNumber(1e6 * r.server_cpu_s() / acked)},
-          {"keyframes_per_server_core_s", JsonNumber(r.keyframes_per_core_s())},
-          {"server_cores_busy", JsonNumber(r.server_cpu_s() / c.wall_s)},
-          {"server_context_switches_per_keyframe",
-           JsonNumber(static_cast<double>(r.server.context_switches) / acked)},
-          {"client_cpu_s", JsonNumber(c.client_cpu_s)},
-          {"loop_outcomes",
-           {{"none", c.outcome_none},
-            {"candidates_rejected", c.outcome_rejected},
-            {"closure_accepted", c.outcome_accepted}}},
-          {"db_bytes_per_keyframe", JsonNumber(static_cast<double>(r.db_bytes) / acked)}};
-}
 
 nlohmann::ordered_json ToJson(const BaselineResult& b, const char* when) {
   return {{"name", "raw_sqlite_1KiB_blob"},   {"when", when},

@@ -62,6 +62,7 @@ absl::StatusOr<std::string> ReadLine(int fd) {
 struct StreamRun {
   std::unique_ptr<MapClient> client;
   std::string map;
+  std::string robot;
   int keyframes = 0;
   std::vector<Clock::time_point> sent_at;
   std::vector<double> latencies_ms;
@@ -70,20 +71,25 @@ struct StreamRun {
 };
 
 std::string FormatPlan(const StreamPlan& plan) {
-  return absl::StrFormat("run %d %s %d %d %d %s", plan.port, KindName(plan.kind), plan.keyframes,
-                         plan.streams, plan.window, plan.map_prefix);
+  return absl::StrFormat("run %d %s %d %d %d %d %d %s", plan.port, KindName(plan.kind),
+                         plan.keyframes, plan.streams, plan.window, plan.one_map,
+                         plan.one_after_another, plan.map_prefix);
 }
 
 absl::StatusOr<StreamPlan> ParsePlan(const std::string& line) {
   std::vector<std::string> words = absl::StrSplit(line, ' ');
   StreamPlan plan;
-  if (words.size() != 7 || words[0] != "run" || !absl::SimpleAtoi(words[1], &plan.port) ||
+  int one_map = 0, one_after_another = 0;
+  if (words.size() != 9 || words[0] != "run" || !absl::SimpleAtoi(words[1], &plan.port) ||
       !ParseKind(words[2], &plan.kind) || !absl::SimpleAtoi(words[3], &plan.keyframes) ||
       !absl::SimpleAtoi(words[4], &plan.streams) || !absl::SimpleAtoi(words[5], &plan.window) ||
+      !absl::SimpleAtoi(words[6], &one_map) || !absl::SimpleAtoi(words[7], &one_after_another) ||
       plan.streams < 1) {
     return absl::InvalidArgumentError("bad plan: " + line);
   }
-  plan.map_prefix = words[6];
+  plan.one_map = one_map != 0;
+  plan.one_after_another = one_after_another != 0;
+  plan.map_prefix = words[8];
   return plan;
 }
 
@@ -101,7 +107,7 @@ void Stream(const Workload& workload, int window, StreamRun& run) {
           std::unique_lock<std::mutex> lock(mu);
           acked_cv.wait(lock, [&] { return next_seq - acked < window; });
         }
-        workload.Fill(run.map, next_seq, keyframe);
+        workload.Fill(run.map, next_seq, keyframe, run.robot);
         run.sent_at[static_cast<size_t>(next_seq)] = Clock::now();
         ++next_seq;
         return true;
@@ -147,8 +153,10 @@ absl::Status Connect(const StreamPlan& plan, std::vector<StreamRun>& runs) {
       return absl::UnavailableError(absl::StrFormat("cannot connect to port %d", plan.port));
     }
     run.client = std::make_unique<MapClient>(channel);
-    run.map = absl::StrFormat("%s-%d", plan.map_prefix, s);
+    run.map = plan.one_map ? plan.map_prefix : absl::StrFormat("%s-%d", plan.map_prefix, s);
+    run.robot = absl::StrFormat("r%d", s);
     run.keyframes = plan.keyframes / plan.streams + (s < plan.keyframes % plan.streams ? 1 : 0);
+    if (plan.one_map && s > 0) continue;  // Made by the first stream.
     absl::StatusOr<v1::MapInfo> created = run.client->CreateMap(run.map);
     if (!created.ok()) return created.status();
   }
@@ -249,8 +257,11 @@ absl::StatusOr<ClientReport> ParseReport(const std::string& line) {
     const Workload& workload = *workloads[plan->kind];
     for (StreamRun& run : runs) {
       threads.emplace_back([&workload, &plan, &run] { Stream(workload, plan->window, run); });
+      if (plan->one_after_another) threads.back().join();
     }
-    for (std::thread& thread : threads) thread.join();
+    for (std::thread& thread : threads) {
+      if (thread.joinable()) thread.join();
+    }
     const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
     const ClientReport report = Summarise(runs, wall_s, CpuSeconds() - cpu_start);
     runs.clear();  // Channels close before the parent stops its server.

@@ -26,11 +26,17 @@ struct StreamPlan {
   int port = 0;  // On 127.0.0.1.
   KeyframeKind kind = KeyframeKind::kDescriptor;
   int keyframes = 0;  // In total, split evenly over the streams.
-  int streams = 1;    // Each on its own connection, into its own map.
+  int streams = 1;    // Each on its own connection, as robot "r<stream>".
+  // All streams into one map "<prefix>" (a fleet), else each into its own
+  // map "<prefix>-<stream>".
+  bool one_map = false;
+  // The streams one after another instead of all at once (the fleet's
+  // baseline: the same robots, sequentially).
+  bool one_after_another = false;
   // Most keyframes a stream has sent but not seen acked; 0 = no limit (the
   // client pipelines freely and the server's per-stream limit applies).
   int window = 0;
-  std::string map_prefix;  // Maps are "<prefix>-<stream>".
+  std::string map_prefix;
 };
 
 // What the client measured between Go() and the last ack of every stream.

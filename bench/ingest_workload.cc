@@ -36,9 +36,10 @@ Workload::Workload(KeyframeKind kind) : kind_(kind) {
   }
 }
 
-void Workload::Fill(const std::string& map, int64_t seq, v1::Keyframe* keyframe) const {
+void Workload::Fill(const std::string& map, int64_t seq, v1::Keyframe* keyframe,
+                    const std::string& robot) const {
   keyframe->set_map(map);
-  keyframe->set_robot_id("r0");
+  keyframe->set_robot_id(robot);
   keyframe->set_seq(seq);
   keyframe->set_stamp(0.1 * static_cast<double>(seq));
   v1::Pose2D* odometry = keyframe->mutable_odometry();

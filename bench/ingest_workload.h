@@ -38,8 +38,9 @@ class Workload {
   explicit Workload(KeyframeKind kind);
 
   KeyframeKind kind() const { return kind_; }
-  // Keyframe `seq` of robot "r0" in `map`.
-  void Fill(const std::string& map, int64_t seq, v1::Keyframe* keyframe) const;
+  // Keyframe `seq` of `robot` in `map`.
+  void Fill(const std::string& map, int64_t seq, v1::Keyframe* keyframe,
+            const std::string& robot = "r0") const;
   // Mean encoded size of the panoramas; 0 for kDescriptor.
   double mean_image_bytes() const;
 
