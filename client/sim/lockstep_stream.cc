@@ -76,8 +76,11 @@ absl::StatusOr<v1::KeyframeResult> LockstepStream::AwaitAck(const v1::Keyframe& 
     }
   }
   if (acks_.empty()) {
-    return absl::UnavailableError(absl::StrCat("keyframe stream ended before the ack of seq ",
-                                               keyframe.seq(), ": ", stream_status_.ToString()));
+    // Named as the probe's failure is: which of the two sees the server die
+    // first is a matter of timing.
+    return absl::UnavailableError(absl::StrCat("no ack for keyframe seq ", keyframe.seq(),
+                                               ": the stream ended (", stream_status_.ToString(),
+                                               ")"));
   }
   v1::KeyframeResult ack = std::move(acks_.front());
   acks_.pop_front();

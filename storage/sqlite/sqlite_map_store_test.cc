@@ -664,7 +664,10 @@ TEST_F(SqliteMapStoreTest, DeleteMapLeavesNoRowOfItInAnyTable) {
         closure.state = ClosureState::kPending;
         closure.created_version = VersionId(2);
         item.edit.closure = closure;
-        item.edit.audit.push_back({NodeId(1), NodeId(0)});
+        CandidateAudit audit;
+        audit.query = NodeId(1);
+        audit.candidate = NodeId(0);
+        item.edit.audit.push_back(audit);
       }
     }
     ASSERT_TRUE(store->Commit(map, batch).ok());

@@ -169,6 +169,7 @@ def test_an_operator_approves_a_pending_closure_after_its_dry_run(http_server, b
     browser.wait_for("document.getElementById('approve-dry-run-report') !== null")
     report = browser.evaluate("document.getElementById('approve-dry-run-report').textContent")
     assert f"version {expected.version}" in report and "robot r1 stops validating" in report, report
+    browser.screenshot(os.path.join(SHOTS, "audit_approve_dry_run.png"))
     assert {c.id: c.state for c in admin.closures("field")}[pending] == pb.CLOSURE_STATE_PENDING
 
     browser.evaluate("document.getElementById('reason').value = 'seen on camera';"
