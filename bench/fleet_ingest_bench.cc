@@ -125,11 +125,7 @@ int Main(int argc, char** argv) {
   const nlohmann::ordered_json out = {
       {"benchmark", "fleet_ingest"},
       {"ok", all_ok},
-      {"machine",
-       {{"nproc", sysconf(_SC_NPROCESSORS_ONLN)},
-        {"cpu", FirstLine("/proc/cpuinfo", "model name\t: ")},
-        {"loadavg_start", load_start},
-        {"loadavg_end", FirstLine("/proc/loadavg")}}},
+      {"machine", MachineJson(load_start)},
       {"config",
        {{"keyframes_per_robot", flags.per_robot},
         {"kind", "descriptor_1KiB"},

@@ -22,8 +22,6 @@
 //   --n: descriptor keyframes per run (default 20000; runs bounded by one
 //   fsync per keyframe, max_batch 1 or client window 1, use n/20); --png_n: panorama
 //   keyframes per run (default 500); --quick: a smoke run (n=600, png_n=60).
-#include <sys/resource.h>
-#include <sys/utsname.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -200,14 +198,8 @@ int Main(int argc, char** argv) {
   for (const BaselineResult& b : before) baseline_json.push_back(ToJson(b, "before"));
   for (const BaselineResult& b : after) baseline_json.push_back(ToJson(b, "after"));
   for (const IngestResult& r : results) ingest_json.push_back(ToJson(r));
-  utsname host{};
-  uname(&host);
-  const nlohmann::ordered_json machine = {{"nproc", sysconf(_SC_NPROCESSORS_ONLN)},
-                                          {"cpu", FirstLine("/proc/cpuinfo", "model name\t: ")},
-                                          {"kernel", std::string(host.release)},
-                                          {"loadavg_start", load_start},
-                                          {"loadavg_end", FirstLine("/proc/loadavg")},
-                                          {"tmp_dir", dir.parent_path().string()}};
+  nlohmann::ordered_json machine = MachineJson(load_start);
+  machine["tmp_dir"] = dir.parent_path().string();
   const nlohmann::ordered_json config = {
       {"synchronous", flags.full_sync ? "FULL" : "NORMAL"},
       {"journal_mode", "WAL"},

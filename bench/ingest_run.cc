@@ -2,6 +2,8 @@
 
 #include <errno.h>
 #include <sys/resource.h>
+#include <sys/utsname.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -122,6 +124,16 @@ nlohmann::ordered_json ToJson(const IngestResult& r) {
             {"closure_accepted", c.outcome_accepted}}},
           {"db_bytes_per_keyframe", JsonNumber(static_cast<double>(r.db_bytes) / acked)},
           {"server_rss_mb", JsonNumber(r.server_rss_mb)}};
+}
+
+nlohmann::ordered_json MachineJson(const std::string& load_start) {
+  utsname host{};
+  uname(&host);
+  return {{"nproc", sysconf(_SC_NPROCESSORS_ONLN)},
+          {"cpu", FirstLine("/proc/cpuinfo", "model name\t: ")},
+          {"kernel", std::string(host.release)},
+          {"loadavg_start", load_start},
+          {"loadavg_end", FirstLine("/proc/loadavg")}};
 }
 
 }  // namespace loopmap::bench

@@ -50,6 +50,10 @@ std::string FirstLine(const std::string& path, const std::string& prefix = "");
 
 IngestResult RunIngest(IngestClient& client, const IngestRun& run, const std::string& db_path,
                        bool full_sync);
+// The machine a run measured: cores, CPU model, kernel, load average at
+// `load_start` (read before the runs) and now.
+nlohmann::ordered_json MachineJson(const std::string& load_start);
+
 // Rates over a zero time (a run that acked nothing, a clock too coarse) are
 // null (JsonNumber).
 nlohmann::ordered_json ToJson(const IngestResult& r);

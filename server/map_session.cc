@@ -45,6 +45,7 @@ absl::StatusOr<std::unique_ptr<MapSession>> MapSession::Open(MapStore* store, co
                    {},
                    std::move(loaded.descriptors),
                    std::move(loaded.closures),
+                   {},
                    {}};
   stored.edges.reserve(loaded.edges.size());
   for (const StoredEdge& edge : loaded.edges) stored.edges.push_back(edge.edge);

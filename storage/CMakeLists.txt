@@ -39,6 +39,10 @@ loopmap_test(map_store_contract_test
   SOURCES map_store_contract_test.cc
   LIBS loopmap::storage absl::strings
   LABELS unit)
+loopmap_test(map_store_history_contract_test
+  SOURCES map_store_history_contract_test.cc
+  LIBS loopmap::storage absl::strings
+  LABELS unit)
 loopmap_test(audit_thresholds_json_test
   SOURCES audit_thresholds_json_test.cc
   LIBS loopmap::storage

@@ -43,12 +43,6 @@ struct CarmenRun {
   int keyframes = 0;
 };
 
-double Number(const std::string& text, const std::string& pattern) {
-  std::smatch m;
-  if (!std::regex_search(text, m, std::regex(pattern))) return -1.0;
-  return std::stod(m[1]);
-}
-
 void Replay(const std::string& address, const std::filesystem::path& log,
             const std::filesystem::path& scratch, const std::filesystem::path& picture,
             CarmenRun& run) {
@@ -75,15 +69,16 @@ void Replay(const std::string& address, const std::filesystem::path& log,
     return;
   }
   const std::string& out = replay->out;
-  run.keyframes = static_cast<int>(Number(out, R"(acked ([0-9]+),)"));
-  run.closures = static_cast<int>(Number(out, R"(closures ([0-9]+)\n)"));
-  run.false_closures = static_cast<int>(Number(out, R"(false \(> 2 m apart in truth\): ([0-9]+))"));
+  run.keyframes = static_cast<int>(NumberIn(out, R"(acked ([0-9]+),)"));
+  run.closures = static_cast<int>(NumberIn(out, R"(closures ([0-9]+)\n)"));
+  run.false_closures =
+      static_cast<int>(NumberIn(out, R"(false \(> 2 m apart in truth\): ([0-9]+))"));
   if (run.closures == 0) run.false_closures = 0;
-  run.recall = Number(out, R"(revisits in truth: .*recall ([0-9.]+))");
-  run.facing_recall = Number(out, R"(revisits facing .*recall ([0-9.]+))");
-  run.odometry_rmse_m = Number(out, R"(after rigid alignment: odometry RMSE ([0-9.]+) m)");
+  run.recall = NumberIn(out, R"(revisits in truth: .*recall ([0-9.]+))");
+  run.facing_recall = NumberIn(out, R"(revisits facing .*recall ([0-9.]+))");
+  run.odometry_rmse_m = NumberIn(out, R"(after rigid alignment: odometry RMSE ([0-9.]+) m)");
   run.map_rmse_m =
-      Number(out, R"(after rigid alignment: odometry RMSE [0-9.]+ m, map RMSE ([0-9.]+))");
+      NumberIn(out, R"(after rigid alignment: odometry RMSE [0-9.]+ m, map RMSE ([0-9.]+))");
   run.ok = run.keyframes > 0 && run.closures >= 0 && run.false_closures >= 0 &&
            run.odometry_rmse_m >= 0 && run.map_rmse_m >= 0 && run.recall >= 0 &&
            run.facing_recall >= 0;

@@ -44,12 +44,6 @@ struct FleetRun {
   double seconds = 0.0;
 };
 
-double Number(const std::string& text, const std::string& pattern) {
-  std::smatch m;
-  if (!std::regex_search(text, m, std::regex(pattern))) return -1.0;
-  return std::stod(m[1]);
-}
-
 void Replay(const std::string& address, const std::filesystem::path& log,
             const std::filesystem::path& scratch, const std::filesystem::path& picture,
             FleetRun& run) {
@@ -85,12 +79,13 @@ void Replay(const std::string& address, const std::filesystem::path& log,
     acked += std::stoi(m[1]);
   }
   run.keyframes = acked;
-  run.frames = static_cast<int>(Number(out, R"(frames at the end: ([0-9]+))"));
-  run.inter_accepted = static_cast<int>(Number(out, R"(inter-robot closures: ([0-9]+) accepted)"));
-  run.inter_false = static_cast<int>(Number(out, R"(inter-robot closures: .* ([0-9]+) false)"));
-  run.inter_held = static_cast<int>(Number(out, R"(inter-robot closures: .* ([0-9]+) held)"));
+  run.frames = static_cast<int>(NumberIn(out, R"(frames at the end: ([0-9]+))"));
+  run.inter_accepted =
+      static_cast<int>(NumberIn(out, R"(inter-robot closures: ([0-9]+) accepted)"));
+  run.inter_false = static_cast<int>(NumberIn(out, R"(inter-robot closures: .* ([0-9]+) false)"));
+  run.inter_held = static_cast<int>(NumberIn(out, R"(inter-robot closures: .* ([0-9]+) held)"));
   run.map_rmse_m =
-      Number(out, R"(after rigid alignment: odometry RMSE [0-9.]+ m, map RMSE ([0-9.]+))");
+      NumberIn(out, R"(after rigid alignment: odometry RMSE [0-9.]+ m, map RMSE ([0-9.]+))");
   run.ok = run.keyframes > 0 && run.frames > 0 && run.inter_accepted >= 0 && run.inter_false >= 0 &&
            run.inter_held >= 0 && run.map_rmse_m >= 0;
   if (!run.ok) run.error = "summary not understood:\n" + out;

@@ -6,8 +6,8 @@
 #include <numeric>
 #include <thread>
 
-#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_format.h"
+#include "tools/trajectory_error.h"
 
 namespace loopmap {
 
@@ -106,8 +106,7 @@ void PrintFleetSummary(MapClient& client, const std::string& map,
               static_cast<long long>(frames.nodes_outside_largest));
   absl::StatusOr<std::vector<v1::Closure>> closures = client.ListClosures(map);
   if (!closures.ok()) return;
-  absl::flat_hash_map<int64_t, const KeyframeLogRow*> by_seq;
-  for (const KeyframeLogRow& row : rows) by_seq[row.seq] = &row;
+  const ClosureTruth truth(rows, graph);
   int accepted = 0, held = 0, rejected = 0, judged = 0, false_ones = 0;
   for (const v1::Closure& closure : *closures) {
     if (closure.query_robot() == closure.matched_robot()) continue;
@@ -116,17 +115,10 @@ void PrintFleetSummary(MapClient& client, const std::string& map,
       continue;
     }
     ++accepted;
-    const auto query = static_cast<size_t>(closure.query_node());
-    const auto matched = static_cast<size_t>(closure.matched_node());
-    if (query >= graph.nodes.size() || matched >= graph.nodes.size()) continue;
-    auto a = by_seq.find(graph.nodes[query].seq());
-    auto b = by_seq.find(graph.nodes[matched].seq());
-    if (a == by_seq.end() || b == by_seq.end() || !a->second->ground_truth ||
-        !b->second->ground_truth) {
-      continue;
-    }
+    const std::optional<double> distance = truth.Distance(closure);
+    if (!distance) continue;
     ++judged;
-    false_ones += Distance(*a->second->ground_truth, *b->second->ground_truth) > 2.0;
+    false_ones += *distance > 2.0;
   }
   std::printf(
       "inter-robot closures: %d accepted (%d judged, %d false: > 2 m apart in truth), %d held or "

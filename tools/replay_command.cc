@@ -282,23 +282,16 @@ void PrintClosureTruth(MapClient& client, const std::string& map,
                        const std::vector<KeyframeLogRow>& rows, const FullGraph& graph) {
   absl::StatusOr<std::vector<v1::Closure>> closures = client.ListClosures(map);
   if (!closures.ok()) return;
-  absl::flat_hash_map<int64_t, const KeyframeLogRow*> by_seq;
-  for (const KeyframeLogRow& row : rows) by_seq[row.seq] = &row;
+  const ClosureTruth truth(rows, graph);
   int judged = 0, far = 0, near = 0;
   double worst = 0;
   absl::flat_hash_map<int64_t, bool> closed;  // By query seq: an accepted loop <= 2 m.
   for (const v1::Closure& closure : *closures) {
     if (closure.state() != v1::CLOSURE_STATE_ACCEPTED) continue;
+    const std::optional<double> distance = truth.Distance(closure);
+    if (!distance) continue;
+    const double d = *distance;
     const auto query = static_cast<size_t>(closure.query_node());
-    const auto matched = static_cast<size_t>(closure.matched_node());
-    if (query >= graph.nodes.size() || matched >= graph.nodes.size()) continue;
-    auto a = by_seq.find(graph.nodes[query].seq());
-    auto b = by_seq.find(graph.nodes[matched].seq());
-    if (a == by_seq.end() || b == by_seq.end() || !a->second->ground_truth ||
-        !b->second->ground_truth) {
-      continue;
-    }
-    const double d = Distance(*a->second->ground_truth, *b->second->ground_truth);
     ++judged;
     worst = std::max(worst, d);
     if (d > 2.0) ++far;

@@ -142,4 +142,22 @@ TrajectoryError ComputeTrajectoryError(const std::vector<KeyframeLogRow>& rows,
   return error;
 }
 
+ClosureTruth::ClosureTruth(const std::vector<KeyframeLogRow>& rows, const FullGraph& graph)
+    : graph_(graph) {
+  for (const KeyframeLogRow& row : rows) by_seq_[row.seq] = &row;
+}
+
+std::optional<double> ClosureTruth::Distance(const v1::Closure& closure) const {
+  const auto query = static_cast<size_t>(closure.query_node());
+  const auto matched = static_cast<size_t>(closure.matched_node());
+  if (query >= graph_.nodes.size() || matched >= graph_.nodes.size()) return std::nullopt;
+  auto a = by_seq_.find(graph_.nodes[query].seq());
+  auto b = by_seq_.find(graph_.nodes[matched].seq());
+  if (a == by_seq_.end() || b == by_seq_.end() || !a->second->ground_truth ||
+      !b->second->ground_truth) {
+    return std::nullopt;
+  }
+  return loopmap::Distance(*a->second->ground_truth, *b->second->ground_truth);
+}
+
 }  // namespace loopmap

@@ -6,8 +6,11 @@
 #ifndef LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
 #define LOOPMAP_TOOLS_TRAJECTORY_ERROR_H_
 
+#include <cstdint>
+#include <optional>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "client/keyframe_log.h"
 #include "client/map_client.h"
 
@@ -37,6 +40,18 @@ std::vector<Pose2> GroundTruthByNode(const std::vector<KeyframeLogRow>& rows,
 // estimate: the picture of the shape error the aligned RMSE measures.
 std::vector<Pose2> GroundTruthAlignedToMap(const std::vector<KeyframeLogRow>& rows,
                                            const FullGraph& graph);
+
+// How far apart in truth a closure's two keyframes are (nodes matched to
+// rows by seq): nullopt when either has no ground truth or is not in `graph`.
+class ClosureTruth {
+ public:
+  ClosureTruth(const std::vector<KeyframeLogRow>& rows, const FullGraph& graph);
+  std::optional<double> Distance(const v1::Closure& closure) const;
+
+ private:
+  const FullGraph& graph_;
+  absl::flat_hash_map<int64_t, const KeyframeLogRow*> by_seq_;
+};
 
 }  // namespace loopmap
 

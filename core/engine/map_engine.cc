@@ -52,15 +52,7 @@ absl::StatusOr<InputOutcome> MapEngine::Process(PreparedKeyframe& keyframe, int6
 absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std::string& actor,
                                                     const std::string& reason, bool dry_run,
                                                     int64_t now_micros, MapHistory& history) {
-  if (!usable_) {
-    return absl::FailedPreconditionError(absl::StrFormat(
-        "map \"%s\": a restoration failed half-way; the map must be rebuilt", state_->name()));
-  }
-  const ClosureRecord* record = state_->closure(closure);
-  if (record == nullptr) {
-    return absl::NotFoundError(
-        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), state_->name()));
-  }
+  LM_ASSIGN_OR_RETURN(const ClosureRecord* record, DecidableClosure(closure));
   if (record->state != ClosureState::kAccepted && record->state != ClosureState::kPending) {
     return absl::FailedPreconditionError(
         absl::StrFormat("closure %d of map \"%s\" is %s: only a pending or accepted closure can "
@@ -103,15 +95,7 @@ absl::StatusOr<RollbackOutcome> MapEngine::Rollback(ClosureId closure, const std
 absl::StatusOr<ApprovalOutcome> MapEngine::Approve(ClosureId closure, const std::string& actor,
                                                    const std::string& reason, bool dry_run,
                                                    int64_t now_micros) {
-  if (!usable_) {
-    return absl::FailedPreconditionError(absl::StrFormat(
-        "map \"%s\": a restoration failed half-way; the map must be rebuilt", state_->name()));
-  }
-  const ClosureRecord* record = state_->closure(closure);
-  if (record == nullptr) {
-    return absl::NotFoundError(
-        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), state_->name()));
-  }
+  LM_ASSIGN_OR_RETURN(const ClosureRecord* record, DecidableClosure(closure));
   if (record->state != ClosureState::kPending) {
     return absl::FailedPreconditionError(
         absl::StrFormat("closure %d of map \"%s\" is %s: only a pending closure can be approved",
@@ -146,6 +130,19 @@ absl::StatusOr<ApprovalOutcome> MapEngine::Approve(ClosureId closure, const std:
     state_->SetPlannerState(out.released_robot, planner);
   }
   return out;
+}
+
+absl::StatusOr<const ClosureRecord*> MapEngine::DecidableClosure(ClosureId closure) const {
+  if (!usable_) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "map \"%s\": a restoration failed half-way; the map must be rebuilt", state_->name()));
+  }
+  const ClosureRecord* record = state_->closure(closure);
+  if (record == nullptr) {
+    return absl::NotFoundError(
+        absl::StrFormat("closure %d not found in map \"%s\"", closure.value(), state_->name()));
+  }
+  return record;
 }
 
 absl::StatusOr<RestorationOutcome> MapEngine::Restore(ClosureId closure, const std::string& actor,

@@ -104,6 +104,9 @@ class MapEngine {
                                           int64_t now_micros);
 
  private:
+  // The closure an operator decides on: FAILED_PRECONDITION once the engine
+  // is unusable, NOT_FOUND for an unknown closure.
+  absl::StatusOr<const ClosureRecord*> DecidableClosure(ClosureId closure) const;
   absl::StatusOr<RestorationOutcome> Restore(ClosureId closure, const std::string& actor,
                                              const std::string& reason,
                                              const PreparedKeyframe* trigger, int64_t now_micros,

@@ -113,11 +113,10 @@ absl::StatusOr<RestorationOutcome> RestoreAndReplay(
       // An older pending closure stays pending: this input is taken as no
       // match, and the validation goes on with the robot's next keyframe.
       keyframe = input.prepared;
-      computed = ComputeKeyframeEdit(
-          state, keyframe, options, now_micros,
-          InputDirective{
-              .no_closure = absl::StrFormat(
-                  "the validation of closure %d is not decided during a replay", nested.value())});
+      InputDirective undecided;
+      undecided.no_closure = absl::StrFormat(
+          "the validation of closure %d is not decided during a replay", nested.value());
+      computed = ComputeKeyframeEdit(state, keyframe, options, now_micros, undecided);
       if (!computed.ok()) return computed.status();
     }
     if (!input.trigger) {

@@ -101,6 +101,24 @@ std::vector<std::string> EveryMethod() {
   return methods;
 }
 
+// Three odometry-only keyframes of `robot` into `map`, 0.5 m apart.
+StreamSummary StreamThree(MapClient& client, const std::string& map, const std::string& robot) {
+  int sent = 0;
+  return client.StreamKeyframes(
+      [&](v1::Keyframe* keyframe) {
+        if (sent == 3) return false;
+        keyframe->Clear();
+        keyframe->set_map(map);
+        keyframe->set_robot_id(robot);
+        keyframe->set_seq(sent);
+        keyframe->set_stamp(sent);
+        keyframe->mutable_odometry()->set_x(0.5 * sent);
+        ++sent;
+        return true;
+      },
+      [](const v1::KeyframeResult&) {});
+}
+
 class AuthTest : public ::testing::Test {
  protected:
   AuthTest() : dir_("loopmap-auth") {}
@@ -225,22 +243,7 @@ TEST_F(AuthTest, ARobotStreamsAndReadsItsOwnMapAndNothingElse) {
   EXPECT_EQ(client->ListClosures("b").status().code(), absl::StatusCode::kPermissionDenied);
 
   // Streams: to its map acked, to another map refused with nothing stored.
-  auto stream_to = [&](const std::string& map) {
-    int sent = 0;
-    return client->StreamKeyframes(
-        [&](v1::Keyframe* keyframe) {
-          if (sent == 3) return false;
-          keyframe->Clear();
-          keyframe->set_map(map);
-          keyframe->set_robot_id("r7");
-          keyframe->set_seq(sent);
-          keyframe->set_stamp(sent);
-          keyframe->mutable_odometry()->set_x(0.5 * sent);
-          ++sent;
-          return true;
-        },
-        [](const v1::KeyframeResult&) {});
-  };
+  auto stream_to = [&](const std::string& map) { return StreamThree(*client, map, "r7"); };
   StreamSummary own = stream_to("a");
   EXPECT_TRUE(own.status.ok()) << own.status;
   EXPECT_EQ(own.acked, 3);
@@ -336,21 +339,7 @@ TEST_F(AuthTest, OnlyAnAdminDeletesAMapAndItsScopedTokensGoWithIt) {
   const std::string ana = Mint("ana", "operator");
   const std::string kept_robot = Mint("robot-kept", "robot", "kept");
   for (const std::string& map : {std::string("old"), std::string("kept")}) {
-    int sent = 0;
-    StreamSummary streamed = Client(map == "old" ? robot : kept_robot)
-                                 ->StreamKeyframes(
-                                     [&](v1::Keyframe* keyframe) {
-                                       if (sent == 3) return false;
-                                       keyframe->Clear();
-                                       keyframe->set_map(map);
-                                       keyframe->set_robot_id("r1");
-                                       keyframe->set_seq(sent);
-                                       keyframe->set_stamp(sent);
-                                       keyframe->mutable_odometry()->set_x(0.5 * sent);
-                                       ++sent;
-                                       return true;
-                                     },
-                                     [](const v1::KeyframeResult&) {});
+    StreamSummary streamed = StreamThree(*Client(map == "old" ? robot : kept_robot), map, "r1");
     ASSERT_EQ(streamed.acked, 3) << streamed.status;
   }
   const std::string old_nodes =
@@ -385,7 +374,9 @@ TEST_F(AuthTest, OnlyAnAdminDeletesAMapAndItsScopedTokensGoWithIt) {
   absl::StatusOr<std::vector<v1::MapInfo>> maps = admin->ListMaps();
   ASSERT_TRUE(maps.ok());
   for (const v1::MapInfo& map : *maps) {
-    if (map.name() == "old") EXPECT_EQ(map.node_count(), 0);
+    if (map.name() == "old") {
+      EXPECT_EQ(map.node_count(), 0);
+    }
   }
 }
 

@@ -1,10 +1,12 @@
 // RunLoopmap: runs the real `loopmap` CLI to completion and captures what it
-// printed, for end-to-end tests of the command line.
+// printed, for end-to-end tests of the command line. NumberIn reads one
+// figure out of what it printed.
 #ifndef LOOPMAP_TESTS_TESTING_CLI_RUNNER_H_
 #define LOOPMAP_TESTS_TESTING_CLI_RUNNER_H_
 
 #include <chrono>
 #include <filesystem>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -31,6 +33,14 @@ inline absl::StatusOr<CommandResult> RunLoopmap(
   }
   argv.insert(argv.end(), args.begin(), args.end());
   return RunCommand(argv, scratch_dir, timeout);
+}
+
+// The first capture group of `pattern`'s first match in `text`, as a number;
+// -1 when it does not match (the figures read this way are never negative).
+inline double NumberIn(const std::string& text, const std::string& pattern) {
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex(pattern))) return -1.0;
+  return std::stod(m[1]);
 }
 
 }  // namespace loopmap::testing
